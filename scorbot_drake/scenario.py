@@ -1,0 +1,325 @@
+"""The scenario: every number of a run, in one dataclass loaded from YAML.
+
+`Scenario` embeds Drake's own `MultibodyPlantConfig` and `SimulatorConfig` beside the project's
+sections (robot, joint friction, disturbance, table, tip, sensor, task). Files live in
+`scenarios/`; `load_scenario("paper")` reads `scenarios/paper.yaml`, and any other path works too.
+Keys missing from a file keep the defaults below, which are the paper preset (SPEC sections 1, 2
+and 6). Unknown keys, wrong types and values out of range are refused with a `ScenarioError` that
+names the key (as a dotted path) and what is allowed.
+"""
+
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_load_data, yaml_load_typed
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+SCENARIO_DIR = REPO_ROOT / "scenarios"
+MODEL_DIR = REPO_ROOT / "models"
+
+NUM_JOINTS = 5
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be run, with the key and the allowed range in the message."""
+
+
+@dataclass
+class RobotConfig:
+    """The arm (SPEC section 1)."""
+
+    urdf: str = "models/scorbot.urdf"
+    """Path of the model, relative to the repository root or absolute."""
+
+    initial_q: list[float] = field(default_factory=lambda: [0.0, -0.0646, -0.9669, -0.5393, 0.0])
+    """Joint angles at t = 0 when no task sets them [rad] (near the circle's first point)."""
+
+
+@dataclass
+class JointFrictionConfig:
+    """Plant joint friction tau_f = b qdot + F_c tanh(qdot / v_s) (SPEC section 1)."""
+
+    viscous: list[float] = field(default_factory=lambda: [0.6, 0.8, 0.6, 0.15, 0.1])
+    """b [N m s/rad], per joint."""
+    coulomb: list[float] = field(default_factory=lambda: [0.4, 0.6, 0.4, 0.12, 0.08])
+    """F_c [N m], per joint."""
+    stribeck_velocity: float = 0.01
+    """v_s [rad/s], the tanh smoothing velocity."""
+
+
+@dataclass
+class Sinusoid:
+    """One term amplitude sin(2 pi frequency t + phase) of the disturbance on one joint."""
+
+    joint: int = 0
+    """Joint index, 0 to 4."""
+    amplitude: float = 0.0
+    """[N m]"""
+    frequency: float = 1.0
+    """[Hz]"""
+    phase: float = 0.0
+    """[rad]"""
+
+
+@dataclass
+class DisturbanceConfig:
+    """The bounded disturbance tau_d(t): a sum of sinusoids, none by default."""
+
+    sinusoids: list[Sinusoid] = field(default_factory=list)
+
+
+@dataclass
+class TableConfig:
+    """The compliant hydroelastic table, its top at z = top_z (SPEC section 2)."""
+
+    top_z: float = 0.0
+    """Height of the table top in the world frame [m]."""
+    center_xy: list[float] = field(default_factory=lambda: [0.3, 0.0])
+    size_xy: list[float] = field(default_factory=lambda: [0.8, 0.8])
+    thickness: float = 0.05
+    """[m]. The pressure gradient of a compliant box is E / (thickness / 2)."""
+    hydroelastic_modulus: float = 1.0e7
+    """E [Pa]."""
+    mu: float = 0.2
+    """Coulomb friction, static and dynamic. Set on both table and tip, so the pair has mu."""
+    hunt_crossley_dissipation: float = 10.0
+    """[s/m], used by the TAMSI and lagged approximations."""
+    relaxation_time: float = 0.0
+    """[s], used by SAP and similar only. Drake counts 0.1 s for a geometry that sets none."""
+
+
+@dataclass
+class TipConfig:
+    """The rigid hydroelastic pad at the tool tip (its geometry is in the URDF)."""
+
+    hunt_crossley_dissipation: float = 10.0
+    """[s/m]"""
+    relaxation_time: float = 0.0
+    """[s], SAP only."""
+
+
+@dataclass
+class SensorConfig:
+    """The force/torque sensor at the weld between roll flange and tool (SPEC section 2)."""
+
+    force_noise_std: float = 0.0
+    """Gaussian noise on each force component [N]; 0 is off."""
+    torque_noise_std: float = 0.0
+    """Gaussian noise on each moment component [N m]; 0 is off."""
+    cutoff_frequency: float = 0.0
+    """First-order low-pass cut-off [Hz]; 0 is off."""
+    seed: int = 0
+
+
+@dataclass
+class TaskConfig:
+    """The reference task (SPEC section 6): a circle on the table with a force profile."""
+
+    center_xy: list[float] = field(default_factory=lambda: [0.35, 0.0])
+    radius: float = 0.05
+    laps: float = 2.0
+    lap_period: float = 10.0
+    """2 pi / omega [s]: the time of one lap at full path speed."""
+    ramp_time: float = 1.0
+    """Rise (and fall) time of the quintic path-speed profile [s]."""
+    roll_amplitude: float = 0.5
+    """q5d = roll_amplitude sin(psi) [rad]."""
+    force: float = 10.0
+    """Desired normal force lambda_d after its ramp [N]."""
+    force_ramp_time: float = 1.0
+    """[s]"""
+
+
+@dataclass
+class Scenario:
+    """Everything a run needs. Defaults are the paper preset."""
+
+    name: str = "paper"
+    plant: MultibodyPlantConfig = field(
+        default_factory=lambda: MultibodyPlantConfig(
+            time_step=0.001,
+            contact_model="hydroelastic",
+            discrete_contact_approximation="lagged",
+        )
+    )
+    simulator: SimulatorConfig = field(
+        default_factory=lambda: SimulatorConfig(
+            integration_scheme="runge_kutta2", max_step_size=0.001, use_error_control=False
+        )
+    )
+    gravity: list[float] = field(default_factory=lambda: [0.0, 0.0, -9.81])
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    joint_friction: JointFrictionConfig = field(default_factory=JointFrictionConfig)
+    disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
+    table: TableConfig = field(default_factory=TableConfig)
+    tip: TipConfig = field(default_factory=TipConfig)
+    sensor: SensorConfig = field(default_factory=SensorConfig)
+    task: TaskConfig = field(default_factory=TaskConfig)
+    visualize: bool = False
+    """Meshcat visualisation; off by default (runs are headless)."""
+
+    def urdf_path(self) -> Path:
+        p = Path(self.robot.urdf)
+        return p if p.is_absolute() else REPO_ROOT / p
+
+
+def available_scenarios() -> list[str]:
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def resolve_scenario_path(path_or_name: str | Path) -> Path:
+    """A name like "paper" means scenarios/paper.yaml; anything else is a file path."""
+    s = str(path_or_name)
+    if "/" not in s and not s.endswith((".yaml", ".yml")):
+        path = SCENARIO_DIR / f"{s}.yaml"
+        if not path.is_file():
+            raise ScenarioError(
+                f"scenario '{s}' not found: known names are {available_scenarios()} "
+                f"(in {SCENARIO_DIR}), or give a path to a .yaml file"
+            )
+        return path
+    path = Path(s).expanduser()
+    if not path.is_file():
+        raise ScenarioError(f"scenario file '{path}' does not exist or is not a file")
+    return path
+
+
+def _is_dataclass_type(t) -> bool:
+    return isinstance(t, type) and dataclasses.is_dataclass(t)
+
+
+def _check_keys(data, schema, where: str) -> None:
+    """Refuse keys unknown to the schema, naming the dotted path and the allowed keys."""
+    if not isinstance(data, dict):
+        return
+    hints = typing.get_type_hints(schema)
+    names = [f.name for f in dataclasses.fields(schema)]
+    for key, value in data.items():
+        if str(key).startswith("_"):  # "_tag" of a !Tag, or a private anchor
+            continue
+        path = f"{where}.{key}" if where else str(key)
+        if key not in names:
+            raise ScenarioError(f"unknown key '{path}': allowed keys here are {names}")
+        t = hints[key]
+        if _is_dataclass_type(t):
+            _check_keys(value, t, path)
+        elif typing.get_origin(t) is list:
+            (item,) = typing.get_args(t)
+            if _is_dataclass_type(item) and isinstance(value, list):
+                for i, v in enumerate(value):
+                    _check_keys(v, item, f"{path}[{i}]")
+
+
+def _require(cond: bool, key: str, allowed: str, value) -> None:
+    if not cond:
+        raise ScenarioError(f"{key} = {value!r} is out of range: allowed {allowed}")
+
+
+def _finite(x) -> bool:
+    return isinstance(x, (int, float)) and math.isfinite(x)
+
+
+def _positive(value, key):
+    _require(_finite(value) and value > 0, key, "a finite number > 0", value)
+
+
+def _nonneg(value, key):
+    _require(_finite(value) and value >= 0, key, "a finite number >= 0", value)
+
+
+def _vector(value, key, n, check=None):
+    _require(len(value) == n, key, f"a list of {n} numbers", value)
+    for i, v in enumerate(value):
+        if check is None:
+            _require(_finite(v), f"{key}[{i}]", "a finite number", v)
+        else:
+            check(v, f"{key}[{i}]")
+
+
+def validate(s: Scenario) -> Scenario:
+    """Range checks that the YAML types cannot express. Returns s; raises ScenarioError."""
+    p = s.plant
+    _positive(p.time_step, "plant.time_step")
+    allowed_models = ("hydroelastic", "hydroelastic_with_fallback", "point")
+    _require(p.contact_model in allowed_models, "plant.contact_model", f"one of {allowed_models}", p.contact_model)
+    allowed_approx = ("tamsi", "sap", "similar", "lagged")
+    _require(
+        p.discrete_contact_approximation in allowed_approx,
+        "plant.discrete_contact_approximation",
+        f"one of {allowed_approx}",
+        p.discrete_contact_approximation,
+    )
+    _positive(s.simulator.max_step_size, "simulator.max_step_size")
+    _vector(s.gravity, "gravity", 3)
+    _vector(s.robot.initial_q, "robot.initial_q", NUM_JOINTS)
+    _require(s.urdf_path().is_file(), "robot.urdf", "a path to an existing URDF file", s.robot.urdf)
+
+    f = s.joint_friction
+    _vector(f.viscous, "joint_friction.viscous", NUM_JOINTS, _nonneg)
+    _vector(f.coulomb, "joint_friction.coulomb", NUM_JOINTS, _nonneg)
+    _positive(f.stribeck_velocity, "joint_friction.stribeck_velocity")
+
+    for i, d in enumerate(s.disturbance.sinusoids):
+        key = f"disturbance.sinusoids[{i}]"
+        _require(d.joint in range(NUM_JOINTS), f"{key}.joint", "an integer 0 to 4", d.joint)
+        _require(_finite(d.amplitude), f"{key}.amplitude", "a finite number", d.amplitude)
+        _nonneg(d.frequency, f"{key}.frequency")
+        _require(_finite(d.phase), f"{key}.phase", "a finite number", d.phase)
+
+    t = s.table
+    _require(_finite(t.top_z), "table.top_z", "a finite number", t.top_z)
+    _vector(t.center_xy, "table.center_xy", 2)
+    _vector(t.size_xy, "table.size_xy", 2, _positive)
+    _positive(t.thickness, "table.thickness")
+    _positive(t.hydroelastic_modulus, "table.hydroelastic_modulus")
+    _require(_finite(t.mu) and 0 <= t.mu <= 2, "table.mu", "0 <= mu <= 2", t.mu)
+    _nonneg(t.hunt_crossley_dissipation, "table.hunt_crossley_dissipation")
+    _nonneg(t.relaxation_time, "table.relaxation_time")
+    _nonneg(s.tip.hunt_crossley_dissipation, "tip.hunt_crossley_dissipation")
+    _nonneg(s.tip.relaxation_time, "tip.relaxation_time")
+
+    se = s.sensor
+    _nonneg(se.force_noise_std, "sensor.force_noise_std")
+    _nonneg(se.torque_noise_std, "sensor.torque_noise_std")
+    _nonneg(se.cutoff_frequency, "sensor.cutoff_frequency")
+
+    k = s.task
+    _vector(k.center_xy, "task.center_xy", 2)
+    _positive(k.radius, "task.radius")
+    _positive(k.laps, "task.laps")
+    _positive(k.lap_period, "task.lap_period")
+    _positive(k.ramp_time, "task.ramp_time")
+    _require(_finite(k.roll_amplitude), "task.roll_amplitude", "a finite number", k.roll_amplitude)
+    _nonneg(k.force, "task.force")
+    _positive(k.force_ramp_time, "task.force_ramp_time")
+    return s
+
+
+def load_scenario(path_or_name: str | Path = "paper") -> Scenario:
+    """Reads a scenario by name (scenarios/NAME.yaml) or path, checks it, and returns it."""
+    path = resolve_scenario_path(path_or_name)
+    try:
+        data = yaml_load_data(path.read_text())
+    except Exception as e:  # a YAML syntax error
+        raise ScenarioError(f"{path}: not valid YAML: {e}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{path}: the top level must be a mapping of keys, got {type(data).__name__}")
+    _check_keys(data, Scenario, "")
+    try:
+        scenario = yaml_load_typed(schema=Scenario, filename=str(path), defaults=Scenario())
+    except Exception as e:  # wrong types
+        raise ScenarioError(f"{path}: {e}") from None
+    if "name" not in data:
+        scenario.name = path.stem
+    try:
+        return validate(scenario)
+    except ScenarioError as e:
+        raise ScenarioError(f"{path}: {e}") from None

@@ -1,0 +1,141 @@
+"""The force/torque sensor at the weld between the roll flange and the tool (SPEC section 2).
+
+The plant's reaction-forces output gives, for the weld joint, the spatial force F_CJc_Jc that the
+flange applies on the tool C at the joint's child frame Jc (here the tool frame T), expressed in
+Jc. The tool's balance of forces, with its small inertia neglected, gives the wrench of the
+environment on the tool:
+
+    F_env = -(F_reaction + F_gravity)        (both at T)
+
+i.e. the reading tared for the tool's own weight, as a real sensor is. Shifted to point D (the
+tool tip) it yields the measured signals of the controllers:
+
+    lambda = f_env . z_W                     normal force, > 0 when the tool presses down
+    F_E    = [tau_D; f_env - lambda z_W]     the rest of the wrench at D (moments; friction
+                                             force), expressed in the tool-tip frame.
+
+F_E uses Drake's spatial order, moment first, to match the rows of the spatial Jacobian J_b.
+Optional Gaussian noise and a first-order low-pass act on the tared wrench at D in the tool-tip
+frame, sampled at the plant step; both are off by default, and the sensor then adds no delay of
+its own (the discrete plant's reaction output is already one step old).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialForce
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from .scenario import SensorConfig
+from .world import SENSOR_JOINT, TOOL_TIP_FRAME
+
+
+class ForceTorqueSensor(LeafSystem):
+    """Turns the weld's reaction wrench into lambda and F_E.
+
+    Inputs  `reaction_forces` (the plant's, a list of SpatialForce), `body_poses` (the plant's).
+    Outputs `lambda` (1), `F_E` (6, tool-tip frame, [moment; force]),
+            `wrench_D_W` (6, the whole tared environment wrench at D, world frame).
+    """
+
+    def __init__(self, plant, config: SensorConfig | None = None, time_step: float = 0.001):
+        super().__init__()
+        config = config or SensorConfig()
+        joint = plant.GetJointByName(SENSOR_JOINT)
+        self._joint_index = int(joint.index())
+        tool = joint.child_body()
+        self._tool_index = int(tool.index())
+        tip = plant.GetFrameByName(TOOL_TIP_FRAME)
+        if tip.body().index() != tool.index():
+            raise ValueError(f"frame '{TOOL_TIP_FRAME}' must be on the sensor's child body '{tool.name()}'")
+        # Poses within the tool body B: joint child frame Jc, tip frame D, centre of mass.
+        self._X_BJc = joint.frame_on_child().GetFixedPoseInBodyFrame()
+        self._X_BD = tip.GetFixedPoseInBodyFrame()
+        M_BBo_B = tool.default_spatial_inertia()
+        self._mass = M_BBo_B.get_mass()
+        self._p_BoBcm_B = M_BBo_B.get_com()
+        self._gravity_W = plant.gravity_field().gravity_vector().copy()
+
+        self._noise_f = float(config.force_noise_std)
+        self._noise_t = float(config.torque_noise_std)
+        self._filtered = config.cutoff_frequency > 0 or self._noise_f > 0 or self._noise_t > 0
+        self._alpha = float(np.exp(-2 * np.pi * config.cutoff_frequency * time_step)) if config.cutoff_frequency > 0 else 0.0
+        self._rng = np.random.default_rng(config.seed)
+
+        self._reaction_port = self.DeclareAbstractInputPort(
+            name="reaction_forces", model_value=AbstractValue.Make([SpatialForce()])
+        )
+        self._poses_port = self.DeclareAbstractInputPort(
+            name="body_poses", model_value=AbstractValue.Make([RigidTransform()])
+        )
+        if self._filtered:
+            self._state_index = self.DeclareDiscreteState(6)
+            self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._UpdateFilter)
+            source = {self.discrete_state_ticket(self._state_index), self._poses_port.ticket()}
+        else:
+            source = {self._reaction_port.ticket(), self._poses_port.ticket()}
+        self.DeclareVectorOutputPort(name="lambda", size=1, calc=self.CalcLambda, prerequisites_of_calc=source)
+        self.DeclareVectorOutputPort(name="F_E", size=6, calc=self.CalcF_E, prerequisites_of_calc=source)
+        self.DeclareVectorOutputPort(name="wrench_D_W", size=6, calc=self.CalcWrenchD_W, prerequisites_of_calc=source)
+
+    # -- the measurement ---------------------------------------------------------------------
+    def _X_WB(self, context) -> RigidTransform:
+        return self._poses_port.Eval(context)[self._tool_index]
+
+    def raw_wrench_D_D(self, context) -> np.ndarray:
+        """The tared environment wrench on the tool at D, in the tool-tip frame, [moment; force]."""
+        X_WB = self._X_WB(context)
+        R_WB = X_WB.rotation()
+        F_CJc_Jc = self._reaction_port.Eval(context)[self._joint_index]
+        # Reaction on the tool at Jc, re-expressed in B and shifted to Bo.
+        R_BJc = self._X_BJc.rotation()
+        F_react_Bo_B = SpatialForce(R_BJc @ F_CJc_Jc.rotational(), R_BJc @ F_CJc_Jc.translational()).Shift(
+            -self._X_BJc.translation()
+        )
+        # Gravity on the tool at Bo, in B.
+        f_g_B = R_WB.inverse() @ (self._mass * self._gravity_W)
+        F_grav_Bo_B = SpatialForce(np.cross(self._p_BoBcm_B, f_g_B), f_g_B)
+        F_env_Bo_B = SpatialForce(
+            -(F_react_Bo_B.rotational() + F_grav_Bo_B.rotational()),
+            -(F_react_Bo_B.translational() + F_grav_Bo_B.translational()),
+        )
+        F_env_D_B = F_env_Bo_B.Shift(self._X_BD.translation())
+        R_DB = self._X_BD.rotation().inverse()
+        return np.concatenate([R_DB @ F_env_D_B.rotational(), R_DB @ F_env_D_B.translational()])
+
+    def _wrench_D_D(self, context) -> np.ndarray:
+        if self._filtered:
+            return context.get_discrete_state(self._state_index).value()
+        return self.raw_wrench_D_D(context)
+
+    def _UpdateFilter(self, context, discrete_state):
+        w = self.raw_wrench_D_D(context)
+        if self._noise_t > 0:
+            w[:3] += self._rng.normal(0.0, self._noise_t, 3)
+        if self._noise_f > 0:
+            w[3:] += self._rng.normal(0.0, self._noise_f, 3)
+        y = context.get_discrete_state(self._state_index).value()
+        discrete_state.get_mutable_vector(self._state_index).SetFromVector(self._alpha * y + (1 - self._alpha) * w)
+
+    def _R_WD(self, context):
+        return (self._X_WB(context).rotation() @ self._X_BD.rotation()).matrix()
+
+    def CalcWrenchD_W(self, context, output: BasicVector):
+        R_WD = self._R_WD(context)
+        w = self._wrench_D_D(context)
+        output.SetFromVector(np.concatenate([R_WD @ w[:3], R_WD @ w[3:]]))
+
+    def CalcLambda(self, context, output: BasicVector):
+        R_WD = self._R_WD(context)
+        f_W = R_WD @ self._wrench_D_D(context)[3:]
+        output.SetFromVector([f_W[2]])
+
+    def CalcF_E(self, context, output: BasicVector):
+        R_WD = self._R_WD(context)
+        w = self._wrench_D_D(context).copy()
+        lam = (R_WD @ w[3:])[2]
+        # Remove the normal force lambda z_W, expressed in D: it is the row z_W of R_WD.
+        w[3:] -= lam * R_WD[2, :]
+        output.SetFromVector(w)

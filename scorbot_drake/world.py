@@ -1,0 +1,135 @@
+"""The SCORBOT-ER 4pc and its world: the arm's plant, the compliant table and the tip pad.
+
+The contact design (SPEC section 2), chosen by measurement (numbers in README and in
+tests/test_contact.py):
+
+- The table is a compliant hydroelastic box, top at z = table.top_z, E = 1e7 Pa, 50 mm thick.
+- The tip is a rigid hydroelastic 20 x 20 mm flat pad whose side walls are undercut (a 12-triangle
+  frustum, 14 x 14 mm top 3 mm above the 20 x 20 mm face). Its contact normals stay vertical, so
+  the friction the solver reports is mu exactly; spheres plow through the faceted contact at a
+  discrete step and over-report it (T/N 0.22-0.42). The undercut walls face upward by 63 deg, so
+  Drake discards them and no side-wall friction arises when the pad sinks into the table.
+- The discrete contact approximation is 'lagged' with Hunt-Crossley dissipation 10 s/m on both
+  geometries. SAP lifts a sliding contact by about (dt + tau) mu v and, with any relaxation time,
+  makes the flat pad chatter.
+- mu is set on both geometries: Drake combines two friction coefficients as 2 mu1 mu2 / (mu1 + mu2),
+  which is mu when both are equal.
+
+Only the pad carries collision geometry on the arm: the links cannot touch the table in the task,
+and one contact pair keeps the step cheap.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.geometry import (
+    AddCompliantHydroelasticProperties,
+    AddRigidHydroelasticProperties,
+    AddContactMaterial,
+    Box,
+    ProximityProperties,
+    RoleAssign,
+    SceneGraph,
+)
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
+from pydrake.systems.framework import DiagramBuilder
+
+from .scenario import Scenario
+
+MODEL_NAME = "scorbot"
+BASE_BODY = "base_link"
+TOOL_BODY = "tool"
+FLANGE_BODY = "roll_flange"
+TOOL_TIP_FRAME = "tool_tip"
+SENSOR_JOINT = "ft_sensor_weld"
+TIP_GEOMETRY = "tip_pad"
+TABLE_GEOMETRY = "table"
+JOINT_NAMES = ["base", "shoulder", "elbow", "wrist_pitch", "wrist_roll"]
+
+
+@dataclass
+class World:
+    """Handles to what `add_world` put in the plant."""
+
+    plant: MultibodyPlant
+    scene_graph: SceneGraph | None
+    model: object  # ModelInstanceIndex of the arm
+
+
+def table_properties(scenario: Scenario) -> ProximityProperties:
+    t = scenario.table
+    props = ProximityProperties()
+    # A box's resolution hint is not used (its mesh is the minimal one that carries the field).
+    AddCompliantHydroelasticProperties(resolution_hint=1.0, hydroelastic_modulus=t.hydroelastic_modulus, properties=props)
+    AddContactMaterial(
+        dissipation=t.hunt_crossley_dissipation,
+        friction=CoulombFriction(t.mu, t.mu),
+        properties=props,
+    )
+    props.AddProperty("material", "relaxation_time", t.relaxation_time)
+    return props
+
+
+def tip_properties(scenario: Scenario) -> ProximityProperties:
+    props = ProximityProperties()
+    AddRigidHydroelasticProperties(properties=props)
+    AddContactMaterial(
+        dissipation=scenario.tip.hunt_crossley_dissipation,
+        friction=CoulombFriction(scenario.table.mu, scenario.table.mu),
+        properties=props,
+    )
+    props.AddProperty("material", "relaxation_time", scenario.tip.relaxation_time)
+    return props
+
+
+def add_table(plant: MultibodyPlant, scenario: Scenario):
+    """Registers the table box on the world body; returns its GeometryId."""
+    t = scenario.table
+    X_WT = RigidTransform([t.center_xy[0], t.center_xy[1], t.top_z - t.thickness / 2])
+    box = Box(t.size_xy[0], t.size_xy[1], t.thickness)
+    gid = plant.RegisterCollisionGeometry(plant.world_body(), X_WT, box, TABLE_GEOMETRY, table_properties(scenario))
+    plant.RegisterVisualGeometry(plant.world_body(), X_WT, box, "table_visual", np.array([0.55, 0.45, 0.35, 1.0]))
+    return gid
+
+
+def add_arm(plant: MultibodyPlant, scenario: Scenario):
+    """Parses the URDF, welds its base at the world origin; returns the model instance."""
+    (model,) = Parser(plant).AddModels(str(scenario.urdf_path()))
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_BODY, model))
+    return model
+
+
+def set_tip_properties(plant: MultibodyPlant, scene_graph: SceneGraph, scenario: Scenario) -> None:
+    """Replaces the URDF's pad properties with the scenario's (mu, dissipation, relaxation)."""
+    tool = plant.GetBodyByName(TOOL_BODY)
+    for gid in plant.GetCollisionGeometriesForBody(tool):
+        scene_graph.AssignRole(plant.get_source_id(), gid, tip_properties(scenario), RoleAssign.kReplace)
+
+
+def add_world(builder: DiagramBuilder, scenario: Scenario) -> World:
+    """Adds the plant (arm, table, gravity, contact settings) and its SceneGraph to builder."""
+    plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
+    plant.set_name("plant")
+    scene_graph.set_name("scene_graph")
+    model = add_arm(plant, scenario)
+    add_table(plant, scenario)
+    set_tip_properties(plant, scene_graph, scenario)
+    plant.mutable_gravity_field().set_gravity_vector(np.asarray(scenario.gravity, float))
+    plant.Finalize()
+    return World(plant, scene_graph, model)
+
+
+def make_arm_plant(scenario: Scenario) -> MultibodyPlant:
+    """A continuous plant of the arm alone (no table, no SceneGraph), for kinematics and models.
+
+    Controllers keep their own plant built from the same URDF and a private context.
+    """
+    plant = MultibodyPlant(time_step=0.0)
+    add_arm(plant, scenario)
+    plant.mutable_gravity_field().set_gravity_vector(np.asarray(scenario.gravity, float))
+    plant.Finalize()
+    return plant
