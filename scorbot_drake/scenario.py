@@ -191,15 +191,22 @@ def resolve_scenario_path(path_or_name: str | Path) -> Path:
 
 
 def _is_dataclass_type(t) -> bool:
-    return isinstance(t, type) and dataclasses.is_dataclass(t)
+    """A Python dataclass, or one of Drake's bound config structs (they carry __fields__)."""
+    return isinstance(t, type) and (dataclasses.is_dataclass(t) or hasattr(t, "__fields__"))
+
+
+def _schema_fields(schema) -> dict:
+    if dataclasses.is_dataclass(schema):
+        return typing.get_type_hints(schema)
+    return {f.name: f.type for f in schema.__fields__}
 
 
 def _check_keys(data, schema, where: str) -> None:
     """Refuse keys unknown to the schema, naming the dotted path and the allowed keys."""
     if not isinstance(data, dict):
         return
-    hints = typing.get_type_hints(schema)
-    names = [f.name for f in dataclasses.fields(schema)]
+    hints = _schema_fields(schema)
+    names = list(hints)
     for key, value in data.items():
         if str(key).startswith("_"):  # "_tag" of a !Tag, or a private anchor
             continue

@@ -1,0 +1,79 @@
+"""The scenario: the paper preset holds SPEC's numbers; bad files are refused by key and range."""
+
+import pytest
+
+from scorbot_drake.scenario import Scenario, ScenarioError, available_scenarios, load_scenario
+
+
+def write(tmp_path, text):
+    p = tmp_path / "s.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_paper_preset_holds_the_spec_numbers(paper):
+    assert paper.name == "paper"
+    assert paper.plant.time_step == 0.001
+    assert paper.plant.contact_model == "hydroelastic"
+    assert paper.table.mu == 0.2 and paper.table.top_z == 0.0
+    assert paper.joint_friction.viscous == [0.6, 0.8, 0.6, 0.15, 0.1]
+    assert paper.joint_friction.coulomb == [0.4, 0.6, 0.4, 0.12, 0.08]
+    assert paper.joint_friction.stribeck_velocity == 0.01
+    t = paper.task
+    assert (t.center_xy, t.radius, t.laps, t.lap_period, t.ramp_time) == ([0.35, 0.0], 0.05, 2.0, 10.0, 1.0)
+    assert (t.roll_amplitude, t.force, t.force_ramp_time) == (0.5, 10.0, 1.0)
+    assert "paper" in available_scenarios()
+
+
+def test_missing_keys_keep_defaults_and_name_defaults_to_file_stem(tmp_path):
+    s = load_scenario(write(tmp_path, "table: {mu: 0.35}\n"))
+    assert s.table.mu == 0.35
+    assert s.table.hydroelastic_modulus == Scenario().table.hydroelastic_modulus
+    assert s.name == "s"
+
+
+def test_unknown_key_is_named_with_its_path(tmp_path):
+    with pytest.raises(ScenarioError, match=r"unknown key 'table\.muu'.*'mu'"):
+        load_scenario(write(tmp_path, "table: {muu: 0.2}\n"))
+    with pytest.raises(ScenarioError, match=r"disturbance\.sinusoids\[0\]\.amp"):
+        load_scenario(write(tmp_path, "disturbance: {sinusoids: [{joint: 1, amp: 2}]}\n"))
+    with pytest.raises(ScenarioError, match=r"plant\.time_stp"):
+        load_scenario(write(tmp_path, "plant: {time_stp: 0.001}\n"))
+
+
+def test_wrong_type_is_refused(tmp_path):
+    with pytest.raises(ScenarioError, match="foo"):
+        load_scenario(write(tmp_path, "table: {mu: foo}\n"))
+
+
+@pytest.mark.parametrize(
+    "text, key, allowed",
+    [
+        ("table: {mu: 2.5}", "table.mu", "0 <= mu <= 2"),
+        ("table: {mu: -0.1}", "table.mu", "0 <= mu <= 2"),
+        ("plant: {time_step: 0.0}", "plant.time_step", "> 0"),
+        ("plant: {time_step: -0.001}", "plant.time_step", "> 0"),
+        ("table: {hydroelastic_modulus: .nan}", "table.hydroelastic_modulus", "> 0"),
+        ("joint_friction: {viscous: [0.6, 0.8, -0.6, 0.15, 0.1]}", r"joint_friction.viscous\[2\]", ">= 0"),
+        ("joint_friction: {coulomb: [0.4, 0.6]}", "joint_friction.coulomb", "5 numbers"),
+        ("disturbance: {sinusoids: [{joint: 7}]}", r"disturbance.sinusoids\[0\].joint", "0 to 4"),
+        ("task: {radius: 0}", "task.radius", "> 0"),
+        ("plant: {discrete_contact_approximation: magic}", "plant.discrete_contact_approximation", "lagged"),
+        ("robot: {urdf: nowhere/arm.urdf}", "robot.urdf", "existing URDF"),
+    ],
+)
+def test_out_of_range_is_refused_naming_key_and_range(tmp_path, text, key, allowed):
+    with pytest.raises(ScenarioError, match=f"{key}.*out of range.*{allowed}"):
+        load_scenario(write(tmp_path, text + "\n"))
+
+
+def test_unknown_name_and_missing_file(tmp_path):
+    with pytest.raises(ScenarioError, match=r"scenario 'papr' not found.*'paper'"):
+        load_scenario("papr")
+    with pytest.raises(ScenarioError, match="does not exist"):
+        load_scenario(tmp_path / "none.yaml")
+
+
+def test_bad_yaml_syntax(tmp_path):
+    with pytest.raises(ScenarioError, match="not valid YAML"):
+        load_scenario(write(tmp_path, "table: {mu: [0.2\n"))
