@@ -1,0 +1,395 @@
+"""Constraint-space kinematics of the tool on the table (SPEC section 3) and the task's IK.
+
+Everything is computed by Drake on an arm plant from `world.make_arm_plant` with a private
+context; the only closed form is the tool-down inverse kinematics, whose DH lengths are read from
+that same plant (joint origins at q = 0), so it cannot drift from the URDF.
+
+- Constraint h(q) = z_D(q) - z_table = 0 (m1 = 1), J_h(q) = dh/dq (1x5), the z row of Drake's
+  CalcJacobianTranslationalVelocity of point D.
+- theta1 = (q1, q3, q4, q5) = q[THETA1_INDEX], theta2 = q2 = Omega(theta1) by Newton on h = 0.
+- L (5x4): identity rows for theta1, row dOmega/dtheta1 = -(dh/dq2)^-1 dh/dtheta1 for q2, so
+  J_h L = 0 and qdot = L theta1dot (P-7), qddot = L theta1ddot + Ldot theta1dot (P-8).
+  L is evaluated at whatever q it is given (a measured q slightly off the table as well).
+- Ldot(q, theta1dot): the time derivative of L(q(t)) along qdot = L(q) theta1dot, analytic. It
+  needs Jdot_h = (H qdot)^T, H the Hessian of z_D. Drake's bias acceleration
+  B(v) = Jdot(q, v) v = v^T H v is an exact quadratic form in v, so its polarisation
+  (H v)_j = [B(v + e_j) - B(v - e_j)] / 4 gives Jdot_h without truncation error (10 bias calls;
+  Drake's AutoDiff of the Jacobian gives the same numbers but took 85 us). `Ldot_times` forms
+  Ldot w directly (e.g. Ldot theta1r_dot of SPEC section 5) from 4 bias calls.
+- J_b(q) (6x5): the geometric Jacobian of the tool_tip frame D, measured in the world, expressed
+  in D, Drake's spatial order [angular; translational].
+- The tool-down IK: tip at (x, y, z_table), q2 + q3 + q4 = -pi/2, elbow up (q3 < 0), roll q5
+  given; and its exact time derivatives through the Jacobian of that task map.
+
+Cost per call (Drake 1.51, a 2-core machine, best of 5 passes of 2000 calls, each at a new q;
+`python -m scorbot_drake.kinematics`): evaluate(q) (h, J_h, L, J_b, pose together) 14 us, a
+repeated q 2 us; Ldot(q, theta1dot) 95 us (10 bias calls); Ldot_times(q, theta1dot, w) 45 us
+(4 bias calls); Omega(theta1) warm started 30 us; tool_down_ik 1.5 us. On a loaded machine
+these grow by up to 1.5x.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from .world import JOINT_NAMES, TOOL_TIP_FRAME
+
+THETA1_INDEX = [0, 2, 3, 4]
+"""Positions of theta1 = (q1, q3, q4, q5) in q."""
+THETA2_INDEX = 1
+"""Position of theta2 = q2, the dependent shoulder joint."""
+_L_TEMPLATE = np.zeros((5, 4))
+_L_TEMPLATE[THETA1_INDEX, :] = np.eye(4)
+
+
+@dataclass(frozen=True)
+class DHGeometry:
+    """The DH lengths of SPEC section 1 [m], read from the plant at q = 0."""
+
+    d1: float  # shoulder axis height above the base
+    a1: float  # shoulder axis offset from the base axis
+    a2: float  # upper arm
+    a3: float  # forearm
+    d5: float  # wrist axis to point D
+
+
+@dataclass(frozen=True)
+class ConstraintEval:
+    """The kinematics at one q, all from one SetPositions."""
+
+    q: np.ndarray
+    h: float
+    """z_D - z_table [m]."""
+    J_h: np.ndarray
+    """dh/dq, 1x5."""
+    L: np.ndarray
+    """5x4, qdot = L theta1dot (P-7)."""
+    J_b: np.ndarray
+    """6x5 geometric Jacobian of frame D in D, [angular; translational]."""
+    J_D: np.ndarray
+    """3x5 translational Jacobian of point D in the world frame (J_h is its z row)."""
+    X_WD: RigidTransform
+    """Pose of the tool-tip frame D in the world."""
+
+    @property
+    def dh_dq2(self) -> float:
+        return float(self.J_h[0, THETA2_INDEX])
+
+
+def theta1_of(q) -> np.ndarray:
+    """theta1 = (q1, q3, q4, q5)."""
+    return np.asarray(q, float)[THETA1_INDEX]
+
+
+def q_of(theta1, theta2: float) -> np.ndarray:
+    """q from theta1 and theta2 = q2."""
+    q = np.empty(5)
+    q[THETA1_INDEX] = theta1
+    q[THETA2_INDEX] = theta2
+    return q
+
+
+class ConstraintKinematics:
+    """h, J_h, Omega, L, Ldot, J_b and the tool pose on a private context of an arm plant.
+
+    `evaluate(q)` computes h, J_h, L, J_b and the pose together and remembers the last q, so the
+    several callers of one control step pay once.
+    """
+
+    def __init__(self, plant: MultibodyPlant, table_z: float):
+        if plant.num_positions() != 5 or plant.num_velocities() != 5:
+            raise ValueError(f"expected the 5-joint arm plant, got {plant.num_positions()} positions")
+        self._plant = plant
+        self._context = plant.CreateDefaultContext()
+        self._frame_D = plant.GetFrameByName(TOOL_TIP_FRAME)
+        self._world = plant.world_frame()
+        self._origin = np.zeros(3)
+        self.table_z = float(table_z)
+        self._last: ConstraintEval | None = None
+        self._last_q2 = 0.0
+        self._ldot_key = None
+        self._ldot = None
+        self.dh = self._read_dh_geometry()
+
+    @classmethod
+    def from_scenario(cls, scenario) -> "ConstraintKinematics":
+        from .world import make_arm_plant
+
+        return cls(make_arm_plant(scenario), scenario.table.top_z)
+
+    @property
+    def plant(self) -> MultibodyPlant:
+        return self._plant
+
+    # --- forward kinematics ------------------------------------------------------------------
+
+    def _set_q(self, q: np.ndarray) -> None:
+        self._plant.SetPositions(self._context, q)
+
+    def evaluate(self, q) -> ConstraintEval:
+        """h, J_h, L, J_b and X_WD at q (cached for a repeated q; its arrays are read-only)."""
+        q = np.asarray(q, float)
+        last = self._last
+        if last is not None and np.array_equal(q, last.q):
+            return last
+        q = q.copy()
+        self._set_q(q)
+        plant, ctx, D, W = self._plant, self._context, self._frame_D, self._world
+        X_WD = D.CalcPoseInWorld(ctx)
+        J_D = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, D, self._origin, W, W)
+        J_b = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, D, self._origin, W, D)
+        J_h = J_D[2:3, :].copy()
+        L = self._L_from_J_h(J_h[0])
+        h = float(X_WD.translation()[2] - self.table_z)
+        for a in (q, J_h, L, J_b, J_D):
+            a.flags.writeable = False  # shared by every caller of this q
+        e = ConstraintEval(q=q, h=h, J_h=J_h, L=L, J_b=J_b, J_D=J_D, X_WD=X_WD)
+        self._last = e
+        return e
+
+    @staticmethod
+    def _L_from_J_h(j: np.ndarray) -> np.ndarray:
+        # Rows of q: q1, q2, q3, q4, q5; columns theta1 = (q1, q3, q4, q5).
+        L = _L_TEMPLATE.copy()
+        r = j / -j[1]
+        L[1, 0] = r[0]
+        L[1, 1:] = r[2:]
+        return L
+
+    def _h_and_dh_dq2(self, q: np.ndarray) -> tuple[float, float]:
+        """h and dh/dq2 only: the cheap path of Newton's iteration."""
+        self._last = None  # the context no longer holds the cached q
+        self._set_q(q)
+        z = self._frame_D.CalcPoseInWorld(self._context).translation()[2]
+        J = self._plant.CalcJacobianTranslationalVelocity(
+            self._context, JacobianWrtVariable.kV, self._frame_D, self._origin, self._world, self._world
+        )
+        return float(z - self.table_z), float(J[2, THETA2_INDEX])
+
+    def h(self, q) -> float:
+        """h(q) = z_D(q) - z_table [m]."""
+        return self.evaluate(q).h
+
+    def J_h(self, q) -> np.ndarray:
+        """dh/dq, 1x5."""
+        return self.evaluate(q).J_h
+
+    def L(self, q) -> np.ndarray:
+        """L at q, 5x4 (implicit function theorem on h)."""
+        return self.evaluate(q).L
+
+    def J_b(self, q) -> np.ndarray:
+        """Geometric Jacobian of the tool-tip frame, expressed in it, 6x5 [angular; translational]."""
+        return self.evaluate(q).J_b
+
+    def tool_pose(self, q) -> RigidTransform:
+        """X_WD, the pose of the tool-tip frame D (point D is its origin)."""
+        return self.evaluate(q).X_WD
+
+    # --- second order --------------------------------------------------------------------------
+
+    def _bias_D(self, v: np.ndarray) -> np.ndarray:
+        """Jdot_D(q, v) v in the world frame at the context's q (3,)."""
+        self._plant.SetVelocities(self._context, v)
+        a = self._plant.CalcBiasTranslationalAcceleration(
+            self._context, JacobianWrtVariable.kV, self._frame_D, self._origin, self._world, self._world
+        )
+        return a[:, 0]
+
+    def bias_D(self, q, qdot) -> np.ndarray:
+        """Jdot_D qdot, the acceleration of point D when qddot = 0 (3, world frame)."""
+        self.evaluate(q)  # leaves the context at q
+        return self._bias_D(np.asarray(qdot, float))
+
+    def Jdot_h(self, q, qdot) -> np.ndarray:
+        """d/dt J_h along qdot, 1x5: (H qdot)^T by polarisation of Drake's bias acceleration."""
+        self.evaluate(q)
+        v = np.asarray(qdot, float)
+        out = np.zeros((1, 5))
+        if not np.any(v):
+            return out
+        e = np.zeros(5)
+        for j in range(5):
+            e[j] = 1.0
+            out[0, j] = (self._bias_D(v + e)[2] - self._bias_D(v - e)[2]) / 4.0
+            e[j] = 0.0
+        return out
+
+    def Ldot(self, q, theta1dot) -> np.ndarray:
+        """dL/dt (5x4) along the motion qdot = L(q) theta1dot; enters (P-8).
+
+        Only the q2 row moves: l = -j1 / j2 (j1 = dh/dtheta1, j2 = dh/dq2), so
+        ldot = -(j1dot j2 - j1 j2dot) / j2^2 with Jdot_h from `Jdot_h`.
+        """
+        q = np.asarray(q, float)
+        theta1dot = np.asarray(theta1dot, float)
+        key = (q.tobytes(), theta1dot.tobytes())
+        if key == self._ldot_key:
+            return self._ldot
+        e = self.evaluate(q)
+        qdot = e.L @ theta1dot
+        jdot = self.Jdot_h(q, qdot)[0]
+        j = e.J_h[0]
+        j1, j2 = j[THETA1_INDEX], j[THETA2_INDEX]
+        Ldot = np.zeros((5, 4))
+        Ldot[THETA2_INDEX, :] = -(jdot[THETA1_INDEX] * j2 - j1 * jdot[THETA2_INDEX]) / j2**2
+        self._ldot_key, self._ldot = key, Ldot
+        return Ldot
+
+    def Ldot_times(self, q, theta1dot, w) -> np.ndarray:
+        """Ldot(q, theta1dot) @ w (5,) with 4 bias calls instead of 10, e.g. Ldot theta1r_dot.
+
+        With v = L theta1dot and u = w embedded in q (0 at q2): j1dot . w = v^T H u and
+        j2dot = v^T H e_2, each by polarisation [B(v + x) - B(v - x)] / 4.
+        """
+        e = self.evaluate(q)
+        v = e.L @ np.asarray(theta1dot, float)
+        u = q_of(w, 0.0)
+        e2 = np.zeros(5)
+        e2[THETA2_INDEX] = 1.0
+        j1dot_w = (self._bias_D(v + u)[2] - self._bias_D(v - u)[2]) / 4.0
+        j2dot = (self._bias_D(v + e2)[2] - self._bias_D(v - e2)[2]) / 4.0
+        j = e.J_h[0]
+        j2 = j[THETA2_INDEX]
+        j1_w = float(j[THETA1_INDEX] @ np.asarray(w, float))
+        out = np.zeros(5)
+        out[THETA2_INDEX] = -(j1dot_w * j2 - j1_w * j2dot) / j2**2
+        return out
+
+    # --- the dependent coordinate --------------------------------------------------------------
+
+    def omega(self, theta1, q2_guess: float | None = None, tol: float = 1e-13, max_iterations: int = 30) -> float:
+        """theta2 = q2 = Omega(theta1): the shoulder angle that puts D on the table (h = 0).
+
+        Newton on q2 started from q2_guess (the nearest solution, by default the last one found);
+        steps are clipped to 0.5 rad. Raises ValueError naming theta1 when h = 0 has no solution
+        near the guess (the table out of reach) or Newton does not converge.
+        """
+        theta1 = np.asarray(theta1, float).reshape(4)
+        q2 = self._last_q2 if q2_guess is None else float(q2_guess)
+        start = q2
+        h = math.nan
+        for _ in range(max_iterations):
+            h, dh = self._h_and_dh_dq2(q_of(theta1, q2))
+            if abs(h) <= tol:
+                self._last_q2 = q2
+                return q2
+            if abs(dh) < 1e-9:
+                break
+            q2 += float(np.clip(-h / dh, -0.5, 0.5))
+        raise ValueError(
+            f"Omega(theta1 = {np.array2string(theta1, precision=4)} rad): no shoulder angle q2 puts the "
+            f"tool tip on the table z = {self.table_z} m (Newton from q2 = {start:.4f} rad stopped at "
+            f"q2 = {q2:.4f} rad with h = {h:.3g} m); the table is out of reach for this theta1"
+        )
+
+    def q_of_theta1(self, theta1, q2_guess: float | None = None) -> np.ndarray:
+        """The full q on the table: (theta1, Omega(theta1))."""
+        return q_of(theta1, self.omega(theta1, q2_guess))
+
+    # --- the task: tool down on the table ------------------------------------------------------
+
+    def _read_dh_geometry(self) -> DHGeometry:
+        plant = self._plant
+        ctx = plant.CreateDefaultContext()
+        plant.SetPositions(ctx, np.zeros(5))
+
+        def origin(joint_name):
+            return plant.GetJointByName(joint_name).frame_on_child().CalcPoseInWorld(ctx).translation()
+
+        p_shoulder, p_elbow, p_wrist = (origin(n) for n in JOINT_NAMES[1:4])
+        p_D = self._frame_D.CalcPoseInWorld(ctx).translation()
+        return DHGeometry(
+            d1=float(p_shoulder[2]),
+            a1=float(p_shoulder[0]),
+            a2=float(p_elbow[0] - p_shoulder[0]),
+            a3=float(p_wrist[0] - p_elbow[0]),
+            d5=float(p_D[0] - p_wrist[0]),
+        )
+
+    def tool_down_ik(self, x: float, y: float, q5: float = 0.0) -> np.ndarray:
+        """q with point D at (x, y, z_table), the tool pointing down (q2 + q3 + q4 = -pi/2),
+        elbow up (q3 < 0) and roll q5. Closed form from the DH geometry (SPEC section 1):
+        q1 = atan2(y, x); the wrist sits d5 above D, and (q2, q3) is the planar two-link solution
+        for it relative to the shoulder. q1 is in (-pi, pi]: a path across the -x axis would jump
+        by 2 pi, but it lies beyond the base's +-155 deg range anyway. Raises ValueError naming the
+        point when it is out of reach."""
+        g = self.dh
+        r = math.hypot(x, y)
+        u = r - g.a1
+        w = self.table_z + g.d5 - g.d1
+        c3 = (u * u + w * w - g.a2**2 - g.a3**2) / (2 * g.a2 * g.a3)
+        if not -1.0 <= c3 <= 1.0:
+            dist = math.hypot(u, w)
+            raise ValueError(
+                f"point (x, y) = ({x:.4f}, {y:.4f}) m on the table z = {self.table_z} m is out of reach "
+                f"with the tool pointing down: the wrist would be {dist:.4f} m from the shoulder, the "
+                f"arm reaches {abs(g.a2 - g.a3):.4f} to {g.a2 + g.a3:.4f} m (tip radius {r:.4f} m)"
+            )
+        q3 = -math.acos(c3)
+        q2 = math.atan2(w, u) - math.atan2(g.a3 * math.sin(q3), g.a2 + g.a3 * math.cos(q3))
+        q4 = -math.pi / 2 - q2 - q3
+        return np.array([math.atan2(y, x), q2, q3, q4, float(q5)])
+
+    def tool_down_rates(self, q, p_dot, p_ddot, q5_dot: float, q5_ddot: float):
+        """(qdot, qddot) of the tool-down task map at q, exactly.
+
+        The task map F(q) = (x_D, y_D, z_D, q2 + q3 + q4, q5) is held at (x, y, z_table, -pi/2, q5)
+        along the path, so J_F qdot = (p_dot, 0, 0, q5_dot) and
+        J_F qddot = (p_ddot, 0, 0, q5_ddot) - (Jdot_D qdot, 0, 0), J_F = [J_D; 0 1 1 1 0; 0 0 0 0 1].
+        p_dot, p_ddot are the tip's (xdot, ydot) and (xddot, yddot) in the table plane.
+        """
+        e = self.evaluate(q)
+        J_F = np.zeros((5, 5))
+        J_F[:3] = e.J_D
+        J_F[3, 1:4] = 1.0
+        J_F[4, 4] = 1.0
+        rhs = np.array([p_dot[0], p_dot[1], 0.0, 0.0, q5_dot])
+        qdot = np.linalg.solve(J_F, rhs)
+        a = self._bias_D(qdot)
+        rhs2 = np.array([p_ddot[0] - a[0], p_ddot[1] - a[1], -a[2], 0.0, q5_ddot])
+        qddot = np.linalg.solve(J_F, rhs2)
+        return qdot, qddot
+
+
+def benchmark(scenario=None, n: int = 2000) -> dict[str, float]:
+    """Microseconds per call of the kinematics, each call at a new q near the task (so the
+    figures for Ldot and Omega include a fresh evaluate); `python -m scorbot_drake.kinematics`."""
+    from .scenario import load_scenario
+
+    kin = ConstraintKinematics.from_scenario(scenario or load_scenario("paper"))
+    q0 = kin.tool_down_ik(0.4, 0.0, 0.0)
+    rng = np.random.default_rng(0)
+    qs = q0 + 1e-3 * rng.standard_normal((n, 5))
+    t1d = 0.1 * rng.standard_normal(4)
+
+    def per_call(fn, repeats=5):
+        best = math.inf
+        for _ in range(repeats):  # the best of several passes, against a busy machine
+            t0 = time.perf_counter()
+            for q in qs:
+                fn(q)
+            best = min(best, time.perf_counter() - t0)
+        return best / n * 1e6
+
+    out = {"evaluate": per_call(kin.evaluate)}
+    kin.evaluate(q0)
+    out["evaluate_cached"] = per_call(lambda q: kin.evaluate(q0))
+    out["Ldot"] = per_call(lambda q: kin.Ldot(q, t1d))
+    out["Ldot_times"] = per_call(lambda q: kin.Ldot_times(q, t1d, t1d))
+    kin.omega(theta1_of(q0), q0[1])
+    out["omega"] = per_call(lambda q: kin.omega(theta1_of(q)))
+    out["tool_down_ik"] = per_call(lambda q: kin.tool_down_ik(0.35 + q[0], q[0], q[4]))
+    return out
+
+
+if __name__ == "__main__":
+    for k, v in benchmark().items():
+        print(f"{k:16s} {v:7.1f} us")
