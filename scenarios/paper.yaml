@@ -63,3 +63,19 @@ task:
   roll_amplitude: 0.5     # q5d = 0.5 sin(psi) [rad]
   force: 10.0             # lambda_d [N]
   force_ramp_time: 1.0    # [s]
+
+# The hybrid law (P-17) and the neural compensator (P-18, P-19, P-23): the paper's gains.
+controller:
+  Lambda: [1.0, 1.0, 1.0, 1.0]
+  K_D: [1.0, 1.0, 1.0, 1.0, 1.0]
+  K_F: 3.0
+  K_I: 0.0                 # no force integral in the paper
+  saturate: true           # at the effort limits 0.106 N m x gear ratio
+  neural:
+    inputs: paper          # 11, 10, 10, 12, 4 inputs with the constant 1
+    hidden: [15, 15, 15, 15, 9]
+    seed: 0
+    F_W: 4.0
+    k_W: 0.1
+
+log_period: 0.0            # every plant step (1 ms)

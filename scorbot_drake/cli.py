@@ -1,6 +1,7 @@
 """The command line: `scorbot-drake COMMAND --scenario NAME_OR_FILE ...`.
 
 Commands:
+  simulate  the closed loop on the task, headless: DIR/log.npz, DIR/metrics.json, a summary.
   press   the arm held by a constant (statics) torque presses on the table; prints the
           measured force beside the commanded one.
   slide   the tip on the contact rig, pressed at 10 N and slid; prints T/N beside mu.
@@ -40,9 +41,47 @@ def _cmd_slide(args) -> int:
     return 0
 
 
+def _cmd_simulate(args) -> int:
+    from .simulate import simulate
+
+    scenario = load_scenario(args.scenario)
+    print(f"scenario {scenario.name}, controller {args.controller}" + (f", first {args.duration} s" if args.duration else ""))
+    m = simulate(scenario, controller=args.controller, out_dir=args.out, duration=args.duration, progress=not args.quiet)
+    print(summary(m))
+    if m["status"] != "completed":
+        print(f"scorbot-drake: run {m['status']} at t = {m['stopped_at']:.3f} s: {m['reason']}; the log up to there is in {args.out}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def summary(m: dict) -> str:
+    lines = [
+        f"  status      {m['status']} at t = {m['stopped_at']:.3f} s" + (f" ({m['reason']})" if m["reason"] else ""),
+        f"  eps_s       {m.get('eps_s', float('nan')):.4f} rad/s   (paper: neural 0.0363, adaptive 0.0439)",
+        f"  eps_lambda  {m.get('eps_lambda', float('nan')):.4f} N       (paper: neural 0.0667, adaptive 0.0671)",
+        f"  max |lambda_err| after the ramp {m.get('max_abs_lambda_err_after_ramp', float('nan')):.4f} N, "
+        f"mean {m.get('mean_lambda_err_after_ramp', float('nan')):+.4f} N",
+        f"  T/lambda sliding {m.get('mean_T_over_lambda_sliding', float('nan')):.4f}",
+    ]
+    if "max_W_fro" in m:
+        lines.append(f"  max ||W||_F {m['max_W_fro']:.4f}")
+    lines.append(f"  wall {m['wall_time']:.1f} s, {m['real_time_factor']:.2f}x real time")
+    if m.get("out_dir"):
+        lines.append(f"  written: {m['out_dir']}/log.npz, {m['out_dir']}/metrics.json")
+    return "\n".join(lines)
+
+
 def make_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="scorbot-drake", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
+    s = sub.add_parser("simulate", help="run the closed loop on the task")
+    s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
+    s.add_argument("--controller", default="neural", help="neural or pd")
+    s.add_argument("--out", default=None, help="output folder for log.npz and metrics.json")
+    s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=_cmd_simulate)
     s = sub.add_parser("press", help="the arm pressing on the table under a statics torque")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
     s.add_argument("--force", type=float, default=10.0, help="commanded normal force [N]")

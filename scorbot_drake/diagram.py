@@ -1,18 +1,22 @@
 """One builder: a scenario (and optionally a controller) in, a Drake Diagram out.
 
-Systems are named `plant`, `scene_graph`, `joint_friction`, `ft_sensor` (and `controller`,
-`reference` where given). Without a controller the plant's actuation is exported as the diagram
-input `actuation`; the measured signals are exported as outputs `plant_state`, `lambda`, `F_E`,
-`wrench_D_W`, `contact_results`, `joint_friction`. Headless unless scenario.visualize is set.
+Systems are named `plant`, `scene_graph`, `joint_friction`, `ft_sensor`, and with a controller
+also `controller` and `reference`. Without a controller the plant's actuation is exported as the
+diagram input `actuation`. The measured signals are exported as outputs `plant_state`, `lambda`,
+`F_E`, `wrench_D_W`, `contact_results`, `joint_friction`; with a controller, its diagnostics
+(`controller.e`, `controller.L_s`, ...) and the reference's (`reference.q_d`, ...) too.
+Headless unless scenario.visualize is set.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, PortDataType
+from pydrake.systems.primitives import LogVectorOutput
 
 from .friction import JointFriction
+from .reference import ReferenceSource
 from .scenario import Scenario
 from .sensors import ForceTorqueSensor
 from .world import World, add_world
@@ -27,6 +31,9 @@ class Station:
     joint_friction: JointFriction
     ft_sensor: ForceTorqueSensor
     controller: LeafSystem | None = None
+    reference: ReferenceSource | None = None
+    loggers: dict = field(default_factory=dict)
+    """name -> VectorLogSink of each logged signal (with log=True)."""
 
     @property
     def plant(self):
@@ -52,26 +59,50 @@ def add_station(builder: DiagramBuilder, scenario: Scenario):
     return world, friction, sensor
 
 
-def build_diagram(scenario: Scenario, controller: LeafSystem | None = None) -> Station:
-    """Builds the diagram of scenario. A controller, if given, must have the input ports
-    `plant_state`, `lambda`, `F_E` (and any others, connected by the caller beforehand is not
-    possible here, so later issues extend this builder) and the output port `actuation`."""
+def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None, log: bool = False) -> Station:
+    """Builds the diagram of scenario.
+
+    controller: None (plant only; actuation exported), a name ("neural", "pd"), or a
+    LeafSystem with the input ports `plant_state`, `lambda`, `F_E`, `theta1d`, `theta1d_dot`,
+    `theta1d_ddot`, `lambda_d` and the output port `actuation` (a HybridForceController, or one
+    of your own); the reference is then added and wired to it.
+    """
+    if isinstance(controller, str):
+        from .controllers import make_controller
+
+        controller = make_controller(scenario, controller)
     builder = DiagramBuilder()
     world, friction, sensor = add_station(builder, scenario)
     plant = world.plant
+    reference = None
+    signals = {}  # exported name -> output port
     if controller is None:
         builder.ExportInput(plant.get_actuation_input_port(world.model), "actuation")
     else:
         builder.AddNamedSystem("controller", controller)
+        reference = builder.AddNamedSystem("reference", ReferenceSource(scenario))
         builder.Connect(plant.get_state_output_port(world.model), controller.GetInputPort("plant_state"))
         builder.Connect(sensor.GetOutputPort("lambda"), controller.GetInputPort("lambda"))
         builder.Connect(sensor.GetOutputPort("F_E"), controller.GetInputPort("F_E"))
+        for name in ("theta1d", "theta1d_dot", "theta1d_ddot", "lambda_d"):
+            builder.Connect(reference.GetOutputPort(name), controller.GetInputPort(name))
         builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(world.model))
-    builder.ExportOutput(plant.get_state_output_port(world.model), "plant_state")
-    builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
+        for system in (controller, reference):
+            for i in range(system.num_output_ports()):
+                port = system.get_output_port(i)
+                signals[f"{system.get_name()}.{port.get_name()}"] = port
+    signals["plant_state"] = plant.get_state_output_port(world.model)
+    signals["contact_results"] = plant.get_contact_results_output_port()
     for name in ("lambda", "F_E", "wrench_D_W"):
-        builder.ExportOutput(sensor.GetOutputPort(name), name)
-    builder.ExportOutput(friction.GetOutputPort("friction"), "joint_friction")
+        signals[name] = sensor.GetOutputPort(name)
+    signals["joint_friction"] = friction.GetOutputPort("friction")
+    loggers = {}
+    period = scenario.log_period or scenario.plant.time_step
+    for name, port in signals.items():
+        builder.ExportOutput(port, name)
+        if log and port.get_data_type() == PortDataType.kVectorValued and port.size() > 0:
+            loggers[name] = LogVectorOutput(port, builder, period)
+            loggers[name].set_name(f"log.{name}")
     diagram = builder.Build()
     diagram.set_name("scorbot_station")
-    return Station(diagram, world, friction, sensor, controller)
+    return Station(diagram, world, friction, sensor, controller, reference, loggers)

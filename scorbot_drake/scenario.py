@@ -137,6 +137,40 @@ class TaskConfig:
 
 
 @dataclass
+class NeuralConfig:
+    """The per-joint networks f_hat_j = W_j^T sigma(D_j^T x_j) (P-18, P-19)."""
+
+    inputs: str = "paper"
+    """Input selection: "paper" (11, 10, 10, 12, 4 inputs with the constant 1; see
+    scorbot_drake/neural.py for the reasoning) or "full" (each network takes all of x and 1)."""
+    hidden: list[int] = field(default_factory=lambda: [15, 15, 15, 15, 9])
+    """Hidden neurons per joint network."""
+    seed: int = 0
+    """Seed of the fixed random input weights D_j, uniform in [-1, 1]."""
+    F_W: float = 4.0
+    """Adaptation gain, F_W = F_W I (P-23). 0 switches adaptation off."""
+    k_W: float = 0.1
+    """The sigma-modification gain k_W of (P-23)."""
+
+
+@dataclass
+class ControllerConfig:
+    """Gains of the hybrid law (P-17) shared by every controller. Defaults: the paper's."""
+
+    Lambda: list[float] = field(default_factory=lambda: [1.0, 1.0, 1.0, 1.0])
+    """diag(Lambda), s = edot + Lambda e (P-12)."""
+    K_D: list[float] = field(default_factory=lambda: [1.0, 1.0, 1.0, 1.0, 1.0])
+    """diag(K_D), u_PD = K_D L s."""
+    K_F: float = 3.0
+    """Force error gain: u_F = J_h^T (lambda_d + K_F lambda_err + K_I int lambda_err)."""
+    K_I: float = 0.0
+    """Force integral gain [1/s]; 0 in the paper. Ours (the tuned preset) when > 0."""
+    saturate: bool = True
+    """Clamp u at the actuators' effort limits (the URDF's), and report it."""
+    neural: NeuralConfig = field(default_factory=NeuralConfig)
+
+
+@dataclass
 class Scenario:
     """Everything a run needs. Defaults are the paper preset."""
 
@@ -161,6 +195,9 @@ class Scenario:
     tip: TipConfig = field(default_factory=TipConfig)
     sensor: SensorConfig = field(default_factory=SensorConfig)
     task: TaskConfig = field(default_factory=TaskConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    log_period: float = 0.0
+    """Logging period [s]; 0 logs every plant step (a 10 ms log hides a 500 Hz oscillation)."""
     visualize: bool = False
     """Meshcat visualisation; off by default (runs are headless)."""
 
@@ -305,6 +342,20 @@ def validate(s: Scenario) -> Scenario:
     _require(_finite(k.roll_amplitude), "task.roll_amplitude", "a finite number", k.roll_amplitude)
     _nonneg(k.force, "task.force")
     _positive(k.force_ramp_time, "task.force_ramp_time")
+    c = s.controller
+    _vector(c.Lambda, "controller.Lambda", 4, _positive)
+    _vector(c.K_D, "controller.K_D", NUM_JOINTS, _positive)
+    _nonneg(c.K_F, "controller.K_F")
+    _nonneg(c.K_I, "controller.K_I")
+    n = c.neural
+    allowed_inputs = ("paper", "full")
+    _require(n.inputs in allowed_inputs, "controller.neural.inputs", f"one of {allowed_inputs}", n.inputs)
+    _require(len(n.hidden) == NUM_JOINTS, "controller.neural.hidden", f"a list of {NUM_JOINTS} integers", n.hidden)
+    for i, h in enumerate(n.hidden):
+        _require(isinstance(h, int) and h >= 1, f"controller.neural.hidden[{i}]", "an integer >= 1", h)
+    _nonneg(n.F_W, "controller.neural.F_W")
+    _nonneg(n.k_W, "controller.neural.k_W")
+    _nonneg(s.log_period, "log_period")
     return s
 
 

@@ -1,0 +1,20 @@
+# The tuned preset (ours, not the paper's): what a control engineer adds to the paper's law.
+# - Force integral action K_I: the paper's law leaves the part of f along J_h^T (the arm's weight
+#   pressing on the table) unlearned, and (P-29) bounds the force error by it over (K_F + 1):
+#   several newtons on this model. The integral removes that steady error.
+# - Larger K_D and F_W: faster learning and a stiffer loop; Lambda stays at the paper's 1 so that
+#   eps_s = RMS ||L s|| is comparable with the paper's figure.
+# Everything else is the paper preset (scenarios/paper.yaml and the defaults).
+name: tuned
+
+controller:
+  Lambda: [1.0, 1.0, 1.0, 1.0]
+  K_D: [10.0, 10.0, 10.0, 10.0, 10.0]
+  K_F: 3.0
+  K_I: 100.0
+  neural:
+    inputs: paper
+    hidden: [15, 15, 15, 15, 9]
+    seed: 0
+    F_W: 20.0
+    k_W: 0.1

@@ -1,0 +1,276 @@
+"""The hybrid position/force law (P-17), written once for every controller of the project.
+
+    e = theta1d - theta1,   s = edot + Lambda e,   lambda_err = lambda_d - lambda     (P-11..P-14)
+    theta1r_dot = theta1d_dot + Lambda e,   theta1r_ddot = theta1d_ddot + Lambda edot
+    u = f_hat + K_D L s - J_h^T (lambda_d + K_F lambda_err [+ K_I int lambda_err]) + nu   (P-17)
+    nu = -J_b^T F_E                                                                    (P-24)
+
+`HybridForceController` is a LeafSystem that evaluates this law around a *compensator* that
+supplies f_hat and owns a continuous state with its time derivative: the neural networks
+(scorbot_drake/neural.py), a regressor with its parameter estimate, or nothing (hybrid PD).
+
+Conventions, where the paper is silent:
+- L, J_h and J_b are evaluated at the measured q (on the table to within the contact's sink of
+  some 60 um), not at (theta1, Omega(theta1)): it is what a controller on the real arm can do.
+- The optional force integral K_I int lambda_err (ours, off in the paper preset) is one more
+  continuous state after the compensator's.
+- u is clamped at the actuators' effort limits when `saturate` is set; the `saturated` output
+  flags each joint that was clamped.
+- A non-finite value on any input raises a RuntimeError naming the port and the time.
+
+All the work of a control step is one cache entry, computed once per context and shared by the
+outputs and the time derivatives; its prerequisites are the input ports and the continuous state
+only, so the output does not depend on time directly and the diagram sees no algebraic loop (the
+plant's state and the sensor's outputs are sampled at the plant step).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+
+from .kinematics import ConstraintEval, ConstraintKinematics
+from .scenario import NUM_JOINTS, ControllerConfig
+
+THETA1 = np.array([0, 2, 3, 4])  # (q1, q3, q4, q5) in q
+N1 = 4
+
+
+@dataclass
+class ControlSignals:
+    """What the law computes before f_hat, handed to the compensator."""
+
+    t: float
+    q: np.ndarray
+    qdot: np.ndarray
+    kin: ConstraintEval
+    e: np.ndarray
+    edot: np.ndarray
+    s: np.ndarray
+    L_s: np.ndarray
+    theta1d: np.ndarray
+    theta1d_dot: np.ndarray
+    theta1d_ddot: np.ndarray
+    theta1r_dot: np.ndarray
+    theta1r_ddot: np.ndarray
+    lambda_err: float
+    lambda_d: float
+    F_E: np.ndarray
+
+    @property
+    def x(self) -> np.ndarray:
+        """x = [e, edot, theta1d, theta1d_dot, theta1d_ddot] (P-16), 20 entries."""
+        return np.concatenate([self.e, self.edot, self.theta1d, self.theta1d_dot, self.theta1d_ddot])
+
+
+class Compensator:
+    """f_hat and its adaptation. Subclasses set num_states and implement evaluate()."""
+
+    num_states: int = 0
+    needs_Ldot: bool = False
+
+    def initial_state(self) -> np.ndarray:
+        return np.zeros(self.num_states)
+
+    def evaluate(self, state: np.ndarray, sig: ControlSignals, kinematics: ConstraintKinematics):
+        """Returns (f_hat (5), state_dot (num_states))."""
+        raise NotImplementedError
+
+
+class NoCompensator(Compensator):
+    """f_hat = 0: the hybrid PD baseline with force feedback."""
+
+    def evaluate(self, state, sig, kinematics):
+        return np.zeros(NUM_JOINTS), np.zeros(0)
+
+
+@dataclass
+class ControlStep:
+    """One evaluation of the law: every signal the outputs and derivatives need."""
+
+    e: np.ndarray = field(default_factory=lambda: np.zeros(N1))
+    s: np.ndarray = field(default_factory=lambda: np.zeros(N1))
+    L_s: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
+    L_s_norm: float = 0.0
+    f_hat: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
+    u_PD: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
+    u_F: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
+    nu: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
+    lambda_err: float = 0.0
+    u: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
+    saturated: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
+    xdot: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+class HybridForceController(LeafSystem):
+    """The hybrid position/force law (P-17) around a compensator.
+
+    Inputs:  plant_state [q; qdot] (10), lambda (1), F_E (6, tool-tip frame, [moment; force]),
+             theta1d, theta1d_dot, theta1d_ddot (4 each), lambda_d (1).
+    Outputs: actuation u (5); diagnostics e, s (4), L_s (5), L_s_norm (1), f_hat, u_PD, u_F,
+             nu (5), lambda_err (1), saturated (5: 1 where u was clamped), and
+             compensator_state (its continuous state, e.g. the weights W).
+    State:   the compensator's, then int lambda_err if K_I > 0.
+    """
+
+    def __init__(
+        self,
+        kinematics: ConstraintKinematics,
+        config: ControllerConfig,
+        compensator: Compensator,
+        effort_limits: np.ndarray,
+    ):
+        super().__init__()
+        self.kinematics = kinematics
+        self.compensator = compensator
+        self.Lambda = np.asarray(config.Lambda, float)
+        self.K_D = np.asarray(config.K_D, float)
+        self.K_F = float(config.K_F)
+        self.K_I = float(config.K_I)
+        self.saturate = bool(config.saturate)
+        self.effort_limits = np.asarray(effort_limits, float)
+        self._nc = compensator.num_states
+        self._has_integral = self.K_I > 0
+        n = self._nc + (1 if self._has_integral else 0)
+        self._num_states = n
+
+        self._inputs = {}
+        for name, size in (
+            ("plant_state", 2 * NUM_JOINTS),
+            ("lambda", 1),
+            ("F_E", 6),
+            ("theta1d", N1),
+            ("theta1d_dot", N1),
+            ("theta1d_ddot", N1),
+            ("lambda_d", 1),
+        ):
+            self._inputs[name] = self.DeclareVectorInputPort(name=name, size=size)
+        if n:
+            self.DeclareContinuousState(n)
+        tickets = {p.ticket() for p in self._inputs.values()}
+        if n:
+            tickets.add(self.xc_ticket())
+        self._step = self.DeclareCacheEntry(
+            description="control step (P-17)",
+            value_producer=ValueProducer(allocate=AbstractValue.Make(ControlStep()).Clone, calc=self._CalcStep),
+            prerequisites_of_calc=tickets,
+        )
+        step_ticket = {self._step.ticket()}
+
+        def vector_output(name, size, getter):
+            def calc(context, output: BasicVector):
+                output.SetFromVector(np.atleast_1d(getter(self._step.Eval(context))))
+
+            return self.DeclareVectorOutputPort(name=name, size=size, calc=calc, prerequisites_of_calc=step_ticket)
+
+        vector_output("actuation", NUM_JOINTS, lambda k: k.u)
+        vector_output("e", N1, lambda k: k.e)
+        vector_output("s", N1, lambda k: k.s)
+        vector_output("L_s", NUM_JOINTS, lambda k: k.L_s)
+        vector_output("L_s_norm", 1, lambda k: k.L_s_norm)
+        vector_output("f_hat", NUM_JOINTS, lambda k: k.f_hat)
+        vector_output("u_PD", NUM_JOINTS, lambda k: k.u_PD)
+        vector_output("u_F", NUM_JOINTS, lambda k: k.u_F)
+        vector_output("nu", NUM_JOINTS, lambda k: k.nu)
+        vector_output("lambda_err", 1, lambda k: k.lambda_err)
+        vector_output("saturated", NUM_JOINTS, lambda k: k.saturated)
+        self.DeclareVectorOutputPort(
+            name="compensator_state",
+            size=self._nc,
+            calc=self._CalcCompensatorState,
+            prerequisites_of_calc={self.xc_ticket()} if n else {self.nothing_ticket()},
+        )
+
+    # -- state --------------------------------------------------------------------------------
+    @property
+    def num_states(self) -> int:
+        return self._num_states
+
+    def initial_state(self) -> np.ndarray:
+        x0 = self.compensator.initial_state()
+        return np.concatenate([x0, [0.0]]) if self._has_integral else x0
+
+    def SetInitialState(self, context) -> None:
+        if self._num_states:
+            context.get_mutable_continuous_state_vector().SetFromVector(self.initial_state())
+
+    def _state(self, context) -> np.ndarray:
+        if not self._num_states:
+            return np.zeros(0)
+        return context.get_continuous_state_vector().CopyToVector()
+
+    def _CalcCompensatorState(self, context, output: BasicVector):
+        output.SetFromVector(self._state(context)[: self._nc])
+
+    # -- the law ------------------------------------------------------------------------------
+    def _read_inputs(self, context) -> dict:
+        values = {}
+        for name, port in self._inputs.items():
+            v = port.Eval(context)
+            if not np.all(np.isfinite(v)):
+                raise RuntimeError(
+                    f"controller input '{name}' is not finite at t = {context.get_time():.4f} s: {np.array2string(v, precision=4)}"
+                )
+            values[name] = v
+        return values
+
+    def signals(self, context) -> ControlSignals:
+        v = self._read_inputs(context)
+        x = v["plant_state"]
+        q, qdot = x[:NUM_JOINTS], x[NUM_JOINTS:]
+        kin = self.kinematics.evaluate(q)
+        e = v["theta1d"] - q[THETA1]
+        edot = v["theta1d_dot"] - qdot[THETA1]
+        s = edot + self.Lambda * e
+        lam_err = float(v["lambda_d"][0] - v["lambda"][0])
+        sig = ControlSignals(
+            t=context.get_time(),
+            q=q,
+            qdot=qdot,
+            kin=kin,
+            e=e,
+            edot=edot,
+            s=s,
+            L_s=kin.L @ s,
+            theta1d=v["theta1d"],
+            theta1d_dot=v["theta1d_dot"],
+            theta1d_ddot=v["theta1d_ddot"],
+            theta1r_dot=v["theta1d_dot"] + self.Lambda * e,
+            theta1r_ddot=v["theta1d_ddot"] + self.Lambda * edot,
+            lambda_err=lam_err,
+            lambda_d=float(v["lambda_d"][0]),
+            F_E=v["F_E"],
+        )
+        return sig
+
+    def _CalcStep(self, context, abstract_value):
+        sig = self.signals(context)
+        state = self._state(context)
+        f_hat, comp_dot = self.compensator.evaluate(state[: self._nc], sig, self.kinematics)
+        k = ControlStep()
+        k.e, k.s, k.L_s = sig.e, sig.s, sig.L_s
+        k.L_s_norm = float(np.linalg.norm(sig.L_s))
+        k.lambda_err = sig.lambda_err
+        k.f_hat = f_hat
+        k.u_PD = self.K_D * sig.L_s
+        force = sig.lambda_d + self.K_F * sig.lambda_err
+        if self._has_integral:
+            force += self.K_I * state[-1]
+        k.u_F = sig.kin.J_h[0] * force  # [J_h^T (lambda_d + K_F lambda_err (+ K_I int))]
+        k.nu = -sig.kin.J_b.T @ sig.F_E
+        u = f_hat + k.u_PD - k.u_F + k.nu
+        if self.saturate:
+            k.u = np.clip(u, -self.effort_limits, self.effort_limits)
+            k.saturated = (k.u != u).astype(float)
+        else:
+            k.u = u
+        k.xdot = np.concatenate([comp_dot, [sig.lambda_err]]) if self._has_integral else comp_dot
+        abstract_value.set_value(k)
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        if derivatives.size() == 0:
+            return
+        derivatives.get_mutable_vector().SetFromVector(self._step.Eval(context).xdot)

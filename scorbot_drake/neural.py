@@ -1,0 +1,119 @@
+"""The neural compensator and the paper's controller, NeuralHybridController.
+
+One single-output network per joint j (P-18, P-19):
+
+    f_hat_j = W_j^T sigma(D_j^T x_j)
+
+sigma the logistic sigmoid, D_j fixed and random (uniform in [-1, 1], seeded; the paper's range
+is lost), W_j adapted from zero by (P-23):
+
+    W_j_dot = F_W sigma_j (L s)_j - k_W F_W ||L s|| W_j
+
+The weights of all networks, W_1 .. W_5 one after the other, are the controller's continuous
+state. All networks are evaluated at once: the selected inputs of every network in one vector,
+one product with the block-diagonal stack of the D_j, one sigmoid, and a segment sum.
+
+Inputs x_j are chosen from x = [e, edot, theta1d, theta1d_dot, theta1d_ddot] (theta1 =
+(q1, q3, q4, q5)) plus a constant 1, by what each joint's share of f = M L theta1r_ddot +
+V1 theta1r_dot + F + G (P-16) depends on (the "paper" preset, 11, 10, 10, 12, 4 inputs):
+
+- base q1 (11): its inertia about the vertical axis depends on the reach, i.e. on q3, q4 (q2
+  follows them through Omega); Coriolis terms couple its rate to the pitch rates; gravity does
+  not act on it. Inputs: e1, edot1, q3d, q4d, the rates and accelerations of q1d, q3d, q4d, 1.
+- shoulder q2 (10): the dependent joint, with no error of its own; it carries most of the
+  gravity load, set by the pitch angles q3, q4, and moves with them through Omega. Inputs: e3,
+  e4, q3d, q4d, the rates of q1d, q3d, q4d (centrifugal terms of the base's rate), the
+  accelerations of q3d, q4d, 1.
+- elbow q3 (10): the same dependence, with its own error: e3, edot3, q3d, q4d, the rates of q1d,
+  q3d, q4d, the accelerations of q3d, q4d, 1.
+- wrist pitch q4 (12): gravity of the wrist and tool set by the pitch sum, the roll group's
+  orientation q5: e4, edot4, q3d, q4d, q5d, the rates of q1d, q3d, q4d, q5d, the accelerations
+  of q3d, q4d, 1.
+- roll q5 (4): a nearly axisymmetric flange about its own axis: its inertia and friction only:
+  e5, edot5, the acceleration of q5d, 1.
+
+The "full" preset gives every network all 20 entries of x and the constant 1.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .hybrid import Compensator, ControlSignals, HybridForceController
+from .kinematics import ConstraintKinematics
+from .scenario import NUM_JOINTS, ControllerConfig, NeuralConfig
+
+# Offsets of the blocks of x, and the index of each theta1 joint in a block.
+E, ED, TD, TDD, TDDD, ONE = 0, 4, 8, 12, 16, 20
+Q1, Q3, Q4, Q5 = 0, 1, 2, 3
+
+PAPER_INPUTS = [
+    [E + Q1, ED + Q1, TD + Q3, TD + Q4, TDD + Q1, TDD + Q3, TDD + Q4, TDDD + Q1, TDDD + Q3, TDDD + Q4, ONE],
+    [E + Q3, E + Q4, TD + Q3, TD + Q4, TDD + Q1, TDD + Q3, TDD + Q4, TDDD + Q3, TDDD + Q4, ONE],
+    [E + Q3, ED + Q3, TD + Q3, TD + Q4, TDD + Q1, TDD + Q3, TDD + Q4, TDDD + Q3, TDDD + Q4, ONE],
+    [E + Q4, ED + Q4, TD + Q3, TD + Q4, TD + Q5, TDD + Q1, TDD + Q3, TDD + Q4, TDD + Q5, TDDD + Q3, TDDD + Q4, ONE],
+    [E + Q5, ED + Q5, TDDD + Q5, ONE],
+]
+FULL_INPUTS = [list(range(21))] * NUM_JOINTS
+
+
+def sigmoid(z):
+    return 1.0 / (1.0 + np.exp(-z))
+
+
+class NeuralCompensator(Compensator):
+    """Five single-output networks with the adaptive law (P-23); state: W_1 .. W_5 stacked."""
+
+    def __init__(self, config: NeuralConfig):
+        self.config = config
+        self.inputs = [list(ix) for ix in (PAPER_INPUTS if config.inputs == "paper" else FULL_INPUTS)]
+        self.hidden = [int(h) for h in config.hidden]
+        rng = np.random.default_rng(config.seed)
+        self.D = [rng.uniform(-1.0, 1.0, size=(len(ix), h)) for ix, h in zip(self.inputs, self.hidden)]
+        self.F_W = float(config.F_W)
+        self.k_W = float(config.k_W)
+        # Vectorised form: selected inputs of all networks, block-diagonal D, segment sums.
+        self._index = np.concatenate([np.asarray(ix, int) for ix in self.inputs])
+        n_in, n_h = len(self._index), sum(self.hidden)
+        self._D_blocks = np.zeros((n_in, n_h))
+        r = c = 0
+        for D in self.D:
+            self._D_blocks[r : r + D.shape[0], c : c + D.shape[1]] = D
+            r, c = r + D.shape[0], c + D.shape[1]
+        self._starts = np.cumsum([0] + self.hidden[:-1])
+        self._joint_of_neuron = np.repeat(np.arange(NUM_JOINTS), self.hidden)
+        self.num_states = n_h
+
+    @property
+    def input_sizes(self) -> list[int]:
+        return [len(ix) for ix in self.inputs]
+
+    def split(self, W_flat: np.ndarray) -> list[np.ndarray]:
+        """The weight vectors W_1 .. W_5 of a stacked state."""
+        return np.split(np.asarray(W_flat), np.cumsum(self.hidden)[:-1])
+
+    def hidden_outputs(self, x: np.ndarray) -> np.ndarray:
+        """sigma(D_j^T x_j) of every network, stacked (one entry per hidden neuron)."""
+        x_aug = np.append(x, 1.0)
+        return sigmoid(x_aug[self._index] @ self._D_blocks)
+
+    def f_hat(self, W_flat: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """f_hat_j = W_j^T sigma(D_j^T x_j) (P-19)."""
+        return np.add.reduceat(W_flat * self.hidden_outputs(x), self._starts)
+
+    def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
+        sigma = self.hidden_outputs(sig.x)
+        f_hat = np.add.reduceat(state * sigma, self._starts)
+        L_s = sig.L_s
+        W_dot = self.F_W * (sigma * L_s[self._joint_of_neuron] - self.k_W * np.linalg.norm(L_s) * state)  # (P-23)
+        return f_hat, W_dot
+
+
+class NeuralHybridController(HybridForceController):
+    """The paper's controller: the hybrid law (P-17) with the neural compensator (P-18..P-23).
+
+    Its continuous state is the stacked weights W (69 of them with the paper's sizes).
+    """
+
+    def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits):
+        super().__init__(kinematics, config, NeuralCompensator(config.neural), effort_limits)

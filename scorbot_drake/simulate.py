@@ -1,0 +1,124 @@
+"""A closed-loop run: build, simulate headless, log at the plant step, write the results.
+
+`simulate(scenario, controller="neural", out_dir=None)` runs the task and returns the metrics
+(scorbot_drake/metrics.py). With out_dir it writes out_dir/log.npz (every logged signal, named
+as the diagram's exported ports, plus t) and out_dir/metrics.json. A run that fails (a solver
+failure, a non-finite signal) or is interrupted (Ctrl-C) still writes the log it had, and its
+metrics say where it stopped and why (status, stopped_at, reason).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+from .diagram import Station, build_diagram
+from .metrics import compute_metrics
+from .reference import initial_state, reference_duration, validate_reference
+from .scenario import Scenario, ScenarioError, load_scenario
+
+
+def _progress(t: float, t_end: float, wall: float, stream) -> None:
+    frac = min(t / t_end, 1.0) if t_end > 0 else 1.0
+    bar = "#" * int(30 * frac)
+    rate = t / wall if wall > 0 else 0.0
+    stream.write(f"\r  [{bar:<30s}] {t:6.2f}/{t_end:.2f} s  {rate:5.2f}x real time")
+    stream.flush()
+
+
+def collect_log(station: Station, context, t_stop: float | None = None) -> dict:
+    """The loggers' data as arrays: t (n,) and one (n, size) array per signal."""
+    out = {}
+    t = None
+    for name, logger in station.loggers.items():
+        log = logger.FindLog(context)
+        if t is None:
+            t = log.sample_times().copy()
+            out["t"] = t
+        out[name] = log.data().T.copy()
+    return out
+
+
+def prepare(scenario: Scenario, controller="neural") -> tuple[Station, object, Simulator]:
+    """Builds the closed loop with logging, sets the initial state, returns a simulator."""
+    validate_reference(scenario)
+    station = build_diagram(scenario, controller=controller, log=True)
+    diagram, plant = station.diagram, station.plant
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(scenario.simulator, simulator)
+    context = simulator.get_mutable_context()
+    q0, v0 = initial_state(scenario)
+    pc = plant.GetMyMutableContextFromRoot(context)
+    plant.SetPositions(pc, q0)
+    plant.SetVelocities(pc, v0)
+    station.controller.SetInitialState(station.controller.GetMyMutableContextFromRoot(context))
+    return station, context, simulator
+
+
+def simulate(
+    scenario: Scenario | str,
+    controller="neural",
+    out_dir: str | Path | None = None,
+    duration: float | None = None,
+    progress: bool = False,
+    chunk: float = 0.1,
+) -> dict:
+    """Runs the task (or its first `duration` seconds) and returns the metrics."""
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    t_end = reference_duration(scenario.task) if duration is None else float(duration)
+    if not t_end > 0:
+        raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
+    out_path = Path(out_dir) if out_dir is not None else None
+    if out_path is not None:
+        try:
+            out_path.mkdir(parents=True, exist_ok=True)
+            probe = out_path / ".write_test"
+            probe.write_text("")
+            probe.unlink()
+        except OSError as e:
+            raise ScenarioError(f"output folder '{out_path}' cannot be written: {e.strerror or e}") from None
+    name = controller if isinstance(controller, str) else type(controller).__name__
+    station, context, simulator = prepare(scenario, controller)
+    status, reason = "completed", ""
+    stream = sys.stderr
+    wall0 = time.perf_counter()
+    simulator.Initialize()
+    try:
+        t = 0.0
+        while t < t_end - 1e-12:
+            t = min(t + chunk, t_end)
+            simulator.AdvanceTo(t)
+            if progress:
+                _progress(context.get_time(), t_end, time.perf_counter() - wall0, stream)
+    except KeyboardInterrupt:
+        status, reason = "interrupted", "interrupted by the user (Ctrl-C)"
+    except Exception as e:  # a solver failure or a non-finite signal: keep what we have
+        status, reason = "failed", f"{type(e).__name__}: {str(e).strip().splitlines()[0] if str(e).strip() else ''}"
+    wall = time.perf_counter() - wall0
+    if progress:
+        stream.write("\n")
+    t_stop = context.get_time()
+    log = collect_log(station, context)
+    metrics = {
+        "scenario": scenario.name,
+        "controller": name,
+        "status": status,
+        "stopped_at": t_stop,
+        "reason": reason,
+        "duration": t_end,
+        "wall_time": wall,
+        "real_time_factor": t_stop / wall if wall > 0 else float("nan"),
+    }
+    if log.get("t") is not None and len(log["t"]):
+        metrics.update(compute_metrics(log, scenario))
+    if out_path is not None:
+        np.savez_compressed(out_path / "log.npz", **log)
+        (out_path / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        metrics["out_dir"] = str(out_path)
+    return metrics

@@ -1,0 +1,108 @@
+"""The closed loop: the real Drake plant (hydroelastic table, joint friction, F/T sensor) under
+the neural hybrid controller on the paper task (SPEC sections 4, 6, 7).
+
+Pins the physics: weights bounded; the force error after the ramp bounded by what (P-29) says;
+the friction ratio T/lambda = mu while sliding; the compensation takes over (Fig. 4b); with the
+tuned preset it learns (second lap better than the first) and holds the force under 1 N; with
+adaptation off (F_W = 0) the motion error is clearly larger. One full paper run and one full
+tuned run are shared by the tests of this module (about a minute in all).
+"""
+
+import copy
+
+import numpy as np
+import pytest
+
+from scorbot_drake.scenario import load_scenario
+from scorbot_drake.simulate import simulate
+
+
+def window(log, key, t0, t1):
+    t = log["t"]
+    return log[key][(t >= t0) & (t < t1)]
+
+
+def rms(x):
+    return float(np.sqrt(np.mean(np.asarray(x) ** 2)))
+
+
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper")
+    m = simulate(load_scenario("paper"), "neural", out_dir=out)
+    return m, dict(np.load(out / "log.npz"))
+
+
+@pytest.fixture(scope="module")
+def tuned_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tuned")
+    m = simulate(load_scenario("tuned"), "neural", out_dir=out)
+    return m, dict(np.load(out / "log.npz"))
+
+
+def test_paper_run_completes_with_every_signal_logged(paper_run):
+    m, log = paper_run
+    assert m["status"] == "completed" and m["stopped_at"] == pytest.approx(21.0)
+    assert log["t"].size == 21001  # every plant step
+    for key in ("plant_state", "lambda", "F_E", "controller.compensator_state", "controller.f_hat", "controller.u_PD",
+                "controller.u_F", "controller.nu", "controller.actuation", "controller.L_s_norm", "reference.q_d",
+                "reference.lambda_d"):
+        assert log[key].shape[0] == 21001, key
+
+
+def test_paper_weights_bounded_and_friction_ratio(paper_run):
+    m, log = paper_run
+    W = log["controller.compensator_state"]
+    assert np.all(np.isfinite(W))
+    assert 0.1 < m["max_W_fro"] < 10.0  # it adapts, and stays bounded
+    assert m["mean_T_over_lambda_sliding"] == pytest.approx(0.2, rel=0.05)
+    assert m["saturated_fraction"] == 0.0
+
+
+def test_paper_force_error_is_the_p29_bound(paper_run):
+    """The paper's law cannot learn the part of f along J_h^T; (P-29) puts the steady force
+    error at that part over (K_F + 1). That part is the force the unloaded arm would exert on
+    the table: f_hat carries what L^T sees, the rest lands on the table."""
+    m, log = paper_run
+    lam_err = window(log, "controller.lambda_err", 2.0, 21.0).ravel()
+    # Bounded, steady, and of the predicted sign: the arm presses harder than asked.
+    assert np.all(lam_err < 0) and np.all(lam_err > -12.0)
+    assert np.std(lam_err) < 1.0
+    assert m["min_lambda_after_ramp"] > 5.0  # never lost contact
+
+
+def test_paper_compensation_takes_over(paper_run):
+    """Fig. 4b: u_PD of joint 2 shrinks from the first 5 s to the last 5 s while f_hat carries
+    most of u."""
+    m, log = paper_run
+    u_PD2_first = rms(window(log, "controller.u_PD", 0.0, 5.0)[:, 1])
+    u_PD2_last = rms(window(log, "controller.u_PD", 16.0, 21.0)[:, 1])
+    assert u_PD2_last < u_PD2_first
+    f_hat = window(log, "controller.f_hat", 16.0, 21.0)
+    u_PD = window(log, "controller.u_PD", 16.0, 21.0)
+    # Over the joints that move the arm in the table plane, the learned term dominates the PD term.
+    for j in (0, 2, 3):
+        assert rms(f_hat[:, j]) > 2 * rms(u_PD[:, j]), j
+
+
+def test_tuned_learns_and_holds_the_force(tuned_run, paper_run):
+    m, log = tuned_run
+    assert m["status"] == "completed"
+    lap1, lap2 = m["laps"]
+    assert lap2["rms_L_s"] < lap1["rms_L_s"]
+    assert m["eps_lambda"] < 1.0
+    assert m["max_abs_lambda_err_after_ramp"] < 0.5
+    assert m["eps_s"] < paper_run[0]["eps_s"]
+    assert m["max_W_fro"] < 10.0
+    assert m["mean_T_over_lambda_sliding"] == pytest.approx(0.2, rel=0.05)
+
+
+def test_without_adaptation_the_motion_error_is_clearly_larger(paper_run):
+    s = load_scenario("paper")
+    s.controller.neural.F_W = 0.0
+    m_off = simulate(s, "neural", duration=10.0)
+    eps_on = rms(window(paper_run[1], "controller.L_s_norm", 0.0, 10.0))
+    if m_off["status"] == "completed":
+        assert m_off["eps_s"] > 1.5 * eps_on
+    else:
+        assert m_off["status"] == "failed"

@@ -1,0 +1,221 @@
+"""NeuralHybridController alone: fixed inputs on a context, outputs and time derivatives checked
+against the paper's formulas computed here from their parts (P-17, P-19, P-23, P-24).
+
+Gains are set apart from the paper's (and from each other) so that a swapped gain or sign shows.
+"""
+
+import copy
+import dataclasses
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from scorbot_drake.controllers import make_controller
+from scorbot_drake.kinematics import ConstraintKinematics
+from scorbot_drake.neural import NeuralCompensator, NeuralHybridController
+from scorbot_drake.reference import initial_state
+
+THETA1 = [0, 2, 3, 4]
+
+
+def sigmoid(z):
+    return 1 / (1 + np.exp(-z))
+
+
+@pytest.fixture(scope="module")
+def setup():
+    from scorbot_drake.scenario import load_scenario
+
+    s = load_scenario("paper")
+    s.controller.Lambda = [1.5, 2.0, 2.5, 3.0]
+    s.controller.K_D = [1.1, 1.2, 1.3, 1.4, 1.5]
+    s.controller.K_F = 2.5
+    s.controller.neural.F_W = 3.0
+    s.controller.neural.k_W = 0.2
+    s.controller.saturate = False
+    kin = ConstraintKinematics.from_scenario(s)
+    q0, _ = initial_state(s)
+    return s, kin, q0
+
+
+def make(setup, **changes):
+    s, kin, q0 = setup
+    s = copy.deepcopy(s)
+    for k, v in changes.items():
+        setattr(s.controller, k, v)
+    ctrl = make_controller(s, "neural", kinematics=kin)
+    return s, ctrl, ctrl.CreateDefaultContext()
+
+
+def fix_inputs(ctrl, ctx, rng, q, qdot=None, e=None, edot=None, lam=7.0, lam_d=10.0, F_E=None):
+    qdot = rng.normal(0, 0.1, 5) if qdot is None else qdot
+    e = rng.normal(0, 0.02, 4) if e is None else e
+    edot = rng.normal(0, 0.05, 4) if edot is None else edot
+    theta1d = q[THETA1] + e
+    theta1d_dot = qdot[THETA1] + edot
+    theta1d_ddot = rng.normal(0, 0.3, 4)
+    F_E = rng.normal(0, [0.01, 0.01, 0.01, 1.0, 1.0, 0.1]) if F_E is None else F_E
+    values = dict(
+        plant_state=np.concatenate([q, qdot]), theta1d=theta1d, theta1d_dot=theta1d_dot, theta1d_ddot=theta1d_ddot,
+        F_E=F_E, **{"lambda": [lam], "lambda_d": [lam_d]},
+    )
+    for name, v in values.items():
+        ctrl.GetInputPort(name).FixValue(ctx, np.asarray(v, float))
+    return values
+
+
+def by_hand(s, kin, comp: NeuralCompensator, values, W):
+    """The law from its parts, one network at a time."""
+    q = values["plant_state"][:5]
+    qdot = values["plant_state"][5:]
+    k = kin.evaluate(q)
+    Lam = np.array(s.controller.Lambda)
+    e = values["theta1d"] - q[THETA1]
+    edot = values["theta1d_dot"] - qdot[THETA1]
+    s_ = edot + Lam * e
+    Ls = k.L @ s_
+    x = np.concatenate([e, edot, values["theta1d"], values["theta1d_dot"], values["theta1d_ddot"], [1.0]])
+    Ws = comp.split(W)
+    f_hat = np.array([Ws[j] @ sigmoid(comp.D[j].T @ x[comp.inputs[j]]) for j in range(5)])
+    lam_err = values["lambda_d"][0] - values["lambda"][0]
+    u_F = k.J_h[0] * (values["lambda_d"][0] + s.controller.K_F * lam_err)
+    nu = -k.J_b.T @ values["F_E"]
+    u_PD = np.array(s.controller.K_D) * Ls
+    u = f_hat + u_PD - u_F + nu
+    F_W, k_W = s.controller.neural.F_W, s.controller.neural.k_W
+    W_dot = np.concatenate(
+        [F_W * sigmoid(comp.D[j].T @ x[comp.inputs[j]]) * Ls[j] - k_W * F_W * np.linalg.norm(Ls) * Ws[j] for j in range(5)]
+    )
+    return dict(u=u, f_hat=f_hat, u_PD=u_PD, u_F=u_F, nu=nu, L_s=Ls, s=s_, e=e, lambda_err=lam_err, W_dot=W_dot)
+
+
+def test_state_is_the_weights_with_the_paper_sizes(setup):
+    s, ctrl, ctx = make(setup)
+    comp = ctrl.compensator
+    assert comp.input_sizes == [11, 10, 10, 12, 4]
+    assert comp.hidden == [15, 15, 15, 15, 9]
+    assert [D.shape for D in comp.D] == [(11, 15), (10, 15), (10, 15), (12, 15), (4, 9)]
+    assert ctx.num_continuous_states() == 69 == sum(comp.hidden)
+    assert all(np.all(np.abs(D) <= 1) for D in comp.D)
+    full = NeuralCompensator(dataclasses.replace(s.controller.neural, inputs="full"))
+    assert full.input_sizes == [21] * 5 and full.num_states == 69
+
+
+def test_D_is_seeded(setup):
+    s, _, _ = setup
+    a = NeuralCompensator(s.controller.neural)
+    b = NeuralCompensator(s.controller.neural)
+    other = copy.deepcopy(s.controller.neural)
+    other.seed = 1
+    c = NeuralCompensator(other)
+    assert all(np.array_equal(x, y) for x, y in zip(a.D, b.D))
+    assert not np.array_equal(a.D[0], c.D[0])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_outputs_and_derivatives_equal_the_formulas(setup, seed):
+    s, ctrl, ctx = make(setup)
+    _, kin, q0 = setup
+    rng = np.random.default_rng(seed)
+    q = q0 + rng.normal(0, 0.02, 5)
+    values = fix_inputs(ctrl, ctx, rng, q)
+    W = rng.normal(0, 0.5, 69)
+    ctx.SetContinuousState(W)
+    want = by_hand(s, kin, ctrl.compensator, values, W)
+    for port in ("f_hat", "u_PD", "u_F", "nu", "L_s", "s", "e"):
+        assert_allclose(ctrl.GetOutputPort(port).Eval(ctx), want[port], rtol=1e-12, atol=1e-14, err_msg=port)
+    assert_allclose(ctrl.GetOutputPort("actuation").Eval(ctx), want["u"], rtol=1e-12, atol=1e-14)
+    assert ctrl.GetOutputPort("lambda_err").Eval(ctx)[0] == pytest.approx(want["lambda_err"])
+    assert ctrl.GetOutputPort("L_s_norm").Eval(ctx)[0] == pytest.approx(np.linalg.norm(want["L_s"]))
+    assert_allclose(ctrl.GetOutputPort("compensator_state").Eval(ctx), W)
+    derivatives = ctrl.EvalTimeDerivatives(ctx).CopyToVector()
+    assert_allclose(derivatives, want["W_dot"], rtol=1e-12, atol=1e-14)
+    # The force term pushes down: with lambda below lambda_d, u_F is along J_h^T times more
+    # than lambda_d (J_h = d z_D / dq, so -u_F drives the tip into the table).
+    assert_allclose(want["u_F"], kin.evaluate(q).J_h[0] * (10.0 + 2.5 * 3.0))
+
+
+def test_zero_weights_give_zero_f_hat(setup):
+    s, ctrl, ctx = make(setup)
+    rng = np.random.default_rng(5)
+    fix_inputs(ctrl, ctx, rng, setup[2])
+    ctx.SetContinuousState(np.zeros(69))
+    assert_allclose(ctrl.GetOutputPort("f_hat").Eval(ctx), 0.0, atol=0)
+
+
+def test_weights_of_a_joint_without_error_decay(setup):
+    """(P-23): where (L s)_j = 0 and ||L s|| > 0, W_j_dot = -k_W F_W ||L s|| W_j (a pure decay);
+    and with s = 0 everywhere, L s = 0 and the weights are frozen."""
+    s, ctrl, ctx = make(setup)
+    rng = np.random.default_rng(3)
+    e = np.array([0.01, -0.02, 0.015, 0.0])
+    edot = np.array([0.02, 0.01, -0.03, 0.0])  # roll q5 (network 5) on its reference
+    fix_inputs(ctrl, ctx, rng, setup[2], e=e, edot=edot)
+    W = rng.normal(0, 1, 69)
+    ctx.SetContinuousState(W)
+    Ls = ctrl.GetOutputPort("L_s").Eval(ctx)
+    assert Ls[4] == 0.0 and np.linalg.norm(Ls) > 0
+    W_dot = ctrl.EvalTimeDerivatives(ctx).CopyToVector()
+    W5, W5_dot = W[60:], W_dot[60:]
+    assert_allclose(W5_dot, -0.2 * 3.0 * np.linalg.norm(Ls) * W5, rtol=1e-12)
+    assert np.all(W5_dot * W5 < 0)
+    # s = 0: the weights stay.
+    fix_inputs(ctrl, ctx, rng, setup[2], e=np.zeros(4), edot=np.zeros(4))
+    assert_allclose(ctrl.EvalTimeDerivatives(ctx).CopyToVector(), 0.0, atol=0)
+
+
+def test_force_integral_state(setup):
+    s, ctrl, ctx = make(setup, K_I=20.0)
+    assert ctx.num_continuous_states() == 70
+    rng = np.random.default_rng(4)
+    values = fix_inputs(ctrl, ctx, rng, setup[2], lam=6.0, lam_d=10.0)
+    x = np.zeros(70)
+    x[-1] = 0.3
+    ctx.SetContinuousState(x)
+    assert ctrl.EvalTimeDerivatives(ctx).CopyToVector()[-1] == pytest.approx(4.0)
+    kin = setup[1]
+    J_h = kin.evaluate(values["plant_state"][:5]).J_h[0]
+    assert_allclose(ctrl.GetOutputPort("u_F").Eval(ctx), J_h * (10.0 + 2.5 * 4.0 + 20.0 * 0.3), rtol=1e-12)
+
+
+def test_saturation_clamps_and_flags(setup):
+    s, ctrl, ctx = make(setup, saturate=True)
+    rng = np.random.default_rng(6)
+    fix_inputs(ctrl, ctx, rng, setup[2], e=np.array([0, 0, 0, 30.0]), edot=np.zeros(4))
+    u = ctrl.GetOutputPort("actuation").Eval(ctx)
+    flags = ctrl.GetOutputPort("saturated").Eval(ctx)
+    assert u[4] == pytest.approx(ctrl.effort_limits[4]) and flags[4] == 1.0
+    assert np.all(np.abs(u) <= ctrl.effort_limits)
+    assert flags[0] == 0.0
+
+
+@pytest.mark.parametrize("port", ["lambda", "F_E", "plant_state"])
+def test_non_finite_input_is_named_with_the_time(setup, port):
+    s, ctrl, ctx = make(setup)
+    rng = np.random.default_rng(8)
+    values = fix_inputs(ctrl, ctx, rng, setup[2])
+    bad = np.array(values[port], float)
+    bad[0] = np.nan
+    ctrl.GetInputPort(port).FixValue(ctx, bad)
+    ctx.SetTime(1.234)
+    with pytest.raises(RuntimeError, match=rf"input '{port}' is not finite at t = 1.2340 s"):
+        ctrl.GetOutputPort("actuation").Eval(ctx)
+
+
+def test_output_has_no_direct_time_dependence(setup):
+    s, ctrl, ctx = make(setup)
+    rng = np.random.default_rng(9)
+    fix_inputs(ctrl, ctx, rng, setup[2])
+    u0 = ctrl.GetOutputPort("actuation").Eval(ctx).copy()
+    ctx.SetTime(5.0)
+    assert_allclose(ctrl.GetOutputPort("actuation").Eval(ctx), u0, atol=0)
+    # Feedthrough only from the inputs it reads; the reference inputs are what carry time.
+    assert ctrl.HasDirectFeedthrough(ctrl.GetInputPort("lambda").get_index(), ctrl.GetOutputPort("actuation").get_index())
+
+
+def test_unknown_controller_name(setup):
+    from scorbot_drake.scenario import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"unknown controller 'nueral'.*'neural'"):
+        make_controller(setup[0], "nueral")
