@@ -77,5 +77,9 @@ controller:
     seed: 0
     F_W: 4.0
     k_W: 0.1
+  # The model-based comparison (SPEC section 5); the paper gives neither Gamma nor the start.
+  adaptive:
+    Gamma: 1.0
+    initial_fraction: 0.5   # a_hat(0) = 0.5 x the true parameters
 
 log_period: 0.0            # every plant step (1 ms)

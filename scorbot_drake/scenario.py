@@ -154,6 +154,16 @@ class NeuralConfig:
 
 
 @dataclass
+class AdaptiveConfig:
+    """The model-based comparison: f_hat = Y(q, qdot, qr_dot, qr_ddot) a_hat (SPEC section 5)."""
+
+    Gamma: float = 1.0
+    """Adaptation gain, Gamma = Gamma I: a_hat_dot = Gamma Y^T L s. 0 switches adaptation off."""
+    initial_fraction: float = 0.5
+    """a_hat(0) = initial_fraction times the true parameters."""
+
+
+@dataclass
 class ControllerConfig:
     """Gains of the hybrid law (P-17) shared by every controller. Defaults: the paper's."""
 
@@ -168,6 +178,7 @@ class ControllerConfig:
     saturate: bool = True
     """Clamp u at the actuators' effort limits (the URDF's), and report it."""
     neural: NeuralConfig = field(default_factory=NeuralConfig)
+    adaptive: AdaptiveConfig = field(default_factory=AdaptiveConfig)
 
 
 @dataclass
@@ -355,6 +366,9 @@ def validate(s: Scenario) -> Scenario:
         _require(isinstance(h, int) and h >= 1, f"controller.neural.hidden[{i}]", "an integer >= 1", h)
     _nonneg(n.F_W, "controller.neural.F_W")
     _nonneg(n.k_W, "controller.neural.k_W")
+    _nonneg(c.adaptive.Gamma, "controller.adaptive.Gamma")
+    _require(_finite(c.adaptive.initial_fraction), "controller.adaptive.initial_fraction", "a finite number",
+             c.adaptive.initial_fraction)
     _nonneg(s.log_period, "log_period")
     return s
 
