@@ -2,6 +2,8 @@
 
 Commands:
   simulate  the closed loop on the task, headless: DIR/log.npz, DIR/metrics.json, a summary.
+  plot      Figs. 4 to 6 of the paper from a run's folder.
+  reference the desired task sampled at the plant step (.npz), and Fig. 3.
   press   the arm held by a constant (statics) torque presses on the table; prints the
           measured force beside the commanded one.
   slide   the tip on the contact rig, pressed at 10 N and slid; prints T/N beside mu.
@@ -55,6 +57,37 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
+def _cmd_plot(args) -> int:
+    from .plots import plot_run
+
+    try:
+        paths = plot_run(args.run_dir, out_dir=args.out, joint=args.joint)
+    except (FileNotFoundError, ValueError) as e:
+        print(f"scorbot-drake: error: {e}", file=sys.stderr)
+        return 2
+    for p in paths:
+        print(f"  wrote {p}")
+    return 0
+
+
+def _cmd_reference(args) -> int:
+    from .plots import plot_reference
+    from .reference import validate_reference, write_reference
+
+    scenario = load_scenario(args.scenario)
+    if not args.out and not args.plot:
+        print("scorbot-drake: error: give --out FILE.npz and/or --plot FILE.png", file=sys.stderr)
+        return 2
+    if args.out:
+        path = write_reference(scenario, args.out)
+        print(f"  wrote {path} (t, q_d, qdot_d, qddot_d, theta1d, theta1d_dot, theta1d_ddot, lambda_d at "
+              f"{scenario.plant.time_step * 1e3:g} ms)")
+    if args.plot:
+        data = args.out if args.out else validate_reference(scenario)
+        print(f"  wrote {plot_reference(data, args.plot)}")
+    return 0
+
+
 def summary(m: dict) -> str:
     lines = [
         f"  status      {m['status']} at t = {m['stopped_at']:.3f} s" + (f" ({m['reason']})" if m["reason"] else ""),
@@ -82,6 +115,16 @@ def make_parser() -> argparse.ArgumentParser:
     s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=_cmd_simulate)
+    s = sub.add_parser("plot", help="Figs. 4 to 6 of a run")
+    s.add_argument("run_dir", help="the --out folder of a simulate run")
+    s.add_argument("--joint", type=int, default=2, help="joint of Figs. 4 and 6, 1 to 5 (default 2)")
+    s.add_argument("--out", default=None, help="folder for the PNGs (default: the run's folder)")
+    s.set_defaults(func=_cmd_plot)
+    s = sub.add_parser("reference", help="the desired task, sampled and plotted")
+    s.add_argument("--scenario", default="paper")
+    s.add_argument("--out", default=None, help="FILE.npz")
+    s.add_argument("--plot", default=None, help="FILE.png, the paper's Fig. 3")
+    s.set_defaults(func=_cmd_reference)
     s = sub.add_parser("press", help="the arm pressing on the table under a statics torque")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
     s.add_argument("--force", type=float, default=10.0, help="commanded normal force [N]")

@@ -3,6 +3,8 @@ the global backend is left alone).
 
 `plot_reference`: Fig. 3, the desired task: (a) the path in the table plane, (b) the desired
 normal force lambda_d(t), (c) the desired joint trajectories q_d(t).
+`plot_run`: Figs. 4 to 6 of a run: the parts of one joint's control signal (u, f_hat, u_F,
+u_PD, nu), the normal and tangential forces with the force error, ||L s|| and the weights.
 """
 
 from __future__ import annotations
@@ -70,3 +72,107 @@ def plot_reference(data_or_npz_path, png_path) -> Path:
     png_path = Path(png_path)
     fig.savefig(png_path, dpi=110)
     return png_path
+
+
+# --- the figures of a run (Figs. 4 to 6) -----------------------------------------------------
+
+
+def load_run(run_dir_or_log) -> dict[str, np.ndarray]:
+    """A run's log: the folder written by `simulate(..., out_dir=DIR)`, its log.npz, or a dict."""
+    if isinstance(run_dir_or_log, dict):
+        return run_dir_or_log
+    path = Path(run_dir_or_log)
+    if path.is_dir():
+        path = path / "log.npz"
+    if not path.is_file():
+        raise FileNotFoundError(f"no run log at '{path}': give the --out folder of `scorbot-drake simulate`")
+    with np.load(path) as f:
+        return {k: f[k] for k in f.files}
+
+
+def _new_figure(rows, size):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=size, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows, 1, sharex=True)
+    return fig, np.atleast_1d(axes)
+
+
+def _finish(ax, ylabel, title):
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, loc="left", fontsize="medium")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize="small", ncol=3)
+
+
+def plot_run(run_dir_or_log, out_dir=None, joint: int = 2) -> list[Path]:
+    """Draws Figs. 4 to 6 of the paper from a run's log (joint is 1-based, as in the paper) into
+    out_dir (default: the run's folder). Returns the PNG paths."""
+    log = load_run(run_dir_or_log)
+    if not 1 <= joint <= 5:
+        raise ValueError(f"joint = {joint} is out of range: allowed 1 to 5")
+    if out_dir is None:
+        if isinstance(run_dir_or_log, dict):
+            raise ValueError("out_dir is needed when the log is given as a dict")
+        out_dir = Path(run_dir_or_log) if Path(run_dir_or_log).is_dir() else Path(run_dir_or_log).parent
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    j = joint - 1
+    t = log["t"]
+    label = str(log.get("meta.controller", "controller"))
+    paths = []
+
+    # Fig. 4: the parts of the control signal of one joint.
+    fig, (a, b) = _new_figure(2, (11, 6.5))
+    a.plot(t, log["controller.actuation"][:, j], lw=1.2, label=f"$u_{joint}$")
+    a.plot(t, log["controller.f_hat"][:, j], lw=1.2, label=rf"$\hat f_{joint}$")
+    a.plot(t, log["controller.u_F"][:, j], lw=1.2, label=f"$u_{{F{joint}}}$ (enters u with -)")
+    _finish(a, "[N m]", f"Fig. 4a: control signal of joint {joint} and its compensating part ({label})")
+    b.plot(t, log["controller.u_PD"][:, j], lw=1.0, label=rf"$u_{{PD{joint}}} = [K_D L s]_{joint}$")
+    b.plot(t, log["controller.nu"][:, j], lw=1.0, label=rf"$\nu_{joint} = [-J_b^T F_E]_{joint}$")
+    _finish(b, "[N m]", "Fig. 4b: PD part and friction-wrench cancellation")
+    b.set_xlabel("t [s]")
+    paths.append(out_dir / f"fig4_joint{joint}.png")
+    fig.savefig(paths[-1], dpi=110)
+
+    # Fig. 5: forces.
+    lam = log["lambda"].ravel()
+    T = np.linalg.norm(log["F_E"][:, 3:], axis=1)
+    mu = float(log["meta.mu"]) if "meta.mu" in log else None
+    fig, (a, b) = _new_figure(2, (11, 6.5))
+    a.plot(t, log["reference.lambda_d"].ravel(), "k--", lw=1.0, label=r"$\lambda_d$")
+    a.plot(t, lam, lw=1.0, label=r"$\lambda$ (measured)")
+    a.plot(t, T, lw=1.0, label="T (tangential, measured)")
+    if mu is not None:
+        a.plot(t, mu * lam, ":", lw=1.0, label=rf"$\mu \lambda$, $\mu$ = {mu:g}")
+    _finish(a, "[N]", "Fig. 5a: normal force and tangential (friction) force")
+    b.plot(t, log["controller.lambda_err"].ravel(), lw=1.0, label=r"$\lambda_{err} = \lambda_d - \lambda$")
+    _finish(b, "[N]", "Fig. 5b: force error")
+    b.set_xlabel("t [s]")
+    paths.append(out_dir / "fig5_force.png")
+    fig.savefig(paths[-1], dpi=110)
+
+    # Fig. 6: ||L s|| and the weights of one joint's network.
+    fig, (a, b) = _new_figure(2, (11, 6.5))
+    a.plot(t, log["controller.L_s_norm"].ravel(), lw=1.0, label=r"$\|L s\|$")
+    _finish(a, "[rad/s]", "Fig. 6a: filtered tracking error")
+    W = log.get("controller.compensator_state")
+    sizes = log.get("meta.W_sizes")
+    if W is not None and W.shape[1] and sizes is not None and len(sizes) == 5:
+        start = int(np.sum(sizes[:j]))
+        Wj = W[:, start : start + int(sizes[j])]
+        b.plot(t, Wj, lw=0.8)
+        b.plot([], [], lw=0.8, label=f"the {Wj.shape[1]} weights of $W_{joint}$")
+        _finish(b, "[-]", f"Fig. 6b: weights of the network of joint {joint}")
+    elif W is not None and W.shape[1]:
+        b.plot(t, W, lw=0.8)
+        b.plot([], [], lw=0.8, label="compensator state")
+        _finish(b, "[-]", "Fig. 6b: the compensator's adapted parameters")
+    else:
+        b.text(0.5, 0.5, "no adapted parameters in this controller", ha="center", transform=b.transAxes)
+    b.set_xlabel("t [s]")
+    paths.append(out_dir / f"fig6_learning_joint{joint}.png")
+    fig.savefig(paths[-1], dpi=110)
+    return paths

@@ -117,6 +117,14 @@ def simulate(
     }
     if log.get("t") is not None and len(log["t"]):
         metrics.update(compute_metrics(log, scenario))
+    else:
+        log["t"] = np.zeros(0)
+    log["meta.controller"] = np.array(name)
+    log["meta.scenario"] = np.array(scenario.name)
+    log["meta.mu"] = np.array(scenario.table.mu)
+    sizes = getattr(station.controller.compensator, "hidden", None) if hasattr(station.controller, "compensator") else None
+    if sizes is not None:
+        log["meta.W_sizes"] = np.array(sizes)
     if out_path is not None:
         np.savez_compressed(out_path / "log.npz", **log)
         (out_path / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")

@@ -60,14 +60,31 @@ def test_paper_weights_bounded_and_friction_ratio(paper_run):
 
 
 def test_paper_force_error_is_the_p29_bound(paper_run):
-    """The paper's law cannot learn the part of f along J_h^T; (P-29) puts the steady force
-    error at that part over (K_F + 1). That part is the force the unloaded arm would exert on
-    the table: f_hat carries what L^T sees, the rest lands on the table."""
+    """(P-29): the law cannot learn the part of f along J_h^T, and the steady force error is that
+    part over (K_F + 1). Here that part is the normal force that gravity, less what f_hat
+    carries, puts on the table: lambda_0 = J_h (G - f_hat) / (J_h J_h^T), with G from Drake's
+    gravity forces on the controller's own plant. The measured error follows
+    -lambda_0 / (K_F + 1) along the whole run (several newtons: the paper's bound at work)."""
+    from scorbot_drake.kinematics import ConstraintKinematics
+
     m, log = paper_run
-    lam_err = window(log, "controller.lambda_err", 2.0, 21.0).ravel()
-    # Bounded, steady, and of the predicted sign: the arm presses harder than asked.
-    assert np.all(lam_err < 0) and np.all(lam_err > -12.0)
-    assert np.std(lam_err) < 1.0
+    s = load_scenario("paper")
+    kin = ConstraintKinematics.from_scenario(s)
+    plant = kin.plant
+    ctx = plant.CreateDefaultContext()
+    t = log["t"]
+    checked = 0
+    for k in np.flatnonzero(t >= 2.0)[::250]:
+        q = log["plant_state"][k, :5]
+        plant.SetPositions(ctx, q)
+        G = -plant.CalcGravityGeneralizedForces(ctx)
+        J_h = kin.evaluate(q).J_h[0]
+        lambda_0 = J_h @ (G - log["controller.f_hat"][k]) / (J_h @ J_h)
+        predicted = -lambda_0 / (s.controller.K_F + 1)
+        assert log["controller.lambda_err"][k, 0] == pytest.approx(predicted, rel=0.10), t[k]
+        checked += 1
+    assert checked > 50
+    assert -8.0 < m["mean_lambda_err_after_ramp"] < -4.0
     assert m["min_lambda_after_ramp"] > 5.0  # never lost contact
 
 
