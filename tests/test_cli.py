@@ -1,0 +1,114 @@
+"""The command line and the run's files, as a user meets them: a short run writes its log and
+metrics, plots and the reference are drawn, bad input ends with one clear line before any
+simulation, and a run that fails or is interrupted still writes the log it had."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from scorbot_drake.cli import main
+from scorbot_drake.simulate import simulate
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def test_short_simulate_writes_log_and_metrics(tmp_path, capsys):
+    assert main(["simulate", "--scenario", "paper", "--duration", "0.3", "--out", str(tmp_path), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "eps_s" in out and "eps_lambda" in out
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    for key in ("eps_s", "eps_lambda", "max_abs_lambda_err_after_ramp", "max_W_fro", "mean_T_over_lambda_sliding",
+                "wall_time", "real_time_factor", "scenario", "status"):
+        assert key in m, key
+    assert m["status"] == "completed" and m["scenario"] == "paper"
+    log = np.load(tmp_path / "log.npz")
+    assert log["t"].size == 301
+    assert log["controller.compensator_state"].shape == (301, 69)
+    # eps_s as SPEC section 7 defines it, from the logged L s.
+    assert m["eps_s"] == pytest.approx(np.sqrt(np.mean(np.sum(log["controller.L_s"] ** 2, axis=1))), rel=1e-9)
+
+    assert main(["plot", str(tmp_path), "--joint", "3"]) == 0
+    for name in ("fig4_joint3.png", "fig5_force.png", "fig6_learning_joint3.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
+
+
+def test_reference_command(tmp_path):
+    npz, png = tmp_path / "ref.npz", tmp_path / "fig3.png"
+    assert main(["reference", "--scenario", "paper", "--out", str(npz), "--plot", str(png)]) == 0
+    ref = np.load(npz)
+    assert ref["t"][-1] == pytest.approx(21.0) and ref["q_d"].shape == (21001, 5)
+    assert png.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["simulate", "--scenario", "papr"], "scenario 'papr' not found"),
+        (["simulate", "--controller", "nueral", "--duration", "0.1"], "unknown controller 'nueral'"),
+        (["simulate", "--out", "/proc/forbidden/run", "--duration", "0.1"], "cannot be written"),
+        (["simulate", "--duration", "-1"], "duration"),
+        (["plot", "/nonexistent/run"], "no run log"),
+    ],
+)
+def test_bad_input_ends_with_one_clear_line(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+
+
+def test_bad_yaml_value_names_key(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("controller: {K_D: [1, 1, 0, 1, 1]}\n")
+    assert main(["simulate", "--scenario", str(bad)]) == 2
+    assert "controller.K_D[2] = 0" in capsys.readouterr().err
+
+
+def test_failed_run_keeps_its_log(tmp_path):
+    """A controller of one's own whose f_hat turns NaN at t = 0.2 s: the plant refuses the
+    actuation, the run stops there, and the log up to there is written with the reason."""
+    from scorbot_drake.controllers import effort_limits
+    from scorbot_drake.hybrid import Compensator, HybridForceController
+    from scorbot_drake.kinematics import ConstraintKinematics
+    from scorbot_drake.scenario import load_scenario
+
+    class BreaksAtPointTwo(Compensator):
+        def evaluate(self, state, sig, kinematics):
+            return np.full(5, np.nan if sig.t > 0.2 else 0.0), np.zeros(0)
+
+    s = load_scenario("paper")
+    kin = ConstraintKinematics.from_scenario(s)
+    controller = HybridForceController(kin, s.controller, BreaksAtPointTwo(), effort_limits(kin.plant))
+    m = simulate(s, controller, out_dir=tmp_path, duration=1.0)
+    assert m["status"] == "failed"
+    assert 0.2 <= m["stopped_at"] < 0.25
+    assert "NaN" in m["reason"] or "finite" in m["reason"]
+    log = np.load(tmp_path / "log.npz")
+    assert log["t"].size >= 200 and log["t"][-1] <= m["stopped_at"] + 1e-9
+    assert json.loads((tmp_path / "metrics.json").read_text())["status"] == "failed"
+
+
+def test_interrupted_run_keeps_its_log(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "scorbot_drake.cli", "simulate", "--scenario", "paper", "--out", str(tmp_path)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=REPO,
+    )
+    # Wait for the run to be under way (the progress bar moves), then press Ctrl-C.
+    deadline = time.time() + 60
+    seen = ""
+    while time.time() < deadline and "0.50/" not in seen:
+        seen += proc.stderr.read(1)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1
+    assert "interrupted" in err
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["status"] == "interrupted" and 0.4 < m["stopped_at"] < 21.0
+    assert np.load(tmp_path / "log.npz")["t"].size > 400
