@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install demo test bench clean
+.PHONY: install demo test bench figures clean
 
 install: $(STAMP)
 
@@ -15,9 +15,24 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# The main job: the paper task under the neural hybrid controller, and its figures.
 demo: $(STAMP)
-	$(BIN)/scorbot-drake press --scenario paper
-	$(BIN)/scorbot-drake slide --scenario paper
+	$(BIN)/scorbot-drake simulate --scenario paper --controller neural --out out/demo
+	$(BIN)/scorbot-drake plot out/demo --joint 2
+
+# The README's numbers and figures: paper and tuned presets, the PD baseline, the task.
+figures: $(STAMP)
+	$(BIN)/scorbot-drake simulate --scenario paper --controller neural --out out/paper --quiet
+	$(BIN)/scorbot-drake simulate --scenario tuned --controller neural --out out/tuned --quiet
+	$(BIN)/scorbot-drake simulate --scenario paper --controller pd --out out/pd --quiet
+	$(BIN)/scorbot-drake plot out/paper --joint 2
+	$(BIN)/scorbot-drake plot out/tuned --joint 2
+	$(BIN)/scorbot-drake reference --scenario paper --plot docs/figures/fig3_reference.png
+	cp out/paper/fig4_joint2.png docs/figures/paper_fig4_joint2.png
+	cp out/paper/fig5_force.png docs/figures/paper_fig5_force.png
+	cp out/paper/fig6_learning_joint2.png docs/figures/paper_fig6_learning_joint2.png
+	cp out/tuned/fig4_joint2.png docs/figures/tuned_fig4_joint2.png
+	cp out/tuned/fig5_force.png docs/figures/tuned_fig5_force.png
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

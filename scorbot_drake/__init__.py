@@ -2,6 +2,9 @@
 as a Drake systems diagram (P. Gierlak, ICAISC 2012)."""
 
 from .scenario import Scenario, ScenarioError, load_scenario
+from .diagram import build_diagram  # noqa: E402  (after scenario: it is upstream)
+from .simulate import simulate  # noqa: E402
 
-__all__ = ["Scenario", "ScenarioError", "load_scenario"]
+
+__all__ = ["Scenario", "ScenarioError", "load_scenario", "build_diagram", "simulate"]
 __version__ = "0.1.0"
