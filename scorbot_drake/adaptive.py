@@ -1,0 +1,339 @@
+"""The model-based comparison controller (SPEC section 5): f_hat = Y a_hat, adapted by Gamma Y^T L s.
+
+    qr_dot  = L theta1r_dot,   qr_ddot = L theta1r_ddot + Ldot theta1r_dot
+    Y(q, qdot, qr_dot, qr_ddot) a = M(q) qr_ddot + C(q, qdot) qr_dot + G(q) + B qr_dot
+    f_hat = Y a_hat + M_r qr_ddot,   a_hat_dot = Gamma Y^T L s,   a_hat(0) = initial_fraction a_true
+
+Ldot is taken along the measured motion, theta1dot = qdot[theta1] (`ConstraintKinematics.Ldot_times`).
+
+Parameters a (55), in this order:
+
+- 5 links x 10: turret, upper_arm, forearm, wrist_pitch_link, and the roll group. For each, in
+  the body's own frame B and about its origin Bo:
+  [m, m cx, m cy, m cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (c = p_BoBcm, I = I_BBo, the inertia
+  tensor's entries, Ixy = -sum m x y). Drake stores a body's inertia in exactly this form
+  (mass, p_BoBcm, unit inertia G_BBo = I_BBo / m), so every parameter vector maps to one
+  SpatialInertia without shifting.
+- The roll group is the roll flange with the tool welded to it (the F/T sensor weld): one rigid
+  body for the dynamics, whose joint torques see only the sum of the two spatial inertias. Ten
+  separate tool parameters could not be identified apart from the flange's, so the group is
+  lumped into the flange's frame: a_true there is M_flange + (M_tool shifted to the flange's
+  origin and re-expressed in its frame), and the regressor's plant carries the group on the
+  flange and a zero inertia on the tool.
+- 5 viscous coefficients b (N m s/rad), the columns diag(qr_dot).
+
+Known, not adapted: the reflected rotor inertia M_r = diag(gear_ratio^2 rotor_inertia) of each
+joint (0.81, 0.52, 0.52, 0.032, 0.032 kg m^2), a datasheet value of motor and gearbox, unlike the
+link inertias, which are estimates. f_hat adds M_r qr_ddot to Y a_hat, so with a_hat = a_true
+the model equals Drake's inverse dynamics of the arm with its reflected inertia plus B qr_dot.
+Not modelled at all, deliberately: the joints' dry friction (SPEC section 5, the paper's test of
+modelling errors) and the disturbance. No projection or leakage in the adaptive law (the
+paper's gives none): under unmodelled friction a_hat may drift, and a mass may go negative.
+
+How Y is computed, exactly and with no hand-written dynamics: the inverse dynamics is linear in
+the spatial inertias, so Y's link columns are the derivatives of Drake's CalcInverseDynamics
+with respect to the 50 link parameters. An AutoDiffXd copy of the controller's arm plant holds
+each body's SpatialInertia as AutoDiff parameters seeded with the identity (built once); one
+evaluation then takes two inverse-dynamics calls on it, the Christoffel term coming from the
+quadratic bias c(v) = C(q, v) v by polarisation. With v1 = (qdot + qr_dot) / 2 and
+v2 = (qdot - qr_dot) / 2, c(v1) - c(v2) = C(q, qdot) qr_dot for the C that is symmetric in its
+two velocity arguments, i.e. the Christoffel form (Mdot - 2C skew; tests/test_adaptive.py checks
+both), and
+
+    ID(q, v1, qr_ddot; gravity) - ID(q, v2, 0) = M qr_ddot + C(q, qdot) qr_dot + G(q).
+
+Gravity enters the first call as the plant's force elements (only its UniformGravityField;
+computed once per q). The reflected inertia is in Drake's inverse dynamics but has no
+derivative with respect to the link parameters, so it falls out of Y.
+
+Cost (Drake 1.51, a 2-core machine shared with other work, `python -m scorbot_drake.adaptive`):
+Y at a new q about 260 us, at a repeated q (the integrator stages of one plant step) about
+230 us; evaluate() as a whole (Ldot_times, Y, the products) about 300 us, and 2 us when the
+inputs repeat: Y does not depend on a_hat, so the compensator keeps the last Y and the output
+evaluated after an integrator step reuses it. The AutoDiff route was the fastest exact one
+measured: computing Y column by column from float inverse dynamics with the parameters set per
+link (100 calls) cost about 700 us, and 50 copies of the arm in one plant 360 us.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, InitializeAutoDiff
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import (
+    ForceElementIndex,
+    MultibodyForces_,
+    RotationalInertia,
+    SpatialInertia,
+    SpatialInertia_,
+    UnitInertia,
+    UnitInertia_,
+)
+
+from .hybrid import THETA1, Compensator, ControlSignals, HybridForceController
+from .kinematics import ConstraintKinematics
+from .scenario import NUM_JOINTS, AdaptiveConfig, ControllerConfig
+from .world import FLANGE_BODY, TOOL_BODY
+
+LINK_BODIES = ("turret", "upper_arm", "forearm", "wrist_pitch_link", FLANGE_BODY)
+"""The moving links whose inertial parameters are estimated; the last carries the roll group."""
+LINK_PARAMETERS = ("m", "mcx", "mcy", "mcz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
+"""One link's 10 parameters, in its body frame, about its origin."""
+N_PER_LINK = len(LINK_PARAMETERS)
+NUM_LINK_PARAMETERS = N_PER_LINK * len(LINK_BODIES)  # 50
+NUM_PARAMETERS = NUM_LINK_PARAMETERS + NUM_JOINTS  # 55
+VISCOUS = slice(NUM_LINK_PARAMETERS, NUM_PARAMETERS)
+"""Where the viscous coefficients b sit in a."""
+
+
+def parameter_names() -> list[str]:
+    """'turret.m', ..., 'roll_flange.Iyz', 'b1', ..., 'b5': the layout of a."""
+    names = [f"{body}.{p}" for body in LINK_BODIES for p in LINK_PARAMETERS]
+    return names + [f"b{j + 1}" for j in range(NUM_JOINTS)]
+
+
+# --- parameters <-> spatial inertias ---------------------------------------------------------
+
+
+def parameters_of(M: SpatialInertia) -> np.ndarray:
+    """[m, m c (3), Ixx, Iyy, Izz, Ixy, Ixz, Iyz] of a spatial inertia M_BBo_B."""
+    I = M.CalcRotationalInertia().CopyToFullMatrix3()
+    return np.array([M.get_mass(), *M.CalcComMoment(), I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])
+
+
+def spatial_inertia_of(phi) -> SpatialInertia:
+    """The SpatialInertia M_BBo_B of one link's 10 parameters (m > 0, or all zero)."""
+    phi = np.asarray(phi, float)
+    m = phi[0]
+    if m == 0.0:
+        if np.any(phi[1:]):
+            raise ValueError(f"link parameters with m = 0 but a first or second moment: {phi}")
+        return SpatialInertia.Zero()
+    I = RotationalInertia(*phi[4:10])
+    return SpatialInertia(m, phi[1:4] / m, UnitInertia().SetFromRotationalInertia(I, m), skip_validity_check=True)
+
+
+def _roll_group(plant: MultibodyPlant, context) -> SpatialInertia:
+    """The flange's and the welded tool's spatial inertias, summed about the flange origin Fo, in F."""
+    flange, tool = plant.GetBodyByName(FLANGE_BODY), plant.GetBodyByName(TOOL_BODY)
+    X_FT = plant.CalcRelativeTransform(context, flange.body_frame(), tool.body_frame())
+    M_T_To_F = tool.CalcSpatialInertiaInBodyFrame(context).ReExpress(X_FT.rotation())
+    M = flange.CalcSpatialInertiaInBodyFrame(context)
+    M += M_T_To_F.Shift(-X_FT.translation())  # about Fo: p_ToFo_F = -p_FoTo_F
+    return M
+
+
+def link_parameters(plant: MultibodyPlant, context=None) -> np.ndarray:
+    """The 50 link parameters held by a float plant (its defaults, or a context's)."""
+    context = context or plant.CreateDefaultContext()
+    out = []
+    for name in LINK_BODIES:
+        if name == FLANGE_BODY:
+            M = _roll_group(plant, context)
+        else:
+            M = plant.GetBodyByName(name).CalcSpatialInertiaInBodyFrame(context)
+        out.append(parameters_of(M))
+    return np.concatenate(out)
+
+
+def set_link_parameters(plant: MultibodyPlant, context, a_links) -> None:
+    """Puts 50 link parameters into a float plant's context; the roll group goes on the flange,
+    the tool gets a zero inertia (the inverse dynamics then sees the same group)."""
+    a_links = np.asarray(a_links, float).reshape(len(LINK_BODIES), N_PER_LINK)
+    for name, phi in zip(LINK_BODIES, a_links):
+        plant.GetBodyByName(name).SetSpatialInertiaInBodyFrame(context, spatial_inertia_of(phi))
+    plant.GetBodyByName(TOOL_BODY).SetSpatialInertiaInBodyFrame(context, SpatialInertia.Zero())
+
+
+def reflected_inertia(plant: MultibodyPlant) -> np.ndarray:
+    """M_r, the actuators' reflected rotor inertia at each joint, gear_ratio^2 rotor_inertia (5)."""
+    out = np.zeros(plant.num_velocities())
+    for i in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(i)
+        out[actuator.joint().velocity_start()] = actuator.default_reflected_inertia()
+    return out
+
+
+# --- the regressor ---------------------------------------------------------------------------
+
+
+class Regressor:
+    """Y(q, qdot, qr_dot, qr_ddot) (5 x 55) of the arm plant, from Drake's inverse dynamics.
+
+    `model_torque(a, ...)` = Y a + M_r qr_ddot is the full model; with a = `true_parameters(b)`
+    it equals the plant's inverse dynamics with its reflected inertia plus B qr_dot.
+    """
+
+    def __init__(self, plant: MultibodyPlant):
+        if plant.num_velocities() != NUM_JOINTS or plant.time_step() != 0.0:
+            raise ValueError("Regressor needs the continuous 5-joint arm plant (world.make_arm_plant)")
+        kinds = [type(plant.get_force_element(ForceElementIndex(i))).__name__ for i in range(plant.num_force_elements())]
+        if kinds != ["UniformGravityFieldElement"]:
+            raise ValueError(f"the arm plant may carry gravity as its only force element, found {kinds}")
+        self._plant = plant
+        self.a_links_true = link_parameters(plant)
+        masses = self.a_links_true[::N_PER_LINK]
+        if not np.all(masses > 0):
+            raise ValueError(f"every link needs a mass > 0 in the plant, got {dict(zip(LINK_BODIES, masses))}")
+        self.M_r = reflected_inertia(plant)
+        self._ad = plant.ToAutoDiffXd()
+        self._ctx = self._ad.CreateDefaultContext()
+        # The link parameters as AutoDiff variables, seeds the identity. Their values (the truth
+        # here) do not matter to Y, the inverse dynamics being linear in them.
+        x = InitializeAutoDiff(self.a_links_true, NUM_LINK_PARAMETERS).reshape(-1)
+        for k, name in enumerate(LINK_BODIES):
+            phi = x[N_PER_LINK * k : N_PER_LINK * (k + 1)]
+            m = phi[0]
+            G = UnitInertia_[AutoDiffXd](*(phi[4:10] / m))
+            M = SpatialInertia_[AutoDiffXd](m, phi[1:4] / m, G, skip_validity_check=True)
+            self._ad.GetBodyByName(name).SetSpatialInertiaInBodyFrame(self._ctx, M)
+        self._ad.GetBodyByName(TOOL_BODY).SetSpatialInertiaInBodyFrame(self._ctx, SpatialInertia_[AutoDiffXd].Zero())
+        self._gravity = MultibodyForces_[AutoDiffXd](self._ad)
+        self._no_forces = MultibodyForces_[AutoDiffXd](self._ad)
+        self._zero = np.zeros(NUM_JOINTS)
+        self._q = None
+
+    @property
+    def plant(self) -> MultibodyPlant:
+        return self._plant
+
+    def true_parameters(self, viscous) -> np.ndarray:
+        """a_true (55): the plant's link parameters and the viscous coefficients b."""
+        return np.concatenate([self.a_links_true, np.asarray(viscous, float).reshape(NUM_JOINTS)])
+
+    def _set_q(self, q: np.ndarray) -> None:
+        if self._q is not None and np.array_equal(q, self._q):
+            return
+        self._ad.SetPositions(self._ctx, q)
+        self._ad.CalcForceElementsContribution(self._ctx, self._gravity)  # gravity only, at q
+        self._q = q.copy()
+
+    def links(self, q, qdot, qr_dot, qr_ddot) -> np.ndarray:
+        """Y_links (5 x 50): Y_links a_links = M qr_ddot + C(q, qdot) qr_dot + G(q), the reflected
+        inertia left out."""
+        qdot, qr_dot = np.asarray(qdot, float), np.asarray(qr_dot, float)
+        ad, ctx = self._ad, self._ctx
+        self._set_q(np.asarray(q, float))
+        ad.SetVelocities(ctx, 0.5 * (qdot + qr_dot))
+        t1 = ad.CalcInverseDynamics(ctx, np.asarray(qr_ddot, float), self._gravity)
+        ad.SetVelocities(ctx, 0.5 * (qdot - qr_dot))
+        t2 = ad.CalcInverseDynamics(ctx, self._zero, self._no_forces)
+        return ExtractGradient(t1) - ExtractGradient(t2)
+
+    def compute(self, q, qdot, qr_dot, qr_ddot) -> np.ndarray:
+        """Y (5 x 55): the link columns, then diag(qr_dot) for the viscous coefficients."""
+        return np.hstack([self.links(q, qdot, qr_dot, qr_ddot), np.diag(np.asarray(qr_dot, float))])
+
+    def known_torque(self, qr_ddot) -> np.ndarray:
+        """M_r qr_ddot, the reflected rotor inertia's share (known, not adapted)."""
+        return self.M_r * np.asarray(qr_ddot, float)
+
+    def model_torque(self, a, q, qdot, qr_dot, qr_ddot) -> np.ndarray:
+        """Y a + M_r qr_ddot."""
+        return self.compute(q, qdot, qr_dot, qr_ddot) @ np.asarray(a, float) + self.known_torque(qr_ddot)
+
+
+# --- the compensator and the controller ------------------------------------------------------
+
+
+class AdaptiveCompensator(Compensator):
+    """f_hat = Y a_hat + M_r qr_ddot, a_hat_dot = Gamma Y^T L s; state: a_hat (55, layout above)."""
+
+    needs_Ldot = True
+
+    def __init__(self, regressor: Regressor, config: AdaptiveConfig, viscous):
+        self.regressor = regressor
+        self.Gamma = float(config.Gamma)
+        self.initial_fraction = float(config.initial_fraction)
+        self.a_true = regressor.true_parameters(viscous)
+        self.num_states = NUM_PARAMETERS
+        self._key = None
+        self._last = None
+
+    def initial_state(self) -> np.ndarray:
+        return self.initial_fraction * self.a_true
+
+    def reference(self, sig: ControlSignals, kinematics: ConstraintKinematics):
+        """(qr_dot, qr_ddot) = (L theta1r_dot, L theta1r_ddot + Ldot theta1r_dot), Ldot along
+        the measured theta1dot."""
+        qr_dot = sig.kin.L @ sig.theta1r_dot
+        qr_ddot = sig.kin.L @ sig.theta1r_ddot + kinematics.Ldot_times(sig.q, sig.qdot[THETA1], sig.theta1r_dot)
+        return qr_dot, qr_ddot
+
+    def regress(self, sig: ControlSignals, kinematics: ConstraintKinematics):
+        """(Y, M_r qr_ddot) for the signals; the last result is kept, as Y does not see a_hat."""
+        key = (sig.q.tobytes(), sig.qdot.tobytes(), sig.theta1r_dot.tobytes(), sig.theta1r_ddot.tobytes())
+        if key != self._key:
+            qr_dot, qr_ddot = self.reference(sig, kinematics)
+            Y = self.regressor.compute(sig.q, sig.qdot, qr_dot, qr_ddot)
+            self._key, self._last = key, (Y, self.regressor.known_torque(qr_ddot))
+        return self._last
+
+    def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
+        Y, known = self.regress(sig, kinematics)
+        f_hat = Y @ state + known
+        a_dot = self.Gamma * (Y.T @ sig.L_s)
+        return f_hat, a_dot
+
+
+class AdaptiveHybridController(HybridForceController):
+    """The hybrid law (P-17) with the adaptive model-based compensator (SPEC section 5).
+
+    Its continuous state is a_hat (55 parameters, `parameter_names()`), then int lambda_err if
+    K_I > 0. a_true comes from the controller's own arm plant (the plant's URDF) and `viscous`
+    (the scenario's joint_friction.viscous).
+    """
+
+    def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits, viscous):
+        compensator = AdaptiveCompensator(Regressor(kinematics.plant), config.adaptive, viscous)
+        super().__init__(kinematics, config, compensator, effort_limits)
+
+
+def benchmark(scenario=None, n: int = 500) -> dict[str, float]:
+    """Microseconds per call near the task, best of 5 passes; `python -m scorbot_drake.adaptive`."""
+    from .hybrid import THETA1 as T1
+    from .scenario import load_scenario
+
+    scenario = scenario or load_scenario("paper")
+    kin = ConstraintKinematics.from_scenario(scenario)
+    reg = Regressor(kin.plant)
+    comp = AdaptiveCompensator(reg, scenario.controller.adaptive, scenario.joint_friction.viscous)
+    q0 = kin.tool_down_ik(0.4, 0.0, 0.0)
+    rng = np.random.default_rng(0)
+    qs = q0 + 1e-3 * rng.standard_normal((n, 5))
+    vs = 0.1 * rng.standard_normal((n, 5))
+    state = comp.initial_state()
+
+    def sig_at(q, v):
+        k = kin.evaluate(q)
+        t1r = v[T1] + 0.01
+        return ControlSignals(
+            t=0.0, q=q, qdot=v, kin=k, e=np.zeros(4), edot=np.zeros(4), s=np.full(4, 0.01), L_s=k.L @ np.full(4, 0.01),
+            theta1d=q[T1], theta1d_dot=t1r, theta1d_ddot=v[T1], theta1r_dot=t1r, theta1r_ddot=v[T1],
+            lambda_err=0.0, lambda_d=10.0, F_E=np.zeros(6),
+        )
+
+    sigs = [sig_at(q, v) for q, v in zip(qs, vs)]
+
+    def per_call(fn, repeats=5):
+        best = math.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for i in range(n):
+                fn(i)
+            best = min(best, time.perf_counter() - t0)
+        return best / n * 1e6
+
+    out = {"Y_new_q": per_call(lambda i: reg.compute(qs[i], vs[i], vs[i], vs[i]))}
+    out["Y_same_q"] = per_call(lambda i: reg.compute(q0, vs[i], vs[i], vs[i]))
+    out["evaluate"] = per_call(lambda i: (setattr(comp, "_key", None), comp.evaluate(state, sigs[i], kin)))
+    out["evaluate_repeat"] = per_call(lambda i: comp.evaluate(state, sigs[0], kin))
+    return out
+
+
+if __name__ == "__main__":
+    for k, v in benchmark().items():
+        print(f"{k:16s} {v:7.1f} us")
