@@ -2,6 +2,8 @@
 
 Commands:
   simulate  the closed loop on the task, headless: DIR/log.npz, DIR/metrics.json, a summary.
+  compare   the neural, adaptive and PD controllers on the same task (neural for several
+            seeds), in parallel processes: DIR/compare.json, compare.md, compare.png, runs/.
   plot      Figs. 4 to 6 of the paper from a run's folder.
   reference the desired task sampled at the plant step (.npz), and Fig. 3.
   press   the arm held by a constant (statics) torque presses on the table; prints the
@@ -13,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from .scenario import ScenarioError, load_scenario
 
@@ -54,6 +57,28 @@ def _cmd_simulate(args) -> int:
         print(f"scorbot-drake: run {m['status']} at t = {m['stopped_at']:.3f} s: {m['reason']}; the log up to there is in {args.out}",
               file=sys.stderr)
         return 1
+    return 0
+
+
+def _cmd_compare(args) -> int:
+    from .compare import compare, print_progress
+
+    scenario = load_scenario(args.scenario)
+    print(f"scenario {scenario.name}: {', '.join(args.controllers)}"
+          + (f", neural for {args.seeds} seeds" if args.seeds > 1 and "neural" in args.controllers else "")
+          + (f", first {args.duration} s" if args.duration else "") + f", out {args.out}")
+    try:
+        result = compare(scenario, args.out, controllers=args.controllers, seeds=args.seeds, duration=args.duration,
+                         workers=args.workers, progress=None if args.quiet else print_progress)
+    except KeyboardInterrupt:
+        print(f"scorbot-drake: comparison interrupted; the table of the finished runs is in {args.out}/compare.md",
+              file=sys.stderr)
+        return 130
+    print((Path(args.out) / "compare.md").read_text())
+    print(f"  wrote {args.out}/compare.json, compare.md, compare.png, runs/")
+    failed = [r["label"] for c in result["controllers"].values() for r in c["runs"] if r["status"] != "completed"]
+    if failed:
+        print(f"scorbot-drake: runs that did not complete: {', '.join(failed)} (see compare.md)", file=sys.stderr)
     return 0
 
 
@@ -110,11 +135,20 @@ def make_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("simulate", help="run the closed loop on the task")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
-    s.add_argument("--controller", default="neural", help="neural or pd")
+    s.add_argument("--controller", default="neural", help="neural, adaptive or pd")
     s.add_argument("--out", default=None, help="output folder for log.npz and metrics.json")
     s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=_cmd_simulate)
+    s = sub.add_parser("compare", help="the controllers side by side on the same task")
+    s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
+    s.add_argument("--out", default="out/compare", help="output folder (default out/compare)")
+    s.add_argument("--controllers", nargs="+", default=["neural", "adaptive", "pd"], help="which (default all three)")
+    s.add_argument("--seeds", type=int, default=1, help="neural runs, one per seed of D (default 1)")
+    s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
+    s.add_argument("--workers", type=int, default=None, help="processes at once (default: the cores)")
+    s.add_argument("--quiet", action="store_true", help="no line per finished run")
+    s.set_defaults(func=_cmd_compare)
     s = sub.add_parser("plot", help="Figs. 4 to 6 of a run")
     s.add_argument("run_dir", help="the --out folder of a simulate run")
     s.add_argument("--joint", type=int, default=2, help="joint of Figs. 4 and 6, 1 to 5 (default 2)")

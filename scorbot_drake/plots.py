@@ -5,6 +5,7 @@ the global backend is left alone).
 normal force lambda_d(t), (c) the desired joint trajectories q_d(t).
 `plot_run`: Figs. 4 to 6 of a run: the parts of one joint's control signal (u, f_hat, u_F,
 u_PD, nu), the normal and tangential forces with the force error, ||L s|| and the weights.
+`plot_compare`: the comparison's overlay of ||L s|| and lambda_err of several runs.
 """
 
 from __future__ import annotations
@@ -176,3 +177,31 @@ def plot_run(run_dir_or_log, out_dir=None, joint: int = 2) -> list[Path]:
     paths.append(out_dir / f"fig6_learning_joint{joint}.png")
     fig.savefig(paths[-1], dpi=110)
     return paths
+
+
+COMPARE_COLORS = {"neural": "tab:blue", "adaptive": "tab:orange", "pd": "tab:green"}
+
+
+def plot_compare(logs: dict, png_path) -> Path:
+    """The comparison overlay: ||L s|| and lambda_err over time, one line per run. logs maps a
+    run's label (e.g. 'neural_seed0', 'adaptive') to its log.npz or folder. The first run of a
+    controller is drawn bold and labelled; further seeds of it thin, in the same colour."""
+    fig, (a, b) = _new_figure(2, (11, 6.5))
+    seen = set()
+    for label, path in logs.items():
+        log = load_run(path)
+        name = str(log.get("meta.controller", label))
+        first = name not in seen
+        seen.add(name)
+        style = {"color": COMPARE_COLORS.get(name), "lw": 1.0 if first else 0.5, "alpha": 1.0 if first else 0.4}
+        t = log["t"]
+        a.plot(t, log["controller.L_s_norm"].ravel(), label=name if first else None, **style)
+        b.plot(t, log["controller.lambda_err"].ravel(), label=name if first else None, **style)
+    a.set_yscale("log")
+    _finish(a, "[rad/s]", r"$\|L s\|$, the filtered tracking error (log scale)")
+    _finish(b, "[N]", r"$\lambda_{err} = \lambda_d - \lambda$")
+    b.set_xlabel("t [s]")
+    png_path = Path(png_path)
+    png_path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png_path, dpi=110)
+    return png_path

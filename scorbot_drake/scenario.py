@@ -15,7 +15,7 @@ import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pydrake.common.yaml import yaml_load_data, yaml_load_typed
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_data, yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 
@@ -395,3 +395,21 @@ def load_scenario(path_or_name: str | Path = "paper") -> Scenario:
         return validate(scenario)
     except ScenarioError as e:
         raise ScenarioError(f"{path}: {e}") from None
+
+
+def dump_scenario(s: Scenario) -> str:
+    """The scenario as YAML text (every field), e.g. to hand it to another process."""
+    return yaml_dump_typed(s)
+
+
+def scenario_from_text(text: str) -> Scenario:
+    """A scenario from YAML text (as `dump_scenario` writes it), checked like `load_scenario`'s."""
+    data = yaml_load_data(text)
+    if not isinstance(data, dict):
+        raise ScenarioError(f"scenario text: the top level must be a mapping of keys, got {type(data).__name__}")
+    _check_keys(data, Scenario, "")
+    try:
+        scenario = yaml_load_typed(schema=Scenario, data=text, defaults=Scenario())
+    except Exception as e:
+        raise ScenarioError(f"scenario text: {e}") from None
+    return validate(scenario)

@@ -217,5 +217,5 @@ def test_output_has_no_direct_time_dependence(setup):
 def test_unknown_controller_name(setup):
     from scorbot_drake.scenario import ScenarioError
 
-    with pytest.raises(ScenarioError, match=r"unknown controller 'nueral'.*'neural'"):
+    with pytest.raises(ScenarioError, match=r"unknown controller 'nueral': choose one of neural, adaptive, pd"):
         make_controller(setup[0], "nueral")

@@ -1,0 +1,255 @@
+"""The paper's comparison (its Section 5): the controllers on the same task, one table.
+
+`compare(scenario, out_dir)` runs the neural controller (for `seeds` draws of its random input
+weights D), the adaptive model-based controller (SPEC section 5, dry friction not modelled) and
+the hybrid PD baseline on the same scenario, with the same gains where they share them, each in
+its own process (as many at once as `workers`, by default the machine's cores). It writes
+
+    out_dir/runs/LABEL/log.npz, metrics.json   every run, as `simulate` writes them
+    out_dir/compare.json                       per controller: each run's figures, and their
+                                               mean, spread, min and max over the seeds
+    out_dir/compare.md                         the table, the paper's numbers beside ours
+    out_dir/compare.png                        ||L s|| and lambda_err over time, overlaid
+
+A run that fails (the plain PD may, with some gains) is reported with the time and the reason it
+stopped; the others still finish. An interrupted comparison (Ctrl-C) writes the table of what it
+had, the rest marked interrupted.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import multiprocessing
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .controllers import CONTROLLER_NAMES, check_controller_spec
+from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario, scenario_from_text
+
+PAPER = {
+    "neural": {"eps_s": 0.0363, "eps_lambda": 0.0667},
+    "adaptive": {"eps_s": 0.0439, "eps_lambda": 0.0671},
+}
+"""The paper's figures (its Section 5): eps_s [rad/s] and eps_lambda [N]; it has no PD run."""
+
+FIGURES = ("eps_s", "eps_lambda", "max_abs_lambda_err_after_ramp", "mean_lambda_err_after_ramp", "wall_time")
+"""The per-run figures compare.json keeps and summarises."""
+
+DEFAULT_CONTROLLERS = ("neural", "adaptive", "pd")
+
+
+@dataclass
+class Job:
+    label: str
+    controller: str
+    seed: int | None
+    scenario_text: str
+    out_dir: str
+    duration: float | None
+
+
+def _run_job(job: Job) -> dict:
+    """One simulation, in a worker process: the scenario travels as YAML text."""
+    from .simulate import simulate
+
+    try:
+        scenario = scenario_from_text(job.scenario_text)
+        m = simulate(scenario, controller=job.controller, out_dir=job.out_dir, duration=job.duration)
+    except KeyboardInterrupt:
+        m = {"status": "interrupted", "stopped_at": float("nan"), "reason": "interrupted by the user (Ctrl-C)"}
+    except Exception as e:  # anything before the simulation proper: keep the others going
+        m = {"status": "failed", "stopped_at": 0.0, "reason": f"{type(e).__name__}: {e}"}
+    m.update(label=job.label, controller=job.controller, seed=job.seed)
+    return m
+
+
+def make_jobs(scenario: Scenario, out_dir: Path, controllers, seeds: int, duration) -> list[Job]:
+    """The runs of a comparison: the neural one once per seed (scenario seed, +1, ...), the others once."""
+    jobs = []
+    for name in controllers:
+        if name == "neural":
+            for k in range(seeds):
+                s = copy.deepcopy(scenario)
+                s.controller.neural.seed = scenario.controller.neural.seed + k
+                label = f"neural_seed{s.controller.neural.seed}"
+                jobs.append(Job(label, name, s.controller.neural.seed, dump_scenario(s), str(out_dir / "runs" / label), duration))
+        else:
+            label = name if name in CONTROLLER_NAMES else _label_of(name)
+            jobs.append(Job(label, name, None, dump_scenario(scenario), str(out_dir / "runs" / label), duration))
+    return jobs
+
+
+def _absolute(spec: str) -> str:
+    where, _, func = spec.partition(":")
+    return f"{Path(where).resolve()}:{func}" if where.endswith(".py") else spec
+
+
+def _label_of(spec: str) -> str:
+    """'examples/own_controller.py:make' -> 'own_controller.make'."""
+    where, func = spec.split(":")
+    return f"{Path(where).stem if where.endswith('.py') else where}.{func}"
+
+
+def summarise(runs: list[dict]) -> dict:
+    """Mean, spread (sample standard deviation), min and max of each figure over the completed runs."""
+    done = [r for r in runs if r.get("status") == "completed"]
+    out = {"runs": len(runs), "completed": len(done)}
+    for key in FIGURES:
+        x = np.array([r[key] for r in done if key in r], float)
+        x = x[np.isfinite(x)]
+        if x.size:
+            out[key] = {
+                "mean": float(x.mean()),
+                "std": float(x.std(ddof=1)) if x.size > 1 else 0.0,
+                "min": float(x.min()),
+                "max": float(x.max()),
+            }
+    return out
+
+
+def _fmt(stat: dict | None, digits: int = 4) -> str:
+    if not stat:
+        return "-"
+    if stat["min"] == stat["max"]:
+        return f"{stat['mean']:.{digits}f}"
+    return f"{stat['mean']:.{digits}f} ± {stat['std']:.{digits}f} ({stat['min']:.{digits}f} to {stat['max']:.{digits}f})"
+
+
+def table_markdown(result: dict) -> str:
+    """compare.md: one row per controller, ours beside the paper's."""
+    lines = [
+        f"# Comparison on scenario `{result['scenario']}` ({result['duration']:g} s simulated)",
+        "",
+        "eps_s = RMS ||L s|| [rad/s], eps_lambda = RMS lambda_err [N] (SPEC section 7); with several "
+        "seeds of the neural controller's D: mean ± sample std (min to max).",
+        "",
+        "| controller | runs | eps_s | paper eps_s | eps_lambda | paper eps_lambda | max abs lambda_err after ramp | "
+        "mean lambda_err after ramp | wall [s] | status |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, c in result["controllers"].items():
+        st = c["summary"]
+        paper = PAPER.get(name, {})
+        statuses = [r["status"] if r["status"] == "completed" else f"{r['status']} at t = {r['stopped_at']:.3f} s: {r['reason']}"
+                    for r in c["runs"]]
+        status = "completed" if all(s == "completed" for s in statuses) else "; ".join(statuses)
+        lines.append(
+            f"| {name} | {st['runs']} | {_fmt(st.get('eps_s'))} | {paper.get('eps_s', '-')} | {_fmt(st.get('eps_lambda'))} | "
+            f"{paper.get('eps_lambda', '-')} | {_fmt(st.get('max_abs_lambda_err_after_ramp'), 3)} | "
+            f"{_fmt(st.get('mean_lambda_err_after_ramp'), 3)} | {_fmt(st.get('wall_time'), 1)} | {status} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _check_out_dir(out_dir: Path) -> None:
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = out_dir / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise ScenarioError(f"output folder '{out_dir}' cannot be written: {e.strerror or e}") from None
+
+
+def compare(
+    scenario: Scenario | str,
+    out_dir: str | Path,
+    controllers=DEFAULT_CONTROLLERS,
+    seeds: int = 1,
+    duration: float | None = None,
+    workers: int | None = None,
+    plot: bool = True,
+    progress=None,
+) -> dict:
+    """Runs the comparison and writes its files; returns what compare.json holds.
+
+    progress: a callable taking each finished run's metrics, or None.
+    """
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    if not controllers:
+        raise ScenarioError(f"controllers = []: give one or more of {', '.join(CONTROLLER_NAMES)}")
+    for c in controllers:
+        check_controller_spec(c)
+    controllers = [_absolute(c) for c in controllers]  # a FILE.py of one's own, found from any process
+    if not (isinstance(seeds, int) and seeds >= 1):
+        raise ScenarioError(f"seeds = {seeds!r} is out of range: allowed an integer >= 1")
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
+    workers = workers or os.cpu_count() or 1
+    if workers < 1:
+        raise ScenarioError(f"workers = {workers!r} is out of range: allowed an integer >= 1")
+    from .reference import reference_duration, validate_reference
+
+    validate_reference(scenario)  # refuse a bad task once, before any process starts
+    out_dir = Path(out_dir)
+    _check_out_dir(out_dir)
+    jobs = make_jobs(scenario, out_dir, list(dict.fromkeys(controllers)), seeds, duration)
+    results: dict[str, dict] = {}
+    interrupted = False
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn"))
+    try:
+        futures = {pool.submit(_run_job, job): job for job in jobs}
+        for fut in as_completed(futures):
+            job = futures[fut]
+            try:
+                m = fut.result()
+            except Exception as e:  # the worker process died
+                m = {"status": "failed", "stopped_at": float("nan"), "reason": f"worker: {type(e).__name__}: {e}",
+                     "label": job.label, "controller": job.controller, "seed": job.seed}
+            results[job.label] = m
+            if progress:
+                progress(m)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        pool.shutdown(wait=not interrupted, cancel_futures=True)
+    for job in jobs:
+        results.setdefault(job.label, {"status": "interrupted", "stopped_at": float("nan"),
+                                       "reason": "interrupted before it finished", "label": job.label,
+                                       "controller": job.controller, "seed": job.seed})
+    result = {
+        "scenario": scenario.name,
+        "duration": reference_duration(scenario.task) if duration is None else float(duration),
+        "seeds": seeds,
+        "paper": PAPER,
+        "controllers": {},
+    }
+    for name in dict.fromkeys(j.controller for j in jobs):
+        runs = [_compact(results[j.label]) for j in jobs if j.controller == name]
+        key = name if name in CONTROLLER_NAMES else _label_of(name)
+        result["controllers"][key] = {"summary": summarise(runs), "runs": runs}
+    (out_dir / "compare.json").write_text(json.dumps(result, indent=2, allow_nan=True) + "\n")
+    (out_dir / "compare.md").write_text(table_markdown(result))
+    if plot:
+        from .plots import plot_compare
+
+        logs = {r["label"]: Path(r["out_dir"]) / "log.npz" for c in result["controllers"].values() for r in c["runs"]
+                if r.get("out_dir") and (Path(r["out_dir"]) / "log.npz").exists()}
+        if logs:
+            plot_compare(logs, out_dir / "compare.png")
+    if interrupted:
+        raise KeyboardInterrupt
+    return result
+
+
+def _compact(m: dict) -> dict:
+    keep = ("label", "controller", "seed", "status", "stopped_at", "reason", "out_dir", "real_time_factor", "max_W_fro",
+            "mean_T_over_lambda_sliding", "laps", *FIGURES)
+    return {k: m[k] for k in keep if k in m}
+
+
+def print_progress(m: dict, stream=sys.stdout) -> None:
+    if m["status"] == "completed":
+        stream.write(f"  {m['label']:18s} eps_s {m['eps_s']:.4f} rad/s, eps_lambda {m['eps_lambda']:.4f} N, "
+                     f"wall {m['wall_time']:.1f} s\n")
+    else:
+        stream.write(f"  {m['label']:18s} {m['status']} at t = {m['stopped_at']:.3f} s: {m['reason']}\n")
+    stream.flush()

@@ -1,0 +1,120 @@
+"""The comparison: its jobs, its table, and a short real comparison in parallel processes,
+with a run that blows up beside others that finish."""
+
+import json
+
+import numpy as np
+import pytest
+
+from scorbot_drake.compare import PAPER, compare, make_jobs, summarise, table_markdown
+from scorbot_drake.scenario import ScenarioError, load_scenario, scenario_from_text
+
+
+def run(label, controller, status="completed", **figures):
+    base = {"label": label, "controller": controller, "seed": None, "status": status, "stopped_at": 1.0, "reason": ""}
+    base.update(figures)
+    return base
+
+
+def test_jobs_one_neural_run_per_seed_the_others_once(tmp_path):
+    s = load_scenario("paper")
+    s.controller.neural.seed = 7
+    jobs = make_jobs(s, tmp_path, ["neural", "adaptive", "pd"], seeds=3, duration=1.0)
+    assert [j.label for j in jobs] == ["neural_seed7", "neural_seed8", "neural_seed9", "adaptive", "pd"]
+    assert [scenario_from_text(j.scenario_text).controller.neural.seed for j in jobs] == [7, 8, 9, 7, 7]
+    assert all(j.out_dir == str(tmp_path / "runs" / j.label) for j in jobs)
+    # Everything else of the scenario travels unchanged.
+    back = scenario_from_text(jobs[4].scenario_text)
+    assert back.controller.K_D == s.controller.K_D and back.table.mu == s.table.mu and back.name == "paper"
+
+
+def test_summary_over_the_completed_runs_only():
+    runs = [
+        run("a", "neural", eps_s=0.1, eps_lambda=1.0, wall_time=3.0),
+        run("b", "neural", eps_s=0.3, eps_lambda=2.0, wall_time=5.0),
+        run("c", "neural", status="failed", eps_s=9.0, eps_lambda=9.0, wall_time=1.0),
+    ]
+    st = summarise(runs)
+    assert st["runs"] == 3 and st["completed"] == 2
+    assert st["eps_s"]["mean"] == pytest.approx(0.2)
+    assert st["eps_s"]["std"] == pytest.approx(np.std([0.1, 0.3], ddof=1))
+    assert (st["eps_s"]["min"], st["eps_s"]["max"]) == (0.1, 0.3)
+    assert st["wall_time"]["mean"] == pytest.approx(4.0)
+    assert "max_abs_lambda_err_after_ramp" not in st  # no run had it
+
+
+def test_table_puts_the_paper_beside_ours_and_names_a_failure():
+    failed = run("pd", "pd", status="failed", eps_s=2.0, eps_lambda=3.0)
+    failed.update(stopped_at=1.234, reason="RuntimeError: controller input 'lambda' is not finite")
+    result = {
+        "scenario": "paper",
+        "duration": 21.0,
+        "controllers": {
+            "neural": {"runs": [run("n", "neural", eps_s=0.05, eps_lambda=0.5)]},
+            "pd": {"runs": [failed]},
+        },
+    }
+    for c in result["controllers"].values():
+        c["summary"] = summarise(c["runs"])
+    md = table_markdown(result)
+    neural_row = next(line for line in md.splitlines() if line.startswith("| neural"))
+    assert "0.0500" in neural_row and str(PAPER["neural"]["eps_s"]) in neural_row and "completed" in neural_row
+    pd_row = next(line for line in md.splitlines() if line.startswith("| pd"))
+    assert "failed at t = 1.234 s" in pd_row and "not finite" in pd_row
+    assert "| pd | 1 | - |" in pd_row  # a failed run's figures are not averaged in
+
+
+def test_bad_arguments_are_refused_before_any_run(tmp_path):
+    with pytest.raises(ScenarioError, match="unknown controller 'nerual': choose one of neural, adaptive, pd"):
+        compare("paper", tmp_path, controllers=["neural", "nerual"])
+    with pytest.raises(ScenarioError, match="seeds = 0 is out of range"):
+        compare("paper", tmp_path, seeds=0)
+    with pytest.raises(ScenarioError, match="duration = -1.0 is out of range"):
+        compare("paper", tmp_path, duration=-1.0)
+    assert not (tmp_path / "compare.json").exists()
+
+
+BROKEN = """
+import numpy as np
+from scorbot_drake.controllers import effort_limits
+from scorbot_drake.hybrid import Compensator, HybridForceController
+
+
+class BreaksAtPointThree(Compensator):
+    def evaluate(self, state, sig, kinematics):
+        return np.full(5, np.nan if sig.t > 0.3 else 0.0), np.zeros(0)
+
+
+def make(scenario, kinematics):
+    return HybridForceController(kinematics, scenario.controller, BreaksAtPointThree(), effort_limits(kinematics.plant))
+"""
+
+
+def test_a_short_comparison_in_parallel_with_a_run_that_fails(tmp_path):
+    """Two neural seeds, the adaptive controller, and a controller of one's own (FILE.py:FUNCTION)
+    whose f_hat turns NaN at t = 0.3 s: it fails, the others finish, and the files say which and when."""
+    (tmp_path / "broken.py").write_text(BROKEN)
+    out = tmp_path / "out"
+    result = compare("paper", out, controllers=["neural", "adaptive", f"{tmp_path}/broken.py:make"], seeds=2,
+                     duration=0.6, workers=2)
+    saved = json.loads((out / "compare.json").read_text())
+    assert saved["scenario"] == "paper" and saved["duration"] == 0.6 and saved["seeds"] == 2
+    assert list(saved["controllers"]) == ["neural", "adaptive", "broken.make"]
+    neural = saved["controllers"]["neural"]
+    assert [r["label"] for r in neural["runs"]] == ["neural_seed0", "neural_seed1"]
+    assert all(r["status"] == "completed" for r in neural["runs"] + saved["controllers"]["adaptive"]["runs"])
+    eps = [r["eps_s"] for r in neural["runs"]]
+    assert eps[0] != eps[1]  # another D, another run
+    assert all(0.0 < e < 0.5 for e in eps)
+    assert neural["summary"]["completed"] == 2 and neural["summary"]["eps_s"]["min"] == min(eps)
+    broken = saved["controllers"]["broken.make"]["runs"][0]
+    assert broken["status"] == "failed", broken
+    assert 0.3 <= broken["stopped_at"] < 0.31 and "NaN" in broken["reason"]
+    assert saved["controllers"]["broken.make"]["summary"]["completed"] == 0
+    md = (out / "compare.md").read_text()
+    assert f"failed at t = {broken['stopped_at']:.3f} s" in md
+    assert (out / "compare.png").stat().st_size > 10_000
+    for label in ("neural_seed0", "neural_seed1", "adaptive", "broken.make"):  # every run keeps its log
+        with np.load(out / "runs" / label / "log.npz") as log:
+            assert log["t"][-1] > 0.25
+    assert result["controllers"]["neural"]["runs"][0]["eps_s"] == eps[0]
