@@ -118,3 +118,19 @@ def test_a_short_comparison_in_parallel_with_a_run_that_fails(tmp_path):
         with np.load(out / "runs" / label / "log.npz") as log:
             assert log["t"][-1] > 0.25
     assert result["controllers"]["neural"]["runs"][0]["eps_s"] == eps[0]
+
+
+def test_the_papers_claim_neural_tracks_better_than_adaptive_without_dry_friction(tmp_path):
+    """The paper's claim (its Section 5): with the joints' dry friction left out of the model, the
+    neural controller's eps_s is below the adaptive one's. On the first 5 s of the paper task
+    (the full 21 s measured 0.0635 against 0.125, README); the adaptive model starts at half the
+    truth, the plant has the SPEC's Coulomb friction."""
+    s = load_scenario("paper")
+    assert min(s.joint_friction.coulomb) > 0  # the modelling error of the claim is there
+    result = compare(s, tmp_path, controllers=["neural", "adaptive"], duration=5.0, workers=2, plot=False)
+    neural = result["controllers"]["neural"]["runs"][0]
+    adaptive = result["controllers"]["adaptive"]["runs"][0]
+    assert neural["status"] == adaptive["status"] == "completed"
+    assert neural["eps_s"] < 0.85 * adaptive["eps_s"], (neural["eps_s"], adaptive["eps_s"])
+    # Both still press on the table and track: neither comparison side is a broken run.
+    assert adaptive["eps_s"] < 0.3 and adaptive["max_abs_lambda_err_after_ramp"] < 10.0
