@@ -20,7 +20,7 @@ demo: $(STAMP)
 	$(BIN)/scorbot-drake simulate --scenario paper --controller neural --out out/demo
 	$(BIN)/scorbot-drake plot out/demo --joint 2
 
-# The README's numbers and figures: paper and tuned presets, the PD baseline, the task.
+# The README's numbers and figures: paper and tuned presets, the PD baseline, the task, the comparison.
 figures: $(STAMP)
 	$(BIN)/scorbot-drake simulate --scenario paper --controller neural --out out/paper --quiet
 	$(BIN)/scorbot-drake simulate --scenario tuned --controller neural --out out/tuned --quiet
@@ -33,6 +33,10 @@ figures: $(STAMP)
 	cp out/paper/fig6_learning_joint2.png docs/figures/paper_fig6_learning_joint2.png
 	cp out/tuned/fig4_joint2.png docs/figures/tuned_fig4_joint2.png
 	cp out/tuned/fig5_force.png docs/figures/tuned_fig5_force.png
+	$(BIN)/scorbot-drake compare --scenario paper --seeds 5 --out out/compare_paper --quiet
+	$(BIN)/scorbot-drake compare --scenario tuned --seeds 5 --out out/compare_tuned --quiet
+	cp out/compare_paper/compare.png docs/figures/compare_paper.png
+	cp out/compare_tuned/compare.png docs/figures/compare_tuned.png
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
