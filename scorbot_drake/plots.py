@@ -180,6 +180,7 @@ def plot_run(run_dir_or_log, out_dir=None, joint: int = 2) -> list[Path]:
 
 
 COMPARE_COLORS = {"neural": "tab:blue", "adaptive": "tab:orange", "pd": "tab:green"}
+COMPARE_ORDER = {"neural": 3, "adaptive": 2, "pd": 1}  # the paper's controller on top
 
 
 def plot_compare(logs: dict, png_path) -> Path:
@@ -193,7 +194,10 @@ def plot_compare(logs: dict, png_path) -> Path:
         name = str(log.get("meta.controller", label))
         first = name not in seen
         seen.add(name)
-        style = {"color": COMPARE_COLORS.get(name), "lw": 1.0 if first else 0.5, "alpha": 1.0 if first else 0.4}
+        style = {"color": COMPARE_COLORS.get(name), "lw": 1.0 if first else 0.5, "alpha": 1.0 if first else 0.4,
+                 "zorder": COMPARE_ORDER.get(name, 2.5)}
+        if name == "pd":
+            style["alpha"] = 0.5
         t = log["t"]
         a.plot(t, log["controller.L_s_norm"].ravel(), label=name if first else None, **style)
         b.plot(t, log["controller.lambda_err"].ravel(), label=name if first else None, **style)
