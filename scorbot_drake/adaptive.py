@@ -272,8 +272,12 @@ class AdaptiveCompensator(Compensator):
             self._key, self._last = key, (Y, self.regressor.known_torque(qr_ddot))
         return self._last
 
+    def features(self, sig: ControlSignals, kinematics: ConstraintKinematics):
+        """(Y, M_r qr_ddot): they do not depend on a_hat."""
+        return self.regress(sig, kinematics)
+
     def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
-        Y, known = self.regress(sig, kinematics)
+        Y, known = sig.features if sig.features is not None else self.regress(sig, kinematics)
         f_hat = Y @ state + known
         a_dot = self.Gamma * (Y.T @ sig.L_s)
         return f_hat, a_dot

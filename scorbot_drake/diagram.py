@@ -16,7 +16,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, PortD
 from pydrake.systems.primitives import LogVectorOutput
 
 from .friction import JointFriction
-from .reference import ReferenceSource
+from .reference import REFERENCE_PORTS, ReferenceSource
 from .scenario import Scenario
 from .sensors import ForceTorqueSensor
 from .world import World, add_world
@@ -34,6 +34,9 @@ class Station:
     reference: ReferenceSource | None = None
     loggers: dict = field(default_factory=dict)
     """name -> VectorLogSink of each logged signal (with log=True)."""
+    packed: dict = field(default_factory=dict)
+    """logger name -> [(signal name, size), ...] for a logger that records several signals
+    packed in one port (the controller's `diagnostics`, the reference's `samples`)."""
 
     @property
     def plant(self):
@@ -80,7 +83,7 @@ def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None
         builder.ExportInput(plant.get_actuation_input_port(world.model), "actuation")
     else:
         builder.AddNamedSystem("controller", controller)
-        reference = builder.AddNamedSystem("reference", ReferenceSource(scenario))
+        reference = builder.AddNamedSystem("reference", ReferenceSource(scenario, period=scenario.plant.time_step))
         builder.Connect(plant.get_state_output_port(world.model), controller.GetInputPort("plant_state"))
         builder.Connect(sensor.GetOutputPort("lambda"), controller.GetInputPort("lambda"))
         builder.Connect(sensor.GetOutputPort("F_E"), controller.GetInputPort("F_E"))
@@ -96,13 +99,27 @@ def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None
     for name in ("lambda", "F_E", "wrench_D_W"):
         signals[name] = sensor.GetOutputPort(name)
     signals["joint_friction"] = friction.GetOutputPort("friction")
+    # What is logged through one packed port instead of one logger per signal (fewer Python
+    # callbacks per step: the unpacked names come back in collect_log).
+    packed, logged = {}, dict(signals)
+    for system, port_name, layout in ((controller, "diagnostics", getattr(controller, "DIAGNOSTICS", None)),
+                                      (reference, "samples", REFERENCE_PORTS)):
+        if system is None or layout is None or not system.HasOutputPort(port_name):
+            continue
+        names = [f"{system.get_name()}.{n}" for n, _ in layout]
+        packed[f"{system.get_name()}.{port_name}"] = [(f"{system.get_name()}.{n}", size) for n, size in layout]
+        for n in names + [f"{system.get_name()}.{port_name}"]:
+            logged.pop(n, None)
+        logged[f"{system.get_name()}.{port_name}"] = system.GetOutputPort(port_name)
     loggers = {}
     period = scenario.log_period or scenario.plant.time_step
     for name, port in signals.items():
         builder.ExportOutput(port, name)
-        if log and port.get_data_type() == PortDataType.kVectorValued and port.size() > 0:
-            loggers[name] = LogVectorOutput(port, builder, period)
-            loggers[name].set_name(f"log.{name}")
+    if log:
+        for name, port in logged.items():
+            if port.get_data_type() == PortDataType.kVectorValued and port.size() > 0:
+                loggers[name] = LogVectorOutput(port, builder, period)
+                loggers[name].set_name(f"log.{name}")
     diagram = builder.Build()
     diagram.set_name("scorbot_station")
-    return Station(diagram, world, friction, sensor, controller, reference, loggers)
+    return Station(diagram, world, friction, sensor, controller, reference, loggers, packed)

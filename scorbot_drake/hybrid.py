@@ -18,15 +18,20 @@ Conventions, where the paper is silent:
   flags each joint that was clamped.
 - A non-finite value on any input raises a RuntimeError naming the port and the time.
 
-All the work of a control step is one cache entry, computed once per context and shared by the
-outputs and the time derivatives; its prerequisites are the input ports and the continuous state
-only, so the output does not depend on time directly and the diagram sees no algebraic loop (the
-plant's state and the sensor's outputs are sampled at the plant step).
+The work of a control step is two cache entries. `signals` (e, s, L s, J_h, J_b, nu, u_PD and
+the compensator's `features`, e.g. the networks' hidden outputs sigma) depends on the input
+ports only; `step` (f_hat, u, the state's time derivative) on `signals` and the continuous
+state. The plant's state, the sensor's outputs and the reference are all sampled at the plant
+step, so the inputs stay fixed over an integrator step: the integrator's stages and the output
+at the next plant update, which differ only in the state (the weights), share one `signals`
+and redo only the cheap state-dependent part. Nothing depends on time directly, and the
+diagram sees no algebraic loop.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -37,6 +42,35 @@ from .scenario import NUM_JOINTS, ControllerConfig
 
 THETA1 = np.array([0, 2, 3, 4])  # (q1, q3, q4, q5) in q
 N1 = 4
+INPUTS = (
+    ("plant_state", 2 * NUM_JOINTS),
+    ("lambda", 1),
+    ("F_E", 6),
+    ("theta1d", N1),
+    ("theta1d_dot", N1),
+    ("theta1d_ddot", N1),
+    ("lambda_d", 1),
+)
+"""The input ports, in the order of the stacked input vector (30)."""
+_STOPS = np.cumsum([size for _, size in INPUTS])
+_STARTS = _STOPS - [size for _, size in INPUTS]
+DIAGNOSTICS = (
+    ("actuation", NUM_JOINTS),
+    ("e", N1),
+    ("s", N1),
+    ("L_s", NUM_JOINTS),
+    ("L_s_norm", 1),
+    ("f_hat", NUM_JOINTS),
+    ("u_PD", NUM_JOINTS),
+    ("u_F", NUM_JOINTS),
+    ("nu", NUM_JOINTS),
+    ("lambda_err", 1),
+    ("saturated", NUM_JOINTS),
+)
+"""The signals of the packed `diagnostics` output, in order (45)."""
+DIAGNOSTICS_SIZE = sum(size for _, size in DIAGNOSTICS)
+_EMPTY = np.zeros(0)
+_ZEROS5 = np.zeros(NUM_JOINTS)
 
 
 @dataclass
@@ -59,6 +93,8 @@ class ControlSignals:
     lambda_err: float
     lambda_d: float
     F_E: np.ndarray
+    features: object = None
+    """What the compensator computed from these signals alone (Compensator.features)."""
 
     @property
     def x(self) -> np.ndarray:
@@ -67,13 +103,19 @@ class ControlSignals:
 
 
 class Compensator:
-    """f_hat and its adaptation. Subclasses set num_states and implement evaluate()."""
+    """f_hat and its adaptation. Subclasses set num_states and implement evaluate(); those whose
+    work splits into a part of the signals alone and a part of the state put the first in
+    features(), computed once per sample and handed to evaluate() as sig.features."""
 
     num_states: int = 0
     needs_Ldot: bool = False
 
     def initial_state(self) -> np.ndarray:
         return np.zeros(self.num_states)
+
+    def features(self, sig: ControlSignals, kinematics: ConstraintKinematics):
+        """The state-independent part of evaluate() (default: none)."""
+        return None
 
     def evaluate(self, state: np.ndarray, sig: ControlSignals, kinematics: ConstraintKinematics):
         """Returns (f_hat (5), state_dot (num_states))."""
@@ -88,25 +130,38 @@ class NoCompensator(Compensator):
 
 
 @dataclass
-class ControlStep:
-    """One evaluation of the law: every signal the outputs and derivatives need."""
+class _Holder:
+    """The `signals` cache entry: the signals and what follows from them alone."""
 
-    e: np.ndarray = field(default_factory=lambda: np.zeros(N1))
-    s: np.ndarray = field(default_factory=lambda: np.zeros(N1))
-    L_s: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
+    sig: ControlSignals | None = None
+    u_PD: np.ndarray | None = None
+    nu: np.ndarray | None = None
     L_s_norm: float = 0.0
-    f_hat: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
-    u_PD: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
-    u_F: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
-    nu: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
-    lambda_err: float = 0.0
-    u: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
-    saturated: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
-    xdot: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+class ControlStep:
+    """One evaluation of the law: every signal the outputs and derivatives need (the 1-element
+    arrays L_s_norm and lambda_err are ready for their output ports)."""
+
+    __slots__ = ("e", "s", "L_s", "L_s_norm", "f_hat", "u_PD", "u_F", "nu", "lambda_err", "u", "saturated", "xdot")
+
+    def __init__(self):
+        z4, z5 = np.zeros(N1), np.zeros(NUM_JOINTS)
+        self.e = self.s = z4
+        self.L_s = self.f_hat = self.u_PD = self.u_F = self.nu = self.u = self.saturated = z5
+        self.L_s_norm = self.lambda_err = np.zeros(1)
+        self.xdot = np.zeros(0)
+
+    @property
+    def actuation(self) -> np.ndarray:
+        return self.u
 
 
 class HybridForceController(LeafSystem):
     """The hybrid position/force law (P-17) around a compensator.
+
+    `diagnostics` packs actuation and the diagnostics in the order of DIAGNOSTICS (45), for
+    a logger that records them all in one callback.
 
     Inputs:  plant_state [q; qdot] (10), lambda (1), F_E (6, tool-tip frame, [moment; force]),
              theta1d, theta1d_dot, theta1d_ddot (4 each), lambda_d (1).
@@ -137,20 +192,16 @@ class HybridForceController(LeafSystem):
         n = self._nc + (1 if self._has_integral else 0)
         self._num_states = n
 
-        self._inputs = {}
-        for name, size in (
-            ("plant_state", 2 * NUM_JOINTS),
-            ("lambda", 1),
-            ("F_E", 6),
-            ("theta1d", N1),
-            ("theta1d_dot", N1),
-            ("theta1d_ddot", N1),
-            ("lambda_d", 1),
-        ):
-            self._inputs[name] = self.DeclareVectorInputPort(name=name, size=size)
+        self._inputs = {name: self.DeclareVectorInputPort(name=name, size=size) for name, size in INPUTS}
+        self._input_ports = list(self._inputs.values())
         if n:
             self.DeclareContinuousState(n)
-        tickets = {p.ticket() for p in self._inputs.values()}
+        self._signals = self.DeclareCacheEntry(
+            description="signals of the law (P-11..P-14, P-24) and the compensator's features",
+            value_producer=ValueProducer(allocate=AbstractValue.Make(_Holder()).Clone, calc=self._CalcSignals),
+            prerequisites_of_calc={p.ticket() for p in self._inputs.values()},
+        )
+        tickets = {self._signals.ticket()}
         if n:
             tickets.add(self.xc_ticket())
         self._step = self.DeclareCacheEntry(
@@ -162,10 +213,11 @@ class HybridForceController(LeafSystem):
 
         def vector_output(name, size, getter):
             def calc(context, output: BasicVector):
-                output.SetFromVector(np.atleast_1d(getter(self._step.Eval(context))))
+                output.SetFromVector(getter(self._step.Eval(context)))
 
             return self.DeclareVectorOutputPort(name=name, size=size, calc=calc, prerequisites_of_calc=step_ticket)
 
+        self.DIAGNOSTICS = DIAGNOSTICS
         vector_output("actuation", NUM_JOINTS, lambda k: k.u)
         vector_output("e", N1, lambda k: k.e)
         vector_output("s", N1, lambda k: k.s)
@@ -177,6 +229,7 @@ class HybridForceController(LeafSystem):
         vector_output("nu", NUM_JOINTS, lambda k: k.nu)
         vector_output("lambda_err", 1, lambda k: k.lambda_err)
         vector_output("saturated", NUM_JOINTS, lambda k: k.saturated)
+        vector_output("diagnostics", DIAGNOSTICS_SIZE, lambda k: np.concatenate([getattr(k, n) for n, _ in self.DIAGNOSTICS]))
         self.DeclareVectorOutputPort(
             name="compensator_state",
             size=self._nc,
@@ -206,27 +259,29 @@ class HybridForceController(LeafSystem):
         output.SetFromVector(self._state(context)[: self._nc])
 
     # -- the law ------------------------------------------------------------------------------
-    def _read_inputs(self, context) -> dict:
-        values = {}
-        for name, port in self._inputs.items():
-            v = port.Eval(context)
-            if not np.all(np.isfinite(v)):
-                raise RuntimeError(
-                    f"controller input '{name}' is not finite at t = {context.get_time():.4f} s: {np.array2string(v, precision=4)}"
-                )
-            values[name] = v
-        return values
+    def _read_inputs(self, context) -> np.ndarray:
+        """Every input, stacked in the order of INPUTS (30), checked finite."""
+        v = np.concatenate([port.Eval(context) for port in self._input_ports])
+        if not np.isfinite(v).all():
+            for (name, _), start, stop in zip(INPUTS, _STARTS, _STOPS):
+                if not np.isfinite(v[start:stop]).all():
+                    raise RuntimeError(
+                        f"controller input '{name}' is not finite at t = {context.get_time():.4f} s: "
+                        f"{np.array2string(v[start:stop], precision=4)}"
+                    )
+        return v
 
     def signals(self, context) -> ControlSignals:
         v = self._read_inputs(context)
-        x = v["plant_state"]
-        q, qdot = x[:NUM_JOINTS], x[NUM_JOINTS:]
+        q, qdot = v[0:5], v[5:10]
         kin = self.kinematics.evaluate(q)
-        e = v["theta1d"] - q[THETA1]
-        edot = v["theta1d_dot"] - qdot[THETA1]
-        s = edot + self.Lambda * e
-        lam_err = float(v["lambda_d"][0] - v["lambda"][0])
-        sig = ControlSignals(
+        theta1d, theta1d_dot, theta1d_ddot = v[17:21], v[21:25], v[25:29]
+        Lambda = self.Lambda
+        e = theta1d - q[THETA1]
+        edot = theta1d_dot - qdot[THETA1]
+        s = edot + Lambda * e
+        lambda_d = float(v[29])
+        return ControlSignals(
             t=context.get_time(),
             q=q,
             qdot=qdot,
@@ -235,39 +290,46 @@ class HybridForceController(LeafSystem):
             edot=edot,
             s=s,
             L_s=kin.L @ s,
-            theta1d=v["theta1d"],
-            theta1d_dot=v["theta1d_dot"],
-            theta1d_ddot=v["theta1d_ddot"],
-            theta1r_dot=v["theta1d_dot"] + self.Lambda * e,
-            theta1r_ddot=v["theta1d_ddot"] + self.Lambda * edot,
-            lambda_err=lam_err,
-            lambda_d=float(v["lambda_d"][0]),
-            F_E=v["F_E"],
+            theta1d=theta1d,
+            theta1d_dot=theta1d_dot,
+            theta1d_ddot=theta1d_ddot,
+            theta1r_dot=theta1d_dot + Lambda * e,
+            theta1r_ddot=theta1d_ddot + Lambda * edot,
+            lambda_err=lambda_d - float(v[10]),
+            lambda_d=lambda_d,
+            F_E=v[11:17],
         )
-        return sig
+
+    def _CalcSignals(self, context, abstract_value):
+        sig = self.signals(context)
+        sig.features = self.compensator.features(sig, self.kinematics)
+        L_s_norm = math.sqrt(float(sig.L_s @ sig.L_s))
+        abstract_value.set_value(_Holder(sig, self.K_D * sig.L_s, -(sig.F_E @ sig.kin.J_b), L_s_norm))
 
     def _CalcStep(self, context, abstract_value):
-        sig = self.signals(context)
-        state = self._state(context)
-        f_hat, comp_dot = self.compensator.evaluate(state[: self._nc], sig, self.kinematics)
-        k = ControlStep()
+        held = self._signals.Eval(context)
+        sig = held.sig
+        state = context.get_continuous_state_vector().CopyToVector() if self._num_states else _EMPTY
+        f_hat, comp_dot = self.compensator.evaluate(state[: self._nc] if self._has_integral else state, sig, self.kinematics)
+        k = ControlStep.__new__(ControlStep)
         k.e, k.s, k.L_s = sig.e, sig.s, sig.L_s
-        k.L_s_norm = float(np.linalg.norm(sig.L_s))
-        k.lambda_err = sig.lambda_err
+        k.L_s_norm = np.array([held.L_s_norm])
+        k.lambda_err = np.array([sig.lambda_err])
         k.f_hat = f_hat
-        k.u_PD = self.K_D * sig.L_s
+        k.u_PD = held.u_PD
         force = sig.lambda_d + self.K_F * sig.lambda_err
         if self._has_integral:
             force += self.K_I * state[-1]
         k.u_F = sig.kin.J_h[0] * force  # [J_h^T (lambda_d + K_F lambda_err (+ K_I int))]
-        k.nu = -sig.kin.J_b.T @ sig.F_E
+        k.nu = held.nu
         u = f_hat + k.u_PD - k.u_F + k.nu
         if self.saturate:
-            k.u = np.clip(u, -self.effort_limits, self.effort_limits)
+            k.u = np.minimum(np.maximum(u, -self.effort_limits), self.effort_limits)
             k.saturated = (k.u != u).astype(float)
         else:
             k.u = u
-        k.xdot = np.concatenate([comp_dot, [sig.lambda_err]]) if self._has_integral else comp_dot
+            k.saturated = _ZEROS5
+        k.xdot = np.append(comp_dot, sig.lambda_err) if self._has_integral else comp_dot
         abstract_value.set_value(k)
 
     def DoCalcTimeDerivatives(self, context, derivatives):

@@ -101,8 +101,12 @@ class NeuralCompensator(Compensator):
         """f_hat_j = W_j^T sigma(D_j^T x_j) (P-19)."""
         return np.add.reduceat(W_flat * self.hidden_outputs(x), self._starts)
 
+    def features(self, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
+        """sigma, the hidden outputs: they do not depend on W."""
+        return self.hidden_outputs(sig.x)
+
     def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
-        sigma = self.hidden_outputs(sig.x)
+        sigma = sig.features if sig.features is not None else self.hidden_outputs(sig.x)
         f_hat = np.add.reduceat(state * sigma, self._starts)
         L_s = sig.L_s
         W_dot = self.F_W * (sigma * L_s[self._joint_of_neuron] - self.k_W * np.linalg.norm(L_s) * state)  # (P-23)

@@ -31,7 +31,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from .kinematics import THETA1_INDEX, ConstraintKinematics
 from .scenario import Scenario, ScenarioError, TaskConfig
@@ -126,6 +127,8 @@ class ReferenceSample:
         return self.qddot_d[THETA1_INDEX]
 
 
+PACKED_SIZE = 28
+
 SAMPLE_KEYS = ("t", "psi", "p_d", "q_d", "qdot_d", "qddot_d", "theta1d", "theta1d_dot", "theta1d_ddot", "lambda_d")
 
 
@@ -159,10 +162,9 @@ class TaskReference:
         t = float(t)
         psi, p, p_dot, p_ddot, q5, q5_dot, q5_ddot = self.path(t)
         try:
-            q = self.kinematics.tool_down_ik(p[0], p[1], q5)
+            q, qdot, qddot = self.kinematics.tool_down_motion(p, p_dot, p_ddot, q5, q5_dot, q5_ddot)
         except ValueError as e:
             raise ScenarioError(f"reference at t = {t:.3f} s: {e}") from None
-        qdot, qddot = self.kinematics.tool_down_rates(q, p_dot, p_ddot, q5_dot, q5_ddot)
         return ReferenceSample(t, psi, p, q, qdot, qddot, desired_force(t, self.task))
 
     def sample_times(self, dt: float | None = None) -> np.ndarray:
@@ -254,41 +256,96 @@ def write_reference(scenario: Scenario, path) -> Path:
 # --- the source system ---------------------------------------------------------------------------
 
 
+REFERENCE_PORTS = (
+    ("theta1d", 4),
+    ("theta1d_dot", 4),
+    ("theta1d_ddot", 4),
+    ("lambda_d", 1),
+    ("q_d", 5),
+    ("qdot_d", 5),
+    ("qddot_d", 5),
+)
+"""The reference's output ports, in the order of its packed output `samples` (28)."""
+
+
+def pack(sample: ReferenceSample) -> np.ndarray:
+    """One sample as the packed vector of REFERENCE_PORTS."""
+    return np.concatenate([np.atleast_1d(getattr(sample, name)) for name, _ in REFERENCE_PORTS])
+
+
 class ReferenceSource(LeafSystem):
     """The reference as a Drake source: outputs `theta1d`, `theta1d_dot`, `theta1d_ddot` (4),
-    `lambda_d` (1), `q_d`, `qdot_d`, `qddot_d` (5), functions of time only (no state, no input).
-    Add it as `builder.AddNamedSystem("reference", ReferenceSource(scenario))`."""
+    `lambda_d` (1), `q_d`, `qdot_d`, `qddot_d` (5), functions of time only (no input), and all of
+    them packed in `samples` (28, the order of REFERENCE_PORTS; what the logger records).
+    Add it as `builder.AddNamedSystem("reference", ReferenceSource(scenario, period=h))`.
 
-    def __init__(self, scenario: Scenario, reference: TaskReference | None = None):
+    period = 0: the outputs are the reference at the context's time.
+    period = h > 0 (the plant step; what the diagram uses): the reference is sampled as the
+    discrete plant is. Its one discrete state k says that the outputs hold the reference at
+    t = k h: k = 0 at the start, and the update at t_k = k h sets k + 1. Over [t_k, t_k+1), while the
+    plant's state is already the one of t_k+1 (its update at t_k produced it), the controller
+    thus sees the reference of t_k+1 beside it, and at the plant's update at t_k+1 the reference
+    of t_k+1 too. Over a step the outputs do not change, so what depends on them (the
+    controller's signals) is computed once per step, not at every integrator stage. The samples
+    k h over the task are computed once, when the system is built (the same values
+    `validate_reference` checks), and looked up.
+    """
+
+    def __init__(self, scenario: Scenario, reference: TaskReference | None = None, period: float = 0.0):
         super().__init__()
         self._reference = reference or TaskReference(scenario)
-        self._last: ReferenceSample | None = None
-        time_only = {self.time_ticket()}
-        for name, size, field in (
-            ("theta1d", 4, "theta1d"),
-            ("theta1d_dot", 4, "theta1d_dot"),
-            ("theta1d_ddot", 4, "theta1d_ddot"),
-            ("lambda_d", 1, "lambda_d"),
-            ("q_d", 5, "q_d"),
-            ("qdot_d", 5, "qdot_d"),
-            ("qddot_d", 5, "qddot_d"),
-        ):
+        self.period = float(period)
+        if not (math.isfinite(self.period) and self.period >= 0):
+            raise ValueError(f"period = {period!r} is out of range: allowed a number >= 0")
+        if self.period > 0:
+            self._k = self.DeclareDiscreteState(1)
+            self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._Advance)
+            n = math.ceil(self._reference.duration / self.period - 1e-9) + 1
+            self._table = np.array([pack(self._reference.at(k * self.period)) for k in range(n)])
+            self._table.flags.writeable = False
+            source = {self.discrete_state_ticket(self._k)}
+        else:
+            self._table = None
+            source = {self.time_ticket()}
+        self._sample = self.DeclareCacheEntry(
+            description="the packed reference sample",
+            value_producer=ValueProducer(allocate=AbstractValue.Make(np.zeros(PACKED_SIZE)).Clone, calc=self._CalcSample),
+            prerequisites_of_calc=source,
+        )
+        sample_ticket = {self._sample.ticket()}
+        start = 0
+        for name, size in REFERENCE_PORTS:
             self.DeclareVectorOutputPort(
-                name=name, size=size, calc=self._MakeCalc(field), prerequisites_of_calc=time_only
+                name=name, size=size, calc=self._MakeCalc(start, start + size), prerequisites_of_calc=sample_ticket
             )
+            start += size
+        self.DeclareVectorOutputPort(
+            name="samples", size=PACKED_SIZE, calc=self._MakeCalc(0, PACKED_SIZE), prerequisites_of_calc=sample_ticket
+        )
 
     @property
     def reference(self) -> TaskReference:
         return self._reference
 
-    def _Sample(self, context) -> ReferenceSample:
-        t = context.get_time()
-        if self._last is None or self._last.t != t:
-            self._last = self._reference.at(t)
-        return self._last
+    def sample_time(self, context) -> float:
+        """The time of the sample on the outputs."""
+        if self.period > 0:
+            return context.get_discrete_state(self._k).GetAtIndex(0) * self.period
+        return context.get_time()
 
-    def _MakeCalc(self, field: str):
+    def _Advance(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._k).SetAtIndex(0, round(context.get_time() / self.period) + 1.0)
+
+    def _CalcSample(self, context, abstract_value):
+        if self._table is not None:
+            k = int(context.get_discrete_state(self._k).GetAtIndex(0))
+            if k < len(self._table):
+                abstract_value.set_value(self._table[k])
+                return
+        abstract_value.set_value(pack(self._reference.at(self.sample_time(context))))
+
+    def _MakeCalc(self, start: int, stop: int):
         def calc(context, output: BasicVector):
-            output.SetFromVector(np.atleast_1d(getattr(self._Sample(context), field)))
+            output.SetFromVector(self._sample.Eval(context)[start:stop])
 
         return calc

@@ -26,7 +26,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from .scenario import SensorConfig
 from .world import SENSOR_JOINT, TOOL_TIP_FRAME
@@ -57,6 +57,9 @@ class ForceTorqueSensor(LeafSystem):
         self._mass = M_BBo_B.get_mass()
         self._p_BoBcm_B = M_BBo_B.get_com()
         self._gravity_W = plant.gravity_field().gravity_vector().copy()
+        self._weight_W = self._mass * self._gravity_W
+        self._map_J, self._map_g = self._reading_map()
+        self._R_BD = self._X_BD.rotation().matrix()
 
         self._noise_f = float(config.force_noise_std)
         self._noise_t = float(config.torque_noise_std)
@@ -76,39 +79,54 @@ class ForceTorqueSensor(LeafSystem):
             source = {self.discrete_state_ticket(self._state_index), self._poses_port.ticket()}
         else:
             source = {self._reaction_port.ticket(), self._poses_port.ticket()}
-        self.DeclareVectorOutputPort(name="lambda", size=1, calc=self.CalcLambda, prerequisites_of_calc=source)
-        self.DeclareVectorOutputPort(name="F_E", size=6, calc=self.CalcF_E, prerequisites_of_calc=source)
-        self.DeclareVectorOutputPort(name="wrench_D_W", size=6, calc=self.CalcWrenchD_W, prerequisites_of_calc=source)
+        # One measurement per sample, shared by the three outputs: the wrench at D in D and R_WD.
+        self._measured = self.DeclareCacheEntry(
+            description="wrench at D and R_WD",
+            value_producer=ValueProducer(allocate=AbstractValue.Make((np.zeros(6), np.eye(3))).Clone, calc=self._CalcMeasured),
+            prerequisites_of_calc=source,
+        )
+        measured = {self._measured.ticket()}
+        self.DeclareVectorOutputPort(name="lambda", size=1, calc=self.CalcLambda, prerequisites_of_calc=measured)
+        self.DeclareVectorOutputPort(name="F_E", size=6, calc=self.CalcF_E, prerequisites_of_calc=measured)
+        self.DeclareVectorOutputPort(name="wrench_D_W", size=6, calc=self.CalcWrenchD_W, prerequisites_of_calc=measured)
 
     # -- the measurement ---------------------------------------------------------------------
     def _X_WB(self, context) -> RigidTransform:
         return self._poses_port.Eval(context)[self._tool_index]
 
     def raw_wrench_D_D(self, context) -> np.ndarray:
-        """The tared environment wrench on the tool at D, in the tool-tip frame, [moment; force]."""
-        X_WB = self._X_WB(context)
-        R_WB = X_WB.rotation()
-        F_CJc_Jc = self._reaction_port.Eval(context)[self._joint_index]
-        # Reaction on the tool at Jc, re-expressed in B and shifted to Bo.
-        R_BJc = self._X_BJc.rotation()
-        F_react_Bo_B = SpatialForce(R_BJc @ F_CJc_Jc.rotational(), R_BJc @ F_CJc_Jc.translational()).Shift(
-            -self._X_BJc.translation()
-        )
-        # Gravity on the tool at Bo, in B.
-        f_g_B = R_WB.inverse() @ (self._mass * self._gravity_W)
-        F_grav_Bo_B = SpatialForce(np.cross(self._p_BoBcm_B, f_g_B), f_g_B)
-        F_env_Bo_B = SpatialForce(
-            -(F_react_Bo_B.rotational() + F_grav_Bo_B.rotational()),
-            -(F_react_Bo_B.translational() + F_grav_Bo_B.translational()),
-        )
-        F_env_D_B = F_env_Bo_B.Shift(self._X_BD.translation())
-        R_DB = self._X_BD.rotation().inverse()
-        return np.concatenate([R_DB @ F_env_D_B.rotational(), R_DB @ F_env_D_B.translational()])
+        """The tared environment wrench on the tool at D, in the tool-tip frame, [moment; force].
 
-    def _wrench_D_D(self, context) -> np.ndarray:
-        if self._filtered:
-            return context.get_discrete_state(self._state_index).value()
-        return self.raw_wrench_D_D(context)
+        With the reaction F_CJc_Jc = [tau_J; f_J] at Jc, in Jc, and the tool's weight
+        f_g = R_BW m g_W at its centre of mass, everything in B about Bo:
+            f_env   = -(R_BJc f_J + f_g)
+            tau_env = -(R_BJc tau_J + [p_BoJc]x R_BJc f_J + [p_BoBcm]x f_g)
+        then shifted to D (tau_D = tau_env - [p_BoD]x f_env) and expressed in D. The map from
+        [tau_J; f_J; f_g] to the result is linear and constant, built once (`_reading_map`).
+        """
+        return self._raw_and_R_WB(context)[0]
+
+    def _raw_and_R_WB(self, context):
+        F_J = self._reaction_port.Eval(context)[self._joint_index].get_coeffs()
+        R_WB = self._poses_port.Eval(context)[self._tool_index].rotation().matrix()
+        return self._map_J @ F_J + self._map_g @ (self._weight_W @ R_WB), R_WB
+
+    def _reading_map(self) -> tuple[np.ndarray, np.ndarray]:
+        """(M_J 6x6, M_g 6x3): raw_wrench_D_D = M_J [tau_J; f_J] + M_g f_g_B."""
+
+        def skew(p):
+            return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+
+        R_BJc = self._X_BJc.rotation().matrix()
+        R_DB = self._X_BD.rotation().matrix().T
+        P_J, P_cm, P_D = skew(self._X_BJc.translation()), skew(self._p_BoBcm_B), skew(self._X_BD.translation())
+        # f_env = F_f @ [tau_J; f_J; f_g], tau_env (about Bo) = T_f @ [...], both in B.
+        Z = np.zeros((3, 3))
+        F_f = -np.hstack([Z, R_BJc, np.eye(3)])
+        T_f = -np.hstack([R_BJc, P_J @ R_BJc, P_cm])
+        T_D = T_f - P_D @ F_f
+        M = np.vstack([R_DB @ T_D, R_DB @ F_f])
+        return M[:, :6].copy(), M[:, 6:].copy()
 
     def _UpdateFilter(self, context, discrete_state):
         w = self.raw_wrench_D_D(context)
@@ -119,23 +137,26 @@ class ForceTorqueSensor(LeafSystem):
         y = context.get_discrete_state(self._state_index).value()
         discrete_state.get_mutable_vector(self._state_index).SetFromVector(self._alpha * y + (1 - self._alpha) * w)
 
-    def _R_WD(self, context):
-        return (self._X_WB(context).rotation() @ self._X_BD.rotation()).matrix()
+    def _CalcMeasured(self, context, abstract_value):
+        if self._filtered:
+            w = np.array(context.get_discrete_state(self._state_index).value())
+            R_WB = self._poses_port.Eval(context)[self._tool_index].rotation().matrix()
+        else:
+            w, R_WB = self._raw_and_R_WB(context)
+        abstract_value.set_value((w, R_WB @ self._R_BD))
 
     def CalcWrenchD_W(self, context, output: BasicVector):
-        R_WD = self._R_WD(context)
-        w = self._wrench_D_D(context)
+        w, R_WD = self._measured.Eval(context)
         output.SetFromVector(np.concatenate([R_WD @ w[:3], R_WD @ w[3:]]))
 
     def CalcLambda(self, context, output: BasicVector):
-        R_WD = self._R_WD(context)
-        f_W = R_WD @ self._wrench_D_D(context)[3:]
-        output.SetFromVector([f_W[2]])
+        w, R_WD = self._measured.Eval(context)
+        output.SetFromVector([R_WD[2] @ w[3:]])
 
     def CalcF_E(self, context, output: BasicVector):
-        R_WD = self._R_WD(context)
-        w = self._wrench_D_D(context).copy()
-        lam = (R_WD @ w[3:])[2]
+        w, R_WD = self._measured.Eval(context)
+        w = w.copy()
+        lam = R_WD[2] @ w[3:]
         # Remove the normal force lambda z_W, expressed in D: it is the row z_W of R_WD.
         w[3:] -= lam * R_WD[2, :]
         output.SetFromVector(w)

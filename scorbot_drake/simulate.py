@@ -40,7 +40,14 @@ def collect_log(station: Station, context, t_stop: float | None = None) -> dict:
         if t is None:
             t = log.sample_times().copy()
             out["t"] = t
-        out[name] = log.data().T.copy()
+        data = log.data().T
+        if name in station.packed:  # split a packed logger back into its signals
+            start = 0
+            for signal, size in station.packed[name]:
+                out[signal] = data[:, start : start + size].copy()
+                start += size
+        else:
+            out[name] = data.copy()
     return out
 
 

@@ -196,3 +196,19 @@ def test_q_of_and_theta1_of_are_inverse():
     q = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
     assert_allclose(theta1_of(q), [1, 3, 4, 5])
     assert_allclose(q_of(theta1_of(q), q[1]), q)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_closed_form_tool_down_motion_equals_drakes(kin, seed):
+    """The reference's closed-form (q, qdot, qddot) against `tool_down_rates` (Drake's J_D and
+    its bias acceleration) at random points, velocities and accelerations of the tip."""
+    rng = np.random.default_rng(seed)
+    p = np.array([rng.uniform(0.2, 0.33), rng.uniform(-0.15, 0.15)])
+    p_dot, p_ddot = rng.normal(0, 0.2, 2), rng.normal(0, 1.0, 2)
+    q5, q5_dot, q5_ddot = rng.normal(0, 1.0, 3)
+    q, qdot, qddot = kin.tool_down_motion(p, p_dot, p_ddot, q5, q5_dot, q5_ddot)
+    assert_allclose(q, kin.tool_down_ik(p[0], p[1], q5), atol=0)
+    qdot_drake, qddot_drake = kin.tool_down_rates(q, p_dot, p_ddot, q5_dot, q5_ddot)
+    assert_allclose(qdot, qdot_drake, rtol=0, atol=1e-12)
+    assert_allclose(qddot, qddot_drake, rtol=0, atol=1e-10)
+    assert np.max(np.abs(qddot)) > 0.1  # a real motion, not zeros on both sides

@@ -185,13 +185,42 @@ def test_reference_source_outputs_equal_the_functions_at_fixed_times(paper, ref)
     context = source.CreateDefaultContext()
     assert context.num_total_states() == 0
     ports = ["theta1d", "theta1d_dot", "theta1d_ddot", "lambda_d", "q_d", "qdot_d", "qddot_d"]
-    assert [source.get_output_port(i).get_name() for i in range(source.num_output_ports())] == ports
+    assert [source.get_output_port(i).get_name() for i in range(source.num_output_ports())] == ports + ["samples"]
     for t in (0.0, 0.37, 5.0, 12.345, 20.5, 21.0):
         context.SetTime(t)
         expected = ref.at(t)
         for name in ports:
             got = source.GetOutputPort(name).Eval(context)
             assert_allclose(got, np.atleast_1d(getattr(expected, name)), rtol=0, atol=0)
+        packed = source.GetOutputPort("samples").Eval(context)
+        assert_allclose(packed, np.concatenate([np.atleast_1d(getattr(expected, n)) for n in ports]), rtol=0, atol=0)
+
+
+def test_sampled_reference_holds_the_next_plant_step_over_each_step(paper, ref):
+    """period = h: k = 0 at the start (the reference of t = 0), and the update at t_k = k h puts
+    the reference of t_k+1 on the outputs; between updates nothing changes with time."""
+    from pydrake.systems.analysis import Simulator
+
+    h = paper.plant.time_step
+    source = ReferenceSource(paper, ref, period=h)
+    simulator = Simulator(source)
+    context = simulator.get_mutable_context()
+    port = source.GetOutputPort("samples")
+    assert context.num_discrete_state_groups() == 1
+    assert_allclose(source.GetOutputPort("lambda_d").Eval(context), [ref.at(0.0).lambda_d], atol=0)
+    for k in (1, 7, 1234, 20999, 21000, 21005):  # the last ones past the task's end: held at rest
+        simulator.AdvanceTo(k * h - 0.25 * h)  # the update at (k - 1) h has happened
+        assert source.sample_time(context) == pytest.approx(k * h, abs=1e-12)
+        got = port.Eval(context).copy()
+        expected = ref.at(k * h)
+        assert_allclose(got[:4], expected.theta1d, rtol=0, atol=1e-12)
+        assert_allclose(got[12], expected.lambda_d, rtol=0, atol=1e-12)
+        assert_allclose(got[13:18], expected.q_d, rtol=0, atol=1e-12)
+        assert_allclose(source.GetOutputPort("qddot_d").Eval(context), expected.qddot_d, rtol=0, atol=1e-12)
+        t_now = context.get_time()
+        context.SetTime(k * h - 0.9 * h)  # elsewhere within the step: the same outputs
+        assert_allclose(port.Eval(context), got, rtol=0, atol=0)
+        context.SetTime(t_now)
 
 
 # --- validation --------------------------------------------------------------------------------
