@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install demo test bench figures clean
+.PHONY: install demo test bench bench-contact figures clean
 
 install: $(STAMP)
 
@@ -41,7 +41,12 @@ figures: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+# The speed benchmark (floor, station, neural, adaptive; medians of 3 full runs; a few minutes).
 bench: $(STAMP)
+	$(BIN)/python benchmarks/speed.py
+
+# The contact alternatives of the world (SPEC section 2) on the contact rig.
+bench-contact: $(STAMP)
 	$(BIN)/python benchmarks/contact_study.py
 
 clean:

@@ -9,9 +9,12 @@ plant:
   contact_model: hydroelastic
   discrete_contact_approximation: lagged
 
-# Drake's SimulatorConfig, for the controllers' continuous state between plant steps.
+# Drake's SimulatorConfig, for the controllers' continuous state between plant steps: one
+# explicit Euler step per plant step (the weights move slowly: against runge_kutta2 the paper
+# run's eps_s and eps_lambda agree to 5 digits, and each step costs one derivative evaluation,
+# not two).
 simulator:
-  integration_scheme: runge_kutta2
+  integration_scheme: explicit_euler
   max_step_size: 0.001
   use_error_control: false
 

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from time import perf_counter
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -179,6 +180,7 @@ class HybridForceController(LeafSystem):
         effort_limits: np.ndarray,
     ):
         super().__init__()
+        self.stats = CallStats()
         self.kinematics = kinematics
         self.compensator = compensator
         self.Lambda = np.asarray(config.Lambda, float)
@@ -198,7 +200,7 @@ class HybridForceController(LeafSystem):
             self.DeclareContinuousState(n)
         self._signals = self.DeclareCacheEntry(
             description="signals of the law (P-11..P-14, P-24) and the compensator's features",
-            value_producer=ValueProducer(allocate=AbstractValue.Make(_Holder()).Clone, calc=self._CalcSignals),
+            value_producer=ValueProducer(allocate=AbstractValue.Make(_Holder()).Clone, calc=self._timed("signals", self._CalcSignals)),
             prerequisites_of_calc={p.ticket() for p in self._inputs.values()},
         )
         tickets = {self._signals.ticket()}
@@ -206,7 +208,7 @@ class HybridForceController(LeafSystem):
             tickets.add(self.xc_ticket())
         self._step = self.DeclareCacheEntry(
             description="control step (P-17)",
-            value_producer=ValueProducer(allocate=AbstractValue.Make(ControlStep()).Clone, calc=self._CalcStep),
+            value_producer=ValueProducer(allocate=AbstractValue.Make(ControlStep()).Clone, calc=self._timed("step", self._CalcStep)),
             prerequisites_of_calc=tickets,
         )
         step_ticket = {self._step.ticket()}
@@ -214,6 +216,9 @@ class HybridForceController(LeafSystem):
         def vector_output(name, size, getter):
             def calc(context, output: BasicVector):
                 output.SetFromVector(getter(self._step.Eval(context)))
+
+            if name == "actuation":
+                calc = self._timed("actuation", calc)
 
             return self.DeclareVectorOutputPort(name=name, size=size, calc=calc, prerequisites_of_calc=step_ticket)
 
@@ -335,4 +340,46 @@ class HybridForceController(LeafSystem):
     def DoCalcTimeDerivatives(self, context, derivatives):
         if derivatives.size() == 0:
             return
+        t0 = perf_counter()
         derivatives.get_mutable_vector().SetFromVector(self._step.Eval(context).xdot)
+        self.stats.add("derivatives", perf_counter() - t0)
+
+    # -- profiling ----------------------------------------------------------------------------
+    def _timed(self, name: str, fn):
+        stats = self.stats
+
+        def timed(*args):
+            t0 = perf_counter()
+            fn(*args)
+            stats.add(name, perf_counter() - t0)
+
+        return timed
+
+
+class CallStats:
+    """Calls and wall time of the controller's callbacks, always on (a few tenths of a
+    microsecond per call): `signals` (the inputs-only work), `step` (the state-dependent part),
+    `actuation` (the output the plant reads) and `derivatives`, the last two inclusive of the
+    first two when they trigger them."""
+
+    def __init__(self):
+        self.calls: dict[str, int] = {}
+        self.seconds: dict[str, float] = {}
+
+    def add(self, name: str, seconds: float) -> None:
+        self.calls[name] = self.calls.get(name, 0) + 1
+        self.seconds[name] = self.seconds.get(name, 0.0) + seconds
+
+    def reset(self) -> None:
+        self.calls.clear()
+        self.seconds.clear()
+
+    def summary(self, steps: int | None = None) -> dict[str, dict[str, float]]:
+        """Per callback: calls, microseconds per call, and calls per plant step if steps is given."""
+        out = {}
+        for name, n in self.calls.items():
+            row = {"calls": n, "us_per_call": 1e6 * self.seconds[name] / n}
+            if steps:
+                row["calls_per_step"] = n / steps
+            out[name] = row
+        return out

@@ -195,7 +195,7 @@ class Scenario:
     )
     simulator: SimulatorConfig = field(
         default_factory=lambda: SimulatorConfig(
-            integration_scheme="runge_kutta2", max_step_size=0.001, use_error_control=False
+            integration_scheme="explicit_euler", max_step_size=0.001, use_error_control=False
         )
     )
     gravity: list[float] = field(default_factory=lambda: [0.0, 0.0, -9.81])

@@ -10,7 +10,9 @@ metrics say where it stopped and why (status, stopped_at, reason).
 from __future__ import annotations
 
 import json
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -96,9 +98,22 @@ def simulate(
     stream = sys.stderr
     wall0 = time.perf_counter()
     simulator.Initialize()
+    # Ctrl-C sets a flag that the loop reads between chunks, so that the interrupt never has to
+    # travel through Drake's C++ (where it could surface as some other error); a second Ctrl-C
+    # raises at once.
+    interrupt = {"requested": False}
+
+    def on_sigint(signum, frame):
+        if interrupt["requested"]:
+            raise KeyboardInterrupt
+        interrupt["requested"] = True
+
+    previous = signal.signal(signal.SIGINT, on_sigint) if threading.current_thread() is threading.main_thread() else None
     try:
         t = 0.0
         while t < t_end - 1e-12:
+            if interrupt["requested"]:
+                raise KeyboardInterrupt
             t = min(t + chunk, t_end)
             simulator.AdvanceTo(t)
             if progress:
@@ -106,7 +121,13 @@ def simulate(
     except KeyboardInterrupt:
         status, reason = "interrupted", "interrupted by the user (Ctrl-C)"
     except Exception as e:  # a solver failure or a non-finite signal: keep what we have
-        status, reason = "failed", f"{type(e).__name__}: {str(e).strip().splitlines()[0] if str(e).strip() else ''}"
+        if interrupt["requested"]:
+            status, reason = "interrupted", "interrupted by the user (Ctrl-C)"
+        else:
+            status, reason = "failed", f"{type(e).__name__}: {str(e).strip().splitlines()[0] if str(e).strip() else ''}"
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
     wall = time.perf_counter() - wall0
     if progress:
         stream.write("\n")

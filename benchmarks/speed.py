@@ -1,0 +1,222 @@
+"""How fast the closed loop runs, against the plant alone (`make bench`).
+
+    python benchmarks/speed.py [--duration 21] [--repeats 3] [--out benchmarks/results.json]
+
+Measures, one case at a time, each in a fresh process (so that its peak memory is its own), on
+the paper task at the plant step of 1 ms:
+
+  floor     the same plant, table and contact, with the controller and the joint friction
+            replaced by C++ sources that replay the actuation and the friction torques logged
+            from a neural run: no Python in the loop, the cost of the physics alone;
+  station   the same replay with the Python joint friction and F/T sensor in the loop;
+  neural    the paper's closed loop, logging every signal at 1 kHz (as `simulate` runs);
+  adaptive  the model-based comparison controller, the same way.
+
+For each: wall time and real-time factor (median of the repetitions, each repetition running
+the cases back to back so that a noisy machine weighs on all alike), the ratio to the floor
+measured in the same repetition, microseconds per plant step, the controller's callbacks (calls
+per plant step and microseconds per call: its inputs-only `signals`, the state-dependent
+`step`, the `actuation` output and the `derivatives`), the integrator's derivative
+evaluations, and peak memory (resident set). The neural run also writes its log.npz once, to
+report its size on disk. Prints a table and writes the figures to --out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+import os
+import platform
+import resource
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+CASES = ("floor", "station", "neural", "adaptive")
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # kB on Linux
+
+
+def record_replay(duration: float, path: str) -> None:
+    """A neural run's actuation and joint friction, saved for the replay cases."""
+    import numpy as np
+
+    from scorbot_drake import load_scenario
+    from scorbot_drake.simulate import collect_log, prepare
+
+    station, context, simulator = prepare(load_scenario("paper"), "neural")
+    simulator.Initialize()
+    simulator.AdvanceTo(duration)
+    log = collect_log(station, context)
+    np.savez(path, t=log["t"], u=log["controller.actuation"], friction=log["joint_friction"], q=log["plant_state"][:, :5])
+
+
+def _replay_diagram(scenario, replay, with_station: bool):
+    """The plant driven by the logged torques: C++ sources only, or through the Python station."""
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from scorbot_drake.diagram import add_station
+    from scorbot_drake.world import add_world
+
+    def zoh(values):
+        return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(replay["t"], values.T))
+
+    builder = DiagramBuilder()
+    if with_station:
+        world, friction, sensor = add_station(builder, scenario)
+        LogVectorOutput(sensor.GetOutputPort("lambda"), builder, scenario.plant.time_step)
+    else:
+        world = add_world(builder, scenario)
+        tau = builder.AddSystem(zoh(-replay["friction"]))  # the plant gets -tau_f
+        builder.Connect(tau.get_output_port(), world.plant.get_applied_generalized_force_input_port())
+    u = builder.AddSystem(zoh(replay["u"]))
+    builder.Connect(u.get_output_port(), world.plant.get_actuation_input_port(world.model))
+    LogVectorOutput(world.plant.get_state_output_port(world.model), builder, scenario.plant.time_step)
+    return builder.Build(), world
+
+
+def run_case(case: str, duration: float, replay_path: str, log_dir: str | None) -> dict:
+    """One case, in this process; returns its figures."""
+    import numpy as np
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+    from scorbot_drake import load_scenario
+    from scorbot_drake.reference import initial_state
+    from scorbot_drake.simulate import prepare
+
+    scenario = load_scenario("paper")
+    controller = None
+    if case in ("floor", "station"):
+        with np.load(replay_path) as f:
+            replay = {k: f[k] for k in f.files}
+        diagram, world = _replay_diagram(scenario, replay, with_station=case == "station")
+        simulator = Simulator(diagram)
+        ApplySimulatorConfig(scenario.simulator, simulator)
+        context = simulator.get_mutable_context()
+        q0, v0 = initial_state(scenario)
+        world.plant.SetPositions(world.plant.GetMyMutableContextFromRoot(context), q0)
+    else:
+        station, context, simulator = prepare(scenario, case)
+        controller = station.controller
+    simulator.Initialize()
+    if controller is not None:
+        controller.stats.reset()
+    t0 = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    wall = time.perf_counter() - t0
+    steps = round(duration / scenario.plant.time_step)
+    out = {
+        "case": case,
+        "wall_time": wall,
+        "real_time_factor": duration / wall,
+        "us_per_step": 1e6 * wall / steps,
+        "derivative_evaluations": simulator.get_integrator().get_num_derivative_evaluations(),
+        "peak_rss_mb": _peak_rss_mb(),
+    }
+    if case in ("floor", "station"):
+        plant = world.plant
+        q_end = plant.GetPositions(plant.GetMyContextFromRoot(context))
+        out["replay_q_deviation_at_end"] = float(np.max(np.abs(q_end - replay["q"][-1])))
+    if controller is not None:
+        out["callbacks"] = controller.stats.summary(steps)
+    if log_dir and case == "neural":
+        from scorbot_drake.simulate import simulate
+
+        m = simulate(scenario, controller="neural", out_dir=log_dir, duration=duration)
+        out["log_mb"] = (Path(log_dir) / "log.npz").stat().st_size / 1e6
+        out["log_peak_rss_mb"] = _peak_rss_mb()
+        out["eps_s"] = m["eps_s"]
+    return out
+
+
+def _in_process(args):
+    return run_case(*args)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--duration", type=float, default=21.0, help="simulated seconds per case (default: the whole task)")
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES)
+    p.add_argument("--out", default=str(Path(__file__).with_name("results.json")))
+    args = p.parse_args(argv)
+    if args.duration <= 0 or args.repeats < 1:
+        p.error("--duration must be > 0 and --repeats >= 1")
+
+    ctx = multiprocessing.get_context("spawn")
+    runs: dict[str, list[dict]] = {c: [] for c in args.cases}
+    with tempfile.TemporaryDirectory() as tmp:
+        replay = os.path.join(tmp, "replay.npz")
+        with ctx.Pool(1) as pool:
+            pool.apply(record_replay, (args.duration, replay))
+        for r in range(args.repeats):
+            for case in args.cases:
+                log_dir = os.path.join(tmp, "log") if r == 0 else None
+                with ctx.Pool(1) as pool:  # a fresh process per case: its own peak memory
+                    res = pool.apply(_in_process, ((case, args.duration, replay, log_dir),))
+                runs[case].append(res)
+                print(f"  repeat {r + 1}/{args.repeats} {case:9s} {res['real_time_factor']:6.2f}x real time, "
+                      f"{res['us_per_step']:7.1f} us/step", flush=True)
+
+    summary = {}
+    for case, rs in runs.items():
+        s = {
+            "wall_time": statistics.median(x["wall_time"] for x in rs),
+            "real_time_factor": statistics.median(x["real_time_factor"] for x in rs),
+            "us_per_step": statistics.median(x["us_per_step"] for x in rs),
+            "derivative_evaluations": rs[0]["derivative_evaluations"],
+            "peak_rss_mb": max(x["peak_rss_mb"] for x in rs),
+        }
+        if "floor" in runs:
+            s["ratio_to_floor"] = statistics.median(x["wall_time"] / f["wall_time"] for x, f in zip(rs, runs["floor"]))
+        if "callbacks" in rs[0]:
+            s["callbacks"] = {
+                name: {
+                    "calls_per_step": rs[0]["callbacks"][name]["calls_per_step"],
+                    "us_per_call": statistics.median(x["callbacks"][name]["us_per_call"] for x in rs),
+                }
+                for name in rs[0]["callbacks"]
+            }
+        for key in ("log_mb", "log_peak_rss_mb", "replay_q_deviation_at_end", "eps_s"):
+            if key in rs[0]:
+                s[key] = rs[0][key]
+        summary[case] = s
+    result = {
+        "duration": args.duration,
+        "repeats": args.repeats,
+        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": sys.version.split()[0],
+                    "processor": platform.processor()},
+        "cases": summary,
+        "runs": runs,
+    }
+    try:
+        import pydrake
+
+        result["machine"]["drake"] = getattr(pydrake, "__version__", "?")
+    except ImportError:
+        pass
+    Path(args.out).write_text(json.dumps(result, indent=2) + "\n")
+
+    print(f"\npaper task, {args.duration:g} s simulated, 1 ms plant step, median of {args.repeats}:")
+    print(f"{'case':9s} {'wall s':>7s} {'x real time':>11s} {'/ floor':>8s} {'us/step':>8s} {'deriv evals':>11s} {'peak MB':>8s}")
+    for case, s in summary.items():
+        print(f"{case:9s} {s['wall_time']:7.2f} {s['real_time_factor']:11.2f} {s.get('ratio_to_floor', float('nan')):8.2f} "
+              f"{s['us_per_step']:8.1f} {s['derivative_evaluations']:11d} {s['peak_rss_mb']:8.0f}")
+    for case, s in summary.items():
+        for name, c in s.get("callbacks", {}).items():
+            print(f"  {case:9s} {name:12s} {c['calls_per_step']:4.1f} per step, {c['us_per_call']:7.1f} us per call")
+    if "log_mb" in summary.get("neural", {}):
+        print(f"  neural log.npz of the run: {summary['neural']['log_mb']:.1f} MB on disk")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
