@@ -1,0 +1,37 @@
+"""The speed benchmark runs from a fresh process and writes figures that make sense (it is
+timed on a real machine by `make bench`; here only shortened, so that it never rots)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def test_speed_benchmark_short_run_writes_its_table(tmp_path):
+    out = tmp_path / "results.json"
+    r = subprocess.run(
+        [sys.executable, str(REPO / "benchmarks" / "speed.py"), "--duration", "0.3", "--repeats", "1", "--out", str(out)],
+        cwd=REPO, capture_output=True, text=True, timeout=600,
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    res = json.loads(out.read_text())
+    cases = res["cases"]
+    assert set(cases) == {"floor", "station", "neural", "adaptive"}
+    for name, c in cases.items():
+        assert c["wall_time"] > 0 and c["us_per_step"] > 0 and 50 < c["peak_rss_mb"] < 1024, (name, c)
+    assert cases["floor"]["ratio_to_floor"] == 1.0
+    assert cases["floor"]["derivative_evaluations"] == 0  # no continuous state without a controller
+    # The replay reproduces the neural run it was recorded from (same torques, same plant).
+    assert cases["floor"]["replay_q_deviation_at_end"] < 1e-3
+    # One plant step = one evaluation of the controller's inputs-only work, one derivative
+    # evaluation (explicit Euler), one actuation output.
+    for name in ("neural", "adaptive"):
+        cb = cases[name]["callbacks"]
+        assert cb["signals"]["calls_per_step"] == 1.0, cb
+        assert cb["derivatives"]["calls_per_step"] == 1.0, cb
+        assert cb["actuation"]["calls_per_step"] == 1.0, cb
+        assert cases[name]["derivative_evaluations"] == 300
+    assert cases["neural"]["log_mb"] > 0
+    assert "floor" in r.stdout and "x real time" in r.stdout
