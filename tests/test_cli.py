@@ -63,6 +63,31 @@ def test_bad_input_ends_with_one_clear_line(argv, message, capsys):
     assert len(err) == 1 and message in err[0]
 
 
+@pytest.mark.parametrize(
+    "yaml, message",
+    [
+        ("controller: {K_DD: [1, 1, 1, 1, 1]}\n", "controller.K_DD"),  # a misspelt key
+        ("task: {center_xy: [0.9, 0.0]}\n", "out of reach"),  # a circle off the table's reach
+        ("table: {mu: 3.0}\n", "table.mu"),
+    ],
+)
+def test_bad_scenario_ends_with_one_line_before_any_simulation(tmp_path, capsys, yaml, message):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml)
+    out = tmp_path / "run"
+    assert main(["simulate", "--scenario", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+    assert not (out / "log.npz").exists()  # refused before the run
+
+
+def test_compare_refuses_an_unknown_controller_in_one_line(tmp_path, capsys):
+    assert main(["compare", "--controllers", "neural", "nerual", "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown controller 'nerual'" in err[0]
+    assert not (tmp_path / "c" / "compare.json").exists()
+
+
 def test_bad_yaml_value_names_key(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
     bad.write_text("controller: {K_D: [1, 1, 0, 1, 1]}\n")
