@@ -55,6 +55,11 @@ def add_station(builder: DiagramBuilder, scenario: Scenario):
     )
     builder.Connect(plant.get_reaction_forces_output_port(), sensor.GetInputPort("reaction_forces"))
     builder.Connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
+    if scenario.faults.push_force > 0 and scenario.faults.push_duration > 0:
+        from .faults import ToolPush
+
+        push = builder.AddNamedSystem("tool_push", ToolPush(plant, scenario.faults))
+        builder.Connect(push.get_output_port(), plant.get_applied_spatial_force_input_port())
     if scenario.visualize:
         from pydrake.geometry import MeshcatVisualizer, StartMeshcat
 

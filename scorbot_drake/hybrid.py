@@ -16,7 +16,10 @@ Conventions, where the paper is silent:
   continuous state after the compensator's.
 - u is clamped at the actuators' effort limits when `saturate` is set; the `saturated` output
   flags each joint that was clamped.
-- A non-finite value on any input raises a RuntimeError naming the port and the time.
+- A non-finite value on any input raises a RuntimeError naming the port and the time; with
+  `sensor_fault: hold`, a non-finite lambda or F_E instead makes the law use the last finite
+  reading (a discrete state kept at every step) and freezes the adaptation and the force
+  integral until the sensor is back; the `sensor_fault` output flags those samples.
 
 The work of a control step is two cache entries. `signals` (e, s, L s, J_h, J_b, nu, u_PD and
 the compensator's `features`, e.g. the networks' hidden outputs sigma) depends on the input
@@ -67,11 +70,14 @@ DIAGNOSTICS = (
     ("nu", NUM_JOINTS),
     ("lambda_err", 1),
     ("saturated", NUM_JOINTS),
+    ("sensor_fault", 1),
+    ("frozen", 1),
 )
-"""The signals of the packed `diagnostics` output, in order (45)."""
+"""The signals of the packed `diagnostics` output, in order (47)."""
 DIAGNOSTICS_SIZE = sum(size for _, size in DIAGNOSTICS)
 _EMPTY = np.zeros(0)
 _ZEROS5 = np.zeros(NUM_JOINTS)
+_ZERO1, _ONE = np.zeros(1), np.ones(1)
 
 
 @dataclass
@@ -96,6 +102,8 @@ class ControlSignals:
     F_E: np.ndarray
     features: object = None
     """What the compensator computed from these signals alone (Compensator.features)."""
+    sensor_fault: bool = False
+    """lambda or F_E was not finite, and the last finite reading stands in (policy "hold")."""
 
     @property
     def x(self) -> np.ndarray:
@@ -144,13 +152,14 @@ class ControlStep:
     """One evaluation of the law: every signal the outputs and derivatives need (the 1-element
     arrays L_s_norm and lambda_err are ready for their output ports)."""
 
-    __slots__ = ("e", "s", "L_s", "L_s_norm", "f_hat", "u_PD", "u_F", "nu", "lambda_err", "u", "saturated", "xdot")
+    __slots__ = ("e", "s", "L_s", "L_s_norm", "f_hat", "u_PD", "u_F", "nu", "lambda_err", "u", "saturated", "xdot",
+                 "sensor_fault", "frozen")
 
     def __init__(self):
         z4, z5 = np.zeros(N1), np.zeros(NUM_JOINTS)
         self.e = self.s = z4
         self.L_s = self.f_hat = self.u_PD = self.u_F = self.nu = self.u = self.saturated = z5
-        self.L_s_norm = self.lambda_err = np.zeros(1)
+        self.L_s_norm = self.lambda_err = self.sensor_fault = self.frozen = np.zeros(1)
         self.xdot = np.zeros(0)
 
     @property
@@ -161,15 +170,17 @@ class ControlStep:
 class HybridForceController(LeafSystem):
     """The hybrid position/force law (P-17) around a compensator.
 
-    `diagnostics` packs actuation and the diagnostics in the order of DIAGNOSTICS (45), for
+    `diagnostics` packs actuation and the diagnostics in the order of DIAGNOSTICS (47), for
     a logger that records them all in one callback.
 
     Inputs:  plant_state [q; qdot] (10), lambda (1), F_E (6, tool-tip frame, [moment; force]),
              theta1d, theta1d_dot, theta1d_ddot (4 each), lambda_d (1).
     Outputs: actuation u (5); diagnostics e, s (4), L_s (5), L_s_norm (1), f_hat, u_PD, u_F,
-             nu (5), lambda_err (1), saturated (5: 1 where u was clamped), and
+             nu (5), lambda_err (1), saturated (5: 1 where u was clamped), sensor_fault (1),
+             frozen (1: adaptation and force integral stopped, on a sensor fault), and
              compensator_state (its continuous state, e.g. the weights W).
-    State:   the compensator's, then int lambda_err if K_I > 0.
+    State:   the compensator's, then int lambda_err if K_I > 0; with sensor_fault "hold",
+             a discrete state: the last finite [lambda; F_E].
     """
 
     def __init__(
@@ -198,10 +209,19 @@ class HybridForceController(LeafSystem):
         self._input_ports = list(self._inputs.values())
         if n:
             self.DeclareContinuousState(n)
+        signal_tickets = {p.ticket() for p in self._inputs.values()}
+        self.sensor_fault_policy = config.sensor_fault
+        if self.sensor_fault_policy not in ("stop", "hold"):
+            raise ValueError(f"sensor_fault = {config.sensor_fault!r}: allowed 'stop' or 'hold'")
+        if self.sensor_fault_policy == "hold":
+            # The last finite reading [lambda; F_E], kept at every step.
+            self._held_index = self.DeclareDiscreteState(7)
+            self.DeclarePerStepDiscreteUpdateEvent(self._HoldReading)
+            signal_tickets.add(self.discrete_state_ticket(self._held_index))
         self._signals = self.DeclareCacheEntry(
             description="signals of the law (P-11..P-14, P-24) and the compensator's features",
             value_producer=ValueProducer(allocate=AbstractValue.Make(_Holder()).Clone, calc=self._timed("signals", self._CalcSignals)),
-            prerequisites_of_calc={p.ticket() for p in self._inputs.values()},
+            prerequisites_of_calc=signal_tickets,
         )
         tickets = {self._signals.ticket()}
         if n:
@@ -234,6 +254,8 @@ class HybridForceController(LeafSystem):
         vector_output("nu", NUM_JOINTS, lambda k: k.nu)
         vector_output("lambda_err", 1, lambda k: k.lambda_err)
         vector_output("saturated", NUM_JOINTS, lambda k: k.saturated)
+        vector_output("sensor_fault", 1, lambda k: k.sensor_fault)
+        vector_output("frozen", 1, lambda k: k.frozen)
         vector_output("diagnostics", DIAGNOSTICS_SIZE, lambda k: np.concatenate([getattr(k, n) for n, _ in self.DIAGNOSTICS]))
         self.DeclareVectorOutputPort(
             name="compensator_state",
@@ -264,9 +286,19 @@ class HybridForceController(LeafSystem):
         output.SetFromVector(self._state(context)[: self._nc])
 
     # -- the law ------------------------------------------------------------------------------
-    def _read_inputs(self, context) -> np.ndarray:
-        """Every input, stacked in the order of INPUTS (30), checked finite."""
+    def _HoldReading(self, context, discrete_state):
+        reading = np.concatenate([self._inputs["lambda"].Eval(context), self._inputs["F_E"].Eval(context)])
+        if np.isfinite(reading).all():
+            discrete_state.get_mutable_vector(self._held_index).SetFromVector(reading)
+
+    def _read_inputs(self, context) -> tuple[np.ndarray, bool]:
+        """Every input, stacked in the order of INPUTS (30), checked finite; and whether the
+        sensor's reading (lambda, F_E) was replaced by the last finite one (policy "hold")."""
         v = np.concatenate([port.Eval(context) for port in self._input_ports])
+        fault = False
+        if self.sensor_fault_policy == "hold" and not np.isfinite(v[10:17]).all():
+            v[10:17] = context.get_discrete_state(self._held_index).value()
+            fault = True
         if not np.isfinite(v).all():
             for (name, _), start, stop in zip(INPUTS, _STARTS, _STOPS):
                 if not np.isfinite(v[start:stop]).all():
@@ -274,10 +306,10 @@ class HybridForceController(LeafSystem):
                         f"controller input '{name}' is not finite at t = {context.get_time():.4f} s: "
                         f"{np.array2string(v[start:stop], precision=4)}"
                     )
-        return v
+        return v, fault
 
     def signals(self, context) -> ControlSignals:
-        v = self._read_inputs(context)
+        v, fault = self._read_inputs(context)
         q, qdot = v[0:5], v[5:10]
         kin = self.kinematics.evaluate(q)
         theta1d, theta1d_dot, theta1d_ddot = v[17:21], v[21:25], v[25:29]
@@ -303,6 +335,7 @@ class HybridForceController(LeafSystem):
             lambda_err=lambda_d - float(v[10]),
             lambda_d=lambda_d,
             F_E=v[11:17],
+            sensor_fault=fault,
         )
 
     def _CalcSignals(self, context, abstract_value):
@@ -316,6 +349,9 @@ class HybridForceController(LeafSystem):
         sig = held.sig
         state = context.get_continuous_state_vector().CopyToVector() if self._num_states else _EMPTY
         f_hat, comp_dot = self.compensator.evaluate(state[: self._nc] if self._has_integral else state, sig, self.kinematics)
+        frozen = sig.sensor_fault
+        if frozen:  # a stale reading: adapt nothing, integrate nothing
+            comp_dot = np.zeros_like(comp_dot)
         k = ControlStep.__new__(ControlStep)
         k.e, k.s, k.L_s = sig.e, sig.s, sig.L_s
         k.L_s_norm = np.array([held.L_s_norm])
@@ -334,7 +370,9 @@ class HybridForceController(LeafSystem):
         else:
             k.u = u
             k.saturated = _ZEROS5
-        k.xdot = np.append(comp_dot, sig.lambda_err) if self._has_integral else comp_dot
+        k.sensor_fault = _ONE if sig.sensor_fault else _ZERO1
+        k.frozen = _ONE if frozen else _ZERO1
+        k.xdot = np.append(comp_dot, 0.0 if frozen else sig.lambda_err) if self._has_integral else comp_dot
         abstract_value.set_value(k)
 
     def DoCalcTimeDerivatives(self, context, derivatives):

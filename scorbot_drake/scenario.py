@@ -115,6 +115,12 @@ class SensorConfig:
     cutoff_frequency: float = 0.0
     """First-order low-pass cut-off [Hz]; 0 is off."""
     seed: int = 0
+    dropout_start: float = 0.0
+    """A sensor fault (issue of robustness): from this time [s] ..."""
+    dropout_duration: float = 0.0
+    """... for this long [s] (0: no fault) the sensor ..."""
+    dropout_mode: str = "nan"
+    """... reads NaN ("nan", as a driver that lost the sensor) or its last value ("freeze")."""
 
 
 @dataclass
@@ -177,8 +183,24 @@ class ControllerConfig:
     """Force integral gain [1/s]; 0 in the paper. Ours (the tuned preset) when > 0."""
     saturate: bool = True
     """Clamp u at the actuators' effort limits (the URDF's), and report it."""
+    sensor_fault: str = "stop"
+    """What the controller does when lambda or F_E is not finite: "stop" (an error naming the
+    port and the time) or "hold" (hold the last finite reading, freeze the adaptation and the
+    force integral until the sensor is back, and flag it on the `sensor_fault` output)."""
     neural: NeuralConfig = field(default_factory=NeuralConfig)
     adaptive: AdaptiveConfig = field(default_factory=AdaptiveConfig)
+
+
+@dataclass
+class FaultsConfig:
+    """Faults of the world the closed loop must ride through (all off by default)."""
+
+    push_force: float = 0.0
+    """An upward force on the tool at its tip [N] (a loss of contact when it beats the pressing) ..."""
+    push_start: float = 0.0
+    """... from this time [s] ..."""
+    push_duration: float = 0.0
+    """... for this long [s]."""
 
 
 @dataclass
@@ -207,6 +229,7 @@ class Scenario:
     sensor: SensorConfig = field(default_factory=SensorConfig)
     task: TaskConfig = field(default_factory=TaskConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
+    faults: FaultsConfig = field(default_factory=FaultsConfig)
     log_period: float = 0.0
     """Logging period [s]; 0 logs every plant step (a 10 ms log hides a 500 Hz oscillation)."""
     visualize: bool = False
@@ -343,6 +366,13 @@ def validate(s: Scenario) -> Scenario:
     _nonneg(se.force_noise_std, "sensor.force_noise_std")
     _nonneg(se.torque_noise_std, "sensor.torque_noise_std")
     _nonneg(se.cutoff_frequency, "sensor.cutoff_frequency")
+    _nonneg(se.dropout_start, "sensor.dropout_start")
+    _nonneg(se.dropout_duration, "sensor.dropout_duration")
+    _require(se.dropout_mode in ("nan", "freeze"), "sensor.dropout_mode", "'nan' or 'freeze'", se.dropout_mode)
+    f = s.faults
+    _nonneg(f.push_force, "faults.push_force")
+    _nonneg(f.push_start, "faults.push_start")
+    _nonneg(f.push_duration, "faults.push_duration")
 
     k = s.task
     _vector(k.center_xy, "task.center_xy", 2)
@@ -358,6 +388,7 @@ def validate(s: Scenario) -> Scenario:
     _vector(c.K_D, "controller.K_D", NUM_JOINTS, _positive)
     _nonneg(c.K_F, "controller.K_F")
     _nonneg(c.K_I, "controller.K_I")
+    _require(c.sensor_fault in ("stop", "hold"), "controller.sensor_fault", "'stop' or 'hold'", c.sensor_fault)
     n = c.neural
     allowed_inputs = ("paper", "full")
     _require(n.inputs in allowed_inputs, "controller.neural.inputs", f"one of {allowed_inputs}", n.inputs)

@@ -17,7 +17,9 @@ tool tip) it yields the measured signals of the controllers:
 F_E uses Drake's spatial order, moment first, to match the rows of the spatial Jacobian J_b.
 Optional Gaussian noise and a first-order low-pass act on the tared wrench at D in the tool-tip
 frame, sampled at the plant step; both are off by default, and the sensor then adds no delay of
-its own (the discrete plant's reaction output is already one step old).
+its own (the discrete plant's reaction output is already one step old). An optional dropout
+(SensorConfig.dropout_*) makes the sensor read NaN, or freeze at its last reading, for a window
+of time: a fault for the controller to ride through.
 """
 
 from __future__ import annotations
@@ -79,6 +81,18 @@ class ForceTorqueSensor(LeafSystem):
             source = {self.discrete_state_ticket(self._state_index), self._poses_port.ticket()}
         else:
             source = {self._reaction_port.ticket(), self._poses_port.ticket()}
+        # A dropout (a fault of the sensor): a discrete state [faulty, held reading (w, R_WD)]
+        # set at each plant step, so that the outputs change at the plant's samples only.
+        self._time_step = float(time_step)
+        self._dropout = (float(config.dropout_start), float(config.dropout_start + config.dropout_duration))
+        self._dropout_mode = config.dropout_mode
+        if config.dropout_duration > 0:
+            initial = np.concatenate([[float(self._faulty_at(0.0))], np.zeros(6), np.eye(3).ravel()])
+            self._fault_index = self.DeclareDiscreteState(initial)
+            self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._UpdateDropout)
+            source = source | {self.discrete_state_ticket(self._fault_index)}
+        else:
+            self._fault_index = None
         # One measurement per sample, shared by the three outputs: the wrench at D in D and R_WD.
         self._measured = self.DeclareCacheEntry(
             description="wrench at D and R_WD",
@@ -137,13 +151,42 @@ class ForceTorqueSensor(LeafSystem):
         y = context.get_discrete_state(self._state_index).value()
         discrete_state.get_mutable_vector(self._state_index).SetFromVector(self._alpha * y + (1 - self._alpha) * w)
 
-    def _CalcMeasured(self, context, abstract_value):
+    def _reading(self, context):
+        """(w, R_WD) of the working sensor: raw, or noisy and filtered."""
         if self._filtered:
             w = np.array(context.get_discrete_state(self._state_index).value())
             R_WB = self._poses_port.Eval(context)[self._tool_index].rotation().matrix()
         else:
             w, R_WB = self._raw_and_R_WB(context)
-        abstract_value.set_value((w, R_WB @ self._R_BD))
+        return w, R_WB @ self._R_BD
+
+    def _faulty_at(self, t: float) -> bool:
+        start, end = self._dropout
+        return start - 1e-9 <= t < end - 1e-9
+
+    def faulty(self, context) -> bool:
+        """Whether the sensor is in its dropout over the context's sample."""
+        return self._fault_index is not None and context.get_discrete_state(self._fault_index).GetAtIndex(0) > 0.5
+
+    def _UpdateDropout(self, context, discrete_state):
+        """At t_k: the sample over [t_k, t_k+1) shows the plant at t_k+1; a dropout covers it
+        when t_k+1 is in the window. The last good reading is held for the 'freeze' mode."""
+        x = context.get_discrete_state(self._fault_index).value().copy()
+        if x[0] < 0.5:
+            w, R_WD = self._reading(context)
+            x[1:7], x[7:] = w, R_WD.ravel()
+        x[0] = float(self._faulty_at(context.get_time() + self._time_step))
+        discrete_state.get_mutable_vector(self._fault_index).SetFromVector(x)
+
+    def _CalcMeasured(self, context, abstract_value):
+        if self.faulty(context):
+            x = context.get_discrete_state(self._fault_index).value()
+            if self._dropout_mode == "nan":
+                abstract_value.set_value((np.full(6, np.nan), x[7:].reshape(3, 3).copy()))
+            else:
+                abstract_value.set_value((x[1:7].copy(), x[7:].reshape(3, 3).copy()))
+            return
+        abstract_value.set_value(self._reading(context))
 
     def CalcWrenchD_W(self, context, output: BasicVector):
         w, R_WD = self._measured.Eval(context)

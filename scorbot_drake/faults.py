@@ -1,0 +1,45 @@
+"""Faults of the world for the robustness studies, as Drake systems (all off by default).
+
+`ToolPush`: an upward force on the wrist (the roll flange, before the F/T sensor, so that the
+sensor reads the contact alone, as a hand lifting the arm would) over a window of time, on the
+plant's applied spatial force input: it lifts the tool off the table when it beats the pressing
+(a loss of contact for the controller to ride through). The sensor's dropout lives with the sensor
+(scorbot_drake/sensors.py), the controller's policy for it with the law (hybrid.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.systems.framework import LeafSystem
+
+from .scenario import FaultsConfig
+from .world import FLANGE_BODY
+
+
+class ToolPush(LeafSystem):
+    """Output `spatial_forces`: [F] with F = (0, 0, push_force), world frame, at the roll
+    flange's origin, while push_start <= t < push_start + push_duration; none outside it."""
+
+    def __init__(self, plant, config: FaultsConfig):
+        super().__init__()
+        flange = plant.GetBodyByName(FLANGE_BODY)
+        self._force = ExternallyAppliedSpatialForce()
+        self._force.body_index = flange.index()
+        self._force.p_BoBq_B = np.zeros(3)
+        self._force.F_Bq_W = SpatialForce(np.zeros(3), np.array([0.0, 0.0, float(config.push_force)]))
+        self._window = (float(config.push_start), float(config.push_start + config.push_duration))
+        self.DeclareAbstractOutputPort(
+            "spatial_forces",
+            lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            self._Calc,
+            prerequisites_of_calc={self.time_ticket()},
+        )
+
+    def active(self, t: float) -> bool:
+        return self._window[0] <= t < self._window[1]
+
+    def _Calc(self, context, output):
+        output.set_value([self._force] if self.active(context.get_time()) else [])

@@ -1,0 +1,118 @@
+"""Faults the closed loop must ride through (scenarios/fault_*.yaml, on the tuned preset), each
+run for 4 s with the fault at t = 2 s, against the physics: the run completes, the weights stay
+bounded, and the measured force is back within 10% of lambda_d within a stated time."""
+
+import numpy as np
+import pytest
+
+from scorbot_drake import load_scenario, simulate
+
+LAMBDA_D = 10.0
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    out = {}
+    for name in ("fault_sensor_dropout", "fault_sensor_freeze", "fault_push", "fault_mu035"):
+        d = tmp_path_factory.mktemp(name)
+        m = simulate(name, controller="neural", out_dir=d, duration=4.0)
+        with np.load(d / "log.npz") as f:
+            out[name] = (m, {k: f[k] for k in f.files})
+    return out
+
+
+def within_10_percent_from(log, t_from):
+    t, lam = log["t"], log["lambda"].ravel()
+    return bool(np.max(np.abs(lam[t >= t_from] - LAMBDA_D)) < 0.1 * LAMBDA_D)
+
+
+@pytest.mark.parametrize("name", ["fault_sensor_dropout", "fault_sensor_freeze", "fault_push", "fault_mu035"])
+def test_the_run_completes_with_bounded_weights(runs, name):
+    m, log = runs[name]
+    assert m["status"] == "completed", m["reason"]
+    assert m["max_W_fro"] < 2.0  # the nominal tuned run peaks at 1.0
+    assert np.all(np.isfinite(log["controller.compensator_state"]))
+
+
+def test_sensor_dropout_is_held_flagged_and_frozen(runs):
+    """NaN for 50 ms: the law holds the last finite reading (policy 'hold'), flags exactly those
+    samples, adapts nothing meanwhile, and the force stays within 10% throughout."""
+    m, log = runs["fault_sensor_dropout"]
+    t = log["t"]
+    fault = log["controller.sensor_fault"].ravel() > 0.5
+    assert np.isnan(log["lambda"].ravel()[fault]).all()  # the sensor did drop out
+    assert fault.sum() == 50 and t[fault][0] == pytest.approx(2.0) and t[fault][-1] == pytest.approx(2.049)
+    W = log["controller.compensator_state"][fault]
+    assert np.array_equal(W[0], W[-1])
+    lam = log["lambda"].ravel()
+    ok = ~fault & (t >= 1.5)
+    assert np.max(np.abs(lam[ok] - LAMBDA_D)) < 0.1 * LAMBDA_D
+
+
+def test_sensor_dropout_without_the_policy_stops_cleanly_naming_the_port(tmp_path):
+    s = load_scenario("fault_sensor_dropout")
+    s.controller.sensor_fault = "stop"
+    m = simulate(s, controller="neural", out_dir=tmp_path, duration=2.5)
+    assert m["status"] == "failed" and "'lambda'" in m["reason"] and "not finite" in m["reason"]
+    assert 1.998 <= m["stopped_at"] <= 2.0
+    with np.load(tmp_path / "log.npz") as log:
+        assert log["t"][-1] > 1.99  # the log up to the fault is kept
+
+
+def test_sensor_freeze_rides_through(runs):
+    m, log = runs["fault_sensor_freeze"]
+    t, lam = log["t"], log["lambda"].ravel()
+    frozen = (t >= 2.0) & (t < 2.05)
+    assert np.ptp(lam[frozen]) == 0.0  # the reading did freeze
+    assert within_10_percent_from(log, 2.05)
+
+
+def test_push_loses_the_contact_and_the_force_comes_back(runs):
+    """60 N up on the wrist for 0.2 s: the contact is lost for a while (the pad leaves the
+    table), and the force is within 10% from 0.3 s after the push."""
+    m, log = runs["fault_push"]
+    t, lam = log["t"], log["lambda"].ravel()
+    push = (t >= 2.0) & (t < 2.2)
+    assert (lam[push] < 0.1).sum() >= 20  # at least 20 ms without contact
+    assert within_10_percent_from(log, 2.5)
+    assert not within_10_percent_from(log, 1.5)  # the fault is visible in the force
+
+
+def test_rougher_table_is_measured_and_cancelled(runs):
+    m, log = runs["fault_mu035"]
+    assert m["mean_T_over_lambda_sliding"] == pytest.approx(0.35, rel=0.05)
+    assert within_10_percent_from(log, 1.5)
+    assert m["eps_s"] < 0.03  # the nominal tuned run: 0.0138 over these 4 s
+
+
+def test_tool_push_alone_acts_in_its_window_on_the_wrist():
+    from scorbot_drake.faults import ToolPush
+    from scorbot_drake.world import FLANGE_BODY, make_arm_plant
+
+    s = load_scenario("fault_push")
+    plant = make_arm_plant(s)
+    push = ToolPush(plant, s.faults)
+    ctx = push.CreateDefaultContext()
+    for t, on in ((1.999, False), (2.0, True), (2.1999, True), (2.2, False)):
+        ctx.SetTime(t)
+        forces = push.get_output_port().Eval(ctx)
+        assert len(forces) == (1 if on else 0), t
+        if on:
+            f = forces[0]
+            assert f.body_index == plant.GetBodyByName(FLANGE_BODY).index()
+            assert np.allclose(f.F_Bq_W.translational(), [0, 0, 60.0]) and np.allclose(f.F_Bq_W.rotational(), 0)
+
+
+@pytest.mark.parametrize("yaml, key", [
+    ("sensor: {dropout_mode: flicker}\n", "sensor.dropout_mode"),
+    ("sensor: {dropout_duration: -0.1}\n", "sensor.dropout_duration"),
+    ("controller: {sensor_fault: ignore}\n", "controller.sensor_fault"),
+    ("faults: {push_force: -5}\n", "faults.push_force"),
+])
+def test_fault_settings_out_of_range_are_named(tmp_path, yaml, key):
+    from scorbot_drake.scenario import ScenarioError
+
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml)
+    with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
+        load_scenario(p)
