@@ -32,6 +32,7 @@ import numpy as np
 
 from .controllers import CONTROLLER_NAMES, check_controller_spec
 from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario, scenario_from_text
+from .simulate import check_out_dir
 
 PAPER = {
     "neural": {"eps_s": 0.0363, "eps_lambda": 0.0667},
@@ -148,16 +149,6 @@ def table_markdown(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _check_out_dir(out_dir: Path) -> None:
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        probe = out_dir / ".write_test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as e:
-        raise ScenarioError(f"output folder '{out_dir}' cannot be written: {e.strerror or e}") from None
-
-
 def compare(
     scenario: Scenario | str,
     out_dir: str | Path,
@@ -190,7 +181,7 @@ def compare(
 
     validate_reference(scenario)  # refuse a bad task once, before any process starts
     out_dir = Path(out_dir)
-    _check_out_dir(out_dir)
+    check_out_dir(out_dir)
     jobs = make_jobs(scenario, out_dir, list(dict.fromkeys(controllers)), seeds, duration)
     results: dict[str, dict] = {}
     interrupted = False

@@ -33,6 +33,17 @@ def _progress(t: float, t_end: float, wall: float, stream) -> None:
     stream.flush()
 
 
+def check_out_dir(out_dir: Path) -> None:
+    """Makes out_dir and checks it can be written, before any run; a ScenarioError if not."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = out_dir / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise ScenarioError(f"output folder '{out_dir}' cannot be written: {e.strerror or e}") from None
+
+
 def collect_log(station: Station, context, t_stop: float | None = None) -> dict:
     """The loggers' data as arrays: t (n,) and one (n, size) array per signal."""
     out = {}
@@ -85,13 +96,7 @@ def simulate(
         raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
     out_path = Path(out_dir) if out_dir is not None else None
     if out_path is not None:
-        try:
-            out_path.mkdir(parents=True, exist_ok=True)
-            probe = out_path / ".write_test"
-            probe.write_text("")
-            probe.unlink()
-        except OSError as e:
-            raise ScenarioError(f"output folder '{out_path}' cannot be written: {e.strerror or e}") from None
+        check_out_dir(out_path)
     name = controller if isinstance(controller, str) else type(controller).__name__
     station, context, simulator = prepare(scenario, controller)
     status, reason = "completed", ""

@@ -19,6 +19,7 @@ import copy
 
 import numpy as np
 import pytest
+from conftest import distinct_gains
 from numpy.testing import assert_allclose
 from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import MultibodyForces, SpatialInertia
@@ -47,13 +48,9 @@ GEAR = np.array([638.0, 511.0, 511.0, 126.0, 126.0])
 
 @pytest.fixture(scope="module")
 def setup():
-    s = load_scenario("paper")
-    s.controller.Lambda = [1.5, 2.0, 2.5, 3.0]
-    s.controller.K_D = [1.1, 1.2, 1.3, 1.4, 1.5]
-    s.controller.K_F = 2.5
+    s = distinct_gains(load_scenario("paper"))
     s.controller.adaptive.Gamma = 0.7
     s.controller.adaptive.initial_fraction = 0.4
-    s.controller.saturate = False
     kin = ConstraintKinematics.from_scenario(s)
     q0, _ = initial_state(s)
     return s, kin, q0

@@ -9,6 +9,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import distinct_gains
 from numpy.testing import assert_allclose
 
 from scorbot_drake.controllers import make_controller
@@ -27,13 +28,9 @@ def sigmoid(z):
 def setup():
     from scorbot_drake.scenario import load_scenario
 
-    s = load_scenario("paper")
-    s.controller.Lambda = [1.5, 2.0, 2.5, 3.0]
-    s.controller.K_D = [1.1, 1.2, 1.3, 1.4, 1.5]
-    s.controller.K_F = 2.5
+    s = distinct_gains(load_scenario("paper"))
     s.controller.neural.F_W = 3.0
     s.controller.neural.k_W = 0.2
-    s.controller.saturate = False
     kin = ConstraintKinematics.from_scenario(s)
     q0, _ = initial_state(s)
     return s, kin, q0
