@@ -5,6 +5,12 @@ sensor reads the contact alone, as a hand lifting the arm would) over a window o
 plant's applied spatial force input: it lifts the tool off the table when it beats the pressing
 (a loss of contact for the controller to ride through). The sensor's dropout lives with the sensor
 (scorbot_drake/sensors.py), the controller's policy for it with the law (hybrid.py).
+
+`scheduled_changes`: changes of the plant at a time of the run, applied by `simulate` between
+two steps: a payload (a point mass at the tip D, on the tool beyond the sensor) changes the
+tool's spatial inertia in the plant's context. The sensor was tared without it, so, as a real
+one, it then reads the payload's weight as a force: the loop holds the measured lambda at
+lambda_d and the table sees lambda_d plus the weight's share.
 """
 
 from __future__ import annotations
@@ -13,10 +19,11 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.multibody.tree import SpatialInertia, UnitInertia
 from pydrake.systems.framework import LeafSystem
 
 from .scenario import FaultsConfig
-from .world import FLANGE_BODY
+from .world import FLANGE_BODY, TOOL_BODY, TOOL_TIP_FRAME
 
 
 class ToolPush(LeafSystem):
@@ -43,3 +50,22 @@ class ToolPush(LeafSystem):
 
     def _Calc(self, context, output):
         output.set_value([self._force] if self.active(context.get_time()) else [])
+
+
+def add_payload(plant, root_context, mass: float) -> None:
+    """Adds a point mass at the tip D to the tool's spatial inertia in the plant's context."""
+    context = plant.GetMyMutableContextFromRoot(root_context)
+    tool = plant.GetBodyByName(TOOL_BODY)
+    p_BoD = plant.GetFrameByName(TOOL_TIP_FRAME).GetFixedPoseInBodyFrame().translation()
+    M = tool.CalcSpatialInertiaInBodyFrame(context)
+    M += SpatialInertia(float(mass), p_BoD, UnitInertia.PointMass(p_BoD))  # about Bo
+    tool.SetSpatialInertiaInBodyFrame(context, M)
+
+
+def scheduled_changes(scenario, station) -> list:
+    """[(time, apply(root_context))] of the scenario's faults that change the plant mid-run."""
+    f = scenario.faults
+    out = []
+    if f.payload_mass > 0:
+        out.append((float(f.payload_time), lambda root: add_payload(station.plant, root, f.payload_mass)))
+    return sorted(out, key=lambda change: change[0])

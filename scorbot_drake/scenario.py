@@ -201,6 +201,11 @@ class FaultsConfig:
     """... from this time [s] ..."""
     push_duration: float = 0.0
     """... for this long [s]."""
+    payload_mass: float = 0.0
+    """A point mass [kg] added to the tool at its tip D (beyond the F/T sensor, which was tared
+    without it) ..."""
+    payload_time: float = 0.0
+    """... at this time [s] of the run."""
 
 
 @dataclass
@@ -373,6 +378,8 @@ def validate(s: Scenario) -> Scenario:
     _nonneg(f.push_force, "faults.push_force")
     _nonneg(f.push_start, "faults.push_start")
     _nonneg(f.push_duration, "faults.push_duration")
+    _nonneg(f.payload_mass, "faults.payload_mass")
+    _nonneg(f.payload_time, "faults.payload_time")
 
     k = s.task
     _vector(k.center_xy, "task.center_xy", 2)

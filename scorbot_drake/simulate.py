@@ -20,6 +20,7 @@ import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from .diagram import Station, build_diagram
+from .faults import scheduled_changes
 from .metrics import compute_metrics
 from .reference import initial_state, reference_duration, validate_reference
 from .scenario import Scenario, ScenarioError, load_scenario
@@ -114,13 +115,18 @@ def simulate(
         interrupt["requested"] = True
 
     previous = signal.signal(signal.SIGINT, on_sigint) if threading.current_thread() is threading.main_thread() else None
+    changes = scheduled_changes(scenario, station)  # faults that change the plant mid-run
     try:
         t = 0.0
         while t < t_end - 1e-12:
             if interrupt["requested"]:
                 raise KeyboardInterrupt
             t = min(t + chunk, t_end)
+            if changes and changes[0][0] < t:
+                t = max(changes[0][0], context.get_time())
             simulator.AdvanceTo(t)
+            while changes and changes[0][0] <= t + 1e-12:
+                changes.pop(0)[1](context)
             if progress:
                 _progress(context.get_time(), t_end, time.perf_counter() - wall0, stream)
     except KeyboardInterrupt:

@@ -8,12 +8,13 @@ import pytest
 from scorbot_drake import load_scenario, simulate
 
 LAMBDA_D = 10.0
+FAULTS = ("fault_sensor_dropout", "fault_sensor_freeze", "fault_push", "fault_mu035", "fault_payload")
 
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     out = {}
-    for name in ("fault_sensor_dropout", "fault_sensor_freeze", "fault_push", "fault_mu035"):
+    for name in FAULTS:
         d = tmp_path_factory.mktemp(name)
         m = simulate(name, controller="neural", out_dir=d, duration=4.0)
         with np.load(d / "log.npz") as f:
@@ -26,7 +27,7 @@ def within_10_percent_from(log, t_from):
     return bool(np.max(np.abs(lam[t >= t_from] - LAMBDA_D)) < 0.1 * LAMBDA_D)
 
 
-@pytest.mark.parametrize("name", ["fault_sensor_dropout", "fault_sensor_freeze", "fault_push", "fault_mu035"])
+@pytest.mark.parametrize("name", FAULTS)
 def test_the_run_completes_with_bounded_weights(runs, name):
     m, log = runs[name]
     assert m["status"] == "completed", m["reason"]
@@ -116,3 +117,29 @@ def test_fault_settings_out_of_range_are_named(tmp_path, yaml, key):
     p.write_text(yaml)
     with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
         load_scenario(p)
+
+
+def test_payload_is_felt_by_the_tared_sensor_and_taken_up(runs):
+    """0.5 kg at the tip at t = 2 s: the measured force drops by about its weight (4.9 N) at
+    once, and is back within 10% of lambda_d within 0.1 s."""
+    m, log = runs["fault_payload"]
+    t, lam = log["t"], log["lambda"].ravel()
+    dip = LAMBDA_D - lam[(t >= 2.0) & (t < 2.02)].min()
+    assert 0.5 * 0.5 * 9.81 < dip < 1.5 * 0.5 * 9.81, dip
+    assert within_10_percent_from(log, 2.1)
+
+
+def test_add_payload_puts_a_point_mass_at_the_tip():
+    from scorbot_drake.faults import add_payload
+    from scorbot_drake.world import TOOL_BODY, TOOL_TIP_FRAME, make_arm_plant
+
+    plant = make_arm_plant(load_scenario("paper"))
+    ctx = plant.CreateDefaultContext()
+    tool = plant.GetBodyByName(TOOL_BODY)
+    before = tool.CalcSpatialInertiaInBodyFrame(ctx)
+    add_payload(plant, ctx, 0.5)
+    after = tool.CalcSpatialInertiaInBodyFrame(ctx)
+    p_D = plant.GetFrameByName(TOOL_TIP_FRAME).GetFixedPoseInBodyFrame().translation()
+    assert after.get_mass() == pytest.approx(before.get_mass() + 0.5)
+    assert np.allclose(after.CalcComMoment(), before.CalcComMoment() + 0.5 * p_D)
+    assert plant.CalcTotalMass(ctx) == pytest.approx(plant.CalcTotalMass(plant.CreateDefaultContext()) + 0.5)
