@@ -16,6 +16,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, PortD
 from pydrake.systems.primitives import LogVectorOutput
 
 from .friction import JointFriction
+from .hardware import add_sampled_io, control_period
 from .reference import REFERENCE_PORTS, ReferenceSource
 from .scenario import Scenario
 from .sensors import ForceTorqueSensor
@@ -88,13 +89,18 @@ def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None
         builder.ExportInput(plant.get_actuation_input_port(world.model), "actuation")
     else:
         builder.AddNamedSystem("controller", controller)
-        reference = builder.AddNamedSystem("reference", ReferenceSource(scenario, period=scenario.plant.time_step))
-        builder.Connect(plant.get_state_output_port(world.model), controller.GetInputPort("plant_state"))
-        builder.Connect(sensor.GetOutputPort("lambda"), controller.GetInputPort("lambda"))
-        builder.Connect(sensor.GetOutputPort("F_E"), controller.GetInputPort("F_E"))
+        T = control_period(scenario)
+        if T > 0:  # the hardware mode: encoders, holds, a sampled reference (hardware.py)
+            reference = builder.AddNamedSystem("reference", ReferenceSource(scenario, period=T, lead=0))
+            add_sampled_io(builder, scenario, plant, world.model, sensor, controller)
+        else:
+            reference = builder.AddNamedSystem("reference", ReferenceSource(scenario, period=scenario.plant.time_step))
+            builder.Connect(plant.get_state_output_port(world.model), controller.GetInputPort("plant_state"))
+            builder.Connect(sensor.GetOutputPort("lambda"), controller.GetInputPort("lambda"))
+            builder.Connect(sensor.GetOutputPort("F_E"), controller.GetInputPort("F_E"))
+            builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(world.model))
         for name in ("theta1d", "theta1d_dot", "theta1d_ddot", "lambda_d"):
             builder.Connect(reference.GetOutputPort(name), controller.GetInputPort(name))
-        builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(world.model))
         for system in (controller, reference):
             for i in range(system.num_output_ports()):
                 port = system.get_output_port(i)

@@ -286,15 +286,18 @@ class ReferenceSource(LeafSystem):
     plant's state is already the one of t_k+1 (its update at t_k produced it), the controller
     thus sees the reference of t_k+1 beside it, and at the plant's update at t_k+1 the reference
     of t_k+1 too. Over a step the outputs do not change, so what depends on them (the
-    controller's signals) is computed once per step, not at every integrator stage. The samples
+    controller's signals) is computed once per step, not at every integrator stage. With lead = 0
+    (the hardware mode, where the controller's inputs are held samples of t_k) the update at t_k
+    puts the reference of t_k itself. The samples
     k h over the task are computed once, when the system is built (the same values
     `validate_reference` checks), and looked up.
     """
 
-    def __init__(self, scenario: Scenario, reference: TaskReference | None = None, period: float = 0.0):
+    def __init__(self, scenario: Scenario, reference: TaskReference | None = None, period: float = 0.0, lead: int = 1):
         super().__init__()
         self._reference = reference or TaskReference(scenario)
         self.period = float(period)
+        self.lead = int(lead)
         if not (math.isfinite(self.period) and self.period >= 0):
             raise ValueError(f"period = {period!r} is out of range: allowed a number >= 0")
         if self.period > 0:
@@ -334,7 +337,7 @@ class ReferenceSource(LeafSystem):
         return context.get_time()
 
     def _Advance(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._k).SetAtIndex(0, round(context.get_time() / self.period) + 1.0)
+        discrete_state.get_mutable_vector(self._k).SetAtIndex(0, round(context.get_time() / self.period) + float(self.lead))
 
     def _CalcSample(self, context, abstract_value):
         if self._table is not None:

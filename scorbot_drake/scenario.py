@@ -192,6 +192,19 @@ class ControllerConfig:
 
 
 @dataclass
+class HardwareConfig:
+    """The controller as it would run on the arm (scorbot_drake/hardware.py); off by default."""
+
+    control_period: float = 0.0
+    """T [s]: sample the controller's inputs and hold its torque every T (a multiple of the plant
+    step, 0.001 to 0.1); 0 is off (the controller sees the plant at every plant step)."""
+    counts_per_degree: list[float] = field(default_factory=lambda: [141.89, 113.51, 113.51, 27.90, 27.90])
+    """Encoder resolution of each joint (SPEC section 1); 0 for a joint: no quantisation."""
+    velocity_cutoff: float = 0.0
+    """First-order low-pass of the encoder velocity estimate [Hz]; 0 is off."""
+
+
+@dataclass
 class FaultsConfig:
     """Faults of the world the closed loop must ride through (all off by default)."""
 
@@ -235,6 +248,7 @@ class Scenario:
     task: TaskConfig = field(default_factory=TaskConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     faults: FaultsConfig = field(default_factory=FaultsConfig)
+    hardware: HardwareConfig = field(default_factory=HardwareConfig)
     log_period: float = 0.0
     """Logging period [s]; 0 logs every plant step (a 10 ms log hides a 500 Hz oscillation)."""
     visualize: bool = False
@@ -374,6 +388,14 @@ def validate(s: Scenario) -> Scenario:
     _nonneg(se.dropout_start, "sensor.dropout_start")
     _nonneg(se.dropout_duration, "sensor.dropout_duration")
     _require(se.dropout_mode in ("nan", "freeze"), "sensor.dropout_mode", "'nan' or 'freeze'", se.dropout_mode)
+    hw = s.hardware
+    _nonneg(hw.control_period, "hardware.control_period")
+    if hw.control_period > 0:
+        ratio = hw.control_period / s.plant.time_step
+        _require(0.001 - 1e-12 <= hw.control_period <= 0.1 and abs(ratio - round(ratio)) < 1e-9, "hardware.control_period",
+                 f"0, or a multiple of the plant step {s.plant.time_step} s from 0.001 to 0.1 s", hw.control_period)
+    _vector(hw.counts_per_degree, "hardware.counts_per_degree", NUM_JOINTS, _nonneg)
+    _nonneg(hw.velocity_cutoff, "hardware.velocity_cutoff")
     f = s.faults
     _nonneg(f.push_force, "faults.push_force")
     _nonneg(f.push_start, "faults.push_start")

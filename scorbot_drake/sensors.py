@@ -16,8 +16,9 @@ tool tip) it yields the measured signals of the controllers:
 
 F_E uses Drake's spatial order, moment first, to match the rows of the spatial Jacobian J_b.
 Optional Gaussian noise and a first-order low-pass act on the tared wrench at D in the tool-tip
-frame, sampled at the plant step; both are off by default, and the sensor then adds no delay of
-its own (the discrete plant's reaction output is already one step old). An optional dropout
+frame, sampled at the plant step; both are off by default. Neither adds a step of delay: the
+filter's state keeps the reading shown over the last sample and the output combines it with the
+raw reading of the present one (the discrete plant's sampled reaction output). An optional dropout
 (SensorConfig.dropout_*) makes the sensor read NaN, or freeze at its last reading, for a window
 of time: a fault for the controller to ride through.
 """
@@ -75,12 +76,12 @@ class ForceTorqueSensor(LeafSystem):
         self._poses_port = self.DeclareAbstractInputPort(
             name="body_poses", model_value=AbstractValue.Make([RigidTransform()])
         )
+        source = {self._reaction_port.ticket(), self._poses_port.ticket()}
         if self._filtered:
-            self._state_index = self.DeclareDiscreteState(6)
+            # [y (6): the reading shown over the last sample; n (6): the noise of this sample]
+            self._state_index = self.DeclareDiscreteState(12)
             self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._UpdateFilter)
-            source = {self.discrete_state_ticket(self._state_index), self._poses_port.ticket()}
-        else:
-            source = {self._reaction_port.ticket(), self._poses_port.ticket()}
+            source = source | {self.discrete_state_ticket(self._state_index)}
         # A dropout (a fault of the sensor): a discrete state [faulty, held reading (w, R_WD)]
         # set at each plant step, so that the outputs change at the plant's samples only.
         self._time_step = float(time_step)
@@ -142,22 +143,28 @@ class ForceTorqueSensor(LeafSystem):
         M = np.vstack([R_DB @ T_D, R_DB @ F_f])
         return M[:, :6].copy(), M[:, 6:].copy()
 
+    def _filter(self, x, w):
+        """The reading of a sample: y = a y_prev + (1 - a) (w + n), w the raw reading of this
+        sample and n its noise (both in the state x = [y_prev; n])."""
+        return self._alpha * x[:6] + (1.0 - self._alpha) * (w + x[6:])
+
     def _UpdateFilter(self, context, discrete_state):
-        w = self.raw_wrench_D_D(context)
+        """At t_k: keep the reading shown over the sample that ends (so the filter runs on each
+        sample's own raw reading, without a step of delay), and draw the next sample's noise."""
+        x = context.get_discrete_state(self._state_index).value()
+        y = self._filter(x, self.raw_wrench_D_D(context))
+        n = np.zeros(6)
         if self._noise_t > 0:
-            w[:3] += self._rng.normal(0.0, self._noise_t, 3)
+            n[:3] = self._rng.normal(0.0, self._noise_t, 3)
         if self._noise_f > 0:
-            w[3:] += self._rng.normal(0.0, self._noise_f, 3)
-        y = context.get_discrete_state(self._state_index).value()
-        discrete_state.get_mutable_vector(self._state_index).SetFromVector(self._alpha * y + (1 - self._alpha) * w)
+            n[3:] = self._rng.normal(0.0, self._noise_f, 3)
+        discrete_state.get_mutable_vector(self._state_index).SetFromVector(np.concatenate([y, n]))
 
     def _reading(self, context):
         """(w, R_WD) of the working sensor: raw, or noisy and filtered."""
+        w, R_WB = self._raw_and_R_WB(context)
         if self._filtered:
-            w = np.array(context.get_discrete_state(self._state_index).value())
-            R_WB = self._poses_port.Eval(context)[self._tool_index].rotation().matrix()
-        else:
-            w, R_WB = self._raw_and_R_WB(context)
+            w = self._filter(context.get_discrete_state(self._state_index).value(), w)
         return w, R_WB @ self._R_BD
 
     def _faulty_at(self, t: float) -> bool:

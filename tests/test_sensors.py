@@ -86,9 +86,11 @@ def test_low_pass_filter_is_first_order(world):
     sensor.GetInputPort("reaction_forces").FixValue(ctx, react)
     sensor.GetInputPort("body_poses").FixValue(ctx, poses)
     sim = Simulator(sensor, ctx)
-    sim.AdvanceTo(0.0505)  # updates at 0, 1, ..., 50 ms: 51 of them
     a = np.exp(-2 * np.pi * fc * dt)
-    assert sensor.GetOutputPort("lambda").Eval(ctx)[0] == pytest.approx(10.0 * (1 - a**51), rel=1e-9)
+    # Before any update the output already sees the present raw reading: y = (1 - a) 10.
+    assert sensor.GetOutputPort("lambda").Eval(ctx)[0] == pytest.approx(10.0 * (1 - a), rel=1e-12)
+    sim.AdvanceTo(0.0505)  # updates at 0, 1, ..., 50 ms: 51 of them, then the sample of 51 ms
+    assert sensor.GetOutputPort("lambda").Eval(ctx)[0] == pytest.approx(10.0 * (1 - a**52), rel=1e-9)
 
 
 def contact_wrench_at_D(station, context):
