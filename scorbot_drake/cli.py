@@ -4,6 +4,9 @@ Commands:
   simulate  the closed loop on the task, headless: DIR/log.npz, DIR/metrics.json, a summary.
   compare   the neural, adaptive and PD controllers on the same task (neural for several
             seeds), in parallel processes: DIR/compare.json, compare.md, compare.png, runs/.
+  sweep     an uncertainty study: N scenarios drawn with --vary KEY=LOW:HIGH, neural and
+            adaptive on each, on the local cores or a Dask cluster (--address): DIR/rows.csv,
+            summary.json, summary.png; an interrupted sweep resumes.
   plot      Figs. 4 to 6 of the paper from a run's folder.
   reference the desired task sampled at the plant step (.npz), and Fig. 3.
   press   the arm held by a constant (statics) torque presses on the table; prints the
@@ -82,6 +85,39 @@ def _cmd_compare(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from .sweep import sweep
+
+    scenario = load_scenario(args.scenario)
+
+    def line(row):
+        if row["status"] == "completed":
+            print(f"  sample {row['sample']:>3} {row['controller']:9s} eps_s {float(row['eps_s']):.4f} rad/s, "
+                  f"eps_lambda {float(row['eps_lambda']):.4f} N", flush=True)
+        else:
+            print(f"  sample {row['sample']:>3} {row['controller']:9s} {row['status']} at t = {float(row['stopped_at']):.3f} s: "
+                  f"{row['reason']}", flush=True)
+
+    print(f"scenario {scenario.name}: {args.samples} samples of {', '.join(args.vary)}, out {args.out}"
+          + (f", on {args.address}" if args.address else ""))
+    try:
+        summary = sweep(scenario, args.vary, args.samples, args.out, controllers=args.controllers, duration=args.duration,
+                        address=args.address, workers=args.workers, seed=args.seed, progress=None if args.quiet else line)
+    except KeyboardInterrupt:
+        print(f"scorbot-drake: sweep interrupted; the finished rows are in {args.out}/rows.csv, run the same command "
+              "again to finish it", file=sys.stderr)
+        return 130
+    for name, c in summary["controllers"].items():
+        eps = c.get("eps_s")
+        print(f"  {name:9s} {c['completed']}/{c['runs']} completed" + (f", eps_s median {eps['median']:.4f} "
+              f"(p25 {eps['p25']:.4f}, p75 {eps['p75']:.4f})" if eps else ""))
+    if "neural_wins_eps_s" in summary:
+        w = summary["neural_wins_eps_s"]
+        print(f"  neural has the lower eps_s on {w['neural_lower']} of {w['samples_with_both']} samples")
+    print(f"  wrote {args.out}/rows.csv, summary.json, summary.png")
+    return 0
+
+
 def _cmd_plot(args) -> int:
     from .plots import plot_run
 
@@ -149,6 +185,19 @@ def make_parser() -> argparse.ArgumentParser:
     s.add_argument("--workers", type=int, default=None, help="processes at once (default: the cores)")
     s.add_argument("--quiet", action="store_true", help="no line per finished run")
     s.set_defaults(func=_cmd_compare)
+    s = sub.add_parser("sweep", help="an uncertainty study over drawn scenarios")
+    s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
+    s.add_argument("--vary", nargs="+", required=True, metavar="KEY=LOW:HIGH",
+                   help="scenario fields to draw uniformly, e.g. table.mu=0.1:0.4 robot.mass_scale=0.8:1.2")
+    s.add_argument("--samples", type=int, default=10)
+    s.add_argument("--out", default="out/sweep")
+    s.add_argument("--controllers", nargs="+", default=["neural", "adaptive"])
+    s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
+    s.add_argument("--address", default=None, help="a Dask scheduler, tcp://host:8786 (default: the local cores)")
+    s.add_argument("--workers", type=int, default=None, help="local processes at once (default: the cores)")
+    s.add_argument("--seed", type=int, default=0, help="seed of the draws")
+    s.add_argument("--quiet", action="store_true")
+    s.set_defaults(func=_cmd_sweep)
     s = sub.add_parser("plot", help="Figs. 4 to 6 of a run")
     s.add_argument("run_dir", help="the --out folder of a simulate run")
     s.add_argument("--joint", type=int, default=2, help="joint of Figs. 4 and 6, 1 to 5 (default 2)")

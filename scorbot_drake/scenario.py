@@ -39,6 +39,10 @@ class RobotConfig:
 
     initial_q: list[float] = field(default_factory=lambda: [0.0, -0.0646, -0.9669, -0.5393, 0.0])
     """Joint angles at t = 0 when no task sets them [rad] (near the circle's first point)."""
+    mass_scale: float = 1.0
+    """Scales the mass and inertia of every moving link of the simulated arm (the plant truth;
+    not the tool, for which the sensor is tared); the controllers keep the URDF's nominal
+    model. For uncertainty studies."""
 
 
 @dataclass
@@ -388,6 +392,8 @@ def validate(s: Scenario) -> Scenario:
     _nonneg(se.dropout_start, "sensor.dropout_start")
     _nonneg(se.dropout_duration, "sensor.dropout_duration")
     _require(se.dropout_mode in ("nan", "freeze"), "sensor.dropout_mode", "'nan' or 'freeze'", se.dropout_mode)
+    _require(_finite(s.robot.mass_scale) and 0.1 <= s.robot.mass_scale <= 10, "robot.mass_scale", "0.1 to 10",
+             s.robot.mass_scale)
     hw = s.hardware
     _nonneg(hw.control_period, "hardware.control_period")
     if hw.control_period > 0:

@@ -21,6 +21,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from .diagram import Station, build_diagram
 from .faults import scheduled_changes
+from .world import scale_arm_masses
 from .metrics import compute_metrics
 from .reference import initial_state, reference_duration, validate_reference
 from .scenario import Scenario, ScenarioError, load_scenario
@@ -75,6 +76,8 @@ def prepare(scenario: Scenario, controller="neural") -> tuple[Station, object, S
     context = simulator.get_mutable_context()
     q0, v0 = initial_state(scenario)
     pc = plant.GetMyMutableContextFromRoot(context)
+    if scenario.robot.mass_scale != 1.0:
+        scale_arm_masses(plant, station.world.model, pc, scenario.robot.mass_scale)
     plant.SetPositions(pc, q0)
     plant.SetVelocities(pc, v0)
     station.controller.SetInitialState(station.controller.GetMyMutableContextFromRoot(context))

@@ -133,3 +133,13 @@ def make_arm_plant(scenario: Scenario) -> MultibodyPlant:
     plant.mutable_gravity_field().set_gravity_vector(np.asarray(scenario.gravity, float))
     plant.Finalize()
     return plant
+
+
+def scale_arm_masses(plant: MultibodyPlant, model, context, scale: float) -> None:
+    """Multiplies the mass (and so the inertia: Drake keeps unit inertias) of every moving link
+    of the arm by scale, in the plant's context (robot.mass_scale). The tool beyond the F/T
+    sensor keeps its mass: the sensor is tared for it."""
+    for index in plant.GetBodyIndices(model):
+        body = plant.get_body(index)
+        if body.name() not in (BASE_BODY, TOOL_BODY):
+            body.SetMass(context, body.default_mass() * float(scale))

@@ -55,6 +55,7 @@ def test_reference_command(tmp_path):
         (["simulate", "--out", "/proc/forbidden/run", "--duration", "0.1"], "cannot be written"),
         (["simulate", "--duration", "-1"], "duration"),
         (["plot", "/nonexistent/run"], "no run log"),
+        (["sweep", "--vary", "table.muu=0:1"], "'muu' is not a field of table"),
     ],
 )
 def test_bad_input_ends_with_one_clear_line(argv, message, capsys):

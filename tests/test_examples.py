@@ -14,6 +14,7 @@ SHORT = {
     "own_controller.py": ["--duration", "0.5"],
     "sweep.py": ["--duration", "0.3", "--values", "0", "100"],
     "compare.py": ["--duration", "0.3", "--seeds", "2"],
+    "uncertainty.py": ["--duration", "0.2", "--samples", "2"],
 }
 
 
@@ -24,7 +25,7 @@ def test_every_example_has_a_short_form():
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
 def test_example_runs(script, tmp_path):
     args = SHORT[script.name]
-    if script.name in ("paper_task.py", "compare.py"):
+    if script.name in ("paper_task.py", "compare.py", "uncertainty.py"):
         args = args + ["--out", str(tmp_path)]
     env = dict(os.environ, PYTHONPATH=str(REPO), MPLBACKEND="Agg")
     r = subprocess.run([sys.executable, str(script), *args], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
