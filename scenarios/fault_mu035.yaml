@@ -1,10 +1,11 @@
-# A fault of the model: the table is rougher than the paper's, mu = 0.35 instead of 0.2, from the
-# start (the controller knows no mu: nu = -J_b^T F_E cancels the measured friction wrench).
+# A fault of the world: at t = 2 s the table turns rougher, mu = 0.35 instead of 0.2 (the
+# controller knows no mu: nu = -J_b^T F_E cancels the measured friction wrench).
 # Otherwise the tuned preset.
 name: fault_mu035
 
-table:
-  mu: 0.35
+faults:
+  mu_change: 0.35
+  mu_change_time: 2.0
 
 controller:
   Lambda: [1.0, 1.0, 1.0, 1.0]

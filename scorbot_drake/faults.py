@@ -6,8 +6,9 @@ plant's applied spatial force input: it lifts the tool off the table when it bea
 (a loss of contact for the controller to ride through). The sensor's dropout lives with the sensor
 (scorbot_drake/sensors.py), the controller's policy for it with the law (hybrid.py).
 
-`scheduled_changes`: changes of the plant at a time of the run, applied by `simulate` between
-two steps: a payload (a point mass at the tip D, on the tool beyond the sensor) changes the
+`scheduled_changes`: changes of the world at a time of the run, applied by `simulate` between
+two steps: the table's friction coefficient (the geometries' proximity properties replaced in
+the SceneGraph's context), and a payload (a point mass at the tip D, on the tool beyond the sensor) changes the
 tool's spatial inertia in the plant's context. The sensor was tared without it, so, as a real
 one, it then reads the payload's weight as a force: the loop holds the measured lambda at
 lambda_d and the table sees lambda_d plus the weight's share.
@@ -62,10 +63,32 @@ def add_payload(plant, root_context, mass: float) -> None:
     tool.SetSpatialInertiaInBodyFrame(context, M)
 
 
+def change_mu(station, root_context, scenario, mu: float) -> None:
+    """Gives the table and the tip the friction coefficient mu from now on, by replacing their
+    proximity properties in the SceneGraph's context (the model keeps the scenario's)."""
+    import copy
+
+    from pydrake.geometry import RoleAssign
+
+    from .world import table_properties, tip_properties
+
+    changed = copy.deepcopy(scenario)
+    changed.table.mu = float(mu)
+    plant, scene_graph = station.plant, station.world.scene_graph
+    context = scene_graph.GetMyMutableContextFromRoot(root_context)
+    source = plant.get_source_id()
+    for gid in plant.GetCollisionGeometriesForBody(plant.world_body()):
+        scene_graph.AssignRole(context, source, gid, table_properties(changed), RoleAssign.kReplace)
+    for gid in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(TOOL_BODY)):
+        scene_graph.AssignRole(context, source, gid, tip_properties(changed), RoleAssign.kReplace)
+
+
 def scheduled_changes(scenario, station) -> list:
-    """[(time, apply(root_context))] of the scenario's faults that change the plant mid-run."""
+    """[(time, apply(root_context))] of the scenario's faults that change the world mid-run."""
     f = scenario.faults
     out = []
     if f.payload_mass > 0:
         out.append((float(f.payload_time), lambda root: add_payload(station.plant, root, f.payload_mass)))
+    if f.mu_change > 0:
+        out.append((float(f.mu_change_time), lambda root: change_mu(station, root, scenario, f.mu_change)))
     return sorted(out, key=lambda change: change[0])

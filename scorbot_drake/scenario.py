@@ -223,6 +223,10 @@ class FaultsConfig:
     without it) ..."""
     payload_time: float = 0.0
     """... at this time [s] of the run."""
+    mu_change: float = 0.0
+    """A new friction coefficient of the table and tip (0: none) ..."""
+    mu_change_time: float = 0.0
+    """... from this time [s] of the run."""
 
 
 @dataclass
@@ -408,6 +412,8 @@ def validate(s: Scenario) -> Scenario:
     _nonneg(f.push_duration, "faults.push_duration")
     _nonneg(f.payload_mass, "faults.payload_mass")
     _nonneg(f.payload_time, "faults.payload_time")
+    _require(_finite(f.mu_change) and 0 <= f.mu_change <= 2, "faults.mu_change", "0 (none) or mu <= 2", f.mu_change)
+    _nonneg(f.mu_change_time, "faults.mu_change_time")
 
     k = s.task
     _vector(k.center_xy, "task.center_xy", 2)

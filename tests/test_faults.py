@@ -80,10 +80,15 @@ def test_push_loses_the_contact_and_the_force_comes_back(runs):
 
 
 def test_rougher_table_is_measured_and_cancelled(runs):
+    """mu 0.2 -> 0.35 at t = 2 s: the measured T / lambda follows within 5%, the force stays
+    within 10%, and the tracking is as good as the nominal run's (0.0154 over these 4 s)."""
     m, log = runs["fault_mu035"]
-    assert m["mean_T_over_lambda_sliding"] == pytest.approx(0.35, rel=0.05)
+    t, lam = log["t"], log["lambda"].ravel()
+    ratio = np.linalg.norm(log["F_E"][:, 3:], axis=1) / lam
+    assert np.mean(ratio[(t > 1.5) & (t < 1.99)]) == pytest.approx(0.20, rel=0.05)
+    assert np.mean(ratio[(t > 2.05) & (t < 4.0)]) == pytest.approx(0.35, rel=0.05)
     assert within_10_percent_from(log, 1.5)
-    assert m["eps_s"] < 0.03  # the nominal tuned run: 0.0138 over these 4 s
+    assert m["eps_s"] < 0.03
 
 
 def test_tool_push_alone_acts_in_its_window_on_the_wrist():
@@ -109,6 +114,7 @@ def test_tool_push_alone_acts_in_its_window_on_the_wrist():
     ("sensor: {dropout_duration: -0.1}\n", "sensor.dropout_duration"),
     ("controller: {sensor_fault: ignore}\n", "controller.sensor_fault"),
     ("faults: {push_force: -5}\n", "faults.push_force"),
+    ("faults: {mu_change: 3.0}\n", "faults.mu_change"),
 ])
 def test_fault_settings_out_of_range_are_named(tmp_path, yaml, key):
     from scorbot_drake.scenario import ScenarioError
