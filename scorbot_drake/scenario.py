@@ -223,6 +223,12 @@ class FaultsConfig:
     without it) ..."""
     payload_time: float = 0.0
     """... at this time [s] of the run."""
+    bump_height: float = 0.0
+    """A bump on the table [m] (0: none): a ramp rising by this much ..."""
+    bump_x: float = 0.37
+    """... from x = bump_x [m] (across the whole table in y) ..."""
+    bump_length: float = 0.02
+    """... over this length along x [m], then a drop back to the table."""
     mu_change: float = 0.0
     """A new friction coefficient of the table and tip (0: none) ..."""
     mu_change_time: float = 0.0
@@ -412,6 +418,9 @@ def validate(s: Scenario) -> Scenario:
     _nonneg(f.push_duration, "faults.push_duration")
     _nonneg(f.payload_mass, "faults.payload_mass")
     _nonneg(f.payload_time, "faults.payload_time")
+    _require(_finite(f.bump_height) and 0 <= f.bump_height <= 0.02, "faults.bump_height", "0 to 0.02 m", f.bump_height)
+    _require(_finite(f.bump_x), "faults.bump_x", "a finite number", f.bump_x)
+    _positive(f.bump_length, "faults.bump_length")
     _require(_finite(f.mu_change) and 0 <= f.mu_change <= 2, "faults.mu_change", "0 (none) or mu <= 2", f.mu_change)
     _nonneg(f.mu_change_time, "faults.mu_change_time")
 

@@ -21,6 +21,8 @@ and one contact pair keeps the step cheap.
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,7 +35,7 @@ from pydrake.geometry import (
     RoleAssign,
     SceneGraph,
 )
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
@@ -86,6 +88,23 @@ def tip_properties(scenario: Scenario) -> ProximityProperties:
     return props
 
 
+def add_bump(plant: MultibodyPlant, scenario: Scenario):
+    """A bump on the table (faults.bump_*): a compliant slab, of the table's material, whose top
+    rises from the table top at x = bump_x to bump_height at x = bump_x + bump_length, where it
+    ends in a drop; it spans the table in y and sinks into the table below. Returns its GeometryId."""
+    f, t = scenario.faults, scenario.table
+    h, L = f.bump_height, f.bump_length
+    theta = math.atan2(h, L)
+    length, thick = math.hypot(L, h), 0.02
+    n = np.array([-math.sin(theta), 0.0, math.cos(theta)])  # the slab's top normal
+    top_mid = np.array([f.bump_x + L / 2, t.center_xy[1], t.top_z + h / 2])
+    X_WB = RigidTransform(RotationMatrix.MakeYRotation(-theta), top_mid - 0.5 * thick * n)
+    box = Box(length, t.size_xy[1], thick)
+    gid = plant.RegisterCollisionGeometry(plant.world_body(), X_WB, box, "table_bump", table_properties(scenario))
+    plant.RegisterVisualGeometry(plant.world_body(), X_WB, box, "table_bump_visual", np.array([0.45, 0.35, 0.25, 1.0]))
+    return gid
+
+
 def add_table(plant: MultibodyPlant, scenario: Scenario):
     """Registers the table box on the world body; returns its GeometryId."""
     t = scenario.table
@@ -117,6 +136,8 @@ def add_world(builder: DiagramBuilder, scenario: Scenario) -> World:
     scene_graph.set_name("scene_graph")
     model = add_arm(plant, scenario)
     add_table(plant, scenario)
+    if scenario.faults.bump_height > 0:
+        add_bump(plant, scenario)
     set_tip_properties(plant, scene_graph, scenario)
     plant.mutable_gravity_field().set_gravity_vector(np.asarray(scenario.gravity, float))
     plant.Finalize()

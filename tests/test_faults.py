@@ -149,3 +149,26 @@ def test_add_payload_puts_a_point_mass_at_the_tip():
     assert after.get_mass() == pytest.approx(before.get_mass() + 0.5)
     assert np.allclose(after.CalcComMoment(), before.CalcComMoment() + 0.5 * p_D)
     assert plant.CalcTotalMass(ctx) == pytest.approx(plant.CalcTotalMass(plant.CreateDefaultContext()) + 0.5)
+
+
+def test_bump_is_ridden_over_and_the_force_comes_back(tmp_path):
+    """The 5 mm bump (scenarios/fault_bump.yaml) on the first 9 s: the pad climbs the step
+    (up 4 mm or more), runs over the top and falls off; each edge disturbs the force beyond 10%,
+    and within 0.5 s of each it is back within 10% of lambda_d."""
+    from scorbot_drake.kinematics import ConstraintKinematics
+
+    s = load_scenario("fault_bump")
+    m = simulate(s, controller="neural", out_dir=tmp_path, duration=9.0)
+    assert m["status"] == "completed", m["reason"]
+    assert m["max_W_fro"] < 2.0 and m["saturated_fraction"] == 0.0
+    with np.load(tmp_path / "log.npz") as f:
+        log = {k: f[k] for k in f.files}
+    t, lam = log["t"], log["lambda"].ravel()
+    kin = ConstraintKinematics.from_scenario(s)
+    z = np.array([kin.tool_pose(q).translation()[2] for q in log["plant_state"][::50, :5]])
+    assert z.max() > 0.004  # it went over the bump, not through it
+    err = np.abs(lam - LAMBDA_D)
+    assert err[(t > 3.2) & (t < 3.7)].max() > 1.0 and err[(t > 7.4) & (t < 7.9)].max() > 1.0  # the edges bite
+    for a, b in ((3.85, 4.7), (5.3, 7.4), (8.05, 9.0)):
+        sel = (t >= a) & (t <= b)
+        assert err[sel].max() < 0.1 * LAMBDA_D, (a, b, err[sel].max())
