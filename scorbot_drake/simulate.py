@@ -58,8 +58,8 @@ def collect_log(station: Station, context, t_stop: float | None = None) -> dict:
         data = log.data().T
         if name in station.packed:  # split a packed logger back into its signals
             start = 0
-            for signal, size in station.packed[name]:
-                out[signal] = data[:, start : start + size].copy()
+            for signal_name, size in station.packed[name]:
+                out[signal_name] = data[:, start : start + size].copy()
                 start += size
         else:
             out[name] = data.copy()

@@ -8,7 +8,6 @@ adaptation off (F_W = 0) the motion error is clearly larger. One full paper run 
 tuned run are shared by the tests of this module (about a minute in all).
 """
 
-import copy
 
 import numpy as np
 import pytest

@@ -1,7 +1,6 @@
 """JointFriction alone: fixed plant state and time in, closed-form torques out (SPEC section 1)."""
 
 import numpy as np
-import pytest
 from numpy.testing import assert_allclose
 
 from scorbot_drake.friction import JointFriction

@@ -14,7 +14,7 @@ from numpy.testing import assert_allclose
 
 from scorbot_drake.controllers import make_controller
 from scorbot_drake.kinematics import ConstraintKinematics
-from scorbot_drake.neural import NeuralCompensator, NeuralHybridController
+from scorbot_drake.neural import NeuralCompensator
 from scorbot_drake.reference import initial_state
 
 THETA1 = [0, 2, 3, 4]

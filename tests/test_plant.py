@@ -1,7 +1,6 @@
 """The plant-only diagram: named systems, no display, and the arm held by a constant torque
 pressing on the table with the force statics says (SPEC section 2)."""
 
-import numpy as np
 import pytest
 
 from scorbot_drake.diagram import build_diagram

@@ -8,7 +8,7 @@ ContactResults (on the tool, shifted to D), in a pressed case and in a sliding c
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.math import SpatialForce
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
