@@ -12,6 +12,7 @@ controller:
   K_D: [10.0, 10.0, 10.0, 10.0, 10.0]
   K_F: 3.0
   K_I: 100.0
+  K_I_limit: 40.0
   neural:
     inputs: paper
     hidden: [15, 15, 15, 15, 9]

@@ -1,7 +1,9 @@
 # The tuned preset (ours, not the paper's): what a control engineer adds to the paper's law.
 # - Force integral action K_I: the paper's law leaves the part of f along J_h^T (the arm's weight
 #   pressing on the table) unlearned, and (P-29) bounds the force error by it over (K_F + 1):
-#   several newtons on this model. The integral removes that steady error.
+#   several newtons on this model. The integral removes that steady error (about 25 N of it along
+#   J_h); K_I_limit clamps it at 40 N against windup when the contact is lost (it never binds in
+#   the nominal run).
 # - Larger K_D and F_W: faster learning and a stiffer loop; Lambda stays at the paper's 1 so that
 #   eps_s = RMS ||L s|| is comparable with the paper's figure.
 # Everything else is the paper preset (scenarios/paper.yaml and the defaults).
@@ -12,6 +14,7 @@ controller:
   K_D: [10.0, 10.0, 10.0, 10.0, 10.0]
   K_F: 3.0
   K_I: 100.0
+  K_I_limit: 40.0
   neural:
     inputs: paper
     hidden: [15, 15, 15, 15, 9]

@@ -3,6 +3,7 @@
     e = theta1d - theta1,   s = edot + Lambda e,   lambda_err = lambda_d - lambda     (P-11..P-14)
     theta1r_dot = theta1d_dot + Lambda e,   theta1r_ddot = theta1d_ddot + Lambda edot
     u = f_hat + K_D L s - J_h^T (lambda_d + K_F lambda_err [+ K_I int lambda_err]) + nu   (P-17)
+    (ours: the integral term clamped at +-K_I_limit, with no integration while clamped)
     nu = -J_b^T F_E                                                                    (P-24)
 
 `HybridForceController` is a LeafSystem that evaluates this law around a *compensator* that
@@ -198,6 +199,7 @@ class HybridForceController(LeafSystem):
         self.K_D = np.asarray(config.K_D, float)
         self.K_F = float(config.K_F)
         self.K_I = float(config.K_I)
+        self.K_I_limit = float(config.K_I_limit)
         self.saturate = bool(config.saturate)
         self.effort_limits = np.asarray(effort_limits, float)
         self._nc = compensator.num_states
@@ -359,8 +361,14 @@ class HybridForceController(LeafSystem):
         k.f_hat = f_hat
         k.u_PD = held.u_PD
         force = sig.lambda_d + self.K_F * sig.lambda_err
+        integrate = not frozen
         if self._has_integral:
-            force += self.K_I * state[-1]
+            integral = self.K_I * state[-1]
+            if self.K_I_limit > 0 and abs(integral) >= self.K_I_limit:
+                # Anti-windup: the term is clamped, and stops growing while it is.
+                integral = math.copysign(self.K_I_limit, integral)
+                integrate = integrate and (sig.lambda_err * integral < 0)
+            force += integral
         k.u_F = sig.kin.J_h[0] * force  # [J_h^T (lambda_d + K_F lambda_err (+ K_I int))]
         k.nu = held.nu
         u = f_hat + k.u_PD - k.u_F + k.nu
@@ -372,7 +380,7 @@ class HybridForceController(LeafSystem):
             k.saturated = _ZEROS5
         k.sensor_fault = _ONE if sig.sensor_fault else _ZERO1
         k.frozen = _ONE if frozen else _ZERO1
-        k.xdot = np.append(comp_dot, 0.0 if frozen else sig.lambda_err) if self._has_integral else comp_dot
+        k.xdot = np.append(comp_dot, sig.lambda_err if integrate else 0.0) if self._has_integral else comp_dot
         abstract_value.set_value(k)
 
     def DoCalcTimeDerivatives(self, context, derivatives):

@@ -185,6 +185,9 @@ class ControllerConfig:
     """Force error gain: u_F = J_h^T (lambda_d + K_F lambda_err + K_I int lambda_err)."""
     K_I: float = 0.0
     """Force integral gain [1/s]; 0 in the paper. Ours (the tuned preset) when > 0."""
+    K_I_limit: float = 0.0
+    """Anti-windup [N]: |K_I int lambda_err| is clamped at this, and the integral stops growing
+    while it is (a lost contact would otherwise wind it up); 0 is no clamp."""
     saturate: bool = True
     """Clamp u at the actuators' effort limits (the URDF's), and report it."""
     sensor_fault: str = "stop"
@@ -438,6 +441,7 @@ def validate(s: Scenario) -> Scenario:
     _vector(c.K_D, "controller.K_D", NUM_JOINTS, _positive)
     _nonneg(c.K_F, "controller.K_F")
     _nonneg(c.K_I, "controller.K_I")
+    _nonneg(c.K_I_limit, "controller.K_I_limit")
     _require(c.sensor_fault in ("stop", "hold"), "controller.sensor_fault", "'stop' or 'hold'", c.sensor_fault)
     n = c.neural
     allowed_inputs = ("paper", "full")

@@ -69,14 +69,26 @@ def test_sensor_freeze_rides_through(runs):
 
 
 def test_push_loses_the_contact_and_the_force_comes_back(runs):
-    """60 N up on the wrist for 0.2 s: the contact is lost for a while (the pad leaves the
-    table), and the force is within 10% from 0.3 s after the push."""
+    """100 N up on the wrist for 0.2 s: the pad is off the table the whole time, the landing is
+    hard, and the force is within 10% from 0.5 s after the push, the weights bounded."""
     m, log = runs["fault_push"]
     t, lam = log["t"], log["lambda"].ravel()
     push = (t >= 2.0) & (t < 2.2)
-    assert (lam[push] < 0.1).sum() >= 20  # at least 20 ms without contact
-    assert within_10_percent_from(log, 2.5)
+    assert (lam[push] < 0.1).sum() >= 150  # at least 150 of the 200 ms without contact
+    assert within_10_percent_from(log, 2.7)
     assert not within_10_percent_from(log, 1.5)  # the fault is visible in the force
+    assert m["saturated_fraction"] < 0.01
+
+
+def test_push_without_anti_windup_is_not_ridden_through(tmp_path):
+    """The same push with the force integral unclamped (K_I_limit = 0): it winds up in the air,
+    the landing saturates the joints and the loop does not recover: what K_I_limit is for."""
+    s = load_scenario("fault_push")
+    s.controller.K_I_limit = 0.0
+    m = simulate(s, controller="neural", out_dir=tmp_path, duration=3.0)
+    with np.load(tmp_path / "log.npz") as f:
+        log = {k: f[k] for k in f.files}
+    assert m["max_W_fro"] > 10.0 or not within_10_percent_from(log, 2.7)
 
 
 def test_rougher_table_is_measured_and_cancelled(runs):
@@ -106,7 +118,7 @@ def test_tool_push_alone_acts_in_its_window_on_the_wrist():
         if on:
             f = forces[0]
             assert f.body_index == plant.GetBodyByName(FLANGE_BODY).index()
-            assert np.allclose(f.F_Bq_W.translational(), [0, 0, 60.0]) and np.allclose(f.F_Bq_W.rotational(), 0)
+            assert np.allclose(f.F_Bq_W.translational(), [0, 0, 100.0]) and np.allclose(f.F_Bq_W.rotational(), 0)
 
 
 @pytest.mark.parametrize("yaml, key", [

@@ -216,3 +216,20 @@ def test_unknown_controller_name(setup):
 
     with pytest.raises(ScenarioError, match=r"unknown controller 'nueral': choose one of neural, adaptive, pd"):
         make_controller(setup[0], "nueral")
+
+
+def test_force_integral_is_clamped_and_stops_winding_up(setup):
+    """K_I_limit: |K_I int lambda_err| is clamped in u_F, and while clamped the integral stops
+    growing; it integrates again as soon as lambda_err would bring it back."""
+    s, ctrl, ctx = make(setup, K_I=50.0, K_I_limit=4.0)
+    J_h = setup[1].evaluate(setup[2]).J_h[0]
+    for lam, integral, moving in ((6.0, 0.2, False), (14.0, 0.2, True), (6.0, -0.2, True), (6.0, 0.01, True)):
+        fix_inputs(ctrl, ctx, np.random.default_rng(5), setup[2], qdot=np.zeros(5), lam=lam, lam_d=10.0)
+        x = np.zeros(70)
+        x[-1] = integral
+        ctx.SetContinuousState(x)
+        err = 10.0 - lam
+        clamped = float(np.clip(50.0 * integral, -4.0, 4.0))
+        assert_allclose(ctrl.GetOutputPort("u_F").Eval(ctx), J_h * (10.0 + 2.5 * err + clamped), rtol=1e-12)
+        xdot = ctrl.EvalTimeDerivatives(ctx).CopyToVector()[-1]
+        assert xdot == (pytest.approx(err) if moving else 0.0), (lam, integral, xdot)
