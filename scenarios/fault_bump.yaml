@@ -2,23 +2,11 @@
 # x = 0.33 m and a drop back there. On the first lap the pad meets the drop from the far side at
 # t = 3.3 s (a 5 mm step up) and goes down the ramp at t = 4.8 s; it comes back up the ramp at
 # t = 6.3 s and falls off the step at t = 7.5 s. The controller's constraint still says z = 0.
-# Otherwise the tuned preset.
+# Otherwise the tuned preset (base).
 name: fault_bump
+base: tuned
 
 faults:
   bump_height: 0.005
   bump_x: 0.31
   bump_length: 0.02
-
-controller:
-  Lambda: [1.0, 1.0, 1.0, 1.0]
-  K_D: [10.0, 10.0, 10.0, 10.0, 10.0]
-  K_F: 3.0
-  K_I: 100.0
-  K_I_limit: 40.0
-  neural:
-    inputs: paper
-    hidden: [15, 15, 15, 15, 9]
-    seed: 0
-    F_W: 20.0
-    k_W: 0.1

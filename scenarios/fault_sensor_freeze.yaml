@@ -1,21 +1,9 @@
 # A fault: the F/T sensor freezes at its last reading for 50 ms at t = 2 s (the controller cannot
-# tell; it rides through on a stale force). Otherwise the tuned preset.
+# tell; it rides through on a stale force). Otherwise the tuned preset (base).
 name: fault_sensor_freeze
+base: tuned
 
 sensor:
   dropout_start: 2.0
   dropout_duration: 0.05
   dropout_mode: freeze
-
-controller:
-  Lambda: [1.0, 1.0, 1.0, 1.0]
-  K_D: [10.0, 10.0, 10.0, 10.0, 10.0]
-  K_F: 3.0
-  K_I: 100.0
-  K_I_limit: 40.0
-  neural:
-    inputs: paper
-    hidden: [15, 15, 15, 15, 9]
-    seed: 0
-    F_W: 20.0
-    k_W: 0.1

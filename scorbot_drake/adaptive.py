@@ -46,11 +46,10 @@ Gravity enters the first call as the plant's force elements (only its UniformGra
 computed once per q). The reflected inertia is in Drake's inverse dynamics but has no
 derivative with respect to the link parameters, so it falls out of Y.
 
-Cost (Drake 1.51, a 2-core machine shared with other work, `python -m scorbot_drake.adaptive`):
-Y at a new q about 260 us, at a repeated q (the integrator stages of one plant step) about
-230 us; evaluate() as a whole (Ldot_times, Y, the products) about 300 us, and 2 us when the
-inputs repeat: Y does not depend on a_hat, so the compensator keeps the last Y and the output
-evaluated after an integrator step reuses it. The AutoDiff route was the fastest exact one
+Cost (Drake 1.51, a 2-core machine whose speed varied by 2x over a day, `python -m
+scorbot_drake.adaptive`): Y at a new q 260 to 470 us, at a repeated q 230 to 370 us; `features`
+(Ldot_times, Y, M_r qr_ddot) 300 to 600 us, once per sample; `evaluate` given them 3 us, for
+each state the integrator tries. The AutoDiff route was the fastest exact one
 measured: computing Y column by column from float inverse dynamics with the parameters set per
 link (100 calls) cost about 700 us, and 50 copies of the arm in one plant 360 us.
 """
@@ -250,8 +249,6 @@ class AdaptiveCompensator(Compensator):
         self.initial_fraction = float(config.initial_fraction)
         self.a_true = regressor.true_parameters(viscous)
         self.num_states = NUM_PARAMETERS
-        self._key = None
-        self._last = None
 
     def initial_state(self) -> np.ndarray:
         return self.initial_fraction * self.a_true
@@ -263,21 +260,14 @@ class AdaptiveCompensator(Compensator):
         qr_ddot = sig.kin.L @ sig.theta1r_ddot + kinematics.Ldot_times(sig.q, sig.qdot[THETA1], sig.theta1r_dot)
         return qr_dot, qr_ddot
 
-    def regress(self, sig: ControlSignals, kinematics: ConstraintKinematics):
-        """(Y, M_r qr_ddot) for the signals; the last result is kept, as Y does not see a_hat."""
-        key = (sig.q.tobytes(), sig.qdot.tobytes(), sig.theta1r_dot.tobytes(), sig.theta1r_ddot.tobytes())
-        if key != self._key:
-            qr_dot, qr_ddot = self.reference(sig, kinematics)
-            Y = self.regressor.compute(sig.q, sig.qdot, qr_dot, qr_ddot)
-            self._key, self._last = key, (Y, self.regressor.known_torque(qr_ddot))
-        return self._last
-
     def features(self, sig: ControlSignals, kinematics: ConstraintKinematics):
-        """(Y, M_r qr_ddot): they do not depend on a_hat."""
-        return self.regress(sig, kinematics)
+        """(Y, M_r qr_ddot) of the signals: they do not depend on a_hat, so the controller computes
+        them once per sample (its `signals` cache entry) and every state shares them."""
+        qr_dot, qr_ddot = self.reference(sig, kinematics)
+        return self.regressor.compute(sig.q, sig.qdot, qr_dot, qr_ddot), self.regressor.known_torque(qr_ddot)
 
     def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
-        Y, known = sig.features if sig.features is not None else self.regress(sig, kinematics)
+        Y, known = sig.features if sig.features is not None else self.features(sig, kinematics)
         f_hat = Y @ state + known
         a_dot = self.Gamma * (Y.T @ sig.L_s)
         return f_hat, a_dot
@@ -316,6 +306,7 @@ def benchmark(scenario=None, n: int = 500) -> dict[str, float]:
         t1r = v[T1] + 0.01
         return ControlSignals(
             t=0.0, q=q, qdot=v, kin=k, e=np.zeros(4), edot=np.zeros(4), s=np.full(4, 0.01), L_s=k.L @ np.full(4, 0.01),
+            L_s_norm=float(np.linalg.norm(k.L @ np.full(4, 0.01))),
             theta1d=q[T1], theta1d_dot=t1r, theta1d_ddot=v[T1], theta1r_dot=t1r, theta1r_ddot=v[T1],
             lambda_err=0.0, lambda_d=10.0, F_E=np.zeros(6),
         )
@@ -333,8 +324,9 @@ def benchmark(scenario=None, n: int = 500) -> dict[str, float]:
 
     out = {"Y_new_q": per_call(lambda i: reg.compute(qs[i], vs[i], vs[i], vs[i]))}
     out["Y_same_q"] = per_call(lambda i: reg.compute(q0, vs[i], vs[i], vs[i]))
-    out["evaluate"] = per_call(lambda i: (setattr(comp, "_key", None), comp.evaluate(state, sigs[i], kin)))
-    out["evaluate_repeat"] = per_call(lambda i: comp.evaluate(state, sigs[0], kin))
+    out["features"] = per_call(lambda i: comp.features(sigs[i], kin))
+    sigs[0].features = comp.features(sigs[0], kin)
+    out["evaluate_given_features"] = per_call(lambda i: comp.evaluate(state, sigs[0], kin))
     return out
 
 

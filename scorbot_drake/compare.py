@@ -56,7 +56,7 @@ class Job:
     duration: float | None
 
 
-def _run_job(job: Job) -> dict:
+def run_job(job: Job) -> dict:
     """One simulation, in a worker process: the scenario travels as YAML text."""
     from .simulate import simulate
 
@@ -187,7 +187,7 @@ def compare(
     interrupted = False
     pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn"))
     try:
-        futures = {pool.submit(_run_job, job): job for job in jobs}
+        futures = {pool.submit(run_job, job): job for job in jobs}
         for fut in as_completed(futures):
             job = futures[fut]
             try:

@@ -117,11 +117,10 @@ def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None
                                       (reference, "samples", REFERENCE_PORTS)):
         if system is None or layout is None or not system.HasOutputPort(port_name):
             continue
-        names = [f"{system.get_name()}.{n}" for n, _ in layout]
-        packed[f"{system.get_name()}.{port_name}"] = [(f"{system.get_name()}.{n}", size) for n, size in layout]
-        for n in names + [f"{system.get_name()}.{port_name}"]:
-            logged.pop(n, None)
-        logged[f"{system.get_name()}.{port_name}"] = system.GetOutputPort(port_name)
+        prefix = system.get_name()
+        packed[f"{prefix}.{port_name}"] = [(f"{prefix}.{name}", size) for name, size in layout]
+        for name, _ in packed[f"{prefix}.{port_name}"]:
+            del logged[name]  # logged through the packed port, which `signals` already holds
     loggers = {}
     period = scenario.log_period or scenario.plant.time_step
     for name, port in signals.items():

@@ -72,9 +72,8 @@ DIAGNOSTICS = (
     ("lambda_err", 1),
     ("saturated", NUM_JOINTS),
     ("sensor_fault", 1),
-    ("frozen", 1),
 )
-"""The signals of the packed `diagnostics` output, in order (47)."""
+"""The signals of the packed `diagnostics` output, in order (46)."""
 DIAGNOSTICS_SIZE = sum(size for _, size in DIAGNOSTICS)
 _EMPTY = np.zeros(0)
 _ZEROS5 = np.zeros(NUM_JOINTS)
@@ -93,6 +92,7 @@ class ControlSignals:
     edot: np.ndarray
     s: np.ndarray
     L_s: np.ndarray
+    L_s_norm: float
     theta1d: np.ndarray
     theta1d_dot: np.ndarray
     theta1d_ddot: np.ndarray
@@ -146,7 +146,6 @@ class _Holder:
     sig: ControlSignals | None = None
     u_PD: np.ndarray | None = None
     nu: np.ndarray | None = None
-    L_s_norm: float = 0.0
 
 
 class ControlStep:
@@ -154,13 +153,13 @@ class ControlStep:
     arrays L_s_norm and lambda_err are ready for their output ports)."""
 
     __slots__ = ("e", "s", "L_s", "L_s_norm", "f_hat", "u_PD", "u_F", "nu", "lambda_err", "u", "saturated", "xdot",
-                 "sensor_fault", "frozen")
+                 "sensor_fault")
 
     def __init__(self):
         z4, z5 = np.zeros(N1), np.zeros(NUM_JOINTS)
         self.e = self.s = z4
         self.L_s = self.f_hat = self.u_PD = self.u_F = self.nu = self.u = self.saturated = z5
-        self.L_s_norm = self.lambda_err = self.sensor_fault = self.frozen = np.zeros(1)
+        self.L_s_norm = self.lambda_err = self.sensor_fault = np.zeros(1)
         self.xdot = np.zeros(0)
 
     @property
@@ -171,18 +170,20 @@ class ControlStep:
 class HybridForceController(LeafSystem):
     """The hybrid position/force law (P-17) around a compensator.
 
-    `diagnostics` packs actuation and the diagnostics in the order of DIAGNOSTICS (47), for
+    `diagnostics` packs actuation and the diagnostics in the order of DIAGNOSTICS (46), for
     a logger that records them all in one callback.
 
     Inputs:  plant_state [q; qdot] (10), lambda (1), F_E (6, tool-tip frame, [moment; force]),
              theta1d, theta1d_dot, theta1d_ddot (4 each), lambda_d (1).
     Outputs: actuation u (5); diagnostics e, s (4), L_s (5), L_s_norm (1), f_hat, u_PD, u_F,
-             nu (5), lambda_err (1), saturated (5: 1 where u was clamped), sensor_fault (1),
-             frozen (1: adaptation and force integral stopped, on a sensor fault), and
+             nu (5), lambda_err (1), saturated (5: 1 where u was clamped), sensor_fault (1: the
+             last finite reading stood in, adaptation and force integral stopped), and
              compensator_state (its continuous state, e.g. the weights W).
     State:   the compensator's, then int lambda_err if K_I > 0; with sensor_fault "hold",
              a discrete state: the last finite [lambda; F_E].
     """
+
+    DIAGNOSTICS = DIAGNOSTICS
 
     def __init__(
         self,
@@ -244,7 +245,6 @@ class HybridForceController(LeafSystem):
 
             return self.DeclareVectorOutputPort(name=name, size=size, calc=calc, prerequisites_of_calc=step_ticket)
 
-        self.DIAGNOSTICS = DIAGNOSTICS
         vector_output("actuation", NUM_JOINTS, lambda k: k.u)
         vector_output("e", N1, lambda k: k.e)
         vector_output("s", N1, lambda k: k.s)
@@ -257,7 +257,6 @@ class HybridForceController(LeafSystem):
         vector_output("lambda_err", 1, lambda k: k.lambda_err)
         vector_output("saturated", NUM_JOINTS, lambda k: k.saturated)
         vector_output("sensor_fault", 1, lambda k: k.sensor_fault)
-        vector_output("frozen", 1, lambda k: k.frozen)
         vector_output("diagnostics", DIAGNOSTICS_SIZE, lambda k: np.concatenate([getattr(k, n) for n, _ in self.DIAGNOSTICS]))
         self.DeclareVectorOutputPort(
             name="compensator_state",
@@ -319,6 +318,7 @@ class HybridForceController(LeafSystem):
         e = theta1d - q[THETA1]
         edot = theta1d_dot - qdot[THETA1]
         s = edot + Lambda * e
+        L_s = kin.L @ s
         lambda_d = float(v[29])
         return ControlSignals(
             t=context.get_time(),
@@ -328,7 +328,8 @@ class HybridForceController(LeafSystem):
             e=e,
             edot=edot,
             s=s,
-            L_s=kin.L @ s,
+            L_s=L_s,
+            L_s_norm=math.sqrt(float(L_s @ L_s)),
             theta1d=theta1d,
             theta1d_dot=theta1d_dot,
             theta1d_ddot=theta1d_ddot,
@@ -343,25 +344,23 @@ class HybridForceController(LeafSystem):
     def _CalcSignals(self, context, abstract_value):
         sig = self.signals(context)
         sig.features = self.compensator.features(sig, self.kinematics)
-        L_s_norm = math.sqrt(float(sig.L_s @ sig.L_s))
-        abstract_value.set_value(_Holder(sig, self.K_D * sig.L_s, -(sig.F_E @ sig.kin.J_b), L_s_norm))
+        abstract_value.set_value(_Holder(sig, self.K_D * sig.L_s, -(sig.F_E @ sig.kin.J_b)))
 
     def _CalcStep(self, context, abstract_value):
         held = self._signals.Eval(context)
         sig = held.sig
         state = context.get_continuous_state_vector().CopyToVector() if self._num_states else _EMPTY
         f_hat, comp_dot = self.compensator.evaluate(state[: self._nc] if self._has_integral else state, sig, self.kinematics)
-        frozen = sig.sensor_fault
-        if frozen:  # a stale reading: adapt nothing, integrate nothing
+        if sig.sensor_fault:  # a stale reading: adapt nothing, integrate nothing
             comp_dot = np.zeros_like(comp_dot)
         k = ControlStep.__new__(ControlStep)
         k.e, k.s, k.L_s = sig.e, sig.s, sig.L_s
-        k.L_s_norm = np.array([held.L_s_norm])
+        k.L_s_norm = np.array([sig.L_s_norm])
         k.lambda_err = np.array([sig.lambda_err])
         k.f_hat = f_hat
         k.u_PD = held.u_PD
         force = sig.lambda_d + self.K_F * sig.lambda_err
-        integrate = not frozen
+        integrate = not sig.sensor_fault
         if self._has_integral:
             integral = self.K_I * state[-1]
             if self.K_I_limit > 0 and abs(integral) >= self.K_I_limit:
@@ -379,7 +378,6 @@ class HybridForceController(LeafSystem):
             k.u = u
             k.saturated = _ZEROS5
         k.sensor_fault = _ONE if sig.sensor_fault else _ZERO1
-        k.frozen = _ONE if frozen else _ZERO1
         k.xdot = np.append(comp_dot, sig.lambda_err if integrate else 0.0) if self._has_integral else comp_dot
         abstract_value.set_value(k)
 

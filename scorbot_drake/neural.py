@@ -109,7 +109,7 @@ class NeuralCompensator(Compensator):
         sigma = sig.features if sig.features is not None else self.hidden_outputs(sig.x)
         f_hat = np.add.reduceat(state * sigma, self._starts)
         L_s = sig.L_s
-        W_dot = self.F_W * (sigma * L_s[self._joint_of_neuron] - self.k_W * np.linalg.norm(L_s) * state)  # (P-23)
+        W_dot = self.F_W * (sigma * L_s[self._joint_of_neuron] - self.k_W * sig.L_s_norm * state)  # (P-23)
         return f_hat, W_dot
 
 

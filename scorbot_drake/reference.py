@@ -127,8 +127,6 @@ class ReferenceSample:
         return self.qddot_d[THETA1_INDEX]
 
 
-PACKED_SIZE = 28
-
 SAMPLE_KEYS = ("t", "psi", "p_d", "q_d", "qdot_d", "qddot_d", "theta1d", "theta1d_dot", "theta1d_ddot", "lambda_d")
 
 
@@ -266,6 +264,7 @@ REFERENCE_PORTS = (
     ("qddot_d", 5),
 )
 """The reference's output ports, in the order of its packed output `samples` (28)."""
+PACKED_SIZE = sum(size for _, size in REFERENCE_PORTS)
 
 
 def pack(sample: ReferenceSample) -> np.ndarray:

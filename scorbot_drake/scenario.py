@@ -216,7 +216,8 @@ class FaultsConfig:
     """Faults of the world the closed loop must ride through (all off by default)."""
 
     push_force: float = 0.0
-    """An upward force on the tool at its tip [N] (a loss of contact when it beats the pressing) ..."""
+    """An upward force on the wrist [N], before the F/T sensor (a loss of contact when it beats
+    the pressing) ..."""
     push_start: float = 0.0
     """... from this time [s] ..."""
     push_duration: float = 0.0
@@ -243,6 +244,9 @@ class Scenario:
     """Everything a run needs. Defaults are the paper preset."""
 
     name: str = "paper"
+    base: str = ""
+    """A scenario this one starts from (a name in scenarios/ or a path): its values are the
+    defaults that the keys of this file override. Empty: the defaults of this module."""
     plant: MultibodyPlantConfig = field(
         default_factory=lambda: MultibodyPlantConfig(
             time_step=0.001,
@@ -458,9 +462,12 @@ def validate(s: Scenario) -> Scenario:
     return s
 
 
-def load_scenario(path_or_name: str | Path = "paper") -> Scenario:
-    """Reads a scenario by name (scenarios/NAME.yaml) or path, checks it, and returns it."""
+def load_scenario(path_or_name: str | Path = "paper", _chain: tuple = ()) -> Scenario:
+    """Reads a scenario by name (scenarios/NAME.yaml) or path, on top of its `base` if it names
+    one, checks it, and returns it."""
     path = resolve_scenario_path(path_or_name)
+    if path.resolve() in _chain:
+        raise ScenarioError(f"{path}: 'base' goes round in a circle: {' -> '.join(str(p) for p in _chain)}")
     try:
         data = yaml_load_data(path.read_text())
     except Exception as e:  # a YAML syntax error
@@ -470,8 +477,14 @@ def load_scenario(path_or_name: str | Path = "paper") -> Scenario:
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: the top level must be a mapping of keys, got {type(data).__name__}")
     _check_keys(data, Scenario, "")
+    defaults = Scenario()
+    if data.get("base"):
+        try:
+            defaults = load_scenario(data["base"], _chain + (path.resolve(),))
+        except ScenarioError as e:
+            raise ScenarioError(f"{path}: base '{data['base']}': {e}") from None
     try:
-        scenario = yaml_load_typed(schema=Scenario, filename=str(path), defaults=Scenario())
+        scenario = yaml_load_typed(schema=Scenario, filename=str(path), defaults=defaults)
     except Exception as e:  # wrong types
         raise ScenarioError(f"{path}: {e}") from None
     if "name" not in data:

@@ -106,9 +106,6 @@ class ForceTorqueSensor(LeafSystem):
         self.DeclareVectorOutputPort(name="wrench_D_W", size=6, calc=self.CalcWrenchD_W, prerequisites_of_calc=measured)
 
     # -- the measurement ---------------------------------------------------------------------
-    def _X_WB(self, context) -> RigidTransform:
-        return self._poses_port.Eval(context)[self._tool_index]
-
     def raw_wrench_D_D(self, context) -> np.ndarray:
         """The tared environment wrench on the tool at D, in the tool-tip frame, [moment; force].
 

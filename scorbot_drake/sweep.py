@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .compare import Job, _run_job
+from .compare import Job, run_job
 from .controllers import check_controller_spec
 from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario, validate
 from .simulate import check_out_dir
@@ -152,8 +152,8 @@ def sweep(
     check_out_dir(out_dir)
     from .reference import validate_reference
 
+    validate_reference(scenario)  # the base task, once, before any process starts (each run checks its own)
     drawn = draw(scenario, varies, samples, seed)
-    validate_reference(drawn[0][2])  # the task itself; the draws do not move it
     keys = [v.key for v in varies]
     rows_path = out_dir / "rows.csv"
     columns = ["sample", "controller", *keys, *COLUMNS_END]
@@ -200,7 +200,7 @@ def sweep(
 def _run_locally(jobs: list[Job], workers: int | None, record) -> None:
     workers = min(workers or os.cpu_count() or 1, len(jobs))
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = [pool.submit(_run_job, job) for job in jobs]
+        futures = [pool.submit(run_job, job) for job in jobs]
         for fut in as_completed(futures):
             record(fut.result())
 
@@ -215,7 +215,7 @@ def _run_on_dask(address: str, jobs: list[Job], record) -> None:
     except (OSError, TimeoutError) as e:
         raise ScenarioError(f"no Dask scheduler at '{address}': {e}") from None
     try:
-        futures = client.map(_run_job, jobs, pure=False)
+        futures = client.map(run_job, jobs, pure=False)
         for fut in dask_completed(futures):
             record(fut.result())
     finally:

@@ -77,3 +77,28 @@ def test_unknown_name_and_missing_file(tmp_path):
 def test_bad_yaml_syntax(tmp_path):
     with pytest.raises(ScenarioError, match="not valid YAML"):
         load_scenario(write(tmp_path, "table: {mu: [0.2\n"))
+
+
+def test_base_scenario_gives_the_defaults_a_file_overrides(tmp_path):
+    tuned = load_scenario("tuned")
+    push = load_scenario("fault_push")  # base: tuned, with a fault on top
+    assert push.base == "tuned" and push.name == "fault_push"
+    assert push.controller.K_D == tuned.controller.K_D and push.controller.K_I_limit == tuned.controller.K_I_limit
+    assert push.faults.push_force == 100.0 and tuned.faults.push_force == 0.0
+    mine = tmp_path / "mine.yaml"
+    mine.write_text("base: fault_push\ncontroller: {K_F: 2.0}\n")
+    s = load_scenario(mine)  # two levels down, one key changed
+    assert s.name == "mine" and s.controller.K_F == 2.0 and s.controller.K_I == tuned.controller.K_I
+    assert s.faults.push_force == 100.0
+
+
+def test_base_errors_name_the_file_and_the_base(tmp_path):
+    a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
+    a.write_text(f"base: {b}\n")
+    b.write_text(f"base: {a}\n")
+    with pytest.raises(ScenarioError, match="circle"):
+        load_scenario(a)
+    c = tmp_path / "c.yaml"
+    c.write_text("base: tunned\n")
+    with pytest.raises(ScenarioError, match=r"c\.yaml: base 'tunned'.*not found"):
+        load_scenario(c)
