@@ -3,7 +3,7 @@
 Systems are named `plant`, `scene_graph`, `joint_friction`, `ft_sensor`, and with a controller
 also `controller` and `reference`. Without a controller the plant's actuation is exported as the
 diagram input `actuation`. The measured signals are exported as outputs `plant_state`, `lambda`,
-`F_E`, `wrench_D_W`, `contact_results`, `joint_friction`; with a controller, its diagnostics
+`F_E`, `wrench_D_W`, `contact_results`, `joint_friction`, `friction_energy`; with a controller, its diagnostics
 (`controller.e`, `controller.L_s`, ...) and the reference's (`reference.q_d`, ...) too.
 Headless unless scenario.visualize is set.
 """
@@ -110,6 +110,7 @@ def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None
     for name in ("lambda", "F_E", "wrench_D_W"):
         signals[name] = sensor.GetOutputPort(name)
     signals["joint_friction"] = friction.GetOutputPort("friction")
+    signals["friction_energy"] = friction.GetOutputPort("friction_energy")
     # What is logged through one packed port instead of one logger per signal (fewer Python
     # callbacks per step: the unpacked names come back in collect_log).
     packed, logged = {}, dict(signals)

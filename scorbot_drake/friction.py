@@ -4,22 +4,33 @@
 
 `JointFriction` feeds the plant's applied_generalized_force input. The neural controller does
 not know any of it; the adaptive one models only the viscous part b qdot.
+
+The law is written once as symbolic expressions and evaluated by Drake's SymbolicVectorSystem,
+in C++: the plant's friction costs no Python callback per step (the station's share of a
+closed-loop step, see benchmarks/speed.py). Its one continuous state is the energy the joint
+friction has dissipated, E_f = int tau_f . qdot dt (J, never decreasing): a figure of its own,
+and the reason the law has a state at all (Drake's SymbolicVectorSystem cannot sit stateless in
+a diagram whose other systems have continuous state: it refuses the derivative call).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.symbolic import MakeVectorVariable, Variable, sin, tanh
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Demultiplexer, SymbolicVectorSystem
 
 from .scenario import NUM_JOINTS, DisturbanceConfig, JointFrictionConfig
 
 
-class JointFriction(LeafSystem):
+class JointFriction(Diagram):
     """Viscous plus smooth Coulomb joint friction and a sum-of-sinusoids disturbance.
 
     Input  `plant_state` [q; qdot] (10).
     Output `generalized_force` (5): -tau_f(qdot) + tau_d(t), to the plant's applied force input.
     Output `friction` (5): tau_f(qdot) alone, for logging.
+    Output `friction_energy` (1): E_f, the energy dissipated by tau_f since the start (J).
+    State  E_f, with E_f_dot = tau_f . qdot >= 0.
     """
 
     def __init__(self, friction: JointFrictionConfig, disturbance: DisturbanceConfig | None = None):
@@ -28,38 +39,37 @@ class JointFriction(LeafSystem):
         self.b = np.asarray(friction.viscous, float)
         self.F_c = np.asarray(friction.coulomb, float)
         self.v_s = float(friction.stribeck_velocity)
-        terms = disturbance.sinusoids if disturbance is not None else []
-        self._dist_joint = np.array([d.joint for d in terms], int)
-        self._dist_amp = np.array([d.amplitude for d in terms], float)
-        self._dist_omega = np.array([2 * np.pi * d.frequency for d in terms], float)
-        self._dist_phase = np.array([d.phase for d in terms], float)
+        self.sinusoids = list(disturbance.sinusoids) if disturbance is not None else []
 
-        self._state_port = self.DeclareVectorInputPort(name="plant_state", size=2 * n)
-        tickets = {self._state_port.ticket()}
-        if len(terms):
-            tickets.add(self.time_ticket())
-        self.DeclareVectorOutputPort(
-            name="generalized_force", size=n, calc=self.CalcGeneralizedForce, prerequisites_of_calc=tickets
+        x = MakeVectorVariable(2 * n, "x")
+        t, E_f = Variable("t"), Variable("E_f")
+        tau_f = self.friction_torque(x[n:], tanh)
+        tau_d = self.disturbance_torque(t, sin)
+        law = SymbolicVectorSystem(
+            time=t if self.sinusoids else None,
+            state=[E_f],
+            input=x,
+            dynamics=[sum(tau_f[j] * x[n + j] for j in range(n))],
+            output=[-tau_f[j] + tau_d[j] for j in range(n)] + list(tau_f) + [E_f],
+            time_period=0.0,
         )
-        self.DeclareVectorOutputPort(
-            name="friction", size=n, calc=self.CalcFriction, prerequisites_of_calc={self._state_port.ticket()}
-        )
+        builder = DiagramBuilder()
+        law = builder.AddNamedSystem("law", law)
+        split = builder.AddNamedSystem("split", Demultiplexer([n, n, 1]))
+        builder.Connect(law.get_output_port(), split.get_input_port())
+        builder.ExportInput(law.get_input_port(), "plant_state")
+        builder.ExportOutput(split.get_output_port(0), "generalized_force")
+        builder.ExportOutput(split.get_output_port(1), "friction")
+        builder.ExportOutput(split.get_output_port(2), "friction_energy")
+        builder.BuildInto(self)
 
-    def friction_torque(self, qdot: np.ndarray) -> np.ndarray:
-        """tau_f = b qdot + F_c tanh(qdot / v_s)."""
-        return self.b * qdot + self.F_c * np.tanh(qdot / self.v_s)
+    def friction_torque(self, qdot, tanh_=np.tanh) -> list:
+        """tau_f = b qdot + F_c tanh(qdot / v_s), per joint (numbers, or expressions with tanh_)."""
+        return [self.b[j] * qdot[j] + self.F_c[j] * tanh_(qdot[j] / self.v_s) for j in range(NUM_JOINTS)]
 
-    def disturbance_torque(self, t: float) -> np.ndarray:
-        """tau_d(t) = sum of amplitude sin(omega t + phase) on each term's joint."""
-        tau = np.zeros(NUM_JOINTS)
-        if len(self._dist_joint):
-            np.add.at(tau, self._dist_joint, self._dist_amp * np.sin(self._dist_omega * t + self._dist_phase))
+    def disturbance_torque(self, t, sin_=np.sin) -> list:
+        """tau_d(t) = sum of amplitude sin(2 pi frequency t + phase) on each term's joint."""
+        tau = [0.0] * NUM_JOINTS
+        for d in self.sinusoids:
+            tau[d.joint] = tau[d.joint] + d.amplitude * sin_(2 * np.pi * d.frequency * t + d.phase)
         return tau
-
-    def CalcFriction(self, context, output: BasicVector):
-        qdot = self._state_port.Eval(context)[NUM_JOINTS:]
-        output.SetFromVector(self.friction_torque(qdot))
-
-    def CalcGeneralizedForce(self, context, output: BasicVector):
-        qdot = self._state_port.Eval(context)[NUM_JOINTS:]
-        output.SetFromVector(-self.friction_torque(qdot) + self.disturbance_torque(context.get_time()))

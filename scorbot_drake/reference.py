@@ -31,8 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.framework import BasicVector, LeafSystem
 
 from .kinematics import THETA1_INDEX, ConstraintKinematics
 from .scenario import Scenario, ScenarioError, TaskConfig
@@ -280,16 +279,19 @@ class ReferenceSource(LeafSystem):
 
     period = 0: the outputs are the reference at the context's time.
     period = h > 0 (the plant step; what the diagram uses): the reference is sampled as the
-    discrete plant is. Its one discrete state k says that the outputs hold the reference at
-    t = k h: k = 0 at the start, and the update at t_k = k h sets k + 1. Over [t_k, t_k+1), while the
-    plant's state is already the one of t_k+1 (its update at t_k produced it), the controller
-    thus sees the reference of t_k+1 beside it, and at the plant's update at t_k+1 the reference
-    of t_k+1 too. Over a step the outputs do not change, so what depends on them (the
-    controller's signals) is computed once per step, not at every integrator stage. With lead = 0
-    (the hardware mode, where the controller's inputs are held samples of t_k) the update at t_k
-    puts the reference of t_k itself. The samples
-    k h over the task are computed once, when the system is built (the same values
-    `validate_reference` checks), and looked up.
+    discrete plant is. The outputs hold the sample of t = k h: k = 0 at the start, and the update
+    at t_k = k h sets k + 1. Over [t_k, t_k+1), while the plant's state is already the one of
+    t_k+1 (its update at t_k produced it), the controller thus sees the reference of t_k+1 beside
+    it, and at the plant's update at t_k+1 the reference of t_k+1 too. Over a step the outputs do
+    not change, so what depends on them (the controller's signals) is computed once per step, not
+    at every integrator stage. With lead = 0 (the hardware mode, where the controller's inputs are
+    held samples of t_k) the update at t_k puts the reference of t_k itself. The samples k h over
+    the task are computed once, when the system is built (the same values `validate_reference`
+    checks), and looked up.
+
+    Sampled, the system costs one Python callback per plant step: the update writes the sample
+    into one discrete state group per output port, and the ports are state output ports, read
+    by Drake without calling back into Python (what a logger or the controller reads is free).
     """
 
     def __init__(self, scenario: Scenario, reference: TaskReference | None = None, period: float = 0.0, lead: int = 1):
@@ -300,30 +302,29 @@ class ReferenceSource(LeafSystem):
         if not (math.isfinite(self.period) and self.period >= 0):
             raise ValueError(f"period = {period!r} is out of range: allowed a number >= 0")
         if self.period > 0:
-            self._k = self.DeclareDiscreteState(1)
-            self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._Advance)
             n = math.ceil(self._reference.duration / self.period - 1e-9) + 1
             self._table = np.array([pack(self._reference.at(k * self.period)) for k in range(n)])
             self._table.flags.writeable = False
-            source = {self.discrete_state_ticket(self._k)}
+            first = self._table[0]
+            self._k = self.DeclareDiscreteState(1)  # k, the sample on the outputs
+            self._groups = []  # (state index, start, stop): one group per port, then `samples`
+            start = 0
+            for name, size in REFERENCE_PORTS + (("samples", PACKED_SIZE),):
+                lo, hi = (start, start + size) if name != "samples" else (0, PACKED_SIZE)
+                index = self.DeclareDiscreteState(first[lo:hi])
+                self._groups.append((index, lo, hi))
+                self.DeclareStateOutputPort(name, index)
+                start += size if name != "samples" else 0
+            self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._Advance)
         else:
             self._table = None
-            source = {self.time_ticket()}
-        self._sample = self.DeclareCacheEntry(
-            description="the packed reference sample",
-            value_producer=ValueProducer(allocate=AbstractValue.Make(np.zeros(PACKED_SIZE)).Clone, calc=self._CalcSample),
-            prerequisites_of_calc=source,
-        )
-        sample_ticket = {self._sample.ticket()}
-        start = 0
-        for name, size in REFERENCE_PORTS:
-            self.DeclareVectorOutputPort(
-                name=name, size=size, calc=self._MakeCalc(start, start + size), prerequisites_of_calc=sample_ticket
-            )
-            start += size
-        self.DeclareVectorOutputPort(
-            name="samples", size=PACKED_SIZE, calc=self._MakeCalc(0, PACKED_SIZE), prerequisites_of_calc=sample_ticket
-        )
+            start = 0
+            for name, size in REFERENCE_PORTS + (("samples", PACKED_SIZE),):
+                lo, hi = (start, start + size) if name != "samples" else (0, PACKED_SIZE)
+                self.DeclareVectorOutputPort(
+                    name=name, size=hi - lo, calc=self._MakeCalc(lo, hi), prerequisites_of_calc={self.time_ticket()}
+                )
+                start += size if name != "samples" else 0
 
     @property
     def reference(self) -> TaskReference:
@@ -335,19 +336,21 @@ class ReferenceSource(LeafSystem):
             return context.get_discrete_state(self._k).GetAtIndex(0) * self.period
         return context.get_time()
 
-    def _Advance(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._k).SetAtIndex(0, round(context.get_time() / self.period) + float(self.lead))
+    def sample(self, k: int) -> np.ndarray:
+        """The packed sample of t = k h (at rest past the task's end)."""
+        if 0 <= k < len(self._table):
+            return self._table[k]
+        return pack(self._reference.at(k * self.period))
 
-    def _CalcSample(self, context, abstract_value):
-        if self._table is not None:
-            k = int(context.get_discrete_state(self._k).GetAtIndex(0))
-            if k < len(self._table):
-                abstract_value.set_value(self._table[k])
-                return
-        abstract_value.set_value(pack(self._reference.at(self.sample_time(context))))
+    def _Advance(self, context, discrete_state):
+        k = round(context.get_time() / self.period) + self.lead
+        row = self.sample(k)
+        discrete_state.get_mutable_value(self._k)[0] = k
+        for index, lo, hi in self._groups:
+            discrete_state.get_mutable_value(index)[:] = row[lo:hi]
 
     def _MakeCalc(self, start: int, stop: int):
         def calc(context, output: BasicVector):
-            output.SetFromVector(self._sample.Eval(context)[start:stop])
+            output.SetFromVector(pack(self._reference.at(context.get_time()))[start:stop])
 
         return calc

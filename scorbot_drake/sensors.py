@@ -29,18 +29,25 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem, ValueProducer
+from pydrake.systems.primitives import MatrixGain
 
 from .scenario import SensorConfig
 from .world import SENSOR_JOINT, TOOL_TIP_FRAME
 
 
-class ForceTorqueSensor(LeafSystem):
+READING = (("lambda", 1), ("F_E", 6), ("wrench_D_W", 6))
+"""The signals of the packed `reading`, in order (13)."""
+READING_SIZE = sum(size for _, size in READING)
+
+
+class SensorReading(LeafSystem):
     """Turns the weld's reaction wrench into lambda and F_E.
 
     Inputs  `reaction_forces` (the plant's, a list of SpatialForce), `body_poses` (the plant's).
-    Outputs `lambda` (1), `F_E` (6, tool-tip frame, [moment; force]),
-            `wrench_D_W` (6, the whole tared environment wrench at D, world frame).
+    Output  `reading` (13): lambda (1), F_E (6, tool-tip frame, [moment; force]) and
+            wrench_D_W (6, the whole tared environment wrench at D, world frame), in the order
+            of READING.
     """
 
     def __init__(self, plant, config: SensorConfig | None = None, time_step: float = 0.001):
@@ -100,10 +107,9 @@ class ForceTorqueSensor(LeafSystem):
             value_producer=ValueProducer(allocate=AbstractValue.Make((np.zeros(6), np.eye(3))).Clone, calc=self._CalcMeasured),
             prerequisites_of_calc=source,
         )
-        measured = {self._measured.ticket()}
-        self.DeclareVectorOutputPort(name="lambda", size=1, calc=self.CalcLambda, prerequisites_of_calc=measured)
-        self.DeclareVectorOutputPort(name="F_E", size=6, calc=self.CalcF_E, prerequisites_of_calc=measured)
-        self.DeclareVectorOutputPort(name="wrench_D_W", size=6, calc=self.CalcWrenchD_W, prerequisites_of_calc=measured)
+        self.DeclareVectorOutputPort(
+            name="reading", size=READING_SIZE, calc=self.CalcReading, prerequisites_of_calc={self._measured.ticket()}
+        )
 
     # -- the measurement ---------------------------------------------------------------------
     def raw_wrench_D_D(self, context) -> np.ndarray:
@@ -192,18 +198,47 @@ class ForceTorqueSensor(LeafSystem):
             return
         abstract_value.set_value(self._reading(context))
 
-    def CalcWrenchD_W(self, context, output: BasicVector):
+    def CalcReading(self, context, output: BasicVector):
+        """[lambda; F_E; wrench_D_W]: lambda = f . z_W; F_E the wrench at D in D less the normal
+        force lambda z_W (expressed in D: the row z_W of R_WD); wrench_D_W all of it in W."""
         w, R_WD = self._measured.Eval(context)
-        output.SetFromVector(np.concatenate([R_WD @ w[:3], R_WD @ w[3:]]))
+        z_W_in_D = R_WD[2]
+        lam = z_W_in_D @ w[3:]
+        out = output.get_mutable_value()
+        out[0] = lam
+        out[1:7] = w
+        out[4:7] -= lam * z_W_in_D
+        out[7:10] = R_WD @ w[:3]
+        out[10:13] = R_WD @ w[3:]
 
-    def CalcLambda(self, context, output: BasicVector):
-        w, R_WD = self._measured.Eval(context)
-        output.SetFromVector([R_WD[2] @ w[3:]])
 
-    def CalcF_E(self, context, output: BasicVector):
-        w, R_WD = self._measured.Eval(context)
-        w = w.copy()
-        lam = R_WD[2] @ w[3:]
-        # Remove the normal force lambda z_W, expressed in D: it is the row z_W of R_WD.
-        w[3:] -= lam * R_WD[2, :]
-        output.SetFromVector(w)
+class ForceTorqueSensor(Diagram):
+    """The F/T sensor: a SensorReading and one selection gain per signal of its packed reading.
+
+    Inputs  `reaction_forces`, `body_poses` (the plant's).
+    Outputs `lambda` (1), `F_E` (6, tool-tip frame, [moment; force]), `wrench_D_W` (6, the whole
+            tared environment wrench at D, world frame), and `reading` (13, all three packed).
+    One Python callback per plant step computes the reading; the signals are split out of it by
+    Drake's MatrixGain (C++), whose outputs depend on their input alone, so the controller and
+    the loggers that read them cost no more. (A Demultiplexer would split it too, but its
+    outputs depend on time as well: every advance of the clock would make the controller
+    recompute its inputs-only work.)
+    """
+
+    def __init__(self, plant, config: SensorConfig | None = None, time_step: float = 0.001):
+        super().__init__()
+        builder = DiagramBuilder()
+        reading = builder.AddNamedSystem("reading", SensorReading(plant, config, time_step))
+        for name in ("reaction_forces", "body_poses"):
+            builder.ExportInput(reading.GetInputPort(name), name)
+        start = 0
+        for name, size in READING:
+            select = np.zeros((size, READING_SIZE))
+            select[:, start : start + size] = np.eye(size)
+            gain = builder.AddNamedSystem(name, MatrixGain(select))
+            builder.Connect(reading.get_output_port(), gain.get_input_port())
+            builder.ExportOutput(gain.get_output_port(), name)
+            start += size
+        builder.ExportOutput(reading.get_output_port(), "reading")
+        builder.BuildInto(self)
+        self.reading = reading

@@ -54,3 +54,18 @@ def test_no_time_dependence_without_disturbance():
     assert_allclose(a, b)
     # Feedthrough only from the state input.
     assert system.HasDirectFeedthrough(0, 0)
+
+
+def test_dissipated_energy_state():
+    """E_f_dot = tau_f . qdot, closed form, and the output reads the state back."""
+    system = JointFriction(JointFrictionConfig())
+    ctx = system.CreateDefaultContext()
+    qdot = np.array([0.3, -0.02, 0.005, -1.0, 0.0])
+    system.GetInputPort("plant_state").FixValue(ctx, np.concatenate([np.ones(5), qdot]))
+    assert ctx.num_continuous_states() == 1
+    tau_f = B * qdot + FC * np.tanh(qdot / 0.01)
+    E_f_dot = system.EvalTimeDerivatives(ctx).CopyToVector()
+    assert_allclose(E_f_dot, [tau_f @ qdot], rtol=1e-14)
+    assert E_f_dot[0] > 0
+    ctx.SetContinuousState([2.5])
+    assert_allclose(system.GetOutputPort("friction_energy").Eval(ctx), [2.5])
