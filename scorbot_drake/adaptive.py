@@ -266,11 +266,20 @@ class AdaptiveCompensator(Compensator):
         qr_dot, qr_ddot = self.reference(sig, kinematics)
         return self.regressor.compute(sig.q, sig.qdot, qr_dot, qr_ddot), self.regressor.known_torque(qr_ddot)
 
+    def output(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
+        """f_hat = Y a_hat + M_r qr_ddot."""
+        Y, known = self._features(sig, kinematics)
+        return Y @ state + known
+
+    def derivative(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
+        """a_hat_dot = Gamma Y^T L s."""
+        return self.Gamma * (self._features(sig, kinematics)[0].T @ sig.L_s)
+
     def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
-        Y, known = sig.features if sig.features is not None else self.features(sig, kinematics)
-        f_hat = Y @ state + known
-        a_dot = self.Gamma * (Y.T @ sig.L_s)
-        return f_hat, a_dot
+        return self.output(state, sig, kinematics), self.derivative(state, sig, kinematics)
+
+    def _features(self, sig: ControlSignals, kinematics: ConstraintKinematics):
+        return sig.features if sig.features is not None else self.features(sig, kinematics)
 
 
 class AdaptiveHybridController(HybridForceController):

@@ -22,14 +22,16 @@ Conventions, where the paper is silent:
   reading (a discrete state kept at every step) and freezes the adaptation and the force
   integral until the sensor is back; the `sensor_fault` output flags those samples.
 
-The work of a control step is two cache entries. `signals` (e, s, L s, J_h, J_b, nu, u_PD and
-the compensator's `features`, e.g. the networks' hidden outputs sigma) depends on the input
-ports only; `step` (f_hat, u, the state's time derivative) on `signals` and the continuous
-state. The plant's state, the sensor's outputs and the reference are all sampled at the plant
-step, so the inputs stay fixed over an integrator step: the integrator's stages and the output
-at the next plant update, which differ only in the state (the weights), share one `signals`
-and redo only the cheap state-dependent part. Nothing depends on time directly, and the
-diagram sees no algebraic loop.
+The work of a control step is split by what it depends on, so that nothing is done twice.
+The `signals` cache entry (e, s, L s, J_h, J_b, nu, u_PD, the force term without the integral,
+and the compensator's `features`, e.g. the networks' hidden outputs sigma) depends on the input
+ports only; the `step` cache entry (f_hat, u) on `signals` and the continuous state; the time
+derivatives on `signals` and the state, computed apart from `step`. The plant's state, the
+sensor's outputs and the reference are all sampled at the plant step, so the inputs stay fixed
+over an integrator step. With the simulator's explicit Euler at the plant step, a step then
+costs one `signals` (at the new plant state), one derivative (with the weights before the
+step) and one `step` (with the weights after it: what the loggers and the next plant update
+read). Nothing depends on time directly, and the diagram sees no algebraic loop.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ from time import perf_counter
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.framework import BasicVector, ContinuousStateIndex, LeafSystem, ValueProducer
 
 from .kinematics import ConstraintEval, ConstraintKinematics
 from .scenario import NUM_JOINTS, ControllerConfig
@@ -115,7 +117,10 @@ class ControlSignals:
 class Compensator:
     """f_hat and its adaptation. Subclasses set num_states and implement evaluate(); those whose
     work splits into a part of the signals alone and a part of the state put the first in
-    features(), computed once per sample and handed to evaluate() as sig.features."""
+    features(), computed once per sample and handed on as sig.features. The controller asks for
+    f_hat (output()) and for the state's derivative (derivative()) apart, at different states
+    (after and before the integrator's step); both default to evaluate(), and a compensator may
+    override them to compute only what is asked."""
 
     num_states: int = 0
     needs_Ldot: bool = False
@@ -130,6 +135,14 @@ class Compensator:
     def evaluate(self, state: np.ndarray, sig: ControlSignals, kinematics: ConstraintKinematics):
         """Returns (f_hat (5), state_dot (num_states))."""
         raise NotImplementedError
+
+    def output(self, state: np.ndarray, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
+        """f_hat (5)."""
+        return self.evaluate(state, sig, kinematics)[0]
+
+    def derivative(self, state: np.ndarray, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
+        """The time derivative of the state (num_states)."""
+        return self.evaluate(state, sig, kinematics)[1]
 
 
 class NoCompensator(Compensator):
@@ -146,13 +159,17 @@ class _Holder:
     sig: ControlSignals | None = None
     u_PD: np.ndarray | None = None
     nu: np.ndarray | None = None
+    force: float = 0.0
+    """lambda_d + K_F lambda_err: the force term of (P-17) without the integral."""
+    u_known: np.ndarray | None = None
+    """u_PD - J_h^T force + nu: all of u but f_hat and the integral term."""
 
 
 class ControlStep:
-    """One evaluation of the law: every signal the outputs and derivatives need (the 1-element
-    arrays L_s_norm and lambda_err are ready for their output ports)."""
+    """One evaluation of the law: every signal the outputs need (the 1-element arrays L_s_norm,
+    lambda_err and sensor_fault are ready for their output ports)."""
 
-    __slots__ = ("e", "s", "L_s", "L_s_norm", "f_hat", "u_PD", "u_F", "nu", "lambda_err", "u", "saturated", "xdot",
+    __slots__ = ("e", "s", "L_s", "L_s_norm", "f_hat", "u_PD", "u_F", "nu", "lambda_err", "u", "saturated",
                  "sensor_fault")
 
     def __init__(self):
@@ -160,7 +177,6 @@ class ControlStep:
         self.e = self.s = z4
         self.L_s = self.f_hat = self.u_PD = self.u_F = self.nu = self.u = self.saturated = z5
         self.L_s_norm = self.lambda_err = self.sensor_fault = np.zeros(1)
-        self.xdot = np.zeros(0)
 
     @property
     def actuation(self) -> np.ndarray:
@@ -258,12 +274,15 @@ class HybridForceController(LeafSystem):
         vector_output("saturated", NUM_JOINTS, lambda k: k.saturated)
         vector_output("sensor_fault", 1, lambda k: k.sensor_fault)
         vector_output("diagnostics", DIAGNOSTICS_SIZE, lambda k: np.concatenate([getattr(k, n) for n, _ in self.DIAGNOSTICS]))
-        self.DeclareVectorOutputPort(
-            name="compensator_state",
-            size=self._nc,
-            calc=self._CalcCompensatorState,
-            prerequisites_of_calc={self.xc_ticket()} if n else {self.nothing_ticket()},
-        )
+        if n and not self._has_integral:  # the state is the compensator's: read by Drake, no callback
+            self.DeclareStateOutputPort("compensator_state", ContinuousStateIndex(0))
+        else:
+            self.DeclareVectorOutputPort(
+                name="compensator_state",
+                size=self._nc,
+                calc=self._CalcCompensatorState,
+                prerequisites_of_calc={self.xc_ticket()} if n else {self.nothing_ticket()},
+            )
 
     # -- state --------------------------------------------------------------------------------
     @property
@@ -344,33 +363,49 @@ class HybridForceController(LeafSystem):
     def _CalcSignals(self, context, abstract_value):
         sig = self.signals(context)
         sig.features = self.compensator.features(sig, self.kinematics)
-        abstract_value.set_value(_Holder(sig, self.K_D * sig.L_s, -(sig.F_E @ sig.kin.J_b)))
+        u_PD = self.K_D * sig.L_s
+        nu = -(sig.F_E @ sig.kin.J_b)  # (P-24)
+        force = sig.lambda_d + self.K_F * sig.lambda_err
+        abstract_value.set_value(_Holder(sig, u_PD, nu, force, u_PD - sig.kin.J_h[0] * force + nu))
+
+    def _split_state(self, context) -> tuple[np.ndarray, float]:
+        """(the compensator's state, int lambda_err or 0)."""
+        if not self._num_states:
+            return _EMPTY, 0.0
+        state = context.get_continuous_state_vector().CopyToVector()
+        if self._has_integral:
+            return state[: self._nc], float(state[-1])
+        return state, 0.0
+
+    def _integral_term(self, integral_state: float, sig: ControlSignals) -> tuple[float, bool]:
+        """(K_I int lambda_err, clamped at +-K_I_limit; whether the integral runs at this sample).
+        Anti-windup: while the term is clamped it stops growing; nothing runs on a stale reading."""
+        integral = self.K_I * integral_state
+        integrate = not sig.sensor_fault
+        if self.K_I_limit > 0 and abs(integral) >= self.K_I_limit:
+            integral = math.copysign(self.K_I_limit, integral)
+            integrate = integrate and (sig.lambda_err * integral < 0)
+        return integral, integrate
 
     def _CalcStep(self, context, abstract_value):
         held = self._signals.Eval(context)
         sig = held.sig
-        state = context.get_continuous_state_vector().CopyToVector() if self._num_states else _EMPTY
-        f_hat, comp_dot = self.compensator.evaluate(state[: self._nc] if self._has_integral else state, sig, self.kinematics)
-        if sig.sensor_fault:  # a stale reading: adapt nothing, integrate nothing
-            comp_dot = np.zeros_like(comp_dot)
+        comp_state, integral_state = self._split_state(context)
+        f_hat = self.compensator.output(comp_state, sig, self.kinematics)
+        J_h = sig.kin.J_h[0]
+        u = f_hat + held.u_known
+        force = held.force
+        if self._has_integral:
+            integral = self._integral_term(integral_state, sig)[0]
+            force = force + integral
+            u = u - J_h * integral
         k = ControlStep.__new__(ControlStep)
         k.e, k.s, k.L_s = sig.e, sig.s, sig.L_s
         k.L_s_norm = np.array([sig.L_s_norm])
         k.lambda_err = np.array([sig.lambda_err])
         k.f_hat = f_hat
-        k.u_PD = held.u_PD
-        force = sig.lambda_d + self.K_F * sig.lambda_err
-        integrate = not sig.sensor_fault
-        if self._has_integral:
-            integral = self.K_I * state[-1]
-            if self.K_I_limit > 0 and abs(integral) >= self.K_I_limit:
-                # Anti-windup: the term is clamped, and stops growing while it is.
-                integral = math.copysign(self.K_I_limit, integral)
-                integrate = integrate and (sig.lambda_err * integral < 0)
-            force += integral
-        k.u_F = sig.kin.J_h[0] * force  # [J_h^T (lambda_d + K_F lambda_err (+ K_I int))]
-        k.nu = held.nu
-        u = f_hat + k.u_PD - k.u_F + k.nu
+        k.u_PD, k.nu = held.u_PD, held.nu
+        k.u_F = J_h * force  # [J_h^T (lambda_d + K_F lambda_err (+ K_I int))]
         if self.saturate:
             k.u = np.minimum(np.maximum(u, -self.effort_limits), self.effort_limits)
             k.saturated = (k.u != u).astype(float)
@@ -378,14 +413,24 @@ class HybridForceController(LeafSystem):
             k.u = u
             k.saturated = _ZEROS5
         k.sensor_fault = _ONE if sig.sensor_fault else _ZERO1
-        k.xdot = np.append(comp_dot, sig.lambda_err if integrate else 0.0) if self._has_integral else comp_dot
         abstract_value.set_value(k)
 
     def DoCalcTimeDerivatives(self, context, derivatives):
+        """The compensator's adaptation (e.g. P-23) and d/dt int lambda_err = lambda_err; both
+        zero on a stale reading (sensor_fault "hold"), the integral's also while clamped."""
         if derivatives.size() == 0:
             return
         t0 = perf_counter()
-        derivatives.get_mutable_vector().SetFromVector(self._step.Eval(context).xdot)
+        sig = self._signals.Eval(context).sig
+        comp_state, integral_state = self._split_state(context)
+        if sig.sensor_fault:  # a stale reading: adapt nothing
+            comp_dot = np.zeros(self._nc)
+        else:
+            comp_dot = self.compensator.derivative(comp_state, sig, self.kinematics)
+        if self._has_integral:
+            integrate = self._integral_term(integral_state, sig)[1]
+            comp_dot = np.append(comp_dot, sig.lambda_err if integrate else 0.0)
+        derivatives.get_mutable_vector().SetFromVector(comp_dot)
         self.stats.add("derivatives", perf_counter() - t0)
 
     # -- profiling ----------------------------------------------------------------------------

@@ -135,16 +135,15 @@ class ConstraintKinematics:
 
     def evaluate(self, q) -> ConstraintEval:
         """h, J_h, L, J_b and X_WD at q (cached for a repeated q; its arrays are read-only)."""
-        q = np.asarray(q, float)
+        q = np.array(q, float)  # a copy: the caller may reuse its array
         last = self._last
-        if last is not None and np.array_equal(q, last.q):
+        if last is not None and q.shape == last.q.shape and (q == last.q).all():
             return last
-        q = q.copy()
         self._set_q(q)
-        plant, ctx, D, W = self._plant, self._context, self._frame_D, self._world
+        plant, ctx, D = self._plant, self._context, self._frame_D
         X_WD = D.CalcPoseInWorld(ctx)
-        J_D = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, D, self._origin, W, W)
-        J_b = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, D, self._origin, W, D)
+        J_b = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, D, self._origin, self._world, D)
+        J_D = X_WD.rotation().matrix() @ J_b[3:]  # the translational rows, re-expressed in W
         J_h = J_D[2:3, :].copy()
         L = self._L_from_J_h(J_h[0])
         h = float(X_WD.translation()[2] - self.table_z)

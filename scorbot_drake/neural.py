@@ -10,8 +10,8 @@ is lost), W_j adapted from zero by (P-23):
     W_j_dot = F_W sigma_j (L s)_j - k_W F_W ||L s|| W_j
 
 The weights of all networks, W_1 .. W_5 one after the other, are the controller's continuous
-state. All networks are evaluated at once: the selected inputs of every network in one vector,
-one product with the block-diagonal stack of the D_j, one sigmoid, and a segment sum.
+state. All networks are evaluated at once: one product of x with the stack of the D_j (each
+network's rows placed at the entries of x it reads), one sigmoid, and a segment sum.
 
 Inputs x_j are chosen from x = [e, edot, theta1d, theta1d_dot, theta1d_ddot] (theta1 =
 (q1, q3, q4, q5)) plus a constant 1, by what each joint's share of f = M L theta1r_ddot +
@@ -45,6 +45,7 @@ from .scenario import NUM_JOINTS, ControllerConfig, NeuralConfig
 
 # Offsets of the blocks of x, and the index of each theta1 joint in a block.
 E, ED, TD, TDD, TDDD, ONE = 0, 4, 8, 12, 16, 20
+E_ALL = range(ONE)  # the 20 entries of x
 Q1, Q3, Q4, Q5 = 0, 1, 2, 3
 
 PAPER_INPUTS = [
@@ -54,7 +55,7 @@ PAPER_INPUTS = [
     [E + Q4, ED + Q4, TD + Q3, TD + Q4, TD + Q5, TDD + Q1, TDD + Q3, TDD + Q4, TDD + Q5, TDDD + Q3, TDDD + Q4, ONE],
     [E + Q5, ED + Q5, TDDD + Q5, ONE],
 ]
-FULL_INPUTS = [list(range(21))] * NUM_JOINTS
+FULL_INPUTS = [list(range(ONE + 1))] * NUM_JOINTS
 
 
 def sigmoid(z):
@@ -72,14 +73,16 @@ class NeuralCompensator(Compensator):
         self.D = [rng.uniform(-1.0, 1.0, size=(len(ix), h)) for ix, h in zip(self.inputs, self.hidden)]
         self.F_W = float(config.F_W)
         self.k_W = float(config.k_W)
-        # Vectorised form: selected inputs of all networks, block-diagonal D, segment sums.
-        self._index = np.concatenate([np.asarray(ix, int) for ix in self.inputs])
-        n_in, n_h = len(self._index), sum(self.hidden)
-        self._D_blocks = np.zeros((n_in, n_h))
-        r = c = 0
-        for D in self.D:
-            self._D_blocks[r : r + D.shape[0], c : c + D.shape[1]] = D
-            r, c = r + D.shape[0], c + D.shape[1]
+        # Vectorised form. x_j picks entries of [x; 1], so D_j^T x_j of every network at once is
+        # one product: [x; 1] with the stack of the D_j, each block's rows placed at its inputs'
+        # indices (D_x for x, the row of the constant 1 as a bias b).
+        n_h = sum(self.hidden)
+        D_stack = np.zeros((len(E_ALL) + 1, n_h))
+        c = 0
+        for ix, D in zip(self.inputs, self.D):
+            D_stack[ix, c : c + D.shape[1]] = D  # a network's inputs are distinct: no overlap
+            c += D.shape[1]
+        self._D_x, self._b = D_stack[:-1].copy(), D_stack[-1].copy()
         self._starts = np.cumsum([0] + self.hidden[:-1])
         self._joint_of_neuron = np.repeat(np.arange(NUM_JOINTS), self.hidden)
         self.num_states = n_h
@@ -94,8 +97,7 @@ class NeuralCompensator(Compensator):
 
     def hidden_outputs(self, x: np.ndarray) -> np.ndarray:
         """sigma(D_j^T x_j) of every network, stacked (one entry per hidden neuron)."""
-        x_aug = np.append(x, 1.0)
-        return sigmoid(x_aug[self._index] @ self._D_blocks)
+        return sigmoid(x @ self._D_x + self._b)
 
     def f_hat(self, W_flat: np.ndarray, x: np.ndarray) -> np.ndarray:
         """f_hat_j = W_j^T sigma(D_j^T x_j) (P-19)."""
@@ -105,12 +107,19 @@ class NeuralCompensator(Compensator):
         """sigma, the hidden outputs: they do not depend on W."""
         return self.hidden_outputs(sig.x)
 
+    def output(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
+        """f_hat_j = W_j^T sigma_j (P-19), every network in one segment sum."""
+        return np.add.reduceat(state * self._sigma(sig), self._starts)
+
+    def derivative(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
+        """W_j_dot = F_W sigma_j (L s)_j - k_W F_W ||L s|| W_j (P-23)."""
+        return self.F_W * (self._sigma(sig) * sig.L_s[self._joint_of_neuron] - self.k_W * sig.L_s_norm * state)
+
     def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
-        sigma = sig.features if sig.features is not None else self.hidden_outputs(sig.x)
-        f_hat = np.add.reduceat(state * sigma, self._starts)
-        L_s = sig.L_s
-        W_dot = self.F_W * (sigma * L_s[self._joint_of_neuron] - self.k_W * sig.L_s_norm * state)  # (P-23)
-        return f_hat, W_dot
+        return self.output(state, sig, kinematics), self.derivative(state, sig, kinematics)
+
+    def _sigma(self, sig: ControlSignals) -> np.ndarray:
+        return sig.features if sig.features is not None else self.hidden_outputs(sig.x)
 
 
 class NeuralHybridController(HybridForceController):
