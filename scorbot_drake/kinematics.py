@@ -1,11 +1,14 @@
 """Constraint-space kinematics of the tool on the table (SPEC section 3) and the task's IK.
 
-Everything is computed by Drake on an arm plant from `world.make_arm_plant` with a private
-context; the only closed form is the tool-down inverse kinematics, whose DH lengths are read from
-that same plant (joint origins at q = 0), so it cannot drift from the URDF.
+Everything comes from an arm plant from `world.make_arm_plant`: the pose and the Jacobians in
+closed form, as a product of exponentials of the plant's own joint axes (scorbot_drake/screw.py,
+held to Drake's CalcJacobianSpatialVelocity by the tests; `evaluate_with_drake` is Drake's
+path), the second-order terms from Drake's bias accelerations on a private context, and the
+tool-down inverse kinematics in closed form from DH lengths read from that same plant (joint
+origins at q = 0). None of it can drift from the URDF.
 
-- Constraint h(q) = z_D(q) - z_table = 0 (m1 = 1), J_h(q) = dh/dq (1x5), the z row of Drake's
-  CalcJacobianTranslationalVelocity of point D.
+- Constraint h(q) = z_D(q) - z_table = 0 (m1 = 1), J_h(q) = dh/dq (1x5), the z row of the
+  translational Jacobian of point D in the world.
 - theta1 = (q1, q3, q4, q5) = q[THETA1_INDEX], theta2 = q2 = Omega(theta1) by Newton on h = 0.
 - L (5x4): identity rows for theta1, row dOmega/dtheta1 = -(dh/dq2)^-1 dh/dtheta1 for q2, so
   J_h L = 0 and qdot = L theta1dot (P-7), qddot = L theta1ddot + Ldot theta1dot (P-8).
@@ -35,10 +38,12 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.math import RigidTransform
+from numba import njit
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
+from .screw import ScrewChain, express_in, forward
 from .world import JOINT_NAMES, TOOL_TIP_FRAME
 
 THETA1_INDEX = [0, 2, 3, 4]
@@ -60,9 +65,9 @@ class DHGeometry:
     d5: float  # wrist axis to point D
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ConstraintEval:
-    """The kinematics at one q, all from one SetPositions."""
+    """The kinematics at one q (shared by every caller of that q: treat it as read-only)."""
 
     q: np.ndarray
     h: float
@@ -75,12 +80,35 @@ class ConstraintEval:
     """6x5 geometric Jacobian of frame D in D, [angular; translational]."""
     J_D: np.ndarray
     """3x5 translational Jacobian of point D in the world frame (J_h is its z row)."""
-    X_WD: RigidTransform
-    """Pose of the tool-tip frame D in the world."""
+    R_WD: np.ndarray
+    """Orientation of the tool-tip frame D in the world (3x3)."""
+    p_WD: np.ndarray
+    """Position of point D in the world (3)."""
+
+    @property
+    def X_WD(self) -> RigidTransform:
+        """Pose of the tool-tip frame D in the world."""
+        return RigidTransform(RotationMatrix(self.R_WD), self.p_WD)
 
     @property
     def dh_dq2(self) -> float:
         return float(self.J_h[0, THETA2_INDEX])
+
+
+@njit(cache=True)
+def _constraint_kinematics(q, axes, points, R_M, p_M):
+    """(R_WD, p_WD, J_D (3x5, world), J_b (6x5, frame D), J_h (1x5), L (5x4)) at q in one call:
+    the screw chain's pose and Jacobian, and L's q2 row -J_h[theta1] / J_h[q2]."""
+    R_WD, p_WD, J_W = forward(q, axes, points, R_M, p_M)
+    J_b = express_in(R_WD, J_W)
+    J_D = J_W[3:].copy()
+    J_h = J_W[5:6].copy()
+    L = np.zeros((5, 4))
+    j2 = J_h[0, 1]
+    for c, i in enumerate((0, 2, 3, 4)):  # theta1 = (q1, q3, q4, q5)
+        L[i, c] = 1.0
+        L[1, c] = -J_h[0, i] / j2
+    return R_WD, p_WD, J_D, J_b, J_h, L
 
 
 def theta1_of(q) -> np.ndarray:
@@ -112,6 +140,8 @@ class ConstraintKinematics:
         self._world = plant.world_frame()
         self._origin = np.zeros(3)
         self.table_z = float(table_z)
+        self._chain = ScrewChain.from_plant(plant, JOINT_NAMES, self._frame_D)
+        self._context_q: np.ndarray | None = None
         self._last: ConstraintEval | None = None
         self._last_q2 = 0.0
         self._ldot_key = None
@@ -130,28 +160,44 @@ class ConstraintKinematics:
 
     # --- forward kinematics ------------------------------------------------------------------
 
-    def _set_q(self, q: np.ndarray) -> None:
-        self._plant.SetPositions(self._context, q)
-
     def evaluate(self, q) -> ConstraintEval:
-        """h, J_h, L, J_b and X_WD at q (cached for a repeated q; its arrays are read-only)."""
+        """h, J_h, L, J_b and X_WD at q (cached for a repeated q; its arrays are read-only), in
+        closed form from the plant's own screw axes (scorbot_drake/screw.py)."""
         q = np.array(q, float)  # a copy: the caller may reuse its array
         last = self._last
         if last is not None and q.shape == last.q.shape and (q == last.q).all():
             return last
-        self._set_q(q)
-        plant, ctx, D = self._plant, self._context, self._frame_D
-        X_WD = D.CalcPoseInWorld(ctx)
-        J_b = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, D, self._origin, self._world, D)
-        J_D = X_WD.rotation().matrix() @ J_b[3:]  # the translational rows, re-expressed in W
-        J_h = J_D[2:3, :].copy()
-        L = self._L_from_J_h(J_h[0])
-        h = float(X_WD.translation()[2] - self.table_z)
-        for a in (q, J_h, L, J_b, J_D):
+        c = self._chain
+        R_WD, p_WD, J_D, J_b, J_h, L = _constraint_kinematics(q, c.axes, c.points, c.R_M, c.p_M)
+        return self._remember(q, R_WD, p_WD, J_D, J_b, J_h, L)
+
+    def evaluate_with_drake(self, q) -> ConstraintEval:
+        """The same as evaluate(q), from Drake's CalcPoseInWorld and CalcJacobianSpatialVelocity
+        (the reference the closed form is tested against)."""
+        q = np.array(q, float)
+        self._drake_at(q)
+        X_WD = self._frame_D.CalcPoseInWorld(self._context)
+        J_b = self._plant.CalcJacobianSpatialVelocity(
+            self._context, JacobianWrtVariable.kV, self._frame_D, self._origin, self._world, self._frame_D
+        )
+        R_WD = X_WD.rotation().matrix()
+        return self._remember(q, R_WD, X_WD.translation().copy(), R_WD @ J_b[3:], J_b)
+
+    def _remember(self, q, R_WD, p_WD, J_D, J_b, J_h=None, L=None) -> ConstraintEval:
+        if J_h is None:
+            J_h = J_D[2:3, :].copy()
+            L = self._L_from_J_h(J_h[0])
+        for a in (q, J_h, L, J_b, J_D, R_WD, p_WD):
             a.flags.writeable = False  # shared by every caller of this q
-        e = ConstraintEval(q=q, h=h, J_h=J_h, L=L, J_b=J_b, J_D=J_D, X_WD=X_WD)
+        e = ConstraintEval(q, float(p_WD[2] - self.table_z), J_h, L, J_b, J_D, R_WD, p_WD)
         self._last = e
         return e
+
+    def _drake_at(self, q: np.ndarray) -> None:
+        """Sets the private Drake context's positions to q (for the bias accelerations)."""
+        if self._context_q is None or not (self._context_q == q).all():
+            self._plant.SetPositions(self._context, q)
+            self._context_q = np.array(q, float)
 
     @staticmethod
     def _L_from_J_h(j: np.ndarray) -> np.ndarray:
@@ -164,13 +210,8 @@ class ConstraintKinematics:
 
     def _h_and_dh_dq2(self, q: np.ndarray) -> tuple[float, float]:
         """h and dh/dq2 only: the cheap path of Newton's iteration."""
-        self._last = None  # the context no longer holds the cached q
-        self._set_q(q)
-        z = self._frame_D.CalcPoseInWorld(self._context).translation()[2]
-        J = self._plant.CalcJacobianTranslationalVelocity(
-            self._context, JacobianWrtVariable.kV, self._frame_D, self._origin, self._world, self._world
-        )
-        return float(z - self.table_z), float(J[2, THETA2_INDEX])
+        _, p_WD, J_W = self._chain.forward(np.asarray(q, float))
+        return float(p_WD[2] - self.table_z), float(J_W[5, THETA2_INDEX])
 
     def h(self, q) -> float:
         """h(q) = z_D(q) - z_table [m]."""
@@ -204,12 +245,12 @@ class ConstraintKinematics:
 
     def bias_D(self, q, qdot) -> np.ndarray:
         """Jdot_D qdot, the acceleration of point D when qddot = 0 (3, world frame)."""
-        self.evaluate(q)  # leaves the context at q
+        self._drake_at(np.asarray(q, float))
         return self._bias_D(np.asarray(qdot, float))
 
     def Jdot_h(self, q, qdot) -> np.ndarray:
         """d/dt J_h along qdot, 1x5: (H qdot)^T by polarisation of Drake's bias acceleration."""
-        self.evaluate(q)
+        self._drake_at(np.asarray(q, float))
         v = np.asarray(qdot, float)
         out = np.zeros((1, 5))
         if not np.any(v):
@@ -249,6 +290,7 @@ class ConstraintKinematics:
         j2dot = v^T H e_2, each by polarisation [B(v + x) - B(v - x)] / 4.
         """
         e = self.evaluate(q)
+        self._drake_at(e.q)
         v = e.L @ np.asarray(theta1dot, float)
         u = q_of(w, 0.0)
         e2 = np.zeros(5)
@@ -385,6 +427,7 @@ class ConstraintKinematics:
         p_dot, p_ddot are the tip's (xdot, ydot) and (xddot, yddot) in the table plane.
         """
         e = self.evaluate(q)
+        self._drake_at(e.q)
         J_F = np.zeros((5, 5))
         J_F[:3] = e.J_D
         J_F[3, 1:4] = 1.0

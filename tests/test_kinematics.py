@@ -6,7 +6,8 @@ reach raises a ValueError naming the point. J_h equals central differences of h;
 1e-10; L's q2 row is dOmega/dtheta1; h(Omega(theta1)) = 0; Omega without a solution raises a
 ValueError naming theta1; Ldot equals a finite difference of L along a motion (on and off the
 table) and gives qddot = L theta1ddot + Ldot theta1dot (P-8); J_b equals central differences of
-the tool pose (angular part by R^T dR); evaluate() caches per q without going stale.
+the tool pose (angular part by R^T dR); evaluate() caches per q without going stale; the
+closed-form product of exponentials equals Drake's pose and Jacobians at random q to 1e-12.
 """
 
 import math
@@ -212,3 +213,22 @@ def test_closed_form_tool_down_motion_equals_drakes(kin, seed):
     assert_allclose(qdot, qdot_drake, rtol=0, atol=1e-12)
     assert_allclose(qddot, qddot_drake, rtol=0, atol=1e-10)
     assert np.max(np.abs(qddot)) > 0.1  # a real motion, not zeros on both sides
+
+
+# --- the closed form against Drake -----------------------------------------------------------------
+
+
+def test_closed_form_kinematics_equal_drakes_at_random_q(kin):
+    """evaluate() (screw axes read from the plant, numba) against Drake's CalcPoseInWorld and
+    CalcJacobianSpatialVelocity, everywhere in the joint ranges and beyond (L relatively: its q2
+    row divides by dh/dq2)."""
+    rng = np.random.default_rng(7)
+    for q in rng.uniform(-3.0, 3.0, size=(200, 5)):
+        fast, drake = kin.evaluate(q), kin.evaluate_with_drake(q)
+        assert fast is not drake
+        for name in ("J_b", "J_D", "J_h", "L", "R_WD", "p_WD"):
+            assert_allclose(getattr(fast, name), getattr(drake, name), rtol=1e-11, atol=1e-12, err_msg=name)
+        assert fast.h == pytest.approx(drake.h, abs=1e-13)
+    # And the pose it hands out is a Drake RigidTransform.
+    X = kin.evaluate(GENERIC_Q[0]).X_WD
+    assert_allclose(X.GetAsMatrix4(), kin.evaluate_with_drake(GENERIC_Q[0]).X_WD.GetAsMatrix4(), rtol=0, atol=1e-12)

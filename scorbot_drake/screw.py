@@ -1,0 +1,129 @@
+"""Forward kinematics and Jacobians of the arm as a product of exponentials, compiled.
+
+A serial chain of revolute joints is fixed by each joint's axis w_i and a point p_i on it, both
+in the world at q = 0, and the pose M = X_WD(0) of the tool-tip frame D (Lynch and Park,
+"Modern Robotics", 2017, sections 4.1 and 5.1):
+
+    X_WD(q) = exp([S_1] q_1) ... exp([S_5] q_5) M,   S_i = (w_i, -w_i x p_i)
+
+and the i-th column of the geometric Jacobian of point D, measured and expressed in the world,
+is (w_i', w_i' x (p_WD - p_i')), with w_i', p_i' the axis and its point moved by the joints
+before it. `ScrewChain.from_plant` reads w_i, p_i and M from the Drake plant itself, so the
+chain is the URDF's and cannot drift from it; tests/test_kinematics.py holds it to Drake's
+CalcJacobianSpatialVelocity and CalcPoseInWorld at random q to 1e-12.
+
+Why it exists: the controller needs h, J_h, L and J_b once per plant step. Drake's calls give
+them in about 15 us on a warm cache, but inside a closed loop, between two contact solves that
+evict the caches, the same calls cost 40 to 50 us; this kernel (numba, explicit loops, no
+Python objects inside) costs 3 us warm and about 20 us cold (benchmarks/speed.py, and
+`python -m scorbot_drake.kinematics`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _rotation_about(w, angle, out):
+    """Rodrigues: the rotation by angle about the unit axis w, into out (3x3)."""
+    c, s = np.cos(angle), np.sin(angle)
+    k = 1.0 - c
+    x, y, z = w[0], w[1], w[2]
+    out[0, 0] = c + k * x * x
+    out[0, 1] = k * x * y - s * z
+    out[0, 2] = k * x * z + s * y
+    out[1, 0] = k * x * y + s * z
+    out[1, 1] = c + k * y * y
+    out[1, 2] = k * y * z - s * x
+    out[2, 0] = k * x * z - s * y
+    out[2, 1] = k * y * z + s * x
+    out[2, 2] = c + k * z * z
+
+
+@njit(cache=True)
+def forward(q, axes, points, R_M, p_M):
+    """(R_WD (3x3), p_WD (3), J_W (6xn)): the pose of D and the geometric Jacobian of frame D
+    measured in the world, expressed in the world, [angular; translational] (Drake's order)."""
+    n = q.shape[0]
+    R = np.eye(3)
+    t = np.zeros(3)
+    Ri = np.empty((3, 3))
+    Rn = np.empty((3, 3))
+    d = np.empty(3)
+    w_moved = np.empty((n, 3))
+    p_moved = np.empty((n, 3))
+    for i in range(n):
+        w, p = axes[i], points[i]
+        for r in range(3):
+            w_moved[i, r] = R[r, 0] * w[0] + R[r, 1] * w[1] + R[r, 2] * w[2]
+            p_moved[i, r] = R[r, 0] * p[0] + R[r, 1] * p[1] + R[r, 2] * p[2] + t[r]
+        # exp([S_i] q_i) = (Ri, p - Ri p): a rotation about the axis through p.
+        _rotation_about(w, q[i], Ri)
+        for r in range(3):
+            d[r] = p[r] - (Ri[r, 0] * p[0] + Ri[r, 1] * p[1] + Ri[r, 2] * p[2])
+        for r in range(3):
+            t[r] += R[r, 0] * d[0] + R[r, 1] * d[1] + R[r, 2] * d[2]
+            for c in range(3):
+                Rn[r, c] = R[r, 0] * Ri[0, c] + R[r, 1] * Ri[1, c] + R[r, 2] * Ri[2, c]
+        R[:, :] = Rn
+    R_WD = np.empty((3, 3))
+    p_WD = np.empty(3)
+    for r in range(3):
+        p_WD[r] = R[r, 0] * p_M[0] + R[r, 1] * p_M[1] + R[r, 2] * p_M[2] + t[r]
+        for c in range(3):
+            R_WD[r, c] = R[r, 0] * R_M[0, c] + R[r, 1] * R_M[1, c] + R[r, 2] * R_M[2, c]
+    J_W = np.empty((6, n))
+    for i in range(n):
+        w = w_moved[i]
+        r0, r1, r2 = p_WD[0] - p_moved[i, 0], p_WD[1] - p_moved[i, 1], p_WD[2] - p_moved[i, 2]
+        J_W[0, i], J_W[1, i], J_W[2, i] = w[0], w[1], w[2]
+        J_W[3, i] = w[1] * r2 - w[2] * r1
+        J_W[4, i] = w[2] * r0 - w[0] * r2
+        J_W[5, i] = w[0] * r1 - w[1] * r0
+    return R_WD, p_WD, J_W
+
+
+@njit(cache=True)
+def express_in(R_WD, J_W):
+    """J in frame D: R_WD^T applied to the angular and the translational rows of J_W."""
+    n = J_W.shape[1]
+    J_D = np.empty((6, n))
+    for i in range(n):
+        for c in range(3):
+            J_D[c, i] = R_WD[0, c] * J_W[0, i] + R_WD[1, c] * J_W[1, i] + R_WD[2, c] * J_W[2, i]
+            J_D[3 + c, i] = R_WD[0, c] * J_W[3, i] + R_WD[1, c] * J_W[4, i] + R_WD[2, c] * J_W[5, i]
+    return J_D
+
+
+@dataclass(frozen=True)
+class ScrewChain:
+    """The chain's axes w_i (n x 3), their points p_i (n x 3) and M = (R_M, p_M), at q = 0."""
+
+    axes: np.ndarray
+    points: np.ndarray
+    R_M: np.ndarray
+    p_M: np.ndarray
+
+    @classmethod
+    def from_plant(cls, plant, joint_names, frame) -> "ScrewChain":
+        """Read from a MultibodyPlant whose positions are the revolute joints joint_names, in order."""
+        ctx = plant.CreateDefaultContext()
+        plant.SetPositions(ctx, np.zeros(plant.num_positions()))
+        axes, points = [], []
+        for name in joint_names:
+            joint = plant.GetJointByName(name)
+            if joint.type_name() != "revolute" or joint.position_start() != len(axes):
+                raise ValueError(f"joint '{name}': expected revolute joints in the order of q")
+            X_WF = joint.frame_on_parent().CalcPoseInWorld(ctx)
+            axes.append(X_WF.rotation().matrix() @ joint.revolute_axis())
+            points.append(X_WF.translation())
+        X_WM = frame.CalcPoseInWorld(ctx)
+        return cls(np.array(axes), np.array(points), X_WM.rotation().matrix().copy(), X_WM.translation().copy())
+
+    def forward(self, q: np.ndarray):
+        """(R_WD, p_WD, J_W) at q; see `forward`."""
+        return forward(q, self.axes, self.points, self.R_M, self.p_M)
