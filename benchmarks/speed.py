@@ -16,8 +16,10 @@ For each: wall time and real-time factor (median of the repetitions, each repeti
 the cases back to back so that a noisy machine weighs on all alike), the ratio to the floor
 measured in the same repetition, microseconds per plant step, the controller's callbacks (calls
 per plant step and microseconds per call: its inputs-only `signals`, the state-dependent
-`step`, the `actuation` output and the `derivatives`), the integrator's derivative
-evaluations, and peak memory (resident set). The neural run also writes its log.npz once, to
+`step`, the `actuation` and `diagnostics` outputs and the `derivatives`; `derivatives` includes
+the `signals` it triggers, and `signals` the upstream work its input ports pull, i.e. the F/T
+sensor's reading), the controller's share of a step (the case's us/step less the station's, in
+the same repetition), the integrator's derivative evaluations, and peak memory (resident set). The neural run also writes its log.npz once, to
 report its size on disk. Prints a table and writes the figures to --out.
 """
 
@@ -176,6 +178,12 @@ def main(argv=None) -> int:
         }
         if "floor" in runs:
             s["ratio_to_floor"] = statistics.median(x["wall_time"] / f["wall_time"] for x, f in zip(rs, runs["floor"]))
+        if "station" in runs and case in ("neural", "adaptive"):
+            # What the controller adds to the station: its callbacks, its reference source, the
+            # loggers of its signals; measured in the same repetition as the station.
+            s["controller_share_us_per_step"] = statistics.median(
+                x["us_per_step"] - st["us_per_step"] for x, st in zip(rs, runs["station"])
+            )
         if "callbacks" in rs[0]:
             s["callbacks"] = {
                 name: {
@@ -210,6 +218,9 @@ def main(argv=None) -> int:
         print(f"{case:9s} {s['wall_time']:7.2f} {s['real_time_factor']:11.2f} {s.get('ratio_to_floor', float('nan')):8.2f} "
               f"{s['us_per_step']:8.1f} {s['derivative_evaluations']:11d} {s['peak_rss_mb']:8.0f}")
     for case, s in summary.items():
+        if "controller_share_us_per_step" in s:
+            print(f"  {case:9s} controller's share of a step (its us/step less the station's): "
+                  f"{s['controller_share_us_per_step']:.1f} us")
         for name, c in s.get("callbacks", {}).items():
             print(f"  {case:9s} {name:12s} {c['calls_per_step']:4.1f} per step, {c['us_per_call']:7.1f} us per call")
     if "log_mb" in summary.get("neural", {}):

@@ -256,8 +256,8 @@ class HybridForceController(LeafSystem):
             def calc(context, output: BasicVector):
                 output.SetFromVector(getter(self._step.Eval(context)))
 
-            if name == "actuation":
-                calc = self._timed("actuation", calc)
+            if name in ("actuation", "diagnostics"):
+                calc = self._timed(name, calc)
 
             return self.DeclareVectorOutputPort(name=name, size=size, calc=calc, prerequisites_of_calc=step_ticket)
 
@@ -447,9 +447,10 @@ class HybridForceController(LeafSystem):
 
 class CallStats:
     """Calls and wall time of the controller's callbacks, always on (a few tenths of a
-    microsecond per call): `signals` (the inputs-only work), `step` (the state-dependent part),
-    `actuation` (the output the plant reads) and `derivatives`, the last two inclusive of the
-    first two when they trigger them."""
+    microsecond per call): `signals` (the inputs-only work, inclusive of what its input ports
+    pull upstream), `step` (the state-dependent part), `actuation` (the output the plant reads),
+    `diagnostics` (the packed output the logger reads) and `derivatives`, the last three
+    inclusive of the first two when they trigger them."""
 
     def __init__(self):
         self.calls: dict[str, int] = {}

@@ -26,10 +26,14 @@ def test_speed_benchmark_short_run_writes_its_table(tmp_path):
     # The replay reproduces the neural run it was recorded from (same torques, same plant).
     assert cases["floor"]["replay_q_deviation_at_end"] < 1e-3
     # One plant step = one evaluation of the controller's inputs-only work, one derivative
-    # evaluation (explicit Euler), one actuation output.
+    # evaluation (explicit Euler, at the weights before the step), one evaluation of the law at
+    # the weights after it, read by the actuation output and the logged diagnostics.
     for name in ("neural", "adaptive"):
         cb = cases[name]["callbacks"]
         assert cb["signals"]["calls_per_step"] == 1.0, cb
+        assert cb["step"]["calls_per_step"] == 1.0, cb
+        assert cb["diagnostics"]["calls_per_step"] == 1.0, cb
+        assert cases[name]["controller_share_us_per_step"] > 0
         assert cb["derivatives"]["calls_per_step"] == 1.0, cb
         assert cb["actuation"]["calls_per_step"] == 1.0, cb
         assert cases[name]["derivative_evaluations"] == 300
