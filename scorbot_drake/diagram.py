@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, PortDataType
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput, Multiplexer
 
 from .friction import JointFriction
 from .hardware import add_sampled_io, control_period
@@ -34,10 +34,10 @@ class Station:
     controller: LeafSystem | None = None
     reference: ReferenceSource | None = None
     loggers: dict = field(default_factory=dict)
-    """name -> VectorLogSink of each logged signal (with log=True)."""
+    """name -> VectorLogSink (with log=True: one, "log", that records every signal)."""
     packed: dict = field(default_factory=dict)
-    """logger name -> [(signal name, size), ...] for a logger that records several signals
-    packed in one port (the controller's `diagnostics`, the reference's `samples`)."""
+    """logger name -> [(signal name, size), ...]: the signals a logger records, in order, one
+    after the other (`collect_log` splits them back)."""
 
     @property
     def plant(self):
@@ -122,15 +122,21 @@ def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None
         packed[f"{prefix}.{port_name}"] = [(f"{prefix}.{name}", size) for name, size in layout]
         for name, _ in packed[f"{prefix}.{port_name}"]:
             del logged[name]  # logged through the packed port, which `signals` already holds
-    loggers = {}
+    loggers, layouts = {}, {}
     period = scenario.log_period or scenario.plant.time_step
     for name, port in signals.items():
         builder.ExportOutput(port, name)
     if log:
-        for name, port in logged.items():
-            if port.get_data_type() == PortDataType.kVectorValued and port.size() > 0:
-                loggers[name] = LogVectorOutput(port, builder, period)
-                loggers[name].set_name(f"log.{name}")
+        # Every vector signal through one Multiplexer into one logger: one publish event per
+        # sample instead of one per signal (each logger costs some 10 us a step at 1 kHz).
+        entries = [(name, port) for name, port in logged.items()
+                   if port.get_data_type() == PortDataType.kVectorValued and port.size() > 0]
+        mux = builder.AddNamedSystem("log_signals", Multiplexer([port.size() for _, port in entries]))
+        for i, (_, port) in enumerate(entries):
+            builder.Connect(port, mux.get_input_port(i))
+        loggers["log"] = LogVectorOutput(mux.get_output_port(), builder, period)
+        loggers["log"].set_name("log")
+        layouts["log"] = [part for name, port in entries for part in packed.get(name, [(name, port.size())])]
     diagram = builder.Build()
     diagram.set_name("scorbot_station")
-    return Station(diagram, world, friction, sensor, controller, reference, loggers, packed)
+    return Station(diagram, world, friction, sensor, controller, reference, loggers, layouts)

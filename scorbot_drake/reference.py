@@ -31,7 +31,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import MatrixGain
 
 from .kinematics import THETA1_INDEX, ConstraintKinematics
 from .scenario import Scenario, ScenarioError, TaskConfig
@@ -271,7 +272,55 @@ def pack(sample: ReferenceSample) -> np.ndarray:
     return np.concatenate([np.atleast_1d(getattr(sample, name)) for name, _ in REFERENCE_PORTS])
 
 
-class ReferenceSource(LeafSystem):
+class ReferenceSignal(LeafSystem):
+    """The reference's one Python system: its output `samples` (28, the order of
+    REFERENCE_PORTS) is the reference at the context's time (period = 0) or, sampled
+    (period = h > 0), a discrete state that one update per period rewrites (see ReferenceSource
+    for the timing). Sampled, the port is a state output port: reading it costs no callback."""
+
+    def __init__(self, reference: TaskReference, period: float = 0.0, lead: int = 1):
+        super().__init__()
+        self._reference = reference
+        self.period = float(period)
+        self.lead = int(lead)
+        if not (math.isfinite(self.period) and self.period >= 0):
+            raise ValueError(f"period = {period!r} is out of range: allowed a number >= 0")
+        if self.period > 0:
+            n = math.ceil(reference.duration / self.period - 1e-9) + 1
+            self._table = np.array([pack(reference.at(k * self.period)) for k in range(n)])
+            self._table.flags.writeable = False
+            self._k = self.DeclareDiscreteState(1)  # k, the sample on the output
+            self._samples = self.DeclareDiscreteState(self._table[0])
+            self.DeclareStateOutputPort("samples", self._samples)
+            self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._Advance)
+        else:
+            self._table = None
+            self.DeclareVectorOutputPort(
+                name="samples", size=PACKED_SIZE, calc=self._CalcSamples, prerequisites_of_calc={self.time_ticket()}
+            )
+
+    def sample(self, k: int) -> np.ndarray:
+        """The packed sample of t = k h (at rest past the task's end)."""
+        if 0 <= k < len(self._table):
+            return self._table[k]
+        return pack(self._reference.at(k * self.period))
+
+    def sample_time(self, context) -> float:
+        """The time of the sample on the output (this system's context)."""
+        if self.period > 0:
+            return context.get_discrete_state(self._k).GetAtIndex(0) * self.period
+        return context.get_time()
+
+    def _Advance(self, context, discrete_state):
+        k = round(context.get_time() / self.period) + self.lead
+        discrete_state.set_value(self._k, np.array([float(k)]))
+        discrete_state.set_value(self._samples, self.sample(k))
+
+    def _CalcSamples(self, context, output: BasicVector):
+        output.SetFromVector(pack(self._reference.at(context.get_time())))
+
+
+class ReferenceSource(Diagram):
     """The reference as a Drake source: outputs `theta1d`, `theta1d_dot`, `theta1d_ddot` (4),
     `lambda_d` (1), `q_d`, `qdot_d`, `qddot_d` (5), functions of time only (no input), and all of
     them packed in `samples` (28, the order of REFERENCE_PORTS; what the logger records).
@@ -289,68 +338,39 @@ class ReferenceSource(LeafSystem):
     the task are computed once, when the system is built (the same values `validate_reference`
     checks), and looked up.
 
-    Sampled, the system costs one Python callback per plant step: the update writes the sample
-    into one discrete state group per output port, and the ports are state output ports, read
-    by Drake without calling back into Python (what a logger or the controller reads is free).
+    Inside: one ReferenceSignal (`signal`) whose packed `samples` Drake's MatrixGains split into
+    the named ports. Sampled, the whole source costs one Python callback per plant step, the
+    update that writes the next row; the gains' outputs depend on their input alone, so nothing
+    downstream is recomputed when only the time moves.
     """
 
     def __init__(self, scenario: Scenario, reference: TaskReference | None = None, period: float = 0.0, lead: int = 1):
         super().__init__()
         self._reference = reference or TaskReference(scenario)
-        self.period = float(period)
-        self.lead = int(lead)
-        if not (math.isfinite(self.period) and self.period >= 0):
-            raise ValueError(f"period = {period!r} is out of range: allowed a number >= 0")
-        if self.period > 0:
-            n = math.ceil(self._reference.duration / self.period - 1e-9) + 1
-            self._table = np.array([pack(self._reference.at(k * self.period)) for k in range(n)])
-            self._table.flags.writeable = False
-            first = self._table[0]
-            self._k = self.DeclareDiscreteState(1)  # k, the sample on the outputs
-            self._groups = []  # (state index, start, stop): one group per port, then `samples`
-            start = 0
-            for name, size in REFERENCE_PORTS + (("samples", PACKED_SIZE),):
-                lo, hi = (start, start + size) if name != "samples" else (0, PACKED_SIZE)
-                index = self.DeclareDiscreteState(first[lo:hi])
-                self._groups.append((index, lo, hi))
-                self.DeclareStateOutputPort(name, index)
-                start += size if name != "samples" else 0
-            self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._Advance)
-        else:
-            self._table = None
-            start = 0
-            for name, size in REFERENCE_PORTS + (("samples", PACKED_SIZE),):
-                lo, hi = (start, start + size) if name != "samples" else (0, PACKED_SIZE)
-                self.DeclareVectorOutputPort(
-                    name=name, size=hi - lo, calc=self._MakeCalc(lo, hi), prerequisites_of_calc={self.time_ticket()}
-                )
-                start += size if name != "samples" else 0
+        builder = DiagramBuilder()
+        signal = builder.AddNamedSystem("signal", ReferenceSignal(self._reference, period, lead))
+        start = 0
+        for name, size in REFERENCE_PORTS:
+            select = np.zeros((size, PACKED_SIZE))
+            select[:, start : start + size] = np.eye(size)
+            gain = builder.AddNamedSystem(name, MatrixGain(select))
+            builder.Connect(signal.get_output_port(), gain.get_input_port())
+            builder.ExportOutput(gain.get_output_port(), name)
+            start += size
+        builder.ExportOutput(signal.get_output_port(), "samples")
+        builder.BuildInto(self)
+        self.signal = signal
+        self.period, self.lead = signal.period, signal.lead
 
     @property
     def reference(self) -> TaskReference:
         return self._reference
 
-    def sample_time(self, context) -> float:
-        """The time of the sample on the outputs."""
-        if self.period > 0:
-            return context.get_discrete_state(self._k).GetAtIndex(0) * self.period
-        return context.get_time()
-
     def sample(self, k: int) -> np.ndarray:
         """The packed sample of t = k h (at rest past the task's end)."""
-        if 0 <= k < len(self._table):
-            return self._table[k]
-        return pack(self._reference.at(k * self.period))
+        return self.signal.sample(k)
 
-    def _Advance(self, context, discrete_state):
-        k = round(context.get_time() / self.period) + self.lead
-        row = self.sample(k)
-        discrete_state.get_mutable_value(self._k)[0] = k
-        for index, lo, hi in self._groups:
-            discrete_state.get_mutable_value(index)[:] = row[lo:hi]
-
-    def _MakeCalc(self, start: int, stop: int):
-        def calc(context, output: BasicVector):
-            output.SetFromVector(pack(self._reference.at(context.get_time()))[start:stop])
-
-        return calc
+    def sample_time(self, context) -> float:
+        """The time of the sample on the outputs (context: the root context of a diagram that
+        holds this source, or this source's own)."""
+        return self.signal.sample_time(self.signal.GetMyContextFromRoot(context))

@@ -207,7 +207,7 @@ def test_sampled_reference_holds_the_next_plant_step_over_each_step(paper, ref):
     simulator = Simulator(source)
     context = simulator.get_mutable_context()
     port = source.GetOutputPort("samples")
-    assert context.num_discrete_state_groups() == 1 + len(REFERENCE_PORTS) + 1  # k, one per port, samples
+    assert context.num_discrete_state_groups() == 2  # k and the packed samples: one write per step
     assert_allclose(source.GetOutputPort("lambda_d").Eval(context), [ref.at(0.0).lambda_d], atol=0)
     for k in (1, 7, 1234, 20999, 21000, 21005):  # the last ones past the task's end: held at rest
         simulator.AdvanceTo(k * h - 0.25 * h)  # the update at (k - 1) h has happened
