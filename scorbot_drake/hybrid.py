@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from operator import attrgetter
 from time import perf_counter
 
 import numpy as np
@@ -82,7 +83,7 @@ _ZEROS5 = np.zeros(NUM_JOINTS)
 _ZERO1, _ONE = np.zeros(1), np.ones(1)
 
 
-@dataclass
+@dataclass(slots=True)
 class ControlSignals:
     """What the law computes before f_hat, handed to the compensator."""
 
@@ -152,7 +153,7 @@ class NoCompensator(Compensator):
         return np.zeros(NUM_JOINTS), np.zeros(0)
 
 
-@dataclass
+@dataclass(slots=True)
 class _Holder:
     """The `signals` cache entry: the signals and what follows from them alone."""
 
@@ -273,7 +274,8 @@ class HybridForceController(LeafSystem):
         vector_output("lambda_err", 1, lambda k: k.lambda_err)
         vector_output("saturated", NUM_JOINTS, lambda k: k.saturated)
         vector_output("sensor_fault", 1, lambda k: k.sensor_fault)
-        vector_output("diagnostics", DIAGNOSTICS_SIZE, lambda k: np.concatenate([getattr(k, n) for n, _ in self.DIAGNOSTICS]))
+        diagnostics = attrgetter(*(name for name, _ in self.DIAGNOSTICS))
+        vector_output("diagnostics", DIAGNOSTICS_SIZE, lambda k: np.concatenate(diagnostics(k)))
         if n and not self._has_integral:  # the state is the compensator's: read by Drake, no callback
             self.DeclareStateOutputPort("compensator_state", ContinuousStateIndex(0))
         else:

@@ -29,7 +29,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
-from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem, ValueProducer
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import MatrixGain
 
 from .scenario import SensorConfig
@@ -101,15 +101,8 @@ class SensorReading(LeafSystem):
             source = source | {self.discrete_state_ticket(self._fault_index)}
         else:
             self._fault_index = None
-        # One measurement per sample, shared by the three outputs: the wrench at D in D and R_WD.
-        self._measured = self.DeclareCacheEntry(
-            description="wrench at D and R_WD",
-            value_producer=ValueProducer(allocate=AbstractValue.Make((np.zeros(6), np.eye(3))).Clone, calc=self._CalcMeasured),
-            prerequisites_of_calc=source,
-        )
-        self.DeclareVectorOutputPort(
-            name="reading", size=READING_SIZE, calc=self.CalcReading, prerequisites_of_calc={self._measured.ticket()}
-        )
+        # One measurement per sample, one callback: the packed output is all there is.
+        self.DeclareVectorOutputPort(name="reading", size=READING_SIZE, calc=self.CalcReading, prerequisites_of_calc=source)
 
     # -- the measurement ---------------------------------------------------------------------
     def raw_wrench_D_D(self, context) -> np.ndarray:
@@ -188,20 +181,19 @@ class SensorReading(LeafSystem):
         x[0] = float(self._faulty_at(context.get_time() + self._time_step))
         discrete_state.get_mutable_vector(self._fault_index).SetFromVector(x)
 
-    def _CalcMeasured(self, context, abstract_value):
+    def _measured(self, context):
+        """(w, R_WD) shown over the context's sample: the working sensor's, or in a dropout NaN
+        or the last good reading."""
         if self.faulty(context):
             x = context.get_discrete_state(self._fault_index).value()
-            if self._dropout_mode == "nan":
-                abstract_value.set_value((np.full(6, np.nan), x[7:].reshape(3, 3).copy()))
-            else:
-                abstract_value.set_value((x[1:7].copy(), x[7:].reshape(3, 3).copy()))
-            return
-        abstract_value.set_value(self._reading(context))
+            w = np.full(6, np.nan) if self._dropout_mode == "nan" else x[1:7].copy()
+            return w, x[7:].reshape(3, 3).copy()
+        return self._reading(context)
 
     def CalcReading(self, context, output: BasicVector):
         """[lambda; F_E; wrench_D_W]: lambda = f . z_W; F_E the wrench at D in D less the normal
         force lambda z_W (expressed in D: the row z_W of R_WD); wrench_D_W all of it in W."""
-        w, R_WD = self._measured.Eval(context)
+        w, R_WD = self._measured(context)
         z_W_in_D = R_WD[2]
         lam = z_W_in_D @ w[3:]
         out = output.get_mutable_value()
