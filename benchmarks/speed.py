@@ -10,6 +10,7 @@ the paper task at the plant step of 1 ms:
             from a neural run: no Python in the loop, the cost of the physics alone;
   station   the same replay with the Python joint friction and F/T sensor in the loop;
   neural    the paper's closed loop, logging every signal at 1 kHz (as `simulate` runs);
+  neural_log10ms  the same, logging every 10 ms (scenario `log_period: 0.01`, for sweeps);
   adaptive  the model-based comparison controller, the same way.
 
 For each: wall time and real-time factor (median of the repetitions, each repetition running
@@ -37,7 +38,7 @@ import tempfile
 import time
 from pathlib import Path
 
-CASES = ("floor", "station", "neural", "adaptive")
+CASES = ("floor", "station", "neural", "neural_log10ms", "adaptive")
 
 
 def _peak_rss_mb() -> float:
@@ -105,7 +106,9 @@ def run_case(case: str, duration: float, replay_path: str, log_dir: str | None) 
         q0, v0 = initial_state(scenario)
         world.plant.SetPositions(world.plant.GetMyMutableContextFromRoot(context), q0)
     else:
-        station, context, simulator = prepare(scenario, case)
+        if case == "neural_log10ms":
+            scenario.log_period = 0.01
+        station, context, simulator = prepare(scenario, case.split("_")[0])
         controller = station.controller
     simulator.Initialize()
     if controller is not None:
@@ -178,7 +181,7 @@ def main(argv=None) -> int:
         }
         if "floor" in runs:
             s["ratio_to_floor"] = statistics.median(x["wall_time"] / f["wall_time"] for x, f in zip(rs, runs["floor"]))
-        if "station" in runs and case in ("neural", "adaptive"):
+        if "station" in runs and case in ("neural", "neural_log10ms", "adaptive"):
             # What the controller adds to the station: its callbacks, its reference source, the
             # loggers of its signals; measured in the same repetition as the station.
             s["controller_share_us_per_step"] = statistics.median(

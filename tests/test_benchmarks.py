@@ -2,9 +2,12 @@
 timed on a real machine by `make bench`; here only shortened, so that it never rots)."""
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -18,7 +21,7 @@ def test_speed_benchmark_short_run_writes_its_table(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     res = json.loads(out.read_text())
     cases = res["cases"]
-    assert set(cases) == {"floor", "station", "neural", "adaptive"}
+    assert set(cases) == {"floor", "station", "neural", "neural_log10ms", "adaptive"}
     for name, c in cases.items():
         assert c["wall_time"] > 0 and c["us_per_step"] > 0 and 50 < c["peak_rss_mb"] < 1024, (name, c)
     assert cases["floor"]["ratio_to_floor"] == 1.0
@@ -28,12 +31,14 @@ def test_speed_benchmark_short_run_writes_its_table(tmp_path):
     # One plant step = one evaluation of the controller's inputs-only work, one derivative
     # evaluation (explicit Euler, at the weights before the step), one evaluation of the law at
     # the weights after it, read by the actuation output and the logged diagnostics.
-    for name in ("neural", "adaptive"):
+    for name in ("neural", "neural_log10ms", "adaptive"):
         cb = cases[name]["callbacks"]
         assert cb["signals"]["calls_per_step"] == 1.0, cb
         assert cb["step"]["calls_per_step"] == 1.0, cb
-        assert cb["diagnostics"]["calls_per_step"] == 1.0, cb
-        assert cases[name]["controller_share_us_per_step"] > 0
+        logged_every = 10 if name == "neural_log10ms" else 1  # plant steps per logged sample
+        assert cb["diagnostics"]["calls_per_step"] == pytest.approx(1.0 / logged_every, abs=0.01), cb
+        # A difference of two noisy timings (it can come out negative in a 0.3 s run): reported.
+        assert math.isfinite(cases[name]["controller_share_us_per_step"])
         assert cb["derivatives"]["calls_per_step"] == 1.0, cb
         assert cb["actuation"]["calls_per_step"] == 1.0, cb
         assert cases[name]["derivative_evaluations"] == 300
