@@ -8,7 +8,8 @@ the paper task at the plant step of 1 ms:
   floor     the same plant, table and contact, with the controller and the joint friction
             replaced by C++ sources that replay the actuation and the friction torques logged
             from a neural run: no Python in the loop, the cost of the physics alone;
-  station   the same replay with the Python joint friction and F/T sensor in the loop;
+  station   the same replay with the joint friction (Drake's SymbolicVectorSystem) and the F/T
+            sensor (one Python callback a step) in the loop;
   neural    the paper's closed loop, logging every signal at 1 kHz (as `simulate` runs);
   neural_log10ms  the same, logging every 10 ms (scenario `log_period: 0.01`, for sweeps);
   adaptive  the model-based comparison controller, the same way.

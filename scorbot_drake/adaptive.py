@@ -311,14 +311,10 @@ def benchmark(scenario=None, n: int = 500) -> dict[str, float]:
     state = comp.initial_state()
 
     def sig_at(q, v):
-        k = kin.evaluate(q)
-        t1r = v[T1] + 0.01
-        return ControlSignals(
-            t=0.0, q=q, qdot=v, kin=k, e=np.zeros(4), edot=np.zeros(4), s=np.full(4, 0.01), L_s=k.L @ np.full(4, 0.01),
-            L_s_norm=float(np.linalg.norm(k.L @ np.full(4, 0.01))),
-            theta1d=q[T1], theta1d_dot=t1r, theta1d_ddot=v[T1], theta1r_dot=t1r, theta1r_ddot=v[T1],
-            lambda_err=0.0, lambda_d=10.0, F_E=np.zeros(6),
-        )
+        # Inputs [q; qdot; lambda; F_E; theta1d, its rate and acceleration; lambda_d], with
+        # s = 0.01 on every theta1 joint (theta1d = theta1, theta1d_dot = theta1dot + 0.01).
+        inputs = np.concatenate([q, v, [10.0], np.zeros(6), q[T1], v[T1] + 0.01, v[T1], [10.0]])
+        return ControlSignals.compute(0.0, inputs, kin.evaluate(q), np.ones(4), np.ones(5), 1.0)
 
     sigs = [sig_at(q, v) for q, v in zip(qs, vs)]
 

@@ -31,17 +31,20 @@ sensor's outputs and the reference are all sampled at the plant step, so the inp
 over an integrator step. With the simulator's explicit Euler at the plant step, a step then
 costs one `signals` (at the new plant state), one derivative (with the weights before the
 step) and one `step` (with the weights after it: what the loggers and the next plant update
-read). Nothing depends on time directly, and the diagram sees no algebraic loop.
+read). Nothing depends on time directly, and the diagram sees no algebraic loop. The
+inputs-only arithmetic is one compiled kernel (`_law_signals`, numba) writing the packed
+SIGNALS; inside the loop, where the contact solve between two steps leaves the caches cold,
+two dozen numpy operations on 4- and 5-vectors cost more than the kernel by some 15 us a step.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from operator import attrgetter
 from time import perf_counter
 
 import numpy as np
+from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, ContinuousStateIndex, LeafSystem, ValueProducer
 
@@ -83,36 +86,123 @@ _ZEROS5 = np.zeros(NUM_JOINTS)
 _ZERO1, _ONE = np.zeros(1), np.ones(1)
 
 
-@dataclass(slots=True)
-class ControlSignals:
-    """What the law computes before f_hat, handed to the compensator."""
+SIGNALS = (
+    ("e", N1),
+    ("edot", N1),
+    ("theta1d", N1),
+    ("theta1d_dot", N1),
+    ("theta1d_ddot", N1),
+    ("s", N1),
+    ("theta1r_dot", N1),
+    ("theta1r_ddot", N1),
+    ("L_s", NUM_JOINTS),
+    ("L_s_norm", 1),
+    ("lambda_err", 1),
+    ("force", 1),
+    ("u_PD", NUM_JOINTS),
+    ("nu", NUM_JOINTS),
+    ("u_known", NUM_JOINTS),
+)
+"""The packed signals of a sample, in order (66); the first 20 entries are x (P-16)."""
+_SIG = {}
+_start = 0
+for _name, _size in SIGNALS:
+    _SIG[_name] = slice(_start, _start + _size)
+    _start += _size
+SIGNALS_SIZE = _start
+_X = slice(0, 5 * N1)
+_S, _R, _RR, _LS = (_SIG[n].start for n in ("s", "theta1r_dot", "theta1r_ddot", "L_s"))
+_NORM, _ERR, _FORCE, _UPD, _NU, _UK = (_SIG[n].start for n in ("L_s_norm", "lambda_err", "force", "u_PD", "nu", "u_known"))
 
-    t: float
-    q: np.ndarray
-    qdot: np.ndarray
-    kin: ConstraintEval
-    e: np.ndarray
-    edot: np.ndarray
-    s: np.ndarray
-    L_s: np.ndarray
-    L_s_norm: float
-    theta1d: np.ndarray
-    theta1d_dot: np.ndarray
-    theta1d_ddot: np.ndarray
-    theta1r_dot: np.ndarray
-    theta1r_ddot: np.ndarray
-    lambda_err: float
-    lambda_d: float
-    F_E: np.ndarray
-    features: object = None
-    """What the compensator computed from these signals alone (Compensator.features)."""
-    sensor_fault: bool = False
-    """lambda or F_E was not finite, and the last finite reading stands in (policy "hold")."""
+
+@njit(cache=True)
+def _law_signals(v, L, J_h, J_b, Lambda, K_D, K_F, p):
+    """The inputs-only part of the law, from the stacked inputs v (INPUTS) into p (SIGNALS):
+    e = theta1d - theta1 (P-11), s = edot + Lambda e (P-12), theta1r_dot = theta1d_dot + Lambda e,
+    theta1r_ddot = theta1d_ddot + Lambda edot, L s and ||L s||, lambda_err = lambda_d - lambda
+    (P-14), the force term lambda_d + K_F lambda_err of (P-17), u_PD = K_D L s, nu = -J_b^T F_E
+    (P-24), and u_known = u_PD - J_h^T force + nu (all of u but f_hat and the force integral)."""
+    for i in range(4):
+        j = (0, 2, 3, 4)[i]  # theta1 = (q1, q3, q4, q5)
+        e = v[17 + i] - v[j]
+        edot = v[21 + i] - v[5 + j]
+        p[i], p[4 + i] = e, edot
+        p[8 + i], p[12 + i], p[16 + i] = v[17 + i], v[21 + i], v[25 + i]
+        p[_S + i] = edot + Lambda[i] * e
+        p[_R + i] = v[21 + i] + Lambda[i] * e
+        p[_RR + i] = v[25 + i] + Lambda[i] * edot
+    norm2 = 0.0
+    for r in range(5):
+        L_s = 0.0
+        for c in range(4):
+            L_s += L[r, c] * p[_S + c]
+        p[_LS + r] = L_s
+        norm2 += L_s * L_s
+    p[_NORM] = np.sqrt(norm2)
+    lambda_err = v[29] - v[10]
+    force = v[29] + K_F * lambda_err
+    p[_ERR], p[_FORCE] = lambda_err, force
+    for r in range(5):
+        nu = 0.0
+        for k in range(6):
+            nu -= v[11 + k] * J_b[k, r]
+        u_PD = K_D[r] * p[_LS + r]
+        p[_UPD + r], p[_NU + r] = u_PD, nu
+        p[_UK + r] = u_PD - J_h[r] * force + nu
+
+
+class ControlSignals:
+    """What the law computes before f_hat, handed to the compensator: the time, q, qdot, the
+    kinematics at q, F_E and lambda_d, and the packed signals (SIGNALS) with one read-only view
+    per name (e, edot, s, L_s, theta1r_dot, ...; L_s_norm and lambda_err as numbers)."""
+
+    __slots__ = ("t", "q", "qdot", "kin", "F_E", "lambda_d", "packed", "features", "sensor_fault")
+
+    def __init__(self, t, q, qdot, kin: ConstraintEval, F_E, lambda_d: float, packed: np.ndarray,
+                 features=None, sensor_fault: bool = False):
+        self.t, self.q, self.qdot, self.kin, self.F_E, self.lambda_d = t, q, qdot, kin, F_E, lambda_d
+        self.packed = packed
+        self.features = features  # what the compensator computed from these alone (Compensator.features)
+        self.sensor_fault = sensor_fault  # lambda or F_E not finite: the last finite reading stands in ("hold")
+
+    @classmethod
+    def compute(cls, t: float, v: np.ndarray, kin: ConstraintEval, Lambda, K_D, K_F: float,
+                sensor_fault: bool = False) -> "ControlSignals":
+        """The signals of the stacked inputs v (INPUTS, 30) with the kinematics at q = v[:5]."""
+        p = np.empty(SIGNALS_SIZE)
+        _law_signals(v, kin.L, kin.J_h[0], kin.J_b, Lambda, K_D, float(K_F), p)
+        return cls(t, v[0:5], v[5:10], kin, v[11:17], float(v[29]), p, None, sensor_fault)
 
     @property
     def x(self) -> np.ndarray:
         """x = [e, edot, theta1d, theta1d_dot, theta1d_ddot] (P-16), 20 entries."""
-        return np.concatenate([self.e, self.edot, self.theta1d, self.theta1d_dot, self.theta1d_ddot])
+        return self.packed[_X]
+
+    @property
+    def L_s_norm(self) -> float:
+        return float(self.packed[_NORM])
+
+    @property
+    def lambda_err(self) -> float:
+        return float(self.packed[_ERR])
+
+    @property
+    def force(self) -> float:
+        """lambda_d + K_F lambda_err: the force term of (P-17) without the integral."""
+        return float(self.packed[_FORCE])
+
+    def view(self, name: str) -> np.ndarray:
+        """The packed signal `name` of SIGNALS, as an array (1 entry for the scalars)."""
+        return self.packed[_SIG[name]]
+
+
+def _signal_view(name):
+    return property(lambda self: self.packed[_SIG[name]], doc=f"{name} ({_SIG[name].stop - _SIG[name].start}), a view.")
+
+
+for _name in ("e", "edot", "theta1d", "theta1d_dot", "theta1d_ddot", "s", "theta1r_dot", "theta1r_ddot", "L_s",
+              "u_PD", "nu", "u_known"):
+    setattr(ControlSignals, _name, _signal_view(_name))
 
 
 class Compensator:
@@ -151,19 +241,6 @@ class NoCompensator(Compensator):
 
     def evaluate(self, state, sig, kinematics):
         return np.zeros(NUM_JOINTS), np.zeros(0)
-
-
-@dataclass(slots=True)
-class _Holder:
-    """The `signals` cache entry: the signals and what follows from them alone."""
-
-    sig: ControlSignals | None = None
-    u_PD: np.ndarray | None = None
-    nu: np.ndarray | None = None
-    force: float = 0.0
-    """lambda_d + K_F lambda_err: the force term of (P-17) without the integral."""
-    u_known: np.ndarray | None = None
-    """u_PD - J_h^T force + nu: all of u but f_hat and the integral term."""
 
 
 class ControlStep:
@@ -240,7 +317,7 @@ class HybridForceController(LeafSystem):
             signal_tickets.add(self.discrete_state_ticket(self._held_index))
         self._signals = self.DeclareCacheEntry(
             description="signals of the law (P-11..P-14, P-24) and the compensator's features",
-            value_producer=ValueProducer(allocate=AbstractValue.Make(_Holder()).Clone, calc=self._timed("signals", self._CalcSignals)),
+            value_producer=ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._timed("signals", self._CalcSignals)),
             prerequisites_of_calc=signal_tickets,
         )
         tickets = {self._signals.ticket()}
@@ -331,44 +408,16 @@ class HybridForceController(LeafSystem):
         return v, fault
 
     def signals(self, context) -> ControlSignals:
+        """The inputs-only signals of the law at this sample (P-11..P-14, P-24)."""
         v, fault = self._read_inputs(context)
-        q, qdot = v[0:5], v[5:10]
-        kin = self.kinematics.evaluate(q)
-        theta1d, theta1d_dot, theta1d_ddot = v[17:21], v[21:25], v[25:29]
-        Lambda = self.Lambda
-        e = theta1d - q[THETA1]
-        edot = theta1d_dot - qdot[THETA1]
-        s = edot + Lambda * e
-        L_s = kin.L @ s
-        lambda_d = float(v[29])
-        return ControlSignals(
-            t=context.get_time(),
-            q=q,
-            qdot=qdot,
-            kin=kin,
-            e=e,
-            edot=edot,
-            s=s,
-            L_s=L_s,
-            L_s_norm=math.sqrt(float(L_s @ L_s)),
-            theta1d=theta1d,
-            theta1d_dot=theta1d_dot,
-            theta1d_ddot=theta1d_ddot,
-            theta1r_dot=theta1d_dot + Lambda * e,
-            theta1r_ddot=theta1d_ddot + Lambda * edot,
-            lambda_err=lambda_d - float(v[10]),
-            lambda_d=lambda_d,
-            F_E=v[11:17],
-            sensor_fault=fault,
-        )
+        kin = self.kinematics.evaluate(v[0:5])
+        return ControlSignals.compute(context.get_time(), v, kin, self.Lambda, self.K_D, self.K_F, fault)
 
     def _CalcSignals(self, context, abstract_value):
         sig = self.signals(context)
         sig.features = self.compensator.features(sig, self.kinematics)
-        u_PD = self.K_D * sig.L_s
-        nu = -(sig.F_E @ sig.kin.J_b)  # (P-24)
-        force = sig.lambda_d + self.K_F * sig.lambda_err
-        abstract_value.set_value(_Holder(sig, u_PD, nu, force, u_PD - sig.kin.J_h[0] * force + nu))
+        sig.packed.flags.writeable = False  # shared by the step, the derivatives, the compensator
+        abstract_value.set_value(sig)
 
     def _split_state(self, context) -> tuple[np.ndarray, float]:
         """(the compensator's state, int lambda_err or 0)."""
@@ -390,23 +439,21 @@ class HybridForceController(LeafSystem):
         return integral, integrate
 
     def _CalcStep(self, context, abstract_value):
-        held = self._signals.Eval(context)
-        sig = held.sig
+        sig = self._signals.Eval(context)
         comp_state, integral_state = self._split_state(context)
         f_hat = self.compensator.output(comp_state, sig, self.kinematics)
         J_h = sig.kin.J_h[0]
-        u = f_hat + held.u_known
-        force = held.force
+        u = f_hat + sig.u_known
+        force = sig.force
         if self._has_integral:
             integral = self._integral_term(integral_state, sig)[0]
             force = force + integral
             u = u - J_h * integral
         k = ControlStep.__new__(ControlStep)
         k.e, k.s, k.L_s = sig.e, sig.s, sig.L_s
-        k.L_s_norm = np.array([sig.L_s_norm])
-        k.lambda_err = np.array([sig.lambda_err])
+        k.L_s_norm, k.lambda_err = sig.view("L_s_norm"), sig.view("lambda_err")
         k.f_hat = f_hat
-        k.u_PD, k.nu = held.u_PD, held.nu
+        k.u_PD, k.nu = sig.u_PD, sig.nu
         k.u_F = J_h * force  # [J_h^T (lambda_d + K_F lambda_err (+ K_I int))]
         if self.saturate:
             k.u = np.minimum(np.maximum(u, -self.effort_limits), self.effort_limits)
@@ -423,7 +470,7 @@ class HybridForceController(LeafSystem):
         if derivatives.size() == 0:
             return
         t0 = perf_counter()
-        sig = self._signals.Eval(context).sig
+        sig = self._signals.Eval(context)
         comp_state, integral_state = self._split_state(context)
         if sig.sensor_fault:  # a stale reading: adapt nothing
             comp_dot = np.zeros(self._nc)
