@@ -30,28 +30,27 @@ Not modelled at all, deliberately: the joints' dry friction (SPEC section 5, the
 modelling errors) and the disturbance. No projection or leakage in the adaptive law (the
 paper's gives none): under unmodelled friction a_hat may drift, and a mass may go negative.
 
-How Y is computed, exactly and with no hand-written dynamics: the inverse dynamics is linear in
-the spatial inertias, so Y's link columns are the derivatives of Drake's CalcInverseDynamics
-with respect to the 50 link parameters. An AutoDiffXd copy of the controller's arm plant holds
-each body's SpatialInertia as AutoDiff parameters seeded with the identity (built once); one
-evaluation then takes two inverse-dynamics calls on it, the Christoffel term coming from the
-quadratic bias c(v) = C(q, v) v by polarisation. With v1 = (qdot + qr_dot) / 2 and
-v2 = (qdot - qr_dot) / 2, c(v1) - c(v2) = C(q, qdot) qr_dot for the C that is symmetric in its
-two velocity arguments, i.e. the Christoffel form (Mdot - 2C skew; tests/test_adaptive.py checks
-both), and
+How Y is computed, exactly: the inverse dynamics is linear in the spatial inertias, and the
+Christoffel term comes from the quadratic bias c(v) = C(q, v) v by polarisation. With
+v1 = (qdot + qr_dot) / 2 and v2 = (qdot - qr_dot) / 2, c(v1) - c(v2) = C(q, qdot) qr_dot for the
+C that is symmetric in its two velocity arguments, i.e. the Christoffel form (Mdot - 2C skew;
+tests/test_adaptive.py checks both), and
 
     ID(q, v1, qr_ddot; gravity) - ID(q, v2, 0) = M qr_ddot + C(q, qdot) qr_dot + G(q).
 
-Gravity enters the first call as the plant's force elements (only its UniformGravityField;
-computed once per q). The reflected inertia is in Drake's inverse dynamics but has no
-derivative with respect to the link parameters, so it falls out of Y.
+`Regressor.links` evaluates the two regressors of ID by a compiled Newton-Euler recursion over
+the plant's own joint axes and body frames (scorbot_drake/regressor_kernel.py); the reflected
+inertia has no parameter in it, so it stays out of Y. `Regressor.links_autodiff` is the same Y
+from Drake alone: an AutoDiffXd copy of the arm plant holds each body's SpatialInertia as
+AutoDiff parameters seeded with the identity, and Y's link columns are the derivatives of two
+CalcInverseDynamics calls (gravity entering the first as the plant's UniformGravityField). The
+tests hold the two to each other and to Drake's float inverse dynamics.
 
-Cost (Drake 1.51, a 2-core machine whose speed varied by 2x over a day, `python -m
-scorbot_drake.adaptive`): Y at a new q 260 to 470 us, at a repeated q 230 to 370 us; `features`
-(Ldot_times, Y, M_r qr_ddot) 300 to 600 us, once per sample; `evaluate` given them 3 us, for
-each state the integrator tries. The AutoDiff route was the fastest exact one
-measured: computing Y column by column from float inverse dynamics with the parameters set per
-link (100 calls) cost about 700 us, and 50 copies of the arm in one plant 360 us.
+Cost (Drake 1.51, a 2-core machine, `python -m scorbot_drake.adaptive`): Y 16 us compiled, 240 to
+470 us by AutoDiff (the fastest route through Drake alone: column by column from float inverse
+dynamics with the parameters set per link, 100 calls, cost about 700 us, and 50 copies of the
+arm in one plant 360 us); `features` (Ldot_times, Y, M_r qr_ddot) once per sample; `evaluate`
+given them 3 us.
 """
 
 from __future__ import annotations
@@ -75,7 +74,8 @@ from pydrake.multibody.tree import (
 from .hybrid import THETA1, Compensator, ControlSignals, HybridForceController
 from .kinematics import ConstraintKinematics
 from .scenario import NUM_JOINTS, AdaptiveConfig, ControllerConfig
-from .world import FLANGE_BODY, TOOL_BODY
+from .regressor_kernel import ChainRegressor
+from .world import FLANGE_BODY, JOINT_NAMES, TOOL_BODY
 
 LINK_BODIES = ("turret", "upper_arm", "forearm", "wrist_pitch_link", FLANGE_BODY)
 """The moving links whose inertial parameters are estimated; the last carries the roll group."""
@@ -194,6 +194,7 @@ class Regressor:
         self._no_forces = MultibodyForces_[AutoDiffXd](self._ad)
         self._zero = np.zeros(NUM_JOINTS)
         self._q = None
+        self._chain = ChainRegressor(plant, JOINT_NAMES, LINK_BODIES)
 
     @property
     def plant(self) -> MultibodyPlant:
@@ -212,7 +213,12 @@ class Regressor:
 
     def links(self, q, qdot, qr_dot, qr_ddot) -> np.ndarray:
         """Y_links (5 x 50): Y_links a_links = M qr_ddot + C(q, qdot) qr_dot + G(q), the reflected
-        inertia left out."""
+        inertia left out; by the compiled Newton-Euler regressor (scorbot_drake/regressor_kernel.py)."""
+        return self._chain.christoffel(q, qdot, qr_dot, qr_ddot)
+
+    def links_autodiff(self, q, qdot, qr_dot, qr_ddot) -> np.ndarray:
+        """The same Y_links from Drake's CalcInverseDynamics on the AutoDiff plant (the reference
+        the compiled regressor is tested against)."""
         qdot, qr_dot = np.asarray(qdot, float), np.asarray(qr_dot, float)
         ad, ctx = self._ad, self._ctx
         self._set_q(np.asarray(q, float))
@@ -328,6 +334,7 @@ def benchmark(scenario=None, n: int = 500) -> dict[str, float]:
         return best / n * 1e6
 
     out = {"Y_new_q": per_call(lambda i: reg.compute(qs[i], vs[i], vs[i], vs[i]))}
+    out["Y_autodiff"] = per_call(lambda i: reg.links_autodiff(qs[i], vs[i], vs[i], vs[i]))
     out["Y_same_q"] = per_call(lambda i: reg.compute(q0, vs[i], vs[i], vs[i]))
     out["features"] = per_call(lambda i: comp.features(sigs[i], kin))
     sigs[0].features = comp.features(sigs[0], kin)

@@ -1,11 +1,11 @@
 """Constraint-space kinematics of the tool on the table (SPEC section 3) and the task's IK.
 
-Everything comes from an arm plant from `world.make_arm_plant`: the pose and the Jacobians in
-closed form, as a product of exponentials of the plant's own joint axes (scorbot_drake/screw.py,
-held to Drake's CalcJacobianSpatialVelocity by the tests; `evaluate_with_drake` is Drake's
-path), the second-order terms from Drake's bias accelerations on a private context, and the
-tool-down inverse kinematics in closed form from DH lengths read from that same plant (joint
-origins at q = 0). None of it can drift from the URDF.
+Everything comes from an arm plant from `world.make_arm_plant`: the pose, the Jacobians and the
+bias acceleration of D in closed form, as a product of exponentials of the plant's own joint
+axes (scorbot_drake/screw.py, compiled; the tests hold them to Drake's CalcPoseInWorld,
+CalcJacobianSpatialVelocity and CalcBiasTranslationalAcceleration, which `evaluate_with_drake`
+and `bias_D_with_drake` call), and the tool-down inverse kinematics in closed form from DH
+lengths read from that same plant (joint origins at q = 0). None of it can drift from the URDF.
 
 - Constraint h(q) = z_D(q) - z_table = 0 (m1 = 1), J_h(q) = dh/dq (1x5), the z row of the
   translational Jacobian of point D in the world.
@@ -14,21 +14,22 @@ origins at q = 0). None of it can drift from the URDF.
   J_h L = 0 and qdot = L theta1dot (P-7), qddot = L theta1ddot + Ldot theta1dot (P-8).
   L is evaluated at whatever q it is given (a measured q slightly off the table as well).
 - Ldot(q, theta1dot): the time derivative of L(q(t)) along qdot = L(q) theta1dot, analytic. It
-  needs Jdot_h = (H qdot)^T, H the Hessian of z_D. Drake's bias acceleration
+  needs Jdot_h = (H qdot)^T, H the Hessian of z_D. The bias acceleration
   B(v) = Jdot(q, v) v = v^T H v is an exact quadratic form in v, so its polarisation
-  (H v)_j = [B(v + e_j) - B(v - e_j)] / 4 gives Jdot_h without truncation error (10 bias calls;
-  Drake's AutoDiff of the Jacobian gives the same numbers but took 85 us). `Ldot_times` forms
-  Ldot w directly (e.g. Ldot theta1r_dot of SPEC section 5) from 4 bias calls.
+  (H v)_j = [B(v + e_j) - B(v - e_j)] / 4 gives Jdot_h without truncation error (10 bias
+  accelerations; Drake's AutoDiff of the Jacobian gives the same numbers but took 85 us).
+  `Ldot_times` forms Ldot w directly (e.g. Ldot theta1r_dot of SPEC section 5) from 4.
 - J_b(q) (6x5): the geometric Jacobian of the tool_tip frame D, measured in the world, expressed
   in D, Drake's spatial order [angular; translational].
 - The tool-down IK: tip at (x, y, z_table), q2 + q3 + q4 = -pi/2, elbow up (q3 < 0), roll q5
   given; and its exact time derivatives through the Jacobian of that task map.
 
 Cost per call (Drake 1.51, a 2-core machine, best of 5 passes of 2000 calls, each at a new q;
-`python -m scorbot_drake.kinematics`): evaluate(q) (h, J_h, L, J_b, pose together) 14 us, a
-repeated q 2 us; Ldot(q, theta1dot) 95 us (10 bias calls); Ldot_times(q, theta1dot, w) 45 us
-(4 bias calls); Omega(theta1) warm started 30 us; tool_down_ik 1.5 us. On a loaded machine
-these grow by up to 1.5x.
+`python -m scorbot_drake.kinematics`): evaluate(q) (h, J_h, L, J_b, pose together) 8 us (by
+Drake's calls 15 us), a repeated q 1.5 us; Ldot(q, theta1dot) 27 us (10 bias accelerations in
+one compiled call); Ldot_times(q, theta1dot, w) 20 us (4); Omega(theta1) warm started 18 us;
+tool_down_ik 1.3 us. On a loaded machine these grow by up to 1.5x, and inside the closed loop,
+where the contact solve leaves the caches cold, by up to 3x.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from .screw import ScrewChain, express_in, forward
+from .screw import ScrewChain, express_in, forward, point_bias_accelerations
 from .world import JOINT_NAMES, TOOL_TIP_FRAME
 
 THETA1_INDEX = [0, 2, 3, 4]
@@ -235,9 +236,16 @@ class ConstraintKinematics:
 
     # --- second order --------------------------------------------------------------------------
 
-    def _bias_D(self, v: np.ndarray) -> np.ndarray:
-        """Jdot_D(q, v) v in the world frame at the context's q (3,)."""
-        self._plant.SetVelocities(self._context, v)
+    def _biases_D(self, q: np.ndarray, velocities) -> np.ndarray:
+        """Jdot_D(q, v) v in the world frame for each row v of velocities (k x 3), in closed form."""
+        c = self._chain
+        return point_bias_accelerations(np.asarray(q, float), np.atleast_2d(np.asarray(velocities, float)),
+                                        c.axes, c.points, c.R_M, c.p_M)
+
+    def bias_D_with_drake(self, q, qdot) -> np.ndarray:
+        """bias_D(q, qdot) from Drake's CalcBiasTranslationalAcceleration (the reference)."""
+        self._drake_at(np.asarray(q, float))
+        self._plant.SetVelocities(self._context, np.asarray(qdot, float))
         a = self._plant.CalcBiasTranslationalAcceleration(
             self._context, JacobianWrtVariable.kV, self._frame_D, self._origin, self._world, self._world
         )
@@ -245,21 +253,17 @@ class ConstraintKinematics:
 
     def bias_D(self, q, qdot) -> np.ndarray:
         """Jdot_D qdot, the acceleration of point D when qddot = 0 (3, world frame)."""
-        self._drake_at(np.asarray(q, float))
-        return self._bias_D(np.asarray(qdot, float))
+        return self._biases_D(q, qdot)[0]
 
     def Jdot_h(self, q, qdot) -> np.ndarray:
-        """d/dt J_h along qdot, 1x5: (H qdot)^T by polarisation of Drake's bias acceleration."""
-        self._drake_at(np.asarray(q, float))
+        """d/dt J_h along qdot, 1x5: (H qdot)^T by polarisation of the bias acceleration."""
         v = np.asarray(qdot, float)
         out = np.zeros((1, 5))
         if not np.any(v):
             return out
-        e = np.zeros(5)
-        for j in range(5):
-            e[j] = 1.0
-            out[0, j] = (self._bias_D(v + e)[2] - self._bias_D(v - e)[2]) / 4.0
-            e[j] = 0.0
+        E = np.eye(5)
+        b = self._biases_D(q, np.vstack([v + E, v - E]))[:, 2]
+        out[0] = (b[:5] - b[5:]) / 4.0
         return out
 
     def Ldot(self, q, theta1dot) -> np.ndarray:
@@ -290,13 +294,13 @@ class ConstraintKinematics:
         j2dot = v^T H e_2, each by polarisation [B(v + x) - B(v - x)] / 4.
         """
         e = self.evaluate(q)
-        self._drake_at(e.q)
         v = e.L @ np.asarray(theta1dot, float)
         u = q_of(w, 0.0)
         e2 = np.zeros(5)
         e2[THETA2_INDEX] = 1.0
-        j1dot_w = (self._bias_D(v + u)[2] - self._bias_D(v - u)[2]) / 4.0
-        j2dot = (self._bias_D(v + e2)[2] - self._bias_D(v - e2)[2]) / 4.0
+        b = self._biases_D(e.q, np.vstack([v + u, v - u, v + e2, v - e2]))[:, 2]
+        j1dot_w = (b[0] - b[1]) / 4.0
+        j2dot = (b[2] - b[3]) / 4.0
         j = e.J_h[0]
         j2 = j[THETA2_INDEX]
         j1_w = float(j[THETA1_INDEX] @ np.asarray(w, float))
@@ -427,14 +431,13 @@ class ConstraintKinematics:
         p_dot, p_ddot are the tip's (xdot, ydot) and (xddot, yddot) in the table plane.
         """
         e = self.evaluate(q)
-        self._drake_at(e.q)
         J_F = np.zeros((5, 5))
         J_F[:3] = e.J_D
         J_F[3, 1:4] = 1.0
         J_F[4, 4] = 1.0
         rhs = np.array([p_dot[0], p_dot[1], 0.0, 0.0, q5_dot])
         qdot = np.linalg.solve(J_F, rhs)
-        a = self._bias_D(qdot)
+        a = self.bias_D(e.q, qdot)
         rhs2 = np.array([p_ddot[0] - a[0], p_ddot[1] - a[1], -a[2], 0.0, q5_ddot])
         qddot = np.linalg.solve(J_F, rhs2)
         return qdot, qddot

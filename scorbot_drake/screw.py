@@ -127,3 +127,48 @@ class ScrewChain:
     def forward(self, q: np.ndarray):
         """(R_WD, p_WD, J_W) at q; see `forward`."""
         return forward(q, self.axes, self.points, self.R_M, self.p_M)
+
+
+@njit(cache=True)
+def point_bias_accelerations(q, velocities, axes, points, R_M, p_M):
+    """Jdot_D(q, v) v for each row v of velocities (k x n): the world acceleration of point D
+    when qddot = 0 (k x 3). Along the chain the twist V and its derivative A grow as
+    V += S_i' v_i, A += [V, S_i'] v_i (the bracket of the twist before joint i with its moved
+    screw); D then moves at v_D = v + w x p and accelerates at a + wdot x p + w x v_D."""
+    n = q.shape[0]
+    R_WD, p_WD, J_W = forward(q, axes, points, R_M, p_M)
+    # The moved screws S_i' = (w_i', p_D-independent linear part -w_i' x p_i'), from J_W:
+    # J_W's translational column is w_i' x (p_D - p_i') = w_i' x p_D + (-w_i' x p_i').
+    S = np.empty((n, 6))
+    for i in range(n):
+        w0, w1, w2 = J_W[0, i], J_W[1, i], J_W[2, i]
+        S[i, 0], S[i, 1], S[i, 2] = w0, w1, w2
+        S[i, 3] = J_W[3, i] - (w1 * p_WD[2] - w2 * p_WD[1])
+        S[i, 4] = J_W[4, i] - (w2 * p_WD[0] - w0 * p_WD[2])
+        S[i, 5] = J_W[5, i] - (w0 * p_WD[1] - w1 * p_WD[0])
+    k_rows = velocities.shape[0]
+    out = np.empty((k_rows, 3))
+    for k in range(k_rows):
+        V = np.zeros(6)
+        A = np.zeros(6)
+        for i in range(n):
+            vi = velocities[k, i]
+            w, v = V[:3], V[3:]
+            s_w, s_v = S[i, :3], S[i, 3:]
+            A[0] += (w[1] * s_w[2] - w[2] * s_w[1]) * vi
+            A[1] += (w[2] * s_w[0] - w[0] * s_w[2]) * vi
+            A[2] += (w[0] * s_w[1] - w[1] * s_w[0]) * vi
+            A[3] += (w[1] * s_v[2] - w[2] * s_v[1] + v[1] * s_w[2] - v[2] * s_w[1]) * vi
+            A[4] += (w[2] * s_v[0] - w[0] * s_v[2] + v[2] * s_w[0] - v[0] * s_w[2]) * vi
+            A[5] += (w[0] * s_v[1] - w[1] * s_v[0] + v[0] * s_w[1] - v[1] * s_w[0]) * vi
+            for c in range(6):
+                V[c] += S[i, c] * vi
+        w0, w1, w2 = V[0], V[1], V[2]
+        px, py, pz = p_WD[0], p_WD[1], p_WD[2]
+        vD0 = V[3] + w1 * pz - w2 * py
+        vD1 = V[4] + w2 * px - w0 * pz
+        vD2 = V[5] + w0 * py - w1 * px
+        out[k, 0] = A[3] + (A[1] * pz - A[2] * py) + (w1 * vD2 - w2 * vD1)
+        out[k, 1] = A[4] + (A[2] * px - A[0] * pz) + (w2 * vD0 - w0 * vD2)
+        out[k, 2] = A[5] + (A[0] * py - A[1] * px) + (w0 * vD1 - w1 * vD0)
+    return out

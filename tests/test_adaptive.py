@@ -147,6 +147,16 @@ def test_Y_a_true_equals_inverse_dynamics_at_qr_dot_equal_qdot(model, seed):
     assert_allclose(reg.model_torque(a, q, qdot, qdot, qddot), want, rtol=0, atol=1e-9)
 
 
+def test_compiled_regressor_equals_the_autodiff_one(model):
+    """Y from the compiled Newton-Euler recursion against Y from Drake's AutoDiff inverse
+    dynamics, column by column, at random states far from the task."""
+    s, plant, reg, a = model
+    rng = np.random.default_rng(42)
+    for _ in range(30):
+        q, qdot, qr_dot, qr_ddot = (rng.uniform(-3.0, 3.0, 5) for _ in range(4))
+        assert_allclose(reg.links(q, qdot, qr_dot, qr_ddot), reg.links_autodiff(q, qdot, qr_dot, qr_ddot), rtol=0, atol=1e-12)
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_Y_a_true_term_by_term(model, seed):
     """qr_dot != qdot: M qr_ddot (CalcMassMatrix, with the reflected inertia) + C(q, qdot) qr_dot

@@ -232,3 +232,12 @@ def test_closed_form_kinematics_equal_drakes_at_random_q(kin):
     # And the pose it hands out is a Drake RigidTransform.
     X = kin.evaluate(GENERIC_Q[0]).X_WD
     assert_allclose(X.GetAsMatrix4(), kin.evaluate_with_drake(GENERIC_Q[0]).X_WD.GetAsMatrix4(), rtol=0, atol=1e-12)
+
+
+def test_closed_form_bias_acceleration_equals_drakes(kin):
+    """Jdot_D v (the acceleration of D at qddot = 0, behind Jdot_h, Ldot and the reference's
+    qddot_d) against Drake's CalcBiasTranslationalAcceleration at random (q, v)."""
+    rng = np.random.default_rng(11)
+    for _ in range(100):
+        q, v = rng.uniform(-3.0, 3.0, 5), rng.uniform(-2.0, 2.0, 5)
+        assert_allclose(kin.bias_D(q, v), kin.bias_D_with_drake(q, v), rtol=0, atol=1e-12)
