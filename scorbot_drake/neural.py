@@ -38,6 +38,7 @@ The "full" preset gives every network all 20 entries of x and the constant 1.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from .hybrid import Compensator, ControlSignals, HybridForceController
 from .kinematics import ConstraintKinematics
@@ -60,6 +61,40 @@ FULL_INPUTS = [list(range(ONE + 1))] * NUM_JOINTS
 
 def sigmoid(z):
     return 1.0 / (1.0 + np.exp(-z))
+
+
+@njit(cache=True)
+def _hidden(x, D_x, b):
+    """sigma(D_x^T x + b): the hidden outputs of every network (compiled; what hidden_outputs
+    computes with numpy)."""
+    out = b.copy()
+    for i in range(x.shape[0]):
+        xi = x[i]
+        if xi != 0.0:
+            for h in range(out.shape[0]):
+                out[h] += xi * D_x[i, h]
+    for h in range(out.shape[0]):
+        out[h] = 1.0 / (1.0 + np.exp(-out[h]))
+    return out
+
+
+@njit(cache=True)
+def _segment_dot(W, sigma, joint_of_neuron, n_out):
+    """f_hat_j = sum of W sigma over network j's neurons (P-19)."""
+    out = np.zeros(n_out)
+    for h in range(W.shape[0]):
+        out[joint_of_neuron[h]] += W[h] * sigma[h]
+    return out
+
+
+@njit(cache=True)
+def _adaptation(W, sigma, L_s, joint_of_neuron, F_W, k_W, L_s_norm):
+    """W_dot = F_W sigma (L s)_j - k_W F_W ||L s|| W, neuron by neuron (P-23)."""
+    out = np.empty(W.shape[0])
+    leak = k_W * L_s_norm
+    for h in range(W.shape[0]):
+        out[h] = F_W * (sigma[h] * L_s[joint_of_neuron[h]] - leak * W[h])
+    return out
 
 
 class NeuralCompensator(Compensator):
@@ -104,22 +139,22 @@ class NeuralCompensator(Compensator):
         return np.add.reduceat(W_flat * self.hidden_outputs(x), self._starts)
 
     def features(self, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
-        """sigma, the hidden outputs: they do not depend on W."""
-        return self.hidden_outputs(sig.x)
+        """sigma, the hidden outputs: they do not depend on W (compiled, once per sample)."""
+        return _hidden(sig.x, self._D_x, self._b)
 
     def output(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
-        """f_hat_j = W_j^T sigma_j (P-19), every network in one segment sum."""
-        return np.add.reduceat(state * self._sigma(sig), self._starts)
+        """f_hat_j = W_j^T sigma_j (P-19), every network at once."""
+        return _segment_dot(state, self._sigma(sig), self._joint_of_neuron, NUM_JOINTS)
 
     def derivative(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
         """W_j_dot = F_W sigma_j (L s)_j - k_W F_W ||L s|| W_j (P-23)."""
-        return self.F_W * (self._sigma(sig) * sig.L_s[self._joint_of_neuron] - self.k_W * sig.L_s_norm * state)
+        return _adaptation(state, self._sigma(sig), sig.L_s, self._joint_of_neuron, self.F_W, self.k_W, sig.L_s_norm)
 
     def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
         return self.output(state, sig, kinematics), self.derivative(state, sig, kinematics)
 
     def _sigma(self, sig: ControlSignals) -> np.ndarray:
-        return sig.features if sig.features is not None else self.hidden_outputs(sig.x)
+        return sig.features if sig.features is not None else self.features(sig, None)
 
 
 class NeuralHybridController(HybridForceController):
