@@ -113,6 +113,11 @@ def run_case(case: str, duration: float, replay_path: str, log_dir: str | None) 
         controller = station.controller
     simulator.Initialize()
     if controller is not None:
+        # Load the compiled kernels (numba's cache) before the clock starts: one evaluation
+        # of the law's output and derivatives at the initial state.
+        controller_context = controller.GetMyContextFromRoot(context)
+        controller.GetOutputPort("actuation").Eval(controller_context)
+        controller.EvalTimeDerivatives(controller_context)
         controller.stats.reset()
     t0 = time.perf_counter()
     simulator.AdvanceTo(duration)
