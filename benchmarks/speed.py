@@ -114,10 +114,11 @@ def run_case(case: str, duration: float, replay_path: str, log_dir: str | None) 
     simulator.Initialize()
     if controller is not None:
         # Load the compiled kernels (numba's cache) before the clock starts: one evaluation
-        # of the law's output and derivatives at the initial state.
-        controller_context = controller.GetMyContextFromRoot(context)
-        controller.GetOutputPort("actuation").Eval(controller_context)
-        controller.EvalTimeDerivatives(controller_context)
+        # of the law's output and derivatives at the initial state, on a copy of the context
+        # (so that the run's own cache starts empty and every step is counted).
+        warm = controller.GetMyContextFromRoot(context.Clone())
+        controller.GetOutputPort("actuation").Eval(warm)
+        controller.EvalTimeDerivatives(warm)
         controller.stats.reset()
     t0 = time.perf_counter()
     simulator.AdvanceTo(duration)
