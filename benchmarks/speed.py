@@ -215,10 +215,10 @@ def main(argv=None) -> int:
         "runs": runs,
     }
     try:
-        import pydrake
+        from importlib.metadata import version
 
-        result["machine"]["drake"] = getattr(pydrake, "__version__", "?")
-    except ImportError:
+        result["machine"]["drake"] = version("drake")
+    except Exception:  # not installed from a wheel: leave it out
         pass
     Path(args.out).write_text(json.dumps(result, indent=2) + "\n")
 

@@ -44,3 +44,17 @@ def test_speed_benchmark_short_run_writes_its_table(tmp_path):
         assert cases[name]["derivative_evaluations"] == 300
     assert cases["neural"]["log_mb"] > 0
     assert "floor" in r.stdout and "x real time" in r.stdout
+
+
+def test_cache_pressure_benchmark_short_run(tmp_path):
+    out = tmp_path / "cache.json"
+    r = subprocess.run(
+        [sys.executable, str(REPO / "benchmarks" / "cache_pressure.py"), "--duration", "0.2", "--repeats", "1",
+         "--megabytes", "0", "2", "--out", str(out)],
+        cwd=REPO, capture_output=True, text=True, timeout=600,
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = json.loads(out.read_text())["rows"]
+    assert [row["megabytes"] for row in rows] == [0, 2]
+    assert rows[0]["reading_us_per_step"] == 0.0 < rows[1]["reading_us_per_step"]
+    assert all(0 < row["plant_us_per_step"] < row["us_per_step"] + 1e-9 for row in rows)
