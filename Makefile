@@ -41,9 +41,11 @@ figures: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
-# The speed benchmark (floor, station, neural, adaptive; medians of 3 full runs; a few minutes).
+# The speed benchmark (floor, station, neural (full and decimated log), adaptive; medians of 3
+# full runs; about 7 minutes), then what cache pressure does to the plant's step (1 minute).
 bench: $(STAMP)
 	$(BIN)/python benchmarks/speed.py
+	$(BIN)/python benchmarks/cache_pressure.py
 
 # The contact alternatives of the world (SPEC section 2) on the contact rig.
 bench-contact: $(STAMP)
