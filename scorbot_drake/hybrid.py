@@ -103,7 +103,7 @@ SIGNALS = (
     ("nu", NUM_JOINTS),
     ("u_known", NUM_JOINTS),
 )
-"""The packed signals of a sample, in order (66); the first 20 entries are x (P-16)."""
+"""The packed signals of a sample, in order (55); the first 20 entries are x (P-16)."""
 _SIG = {}
 _start = 0
 for _name, _size in SIGNALS:

@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .screw import _rotation_about
+from .screw import rotation_about
 
 
 @njit(cache=True)
@@ -76,7 +76,7 @@ def id_regressor(q, v, vdot, a0_linear, axes, points, R_B0, p_B0, Y):
         for k in range(6):
             V[k] += S[i, k] * v[i]
         # The pose after joint i: T <- T exp([S_i] q_i) (about the zero-configuration axis).
-        _rotation_about(w, q[i], Ri)
+        rotation_about(w, q[i], Ri)
         for r in range(3):
             d[r] = p[r] - (Ri[r, 0] * p[0] + Ri[r, 1] * p[1] + Ri[r, 2] * p[2])
         for r in range(3):

@@ -28,7 +28,7 @@ from numba import njit
 
 
 @njit(cache=True)
-def _rotation_about(w, angle, out):
+def rotation_about(w, angle, out):
     """Rodrigues: the rotation by angle about the unit axis w, into out (3x3)."""
     c, s = np.cos(angle), np.sin(angle)
     k = 1.0 - c
@@ -62,7 +62,7 @@ def forward(q, axes, points, R_M, p_M):
             w_moved[i, r] = R[r, 0] * w[0] + R[r, 1] * w[1] + R[r, 2] * w[2]
             p_moved[i, r] = R[r, 0] * p[0] + R[r, 1] * p[1] + R[r, 2] * p[2] + t[r]
         # exp([S_i] q_i) = (Ri, p - Ri p): a rotation about the axis through p.
-        _rotation_about(w, q[i], Ri)
+        rotation_about(w, q[i], Ri)
         for r in range(3):
             d[r] = p[r] - (Ri[r, 0] * p[0] + Ri[r, 1] * p[1] + Ri[r, 2] * p[2])
         for r in range(3):
