@@ -26,6 +26,7 @@ of time: a fault for the controller to ride through.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
@@ -39,6 +40,37 @@ from .world import SENSOR_JOINT, TOOL_TIP_FRAME
 READING = (("lambda", 1), ("F_E", 6), ("wrench_D_W", 6))
 """The signals of the packed `reading`, in order (13)."""
 READING_SIZE = sum(size for _, size in READING)
+
+
+@njit(cache=True)
+def _raw_wrench(F_J, R_WB, map_J, map_g, weight_W):
+    """M_J F_J + M_g (R_WB^T m g_W): the tared wrench at D in D (`raw_wrench_D_D`), compiled."""
+    f_g = np.empty(3)
+    for c in range(3):
+        f_g[c] = R_WB[0, c] * weight_W[0] + R_WB[1, c] * weight_W[1] + R_WB[2, c] * weight_W[2]
+    w = np.empty(6)
+    for r in range(6):
+        acc = 0.0
+        for k in range(6):
+            acc += map_J[r, k] * F_J[k]
+        for k in range(3):
+            acc += map_g[r, k] * f_g[k]
+        w[r] = acc
+    return w
+
+
+@njit(cache=True)
+def _pack_reading(w, R_WD, out):
+    """out = [lambda; F_E; wrench_D_W] (READING) of the wrench w at D in D: lambda = f . z_W with
+    z_W in D the row R_WD[2]; F_E = w less lambda z_W on its force; wrench_D_W = w in W."""
+    lam = R_WD[2, 0] * w[3] + R_WD[2, 1] * w[4] + R_WD[2, 2] * w[5]
+    out[0] = lam
+    for k in range(6):
+        out[1 + k] = w[k]
+    for k in range(3):
+        out[4 + k] -= lam * R_WD[2, k]
+        out[7 + k] = R_WD[k, 0] * w[0] + R_WD[k, 1] * w[1] + R_WD[k, 2] * w[2]
+        out[10 + k] = R_WD[k, 0] * w[3] + R_WD[k, 1] * w[4] + R_WD[k, 2] * w[5]
 
 
 class SensorReading(LeafSystem):
@@ -120,7 +152,7 @@ class SensorReading(LeafSystem):
     def _raw_and_R_WB(self, context):
         F_J = self._reaction_port.Eval(context)[self._joint_index].get_coeffs()
         R_WB = self._poses_port.Eval(context)[self._tool_index].rotation().matrix()
-        return self._map_J @ F_J + self._map_g @ (self._weight_W @ R_WB), R_WB
+        return _raw_wrench(F_J, R_WB, self._map_J, self._map_g, self._weight_W), R_WB
 
     def _reading_map(self) -> tuple[np.ndarray, np.ndarray]:
         """(M_J 6x6, M_g 6x3): raw_wrench_D_D = M_J [tau_J; f_J] + M_g f_g_B."""
@@ -194,14 +226,7 @@ class SensorReading(LeafSystem):
         """[lambda; F_E; wrench_D_W]: lambda = f . z_W; F_E the wrench at D in D less the normal
         force lambda z_W (expressed in D: the row z_W of R_WD); wrench_D_W all of it in W."""
         w, R_WD = self._measured(context)
-        z_W_in_D = R_WD[2]
-        lam = z_W_in_D @ w[3:]
-        out = output.get_mutable_value()
-        out[0] = lam
-        out[1:7] = w
-        out[4:7] -= lam * z_W_in_D
-        out[7:10] = R_WD @ w[:3]
-        out[10:13] = R_WD @ w[3:]
+        _pack_reading(w, R_WD, output.get_mutable_value())
 
 
 class ForceTorqueSensor(Diagram):
