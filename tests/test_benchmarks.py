@@ -58,3 +58,19 @@ def test_cache_pressure_benchmark_short_run(tmp_path):
     assert [row["megabytes"] for row in rows] == [0, 2]
     assert rows[0]["reading_us_per_step"] == 0.0 < rows[1]["reading_us_per_step"]
     assert all(0 < row["plant_us_per_step"] < row["us_per_step"] + 1e-9 for row in rows)
+
+
+def test_loop_breakdown_short_run(tmp_path):
+    out = tmp_path / "breakdown.json"
+    r = subprocess.run(
+        [sys.executable, str(REPO / "benchmarks" / "loop_breakdown.py"), "--duration", "0.2", "--out", str(out)],
+        cwd=REPO, capture_output=True, text=True, timeout=600,
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    res = json.loads(out.read_text())
+    pieces = {row["piece"]: row for row in res["pieces"]}
+    # Every piece of the controller's signals runs once per plant step, and is timed both ways.
+    for row in pieces.values():
+        assert row["calls_per_step"] == pytest.approx(1.0, abs=0.01), row  # +-1 call at the window's ends
+        assert row["us_in_loop"] > 0 and row["us_at_rest"] > 0, row
+    assert res["callbacks"]["signals"]["calls_per_step"] == pytest.approx(1.0, abs=0.01)
