@@ -41,8 +41,8 @@ figures: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
-# The speed benchmark (floor, station, neural (full and decimated log), adaptive; medians of 3
-# full runs; about 7 minutes), then what cache pressure does to the plant's step (1 minute).
+# The speed benchmark (floor, station, neural (full and decimated log), adaptive; medians of 5
+# full runs; about 12 minutes), then what cache pressure does to the plant's step (1 minute).
 bench: $(STAMP)
 	$(BIN)/python benchmarks/speed.py
 	$(BIN)/python benchmarks/cache_pressure.py

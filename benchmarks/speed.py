@@ -1,6 +1,6 @@
 """How fast the closed loop runs, against the plant alone (`make bench`).
 
-    python benchmarks/speed.py [--duration 21] [--repeats 3] [--out benchmarks/results.json]
+    python benchmarks/speed.py [--duration 21] [--repeats 5] [--out benchmarks/results.json]
 
 Measures, one case at a time, each in a fresh process (so that its peak memory is its own), on
 the paper task at the plant step of 1 ms:
@@ -155,7 +155,7 @@ def _in_process(args):
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--duration", type=float, default=21.0, help="simulated seconds per case (default: the whole task)")
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES)
     p.add_argument("--out", default=str(Path(__file__).with_name("results.json")))
     args = p.parse_args(argv)
