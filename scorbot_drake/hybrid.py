@@ -65,6 +65,8 @@ INPUTS = (
 """The input ports, in the order of the stacked input vector (30)."""
 _STOPS = np.cumsum([size for _, size in INPUTS])
 _STARTS = _STOPS - [size for _, size in INPUTS]
+if tuple(_STARTS) != (0, 10, 11, 17, 21, 25, 29):  # the offsets _law_signals reads v at
+    raise ImportError(f"INPUTS changed ({tuple(_STARTS)}): update _law_signals' offsets")
 DIAGNOSTICS = (
     ("actuation", NUM_JOINTS),
     ("e", N1),
