@@ -46,7 +46,7 @@ AutoDiff parameters seeded with the identity, and Y's link columns are the deriv
 CalcInverseDynamics calls (gravity entering the first as the plant's UniformGravityField). The
 tests hold the two to each other and to Drake's float inverse dynamics.
 
-Cost (Drake 1.51, a 2-core machine, `python -m scorbot_drake.adaptive`): Y 16 us compiled, 240 to
+Cost (Drake 1.51, a 2-core machine, `python -m scorbot_drake.adaptive`): Y 13 us compiled, 240 to
 470 us by AutoDiff (the fastest route through Drake alone: column by column from float inverse
 dynamics with the parameters set per link, 100 calls, cost about 700 us, and 50 copies of the
 arm in one plant 360 us); `features` (Ldot_times, Y, M_r qr_ddot) once per sample; `evaluate`

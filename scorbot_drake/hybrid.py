@@ -125,7 +125,7 @@ def _law_signals(v, L, J_h, J_b, Lambda, K_D, K_F, p):
     (P-14), the force term lambda_d + K_F lambda_err of (P-17), u_PD = K_D L s, nu = -J_b^T F_E
     (P-24), and u_known = u_PD - J_h^T force + nu (all of u but f_hat and the force integral)."""
     for i in range(4):
-        j = (0, 2, 3, 4)[i]  # theta1 = (q1, q3, q4, q5)
+        j = THETA1[i]  # theta1 = (q1, q3, q4, q5)
         e = v[17 + i] - v[j]
         edot = v[21 + i] - v[5 + j]
         p[i], p[4 + i] = e, edot

@@ -51,8 +51,6 @@ THETA1_INDEX = [0, 2, 3, 4]
 """Positions of theta1 = (q1, q3, q4, q5) in q."""
 THETA2_INDEX = 1
 """Position of theta2 = q2, the dependent shoulder joint."""
-_L_TEMPLATE = np.zeros((5, 4))
-_L_TEMPLATE[THETA1_INDEX, :] = np.eye(4)
 
 
 @dataclass(frozen=True)
@@ -79,12 +77,17 @@ class ConstraintEval:
     """5x4, qdot = L theta1dot (P-7)."""
     J_b: np.ndarray
     """6x5 geometric Jacobian of frame D in D, [angular; translational]."""
-    J_D: np.ndarray
-    """3x5 translational Jacobian of point D in the world frame (J_h is its z row)."""
+    J_W: np.ndarray
+    """6x5 geometric Jacobian of frame D in the world frame, [angular; translational]."""
     R_WD: np.ndarray
     """Orientation of the tool-tip frame D in the world (3x3)."""
     p_WD: np.ndarray
     """Position of point D in the world (3)."""
+
+    @property
+    def J_D(self) -> np.ndarray:
+        """3x5 translational Jacobian of point D in the world frame (J_h is its z row)."""
+        return self.J_W[3:]
 
     @property
     def X_WD(self) -> RigidTransform:
@@ -97,19 +100,21 @@ class ConstraintEval:
 
 
 @njit(cache=True)
-def _constraint_kinematics(q, axes, points, R_M, p_M):
-    """(R_WD, p_WD, J_D (3x5, world), J_b (6x5, frame D), J_h (1x5), L (5x4)) at q in one call:
-    the screw chain's pose and Jacobian, and L's q2 row -J_h[theta1] / J_h[q2]."""
-    R_WD, p_WD, J_W = forward(q, axes, points, R_M, p_M)
-    J_b = express_in(R_WD, J_W)
-    J_D = J_W[3:].copy()
-    J_h = J_W[5:6].copy()
+def _L_of(J_h):
+    """L (5x4) of the row J_h (5): identity rows for theta1 = (q1, q3, q4, q5), and the q2 row
+    dOmega/dtheta1 = -J_h[theta1] / J_h[q2]."""
     L = np.zeros((5, 4))
-    j2 = J_h[0, 1]
-    for c, i in enumerate((0, 2, 3, 4)):  # theta1 = (q1, q3, q4, q5)
+    for c, i in enumerate((0, 2, 3, 4)):
         L[i, c] = 1.0
-        L[1, c] = -J_h[0, i] / j2
-    return R_WD, p_WD, J_D, J_b, J_h, L
+        L[1, c] = -J_h[i] / J_h[1]
+    return L
+
+
+@njit(cache=True)
+def _constraint_kinematics(q, axes, points, R_M, p_M):
+    """(R_WD, p_WD, J_W (6x5, world), J_b (6x5, frame D), L (5x4)) at q in one call."""
+    R_WD, p_WD, J_W = forward(q, axes, points, R_M, p_M)
+    return R_WD, p_WD, J_W, express_in(R_WD, J_W), _L_of(J_W[5])
 
 
 def theta1_of(q) -> np.ndarray:
@@ -169,8 +174,7 @@ class ConstraintKinematics:
         if last is not None and q.shape == last.q.shape and (q == last.q).all():
             return last
         c = self._chain
-        R_WD, p_WD, J_D, J_b, J_h, L = _constraint_kinematics(q, c.axes, c.points, c.R_M, c.p_M)
-        return self._remember(q, R_WD, p_WD, J_D, J_b, J_h, L)
+        return self._remember(q, *_constraint_kinematics(q, c.axes, c.points, c.R_M, c.p_M))
 
     def evaluate_with_drake(self, q) -> ConstraintEval:
         """The same as evaluate(q), from Drake's CalcPoseInWorld and CalcJacobianSpatialVelocity
@@ -182,15 +186,14 @@ class ConstraintKinematics:
             self._context, JacobianWrtVariable.kV, self._frame_D, self._origin, self._world, self._frame_D
         )
         R_WD = X_WD.rotation().matrix()
-        return self._remember(q, R_WD, X_WD.translation().copy(), R_WD @ J_b[3:], J_b)
+        J_W = np.vstack([R_WD @ J_b[:3], R_WD @ J_b[3:]])
+        return self._remember(q, R_WD, X_WD.translation().copy(), J_W, J_b, _L_of(J_W[5]))
 
-    def _remember(self, q, R_WD, p_WD, J_D, J_b, J_h=None, L=None) -> ConstraintEval:
-        if J_h is None:
-            J_h = J_D[2:3, :].copy()
-            L = self._L_from_J_h(J_h[0])
-        for a in (q, J_h, L, J_b, J_D, R_WD, p_WD):
+    def _remember(self, q, R_WD, p_WD, J_W, J_b, L) -> ConstraintEval:
+        J_h = J_W[5:6]
+        for a in (q, L, J_b, J_W, R_WD, p_WD):
             a.flags.writeable = False  # shared by every caller of this q
-        e = ConstraintEval(q, float(p_WD[2] - self.table_z), J_h, L, J_b, J_D, R_WD, p_WD)
+        e = ConstraintEval(q, float(p_WD[2] - self.table_z), J_h, L, J_b, J_W, R_WD, p_WD)
         self._last = e
         return e
 
@@ -199,15 +202,6 @@ class ConstraintKinematics:
         if self._context_q is None or not (self._context_q == q).all():
             self._plant.SetPositions(self._context, q)
             self._context_q = np.array(q, float)
-
-    @staticmethod
-    def _L_from_J_h(j: np.ndarray) -> np.ndarray:
-        # Rows of q: q1, q2, q3, q4, q5; columns theta1 = (q1, q3, q4, q5).
-        L = _L_TEMPLATE.copy()
-        r = j / -j[1]
-        L[1, 0] = r[0]
-        L[1, 1:] = r[2:]
-        return L
 
     def _h_and_dh_dq2(self, q: np.ndarray) -> tuple[float, float]:
         """h and dh/dq2 only: the cheap path of Newton's iteration."""
@@ -237,10 +231,10 @@ class ConstraintKinematics:
     # --- second order --------------------------------------------------------------------------
 
     def _biases_D(self, q: np.ndarray, velocities) -> np.ndarray:
-        """Jdot_D(q, v) v in the world frame for each row v of velocities (k x 3), in closed form."""
-        c = self._chain
-        return point_bias_accelerations(np.asarray(q, float), np.atleast_2d(np.asarray(velocities, float)),
-                                        c.axes, c.points, c.R_M, c.p_M)
+        """Jdot_D(q, v) v in the world frame for each row v of velocities (k x 3), in closed form
+        from the pose and Jacobian that evaluate(q) has (most often already) computed."""
+        e = self.evaluate(q)
+        return point_bias_accelerations(e.p_WD, e.J_W, np.atleast_2d(np.asarray(velocities, float)))
 
     def bias_D_with_drake(self, q, qdot) -> np.ndarray:
         """bias_D(q, qdot) from Drake's CalcBiasTranslationalAcceleration (the reference)."""

@@ -65,8 +65,7 @@ def sigmoid(z):
 
 @njit(cache=True)
 def _hidden(x, D_x, b):
-    """sigma(D_x^T x + b): the hidden outputs of every network (compiled; what hidden_outputs
-    computes with numpy)."""
+    """sigma(D_x^T x + b): the hidden outputs of every network."""
     out = b.copy()
     for i in range(x.shape[0]):
         xi = x[i]
@@ -118,7 +117,6 @@ class NeuralCompensator(Compensator):
             D_stack[ix, c : c + D.shape[1]] = D  # a network's inputs are distinct: no overlap
             c += D.shape[1]
         self._D_x, self._b = D_stack[:-1].copy(), D_stack[-1].copy()
-        self._starts = np.cumsum([0] + self.hidden[:-1])
         self._joint_of_neuron = np.repeat(np.arange(NUM_JOINTS), self.hidden)
         self.num_states = n_h
 
@@ -132,15 +130,15 @@ class NeuralCompensator(Compensator):
 
     def hidden_outputs(self, x: np.ndarray) -> np.ndarray:
         """sigma(D_j^T x_j) of every network, stacked (one entry per hidden neuron)."""
-        return sigmoid(x @ self._D_x + self._b)
+        return _hidden(np.asarray(x, float), self._D_x, self._b)
 
     def f_hat(self, W_flat: np.ndarray, x: np.ndarray) -> np.ndarray:
         """f_hat_j = W_j^T sigma(D_j^T x_j) (P-19)."""
-        return np.add.reduceat(W_flat * self.hidden_outputs(x), self._starts)
+        return _segment_dot(np.asarray(W_flat, float), self.hidden_outputs(x), self._joint_of_neuron, NUM_JOINTS)
 
     def features(self, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
-        """sigma, the hidden outputs: they do not depend on W (compiled, once per sample)."""
-        return _hidden(sig.x, self._D_x, self._b)
+        """sigma, the hidden outputs: they do not depend on W (once per sample)."""
+        return self.hidden_outputs(sig.x)
 
     def output(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
         """f_hat_j = W_j^T sigma_j (P-19), every network at once."""

@@ -32,9 +32,9 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import MatrixGain
 
 from .kinematics import THETA1_INDEX, ConstraintKinematics
+from .packing import export_split
 from .scenario import Scenario, ScenarioError, TaskConfig
 from .world import JOINT_NAMES
 
@@ -349,14 +349,7 @@ class ReferenceSource(Diagram):
         self._reference = reference or TaskReference(scenario)
         builder = DiagramBuilder()
         signal = builder.AddNamedSystem("signal", ReferenceSignal(self._reference, period, lead))
-        start = 0
-        for name, size in REFERENCE_PORTS:
-            select = np.zeros((size, PACKED_SIZE))
-            select[:, start : start + size] = np.eye(size)
-            gain = builder.AddNamedSystem(name, MatrixGain(select))
-            builder.Connect(signal.get_output_port(), gain.get_input_port())
-            builder.ExportOutput(gain.get_output_port(), name)
-            start += size
+        export_split(builder, signal.get_output_port(), REFERENCE_PORTS)
         builder.ExportOutput(signal.get_output_port(), "samples")
         builder.BuildInto(self)
         self.signal = signal

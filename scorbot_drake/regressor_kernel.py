@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .screw import rotation_about
+from .screw import chain_poses, compose
 
 
 @njit(cache=True)
@@ -39,127 +39,108 @@ def _cross(a, b, out):
 
 
 @njit(cache=True)
-def id_regressor(q, v, vdot, a0_linear, axes, points, R_B0, p_B0, Y):
-    """Y (n x 10 n) += the inverse-dynamics regressor at (q, v, vdot), base acceleration
-    (0, a0_linear) in the world: Y pi = M(q) vdot + c(q, v) - tau_g(q) for a0 = -g."""
+def link_frames(q, axes, points, R_B0, p_B0):
+    """S (n x 6), the joints' moved screws, and each link's body pose at q (R (n x 3 x 3),
+    p (n x 3)) from its pose at q = 0."""
+    S, R, t = chain_poses(q, axes, points)
     n = q.shape[0]
-    R = np.eye(3)
-    t = np.zeros(3)
-    Ri = np.empty((3, 3))
-    Rn = np.empty((3, 3))
-    d = np.empty(3)
-    tmp = np.empty(3)
-    S = np.empty((n, 6))  # the moved screws S_j' (angular; linear), space frame
+    R_link = np.empty((n, 3, 3))
+    p_link = np.empty((n, 3))
+    for i in range(n):
+        R_link[i], p_link[i] = compose(R[i], t[i], R_B0[i], p_B0[i])
+    return S, R_link, p_link
+
+
+@njit(cache=True)
+def _in_body(R, p, V, out):
+    """A twist (or its derivative) V = (w, v) of the space frame, in the body frame at (R, p):
+    (R^T w, R^T (v + w x p)), into out (6)."""
+    u0 = V[3] + V[1] * p[2] - V[2] * p[1]
+    u1 = V[4] + V[2] * p[0] - V[0] * p[2]
+    u2 = V[5] + V[0] * p[1] - V[1] * p[0]
+    for c in range(3):
+        out[c] = R[0, c] * V[0] + R[1, c] * V[1] + R[2, c] * V[2]
+        out[3 + c] = R[0, c] * u0 + R[1, c] * u1 + R[2, c] * u2
+
+
+@njit(cache=True)
+def _sym_times(k, x, out):
+    """E_k x for the k-th inertia parameter's basis matrix E_k (Ixx, Iyy, Izz, Ixy, Ixz, Iyz)."""
+    out[0] = out[1] = out[2] = 0.0
+    if k < 3:
+        out[k] = x[k]
+    elif k == 3:
+        out[0], out[1] = x[1], x[0]
+    elif k == 4:
+        out[0], out[2] = x[2], x[0]
+    else:
+        out[1], out[2] = x[2], x[1]
+
+
+@njit(cache=True)
+def add_id_regressor(S, R_link, p_link, v, vdot, a0_linear, scale, Y):
+    """Y (n x 10 n) += scale Y_id at (v, vdot) with base acceleration (0, a0_linear), the chain
+    at the q of `link_frames`: Y_id pi = M(q) vdot + c(q, v) - tau_g(q) for a0 = -g."""
+    n = S.shape[0]
     V = np.zeros(6)  # twist of the link before, space frame
     A = np.zeros(6)
     A[3:] = a0_linear
-    R_link = np.empty((n, 3, 3))
-    p_link = np.empty((n, 3))
-    V_link = np.empty((n, 6))
-    A_link = np.empty((n, 6))
+    Vb = np.empty((n, 6))  # each link's twist and its derivative, in its body frame
+    Ab = np.empty((n, 6))
     for i in range(n):
-        w, p = axes[i], points[i]
-        for r in range(3):
-            S[i, r] = R[r, 0] * w[0] + R[r, 1] * w[1] + R[r, 2] * w[2]
-            d[r] = R[r, 0] * p[0] + R[r, 1] * p[1] + R[r, 2] * p[2] + t[r]  # the moved point
-        _cross(d, S[i, :3], tmp)  # -w' x p' = p' x w'
-        S[i, 3:] = tmp
         # A_i = A_{i-1} + S_i' vdot_i + [V_{i-1}, S_i'] qdot_i, the bracket (w x w2, w x v2 + v x w2).
-        bw = np.empty(3)
-        bv = np.empty(3)
-        _cross(V[:3], S[i, :3], bw)
-        _cross(V[:3], S[i, 3:], bv)
-        _cross(V[3:], S[i, :3], tmp)
-        for k in range(3):
-            A[k] += S[i, k] * vdot[i] + bw[k] * v[i]
-            A[3 + k] += S[i, 3 + k] * vdot[i] + (bv[k] + tmp[k]) * v[i]
+        w, u = V[:3], V[3:]
+        s_w, s_v = S[i, :3], S[i, 3:]
+        A[0] += S[i, 0] * vdot[i] + (w[1] * s_w[2] - w[2] * s_w[1]) * v[i]
+        A[1] += S[i, 1] * vdot[i] + (w[2] * s_w[0] - w[0] * s_w[2]) * v[i]
+        A[2] += S[i, 2] * vdot[i] + (w[0] * s_w[1] - w[1] * s_w[0]) * v[i]
+        A[3] += S[i, 3] * vdot[i] + (w[1] * s_v[2] - w[2] * s_v[1] + u[1] * s_w[2] - u[2] * s_w[1]) * v[i]
+        A[4] += S[i, 4] * vdot[i] + (w[2] * s_v[0] - w[0] * s_v[2] + u[2] * s_w[0] - u[0] * s_w[2]) * v[i]
+        A[5] += S[i, 5] * vdot[i] + (w[0] * s_v[1] - w[1] * s_v[0] + u[0] * s_w[1] - u[1] * s_w[0]) * v[i]
         for k in range(6):
             V[k] += S[i, k] * v[i]
-        # The pose after joint i: T <- T exp([S_i] q_i) (about the zero-configuration axis).
-        rotation_about(w, q[i], Ri)
-        for r in range(3):
-            d[r] = p[r] - (Ri[r, 0] * p[0] + Ri[r, 1] * p[1] + Ri[r, 2] * p[2])
-        for r in range(3):
-            t[r] += R[r, 0] * d[0] + R[r, 1] * d[1] + R[r, 2] * d[2]
-            for c in range(3):
-                Rn[r, c] = R[r, 0] * Ri[0, c] + R[r, 1] * Ri[1, c] + R[r, 2] * Ri[2, c]
-        R[:, :] = Rn
-        # Link i's body pose T_sb = T M_i.
-        for r in range(3):
-            p_link[i, r] = R[r, 0] * p_B0[i, 0] + R[r, 1] * p_B0[i, 1] + R[r, 2] * p_B0[i, 2] + t[r]
-            for c in range(3):
-                R_link[i, r, c] = R[r, 0] * R_B0[i, 0, c] + R[r, 1] * R_B0[i, 1, c] + R[r, 2] * R_B0[i, 2, c]
-        V_link[i] = V
-        A_link[i] = A
+        _in_body(R_link[i], p_link[i], V, Vb[i])
+        _in_body(R_link[i], p_link[i], A, Ab[i])
+    Phi = np.empty((6, 10))
     Xb = np.empty(6)
+    acc = np.empty(3)
+    tmp = np.empty(3)
+    Ew = np.empty(3)
+    Edw = np.empty(3)
     for i in range(n):
-        Rb = R_link[i]
-        pb = p_link[i]
-        # (w, v), (wdot, a) in B_i: w_b = R^T w, v_b = R^T (v + w x p).
-        wv = np.empty(12)
-        for src in range(2):
-            src_vec = V_link[i] if src == 0 else A_link[i]
-            _cross(src_vec[:3], pb, tmp)
-            for c in range(3):
-                wv[6 * src + c] = Rb[0, c] * src_vec[0] + Rb[1, c] * src_vec[1] + Rb[2, c] * src_vec[2]
-                wv[6 * src + 3 + c] = (Rb[0, c] * (src_vec[3] + tmp[0]) + Rb[1, c] * (src_vec[4] + tmp[1])
-                                       + Rb[2, c] * (src_vec[5] + tmp[2]))
-        wx, wy, wz = wv[0], wv[1], wv[2]
-        vb = wv[3:6]
-        dwx, dwy, dwz = wv[6], wv[7], wv[8]
-        ab = wv[9:12]
-        # a + w x v: the acceleration of Bo.
-        acc = np.empty(3)
-        _cross(wv[0:3], vb, tmp)
+        wb, vb, dwb, ab = Vb[i, :3], Vb[i, 3:], Ab[i, :3], Ab[i, 3:]
+        wx, wy, wz = wb[0], wb[1], wb[2]
+        dwx, dwy, dwz = dwb[0], dwb[1], dwb[2]
+        _cross(wb, vb, tmp)
         for k in range(3):
-            acc[k] = ab[k] + tmp[k]
+            acc[k] = ab[k] + tmp[k]  # a + w x v: the acceleration of Bo
         # Phi (6 x 10): [n; f] = Phi pi_i.
-        Phi = np.zeros((6, 10))
+        Phi[:, :] = 0.0
         for k in range(3):
             Phi[3 + k, 0] = acc[k]
         # f from m c: wdot x mc + w x (w x mc) = ([wdot]x + [w]x [w]x) mc
-        K = np.array([[0.0, -dwz, dwy], [dwz, 0.0, -dwx], [-dwy, dwx, 0.0]])
-        W = np.array([[0.0, -wz, wy], [wz, 0.0, -wx], [-wy, wx, 0.0]])
-        for r in range(3):
-            for c in range(3):
-                WW = W[r, 0] * W[0, c] + W[r, 1] * W[1, c] + W[r, 2] * W[2, c]
-                Phi[3 + r, 1 + c] = K[r, c] + WW
+        Phi[3, 1], Phi[3, 2], Phi[3, 3] = -(wy * wy + wz * wz), wx * wy - dwz, wx * wz + dwy
+        Phi[4, 1], Phi[4, 2], Phi[4, 3] = wx * wy + dwz, -(wx * wx + wz * wz), wy * wz - dwx
+        Phi[5, 1], Phi[5, 2], Phi[5, 3] = wx * wz - dwy, wy * wz + dwx, -(wx * wx + wy * wy)
         # n from m c: mc x acc = -[acc]x mc
         Phi[0, 2], Phi[0, 3] = acc[2], -acc[1]
         Phi[1, 1], Phi[1, 3] = -acc[2], acc[0]
         Phi[2, 1], Phi[2, 2] = acc[1], -acc[0]
         # n from I: I wdot + w x (I w), I = [[Ixx, Ixy, Ixz], [Ixy, Iyy, Iyz], [Ixz, Iyz, Izz]].
         for k in range(6):
-            E = np.zeros((3, 3))
-            if k == 0:
-                E[0, 0] = 1.0
-            elif k == 1:
-                E[1, 1] = 1.0
-            elif k == 2:
-                E[2, 2] = 1.0
-            elif k == 3:
-                E[0, 1] = E[1, 0] = 1.0
-            elif k == 4:
-                E[0, 2] = E[2, 0] = 1.0
-            else:
-                E[1, 2] = E[2, 1] = 1.0
-            Ew = np.empty(3)
+            _sym_times(k, wb, Ew)
+            _sym_times(k, dwb, Edw)
+            _cross(wb, Ew, tmp)
             for r in range(3):
-                Ew[r] = E[r, 0] * wx + E[r, 1] * wy + E[r, 2] * wz
-            _cross(wv[0:3], Ew, tmp)
-            for r in range(3):
-                Phi[r, 4 + k] = E[r, 0] * dwx + E[r, 1] * dwy + E[r, 2] * dwz + tmp[r]
-        # tau_j += (S_j' in B_i) . Phi pi_i for every joint j <= i.
+                Phi[r, 4 + k] = Edw[r] + tmp[r]
+        # tau_j += scale (S_j' in B_i) . Phi pi_i for every joint j <= i.
         for j in range(i + 1):
-            _cross(S[j, :3], pb, tmp)
-            for c in range(3):
-                Xb[c] = Rb[0, c] * S[j, 0] + Rb[1, c] * S[j, 1] + Rb[2, c] * S[j, 2]
-                Xb[3 + c] = Rb[0, c] * (S[j, 3] + tmp[0]) + Rb[1, c] * (S[j, 4] + tmp[1]) + Rb[2, c] * (S[j, 5] + tmp[2])
+            _in_body(R_link[i], p_link[i], S[j], Xb)
             for col in range(10):
                 acc_col = 0.0
                 for r in range(6):
                     acc_col += Xb[r] * Phi[r, col]
-                Y[j, 10 * i + col] += acc_col
+                Y[j, 10 * i + col] += scale * acc_col
 
 
 class ChainRegressor:
@@ -182,10 +163,8 @@ class ChainRegressor:
         """Y_links with Y_links pi = M qr_ddot + C(q, qdot) qr_dot + G(q), C the Christoffel form:
         by polarisation, Y_id(q, v1, qr_ddot; -g) - Y_id(q, v2, 0; 0), v1,2 = (qdot +- qr_dot) / 2."""
         q, qdot, qr_dot = np.asarray(q, float), np.asarray(qdot, float), np.asarray(qr_dot, float)
+        frames = link_frames(q, self.axes, self.points, self.R_B0, self.p_B0)  # once for both
         Y = np.zeros((self.n, 10 * self.n))
-        id_regressor(q, 0.5 * (qdot + qr_dot), np.asarray(qr_ddot, float), -self.gravity, self.axes, self.points,
-                     self.R_B0, self.p_B0, Y)
-        Y2 = np.zeros((self.n, 10 * self.n))
-        id_regressor(q, 0.5 * (qdot - qr_dot), np.zeros(self.n), np.zeros(3), self.axes, self.points,
-                     self.R_B0, self.p_B0, Y2)
-        return Y - Y2
+        add_id_regressor(*frames, 0.5 * (qdot + qr_dot), np.asarray(qr_ddot, float), -self.gravity, 1.0, Y)
+        add_id_regressor(*frames, 0.5 * (qdot - qr_dot), np.zeros(self.n), np.zeros(3), -1.0, Y)
+        return Y

@@ -46,23 +46,28 @@ def rotation_about(w, angle, out):
 
 
 @njit(cache=True)
-def forward(q, axes, points, R_M, p_M):
-    """(R_WD (3x3), p_WD (3), J_W (6xn)): the pose of D and the geometric Jacobian of frame D
-    measured in the world, expressed in the world, [angular; translational] (Drake's order)."""
+def chain_poses(q, axes, points):
+    """The chain at q, joint by joint: S (n x 6), each joint's screw moved by the joints before it,
+    (w_i', p_i' x w_i') in the world; R (n x 3 x 3) and t (n x 3), the motion
+    exp([S_1] q_1) ... exp([S_i] q_i) after joint i (each factor a rotation by q_i about the
+    axis w_i through p_i: (Ri, p_i - Ri p_i))."""
     n = q.shape[0]
+    S = np.empty((n, 6))
+    R_all = np.empty((n, 3, 3))
+    t_all = np.empty((n, 3))
     R = np.eye(3)
     t = np.zeros(3)
     Ri = np.empty((3, 3))
     Rn = np.empty((3, 3))
     d = np.empty(3)
-    w_moved = np.empty((n, 3))
-    p_moved = np.empty((n, 3))
     for i in range(n):
         w, p = axes[i], points[i]
         for r in range(3):
-            w_moved[i, r] = R[r, 0] * w[0] + R[r, 1] * w[1] + R[r, 2] * w[2]
-            p_moved[i, r] = R[r, 0] * p[0] + R[r, 1] * p[1] + R[r, 2] * p[2] + t[r]
-        # exp([S_i] q_i) = (Ri, p - Ri p): a rotation about the axis through p.
+            S[i, r] = R[r, 0] * w[0] + R[r, 1] * w[1] + R[r, 2] * w[2]
+            d[r] = R[r, 0] * p[0] + R[r, 1] * p[1] + R[r, 2] * p[2] + t[r]  # p_i'
+        S[i, 3] = d[1] * S[i, 2] - d[2] * S[i, 1]
+        S[i, 4] = d[2] * S[i, 0] - d[0] * S[i, 2]
+        S[i, 5] = d[0] * S[i, 1] - d[1] * S[i, 0]
         rotation_about(w, q[i], Ri)
         for r in range(3):
             d[r] = p[r] - (Ri[r, 0] * p[0] + Ri[r, 1] * p[1] + Ri[r, 2] * p[2])
@@ -71,20 +76,38 @@ def forward(q, axes, points, R_M, p_M):
             for c in range(3):
                 Rn[r, c] = R[r, 0] * Ri[0, c] + R[r, 1] * Ri[1, c] + R[r, 2] * Ri[2, c]
         R[:, :] = Rn
-    R_WD = np.empty((3, 3))
-    p_WD = np.empty(3)
+        R_all[i] = R
+        t_all[i] = t
+    return S, R_all, t_all
+
+
+@njit(cache=True)
+def compose(R, t, R_M, p_M):
+    """(R R_M, R p_M + t): a frame's pose at q from its pose M at q = 0 and the motion (R, t)."""
+    R_out = np.empty((3, 3))
+    p_out = np.empty(3)
     for r in range(3):
-        p_WD[r] = R[r, 0] * p_M[0] + R[r, 1] * p_M[1] + R[r, 2] * p_M[2] + t[r]
+        p_out[r] = R[r, 0] * p_M[0] + R[r, 1] * p_M[1] + R[r, 2] * p_M[2] + t[r]
         for c in range(3):
-            R_WD[r, c] = R[r, 0] * R_M[0, c] + R[r, 1] * R_M[1, c] + R[r, 2] * R_M[2, c]
+            R_out[r, c] = R[r, 0] * R_M[0, c] + R[r, 1] * R_M[1, c] + R[r, 2] * R_M[2, c]
+    return R_out, p_out
+
+
+@njit(cache=True)
+def forward(q, axes, points, R_M, p_M):
+    """(R_WD (3x3), p_WD (3), J_W (6xn)): the pose of D and the geometric Jacobian of frame D
+    measured in the world, expressed in the world, [angular; translational] (Drake's order):
+    column i is (w_i', w_i' x (p_D - p_i')) = (w_i', w_i' x p_D + p_i' x w_i')."""
+    n = q.shape[0]
+    S, R, t = chain_poses(q, axes, points)
+    R_WD, p_WD = compose(R[n - 1], t[n - 1], R_M, p_M)
     J_W = np.empty((6, n))
     for i in range(n):
-        w = w_moved[i]
-        r0, r1, r2 = p_WD[0] - p_moved[i, 0], p_WD[1] - p_moved[i, 1], p_WD[2] - p_moved[i, 2]
-        J_W[0, i], J_W[1, i], J_W[2, i] = w[0], w[1], w[2]
-        J_W[3, i] = w[1] * r2 - w[2] * r1
-        J_W[4, i] = w[2] * r0 - w[0] * r2
-        J_W[5, i] = w[0] * r1 - w[1] * r0
+        w0, w1, w2 = S[i, 0], S[i, 1], S[i, 2]
+        J_W[0, i], J_W[1, i], J_W[2, i] = w0, w1, w2
+        J_W[3, i] = w1 * p_WD[2] - w2 * p_WD[1] + S[i, 3]
+        J_W[4, i] = w2 * p_WD[0] - w0 * p_WD[2] + S[i, 4]
+        J_W[5, i] = w0 * p_WD[1] - w1 * p_WD[0] + S[i, 5]
     return R_WD, p_WD, J_W
 
 
@@ -131,15 +154,14 @@ class ScrewChain:
 
 
 @njit(cache=True)
-def point_bias_accelerations(q, velocities, axes, points, R_M, p_M):
+def point_bias_accelerations(p_WD, J_W, velocities):
     """Jdot_D(q, v) v for each row v of velocities (k x n): the world acceleration of point D
-    when qddot = 0 (k x 3). Along the chain the twist V and its derivative A grow as
-    V += S_i' v_i, A += [V, S_i'] v_i (the bracket of the twist before joint i with its moved
-    screw); D then moves at v_D = v + w x p and accelerates at a + wdot x p + w x v_D."""
-    n = q.shape[0]
-    R_WD, p_WD, J_W = forward(q, axes, points, R_M, p_M)
-    # The moved screws S_i' = (w_i', p_D-independent linear part -w_i' x p_i'), from J_W:
-    # J_W's translational column is w_i' x (p_D - p_i') = w_i' x p_D + (-w_i' x p_i').
+    when qddot = 0 (k x 3), from D's position and Jacobian at q (`forward`). Along the chain the
+    twist V and its derivative A grow as V += S_i' v_i, A += [V, S_i'] v_i (the bracket of the
+    twist before joint i with its moved screw); D then moves at v_D = v + w x p and accelerates
+    at a + wdot x p + w x v_D."""
+    n = J_W.shape[1]
+    # The moved screws S_i' = (w_i', p_i' x w_i'), J_W's columns less w_i' x p_D.
     S = np.empty((n, 6))
     for i in range(n):
         w0, w1, w2 = J_W[0, i], J_W[1, i], J_W[2, i]

@@ -31,8 +31,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import MatrixGain
 
+from .packing import export_split
 from .scenario import SensorConfig
 from .world import SENSOR_JOINT, TOOL_TIP_FRAME
 
@@ -237,9 +237,7 @@ class ForceTorqueSensor(Diagram):
             tared environment wrench at D, world frame), and `reading` (13, all three packed).
     One Python callback per plant step computes the reading; the signals are split out of it by
     Drake's MatrixGain (C++), whose outputs depend on their input alone, so the controller and
-    the loggers that read them cost no more. (A Demultiplexer would split it too, but its
-    outputs depend on time as well: every advance of the clock would make the controller
-    recompute its inputs-only work.)
+    the loggers that read them cost no more (scorbot_drake/packing.py).
     """
 
     def __init__(self, plant, config: SensorConfig | None = None, time_step: float = 0.001):
@@ -248,14 +246,7 @@ class ForceTorqueSensor(Diagram):
         reading = builder.AddNamedSystem("reading", SensorReading(plant, config, time_step))
         for name in ("reaction_forces", "body_poses"):
             builder.ExportInput(reading.GetInputPort(name), name)
-        start = 0
-        for name, size in READING:
-            select = np.zeros((size, READING_SIZE))
-            select[:, start : start + size] = np.eye(size)
-            gain = builder.AddNamedSystem(name, MatrixGain(select))
-            builder.Connect(reading.get_output_port(), gain.get_input_port())
-            builder.ExportOutput(gain.get_output_port(), name)
-            start += size
+        export_split(builder, reading.get_output_port(), READING)
         builder.ExportOutput(reading.get_output_port(), "reading")
         builder.BuildInto(self)
         self.reading = reading
