@@ -177,7 +177,7 @@ def compare(
     workers = workers or os.cpu_count() or 1
     if workers < 1:
         raise ScenarioError(f"workers = {workers!r} is out of range: allowed an integer >= 1")
-    from .reference import reference_duration, validate_reference
+    from .reference import TaskReference, reference_duration, validate_reference
 
     validate_reference(scenario)  # refuse a bad task once, before any process starts
     out_dir = Path(out_dir)
@@ -208,7 +208,7 @@ def compare(
                                        "controller": job.controller, "seed": job.seed})
     result = {
         "scenario": scenario.name,
-        "duration": reference_duration(scenario.task) if duration is None else float(duration),
+        "duration": reference_duration(TaskReference.timed(scenario)) if duration is None else float(duration),
         "seeds": seeds,
         "paper": PAPER,
         "controllers": {},

@@ -21,7 +21,8 @@ from .hardware import add_sampled_io, control_period
 from .reference import REFERENCE_PORTS, ReferenceSource
 from .scenario import Scenario
 from .sensors import ForceTorqueSensor
-from .world import World, add_world
+from .surfaces import surface_from_config
+from .world import World, add_world, tip_frame_name
 
 
 @dataclass
@@ -52,8 +53,13 @@ def add_station(builder: DiagramBuilder, scenario: Scenario):
     friction = builder.AddNamedSystem("joint_friction", JointFriction(scenario.joint_friction, scenario.disturbance))
     builder.Connect(plant.get_state_output_port(world.model), friction.get_input_port())
     builder.Connect(friction.GetOutputPort("generalized_force"), plant.get_applied_generalized_force_input_port())
+    surface = surface_from_config(scenario)
+    if scenario.tip.shape == "ball":
+        surface = surface.offset(scenario.tip.radius)
     sensor = builder.AddNamedSystem(
-        "ft_sensor", ForceTorqueSensor(plant, scenario.sensor, time_step=scenario.plant.time_step)
+        "ft_sensor",
+        ForceTorqueSensor(plant, scenario.sensor, time_step=scenario.plant.time_step,
+                          frame_name=tip_frame_name(scenario), surface=surface),
     )
     builder.Connect(plant.get_reaction_forces_output_port(), sensor.GetInputPort("reaction_forces"))
     builder.Connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))

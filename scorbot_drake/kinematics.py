@@ -1,35 +1,35 @@
-"""Constraint-space kinematics of the tool on the table (SPEC section 3) and the task's IK.
+"""Constraint-space kinematics of the tool on a contact surface (SPEC section 3) and the task's IK.
 
 Everything comes from an arm plant from `world.make_arm_plant`: the pose, the Jacobians and the
 bias acceleration of D in closed form, as a product of exponentials of the plant's own joint
 axes (scorbot_drake/screw.py, compiled; the tests hold them to Drake's CalcPoseInWorld,
 CalcJacobianSpatialVelocity and CalcBiasTranslationalAcceleration, which `evaluate_with_drake`
-and `bias_D_with_drake` call), and the tool-down inverse kinematics in closed form from DH
-lengths read from that same plant (joint origins at q = 0). None of it can drift from the URDF.
+and `bias_D_with_drake` call), and the task's inverse kinematics in closed form from DH lengths
+read from that same plant (joint origins at q = 0). None of it can drift from the URDF.
 
-- Constraint h(q) = z_D(q) - z_table = 0 (m1 = 1), J_h(q) = dh/dq (1x5), the z row of the
-  translational Jacobian of point D in the world.
+- Constraint h(q) = phi(p_D(q)) = 0 (m1 = 1), phi the signed distance of the surface D runs on
+  (scorbot_drake/surfaces.py: the table's plane in the paper, h = z_D - z_table; for a ball tip
+  the surface offset by its radius). J_h = g^T J_D (1x5), g = grad phi(p_D).
 - theta1 = (q1, q3, q4, q5) = q[THETA1_INDEX], theta2 = q2 = Omega(theta1) by Newton on h = 0.
+  The shoulder stays the dependent joint on every surface: `validate_reference` refuses a task
+  where |dh/dq2| falls below MIN_DH_DQ2 (its lever to the tip along the normal).
 - L (5x4): identity rows for theta1, row dOmega/dtheta1 = -(dh/dq2)^-1 dh/dtheta1 for q2, so
   J_h L = 0 and qdot = L theta1dot (P-7), qddot = L theta1ddot + Ldot theta1dot (P-8).
-  L is evaluated at whatever q it is given (a measured q slightly off the table as well).
+  L is evaluated at whatever q it is given (a measured q slightly off the surface as well).
 - Ldot(q, theta1dot): the time derivative of L(q(t)) along qdot = L(q) theta1dot, analytic. It
-  needs Jdot_h = (H qdot)^T, H the Hessian of z_D. The bias acceleration
-  B(v) = Jdot(q, v) v = v^T H v is an exact quadratic form in v, so its polarisation
-  (H v)_j = [B(v + e_j) - B(v - e_j)] / 4 gives Jdot_h without truncation error (10 bias
-  accelerations; Drake's AutoDiff of the Jacobian gives the same numbers but took 85 us).
-  `Ldot_times` forms Ldot w directly (e.g. Ldot theta1r_dot of SPEC section 5) from 4.
+  needs Jdot_h w = (H J_D qdot) . (J_D w) + g . (Jdot_D(qdot) w): the surface's curvature H
+  (the Hessian of phi) and the arm's. Jdot_D(qdot) w is symmetric in (qdot, w) and
+  B(v) = Jdot_D(v) v is an exact quadratic form, so its polarisation
+  [B(v + w) - B(v - w)] / 4 gives it without truncation error (10 bias accelerations for the
+  full row). `Ldot_times` forms Ldot w directly (e.g. Ldot theta1r_dot of SPEC section 5) from 4.
 - J_b(q) (6x5): the geometric Jacobian of the tool_tip frame D, measured in the world, expressed
   in D, Drake's spatial order [angular; translational].
-- The tool-down IK: tip at (x, y, z_table), q2 + q3 + q4 = -pi/2, elbow up (q3 < 0), roll q5
-  given; and its exact time derivatives through the Jacobian of that task map.
+- The task's IK: D at a point p, the tool's axis in the arm's pitch plane at the pitch
+  gamma = q2 + q3 + q4 (the axis is cos(gamma) e_r + sin(gamma) e_z, e_r the horizontal
+  direction of D from the base axis; -pi/2 points it down), elbow up (q3 < 0), roll q5; and its
+  exact time derivatives through the Jacobian of that task map (`task_motion`).
 
-Cost per call (Drake 1.51, a 2-core machine, best of 5 passes of 2000 calls, each at a new q;
-`python -m scorbot_drake.kinematics`): evaluate(q) (h, J_h, L, J_b, pose together) 8 us (by
-Drake's calls 15 us), a repeated q 1.5 us; Ldot(q, theta1dot) 27 us (10 bias accelerations in
-one compiled call); Ldot_times(q, theta1dot, w) 20 us (4); Omega(theta1) warm started 18 us;
-tool_down_ik 1.3 us. On a loaded machine these grow by up to 1.5x, and inside the closed loop,
-where the contact solve leaves the caches cold, by up to 3x.
+Timings of these calls are in benchmarks/ (`python benchmarks/loop_breakdown.py`).
 """
 
 from __future__ import annotations
@@ -45,12 +45,16 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from .screw import ScrewChain, express_in, forward, point_bias_accelerations
-from .world import JOINT_NAMES, TOOL_TIP_FRAME
+from .surfaces import Plane, Surface, surface_from_config
+from .world import JOINT_NAMES, TOOL_TIP_FRAME, tip_frame_name
 
 THETA1_INDEX = [0, 2, 3, 4]
 """Positions of theta1 = (q1, q3, q4, q5) in q."""
 THETA2_INDEX = 1
 """Position of theta2 = q2, the dependent shoulder joint."""
+MIN_DH_DQ2 = 0.05
+"""[m]: the smallest |dh/dq2| a task may reach (the shoulder's lever to the tip along the
+surface normal; about 0.3 m on the paper's circle). Below it Omega and L are ill-conditioned."""
 
 
 @dataclass(frozen=True)
@@ -70,7 +74,7 @@ class ConstraintEval:
 
     q: np.ndarray
     h: float
-    """z_D - z_table [m]."""
+    """phi(p_D), the signed distance of D from the surface [m] (z_D - z_table on the table)."""
     J_h: np.ndarray
     """dh/dq, 1x5."""
     L: np.ndarray
@@ -83,6 +87,8 @@ class ConstraintEval:
     """Orientation of the tool-tip frame D in the world (3x3)."""
     p_WD: np.ndarray
     """Position of point D in the world (3)."""
+    g: np.ndarray
+    """grad phi at p_D: the surface normal (3, world)."""
 
     @property
     def J_D(self) -> np.ndarray:
@@ -112,9 +118,9 @@ def _L_of(J_h):
 
 @njit(cache=True)
 def _constraint_kinematics(q, axes, points, R_M, p_M):
-    """(R_WD, p_WD, J_W (6x5, world), J_b (6x5, frame D), L (5x4)) at q in one call."""
+    """(R_WD, p_WD, J_W (6x5, world), J_b (6x5, frame D)) at q in one call."""
     R_WD, p_WD, J_W = forward(q, axes, points, R_M, p_M)
-    return R_WD, p_WD, J_W, express_in(R_WD, J_W), _L_of(J_W[5])
+    return R_WD, p_WD, J_W, express_in(R_WD, J_W)
 
 
 def theta1_of(q) -> np.ndarray:
@@ -133,19 +139,23 @@ def q_of(theta1, theta2: float) -> np.ndarray:
 class ConstraintKinematics:
     """h, J_h, Omega, L, Ldot, J_b and the tool pose on a private context of an arm plant.
 
-    `evaluate(q)` computes h, J_h, L, J_b and the pose together and remembers the last q, so the
-    several callers of one control step pay once.
+    `surface` is the surface point D runs on (a Surface, or a number: the horizontal plane at that
+    height, the paper's table). `evaluate(q)` computes h, J_h, L, J_b and the pose together and
+    remembers the last q, so the several callers of one control step pay once.
     """
 
-    def __init__(self, plant: MultibodyPlant, table_z: float):
+    def __init__(self, plant: MultibodyPlant, surface: Surface | float, frame_name: str = TOOL_TIP_FRAME):
         if plant.num_positions() != 5 or plant.num_velocities() != 5:
             raise ValueError(f"expected the 5-joint arm plant, got {plant.num_positions()} positions")
+        if not isinstance(surface, Surface):
+            surface = Plane((0.0, 0.0, float(surface)), (0.0, 0.0, 1.0))
+        self.surface = surface
         self._plant = plant
         self._context = plant.CreateDefaultContext()
-        self._frame_D = plant.GetFrameByName(TOOL_TIP_FRAME)
+        self._frame_D = plant.GetFrameByName(frame_name)
         self._world = plant.world_frame()
         self._origin = np.zeros(3)
-        self.table_z = float(table_z)
+        self._plane_normal = surface.n.copy() if isinstance(surface, Plane) else None
         self._chain = ScrewChain.from_plant(plant, JOINT_NAMES, self._frame_D)
         self._context_q: np.ndarray | None = None
         self._last: ConstraintEval | None = None
@@ -156,13 +166,26 @@ class ConstraintKinematics:
 
     @classmethod
     def from_scenario(cls, scenario) -> "ConstraintKinematics":
+        """The kinematics of the scenario's task: its surface, offset by a ball tip's radius, and
+        its point D (the pad's face centre or the ball's centre)."""
         from .world import make_arm_plant
 
-        return cls(make_arm_plant(scenario), scenario.table.top_z)
+        surface = surface_from_config(scenario)
+        if scenario.tip.shape == "ball":
+            surface = surface.offset(scenario.tip.radius)
+        return cls(make_arm_plant(scenario), surface, tip_frame_name(scenario))
 
     @property
     def plant(self) -> MultibodyPlant:
         return self._plant
+
+    @property
+    def table_z(self) -> float:
+        """The height of a horizontal plane surface (the paper's table) [m]."""
+        n = self._plane_normal
+        if n is None or abs(n[2] - 1.0) > 1e-12:
+            raise ValueError(f"the surface ({self.surface.kind}) is not a horizontal plane")
+        return float(self.surface.o[2])
 
     # --- forward kinematics ------------------------------------------------------------------
 
@@ -187,13 +210,19 @@ class ConstraintKinematics:
         )
         R_WD = X_WD.rotation().matrix()
         J_W = np.vstack([R_WD @ J_b[:3], R_WD @ J_b[3:]])
-        return self._remember(q, R_WD, X_WD.translation().copy(), J_W, J_b, _L_of(J_W[5]))
+        return self._remember(q, R_WD, X_WD.translation().copy(), J_W, J_b)
 
-    def _remember(self, q, R_WD, p_WD, J_W, J_b, L) -> ConstraintEval:
-        J_h = J_W[5:6]
-        for a in (q, L, J_b, J_W, R_WD, p_WD):
+    def _normal(self, p_WD: np.ndarray) -> np.ndarray:
+        n = self._plane_normal
+        return n if n is not None else self.surface.gradient(p_WD)
+
+    def _remember(self, q, R_WD, p_WD, J_W, J_b) -> ConstraintEval:
+        g = self._normal(p_WD)
+        J_h = (g @ J_W[3:]).reshape(1, 5)
+        L = _L_of(J_h[0])
+        for a in (q, L, J_b, J_W, R_WD, p_WD, J_h):
             a.flags.writeable = False  # shared by every caller of this q
-        e = ConstraintEval(q, float(p_WD[2] - self.table_z), J_h, L, J_b, J_W, R_WD, p_WD)
+        e = ConstraintEval(q, self.surface.phi(p_WD), J_h, L, J_b, J_W, R_WD, p_WD, g)
         self._last = e
         return e
 
@@ -206,10 +235,10 @@ class ConstraintKinematics:
     def _h_and_dh_dq2(self, q: np.ndarray) -> tuple[float, float]:
         """h and dh/dq2 only: the cheap path of Newton's iteration."""
         _, p_WD, J_W = self._chain.forward(np.asarray(q, float))
-        return float(p_WD[2] - self.table_z), float(J_W[5, THETA2_INDEX])
+        return self.surface.phi(p_WD), float(self._normal(p_WD) @ J_W[3:, THETA2_INDEX])
 
     def h(self, q) -> float:
-        """h(q) = z_D(q) - z_table [m]."""
+        """h(q) = phi(p_D(q)) [m]: z_D - z_table on the table."""
         return self.evaluate(q).h
 
     def J_h(self, q) -> np.ndarray:
@@ -249,15 +278,24 @@ class ConstraintKinematics:
         """Jdot_D qdot, the acceleration of point D when qddot = 0 (3, world frame)."""
         return self._biases_D(q, qdot)[0]
 
+    def _curvature_term(self, e: ConstraintEval, v: np.ndarray, W: np.ndarray) -> np.ndarray:
+        """(H J_D v) . (J_D w) for each column w of W: the surface's share of Jdot_h w."""
+        if self._plane_normal is not None:
+            return np.zeros(W.shape[1])
+        H = self.surface.hessian(e.p_WD)
+        return (H @ (e.J_D @ v)) @ (e.J_D @ W)
+
     def Jdot_h(self, q, qdot) -> np.ndarray:
-        """d/dt J_h along qdot, 1x5: (H qdot)^T by polarisation of the bias acceleration."""
+        """d/dt J_h along qdot, 1x5: (H J_D qdot)^T J_D + g^T Jdot_D, the arm's part by
+        polarisation of the bias acceleration."""
         v = np.asarray(qdot, float)
         out = np.zeros((1, 5))
         if not np.any(v):
             return out
+        e = self.evaluate(q)
         E = np.eye(5)
-        b = self._biases_D(q, np.vstack([v + E, v - E]))[:, 2]
-        out[0] = (b[:5] - b[5:]) / 4.0
+        b = self._biases_D(q, np.vstack([v + E, v - E])) @ e.g
+        out[0] = (b[:5] - b[5:]) / 4.0 + self._curvature_term(e, v, E)
         return out
 
     def Ldot(self, q, theta1dot) -> np.ndarray:
@@ -284,17 +322,18 @@ class ConstraintKinematics:
     def Ldot_times(self, q, theta1dot, w) -> np.ndarray:
         """Ldot(q, theta1dot) @ w (5,) with 4 bias calls instead of 10, e.g. Ldot theta1r_dot.
 
-        With v = L theta1dot and u = w embedded in q (0 at q2): j1dot . w = v^T H u and
-        j2dot = v^T H e_2, each by polarisation [B(v + x) - B(v - x)] / 4.
+        With v = L theta1dot and u = w embedded in q (0 at q2): j1dot . w = Jdot_h(v) u and
+        j2dot = Jdot_h(v) e_2, the arm's part of each by polarisation [B(v + x) - B(v - x)] / 4.
         """
         e = self.evaluate(q)
         v = e.L @ np.asarray(theta1dot, float)
         u = q_of(w, 0.0)
         e2 = np.zeros(5)
         e2[THETA2_INDEX] = 1.0
-        b = self._biases_D(e.q, np.vstack([v + u, v - u, v + e2, v - e2]))[:, 2]
-        j1dot_w = (b[0] - b[1]) / 4.0
-        j2dot = (b[2] - b[3]) / 4.0
+        b = self._biases_D(e.q, np.vstack([v + u, v - u, v + e2, v - e2])) @ e.g
+        curvature = self._curvature_term(e, v, np.column_stack([u, e2]))
+        j1dot_w = (b[0] - b[1]) / 4.0 + curvature[0]
+        j2dot = (b[2] - b[3]) / 4.0 + curvature[1]
         j = e.J_h[0]
         j2 = j[THETA2_INDEX]
         j1_w = float(j[THETA1_INDEX] @ np.asarray(w, float))
@@ -305,11 +344,11 @@ class ConstraintKinematics:
     # --- the dependent coordinate --------------------------------------------------------------
 
     def omega(self, theta1, q2_guess: float | None = None, tol: float = 1e-13, max_iterations: int = 30) -> float:
-        """theta2 = q2 = Omega(theta1): the shoulder angle that puts D on the table (h = 0).
+        """theta2 = q2 = Omega(theta1): the shoulder angle that puts D on the surface (h = 0).
 
         Newton on q2 started from q2_guess (the nearest solution, by default the last one found);
         steps are clipped to 0.5 rad. Raises ValueError naming theta1 when h = 0 has no solution
-        near the guess (the table out of reach) or Newton does not converge.
+        near the guess (the surface out of reach) or Newton does not converge.
         """
         theta1 = np.asarray(theta1, float).reshape(4)
         q2 = self._last_q2 if q2_guess is None else float(q2_guess)
@@ -325,15 +364,15 @@ class ConstraintKinematics:
             q2 += float(np.clip(-h / dh, -0.5, 0.5))
         raise ValueError(
             f"Omega(theta1 = {np.array2string(theta1, precision=4)} rad): no shoulder angle q2 puts the "
-            f"tool tip on the table z = {self.table_z} m (Newton from q2 = {start:.4f} rad stopped at "
-            f"q2 = {q2:.4f} rad with h = {h:.3g} m); the table is out of reach for this theta1"
+            f"tool tip on the {self.surface.kind} (Newton from q2 = {start:.4f} rad stopped at "
+            f"q2 = {q2:.4f} rad with h = {h:.3g} m); the surface is out of reach for this theta1"
         )
 
     def q_of_theta1(self, theta1, q2_guess: float | None = None) -> np.ndarray:
-        """The full q on the table: (theta1, Omega(theta1))."""
+        """The full q on the surface: (theta1, Omega(theta1))."""
         return q_of(theta1, self.omega(theta1, q2_guess))
 
-    # --- the task: tool down on the table ------------------------------------------------------
+    # --- the task: D at a point, the tool at a pitch in the arm's pitch plane ----------------------
 
     def _read_dh_geometry(self) -> DHGeometry:
         plant = self._plant
@@ -353,34 +392,59 @@ class ConstraintKinematics:
             d5=float(p_D[0] - p_wrist[0]),
         )
 
-    def tool_down_ik(self, x: float, y: float, q5: float = 0.0) -> np.ndarray:
-        """q with point D at (x, y, z_table), the tool pointing down (q2 + q3 + q4 = -pi/2),
-        elbow up (q3 < 0) and roll q5. Closed form from the DH geometry (SPEC section 1):
-        q1 = atan2(y, x); the wrist sits d5 above D, and (q2, q3) is the planar two-link solution
+    def task_ik(self, p, gamma: float, q5: float = 0.0) -> np.ndarray:
+        """q with point D at p (3), the tool's axis at the pitch gamma = q2 + q3 + q4 in the
+        arm's pitch plane (cos(gamma) e_r + sin(gamma) e_z; -pi/2 points down), elbow up
+        (q3 < 0) and roll q5. Closed form from the DH geometry (SPEC section 1): q1 = atan2(y, x);
+        the wrist sits d5 back along the tool's axis, and (q2, q3) is the planar two-link solution
         for it relative to the shoulder. q1 is in (-pi, pi]: a path across the -x axis would jump
         by 2 pi, but it lies beyond the base's +-155 deg range anyway. Raises ValueError naming the
         point when it is out of reach."""
         g = self.dh
+        x, y, z = float(p[0]), float(p[1]), float(p[2])
         r = math.hypot(x, y)
-        u = r - g.a1
-        w = self.table_z + g.d5 - g.d1
+        u = r - g.d5 * math.cos(gamma) - g.a1
+        w = z - g.d5 * math.sin(gamma) - g.d1
         c3 = (u * u + w * w - g.a2**2 - g.a3**2) / (2 * g.a2 * g.a3)
         if not -1.0 <= c3 <= 1.0:
             dist = math.hypot(u, w)
             raise ValueError(
-                f"point (x, y) = ({x:.4f}, {y:.4f}) m on the table z = {self.table_z} m is out of reach "
-                f"with the tool pointing down: the wrist would be {dist:.4f} m from the shoulder, the "
+                f"point (x, y, z) = ({x:.4f}, {y:.4f}, {z:.4f}) m is out of reach with the tool at pitch "
+                f"{math.degrees(gamma):.1f} deg: the wrist would be {dist:.4f} m from the shoulder, the "
                 f"arm reaches {abs(g.a2 - g.a3):.4f} to {g.a2 + g.a3:.4f} m (tip radius {r:.4f} m)"
             )
         q3 = -math.acos(c3)
         q2 = math.atan2(w, u) - math.atan2(g.a3 * math.sin(q3), g.a2 + g.a3 * math.cos(q3))
-        q4 = -math.pi / 2 - q2 - q3
+        q4 = gamma - q2 - q3
         return np.array([math.atan2(y, x), q2, q3, q4, float(q5)])
+
+    def tool_down_ik(self, x: float, y: float, q5: float = 0.0) -> np.ndarray:
+        """q with point D at (x, y) on the horizontal plane surface (the paper's table), the tool
+        pointing down (q2 + q3 + q4 = -pi/2), elbow up and roll q5 (`task_ik`)."""
+        return self.task_ik((x, y, self.table_z), -math.pi / 2, q5)
+
+    def task_motion(self, p, p_dot, p_ddot, gamma, q5):
+        """(q, qdot, qddot) of the task map F(q) = (p_D, q2 + q3 + q4, q5) at the desired
+        p, gamma, q5 with their rates (each a triple (value, rate, second rate); p's entries 3-vectors).
+
+        F is held at its desired values along the path, so J_F qdot = (p_dot, gamma_dot, q5_dot)
+        and J_F qddot = (p_ddot - Jdot_D qdot, gamma_ddot, q5_ddot), J_F = [J_D; 0 1 1 1 0; 0 0 0 0 1].
+        """
+        q = self.task_ik(p, gamma[0], q5[0])
+        e = self.evaluate(q)
+        J_F = np.zeros((5, 5))
+        J_F[:3] = e.J_D
+        J_F[3, 1:4] = 1.0
+        J_F[4, 4] = 1.0
+        qdot = np.linalg.solve(J_F, np.array([p_dot[0], p_dot[1], p_dot[2], gamma[1], q5[1]]))
+        a = self.bias_D(e.q, qdot)
+        qddot = np.linalg.solve(J_F, np.array([p_ddot[0] - a[0], p_ddot[1] - a[1], p_ddot[2] - a[2], gamma[2], q5[2]]))
+        return q, qdot, qddot
 
     def tool_down_motion(self, p, p_dot, p_ddot, q5: float, q5_dot: float, q5_ddot: float):
         """(q, qdot, qddot) of the tool-down task at the tip point p = (x, y) on the table, in
-        closed form from the DH geometry (the reference's hot path; `tool_down_rates` is the same
-        from Drake's kinematics, and a test holds the two together).
+        closed form from the DH geometry (`tool_down_rates` is the same from the kinematics'
+        Jacobians, and a test holds the two together).
 
         With x = r cos q1, y = r sin q1 and the planar pair u = r - a1 = a2 c2 + a3 c23,
         w = a2 s2 + a3 s23 held constant (the wrist d5 above the table):
@@ -417,23 +481,14 @@ class ConstraintKinematics:
         return q, qdot, qddot
 
     def tool_down_rates(self, q, p_dot, p_ddot, q5_dot: float, q5_ddot: float):
-        """(qdot, qddot) of the tool-down task map at q, exactly.
-
-        The task map F(q) = (x_D, y_D, z_D, q2 + q3 + q4, q5) is held at (x, y, z_table, -pi/2, q5)
-        along the path, so J_F qdot = (p_dot, 0, 0, q5_dot) and
-        J_F qddot = (p_ddot, 0, 0, q5_ddot) - (Jdot_D qdot, 0, 0), J_F = [J_D; 0 1 1 1 0; 0 0 0 0 1].
-        p_dot, p_ddot are the tip's (xdot, ydot) and (xddot, yddot) in the table plane.
-        """
+        """(qdot, qddot) of the tool-down task map at q on the table, exactly (`task_motion`'s
+        rates with p_dot, p_ddot the tip's (xdot, ydot), (xddot, yddot) and gamma constant)."""
         e = self.evaluate(q)
-        J_F = np.zeros((5, 5))
-        J_F[:3] = e.J_D
-        J_F[3, 1:4] = 1.0
-        J_F[4, 4] = 1.0
-        rhs = np.array([p_dot[0], p_dot[1], 0.0, 0.0, q5_dot])
-        qdot = np.linalg.solve(J_F, rhs)
-        a = self.bias_D(e.q, qdot)
-        rhs2 = np.array([p_ddot[0] - a[0], p_ddot[1] - a[1], -a[2], 0.0, q5_ddot])
-        qddot = np.linalg.solve(J_F, rhs2)
+        p = e.p_WD
+        _, qdot, qddot = self.task_motion(
+            (p[0], p[1], self.table_z), (p_dot[0], p_dot[1], 0.0), (p_ddot[0], p_ddot[1], 0.0),
+            (-math.pi / 2, 0.0, 0.0), (q[4], q5_dot, q5_ddot)
+        )
         return qdot, qddot
 
 

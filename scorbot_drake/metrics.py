@@ -5,21 +5,33 @@
 
 over all logged samples. Besides them: the largest |lambda_err| after the force ramp, the
 largest ||W||_F, the mean T / lambda while sliding (T the tangential force, the norm of F_E's
-force part; sliding: the desired path speed above half its full value and lambda > 1 N), and
-RMS figures per lap.
+force part; sliding: the desired speed of point D above half its largest value and lambda > 1 N),
+RMS figures per lap, and after the ramps (t past both the speed and the force ramp) the RMS and
+largest |lambda_err| and the tip error |p_D(q) - p_D(q_d)| (RMS and largest), point D from the
+task's kinematics.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .reference import path_angle
+from .kinematics import ConstraintKinematics
+from .reference import TaskReference, path_angle
 from .scenario import Scenario
 
 
 def rms(x) -> float:
     x = np.asarray(x, float)
     return float(np.sqrt(np.mean(x**2))) if x.size else float("nan")
+
+
+def tip_points(log: dict, scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """(p_D, p_D_d) (n x 3): point D at the logged q and at the logged q_d, in the world."""
+    kin = ConstraintKinematics.from_scenario(scenario)
+    chain = kin._chain
+    q, q_d = log["plant_state"][:, :5], log["reference.q_d"]
+    return (np.array([chain.forward(np.ascontiguousarray(x))[1] for x in q]),
+            np.array([chain.forward(np.ascontiguousarray(x))[1] for x in q_d]))
 
 
 def compute_metrics(log: dict, scenario: Scenario) -> dict:
@@ -40,9 +52,17 @@ def compute_metrics(log: dict, scenario: Scenario) -> dict:
         W = log["controller.compensator_state"]
         m["max_W_fro"] = float(np.max(np.linalg.norm(W, axis=1)))
         m["final_W_fro"] = float(np.linalg.norm(W[-1]))
-    full_speed = 2 * np.pi / task.lap_period
-    psi_dot = np.array([path_angle(ti, task)[1] for ti in t])
-    sliding = (psi_dot > 0.5 * full_speed) & (lam > 1.0)
+    task = TaskReference.timed(scenario)
+    p_D, p_D_d = tip_points(log, scenario)
+    tip_error = np.linalg.norm(p_D - p_D_d, axis=1)
+    speed = np.linalg.norm(np.gradient(p_D_d, t, axis=0), axis=1) if t.size > 1 else np.zeros(t.size)
+    after_ramps = t > max(task.ramp_time, task.force_ramp_time)
+    if after_ramps.any():
+        m["rms_lambda_err_after_ramps"] = rms(lam_err[after_ramps])
+        m["max_abs_lambda_err_after_ramps"] = float(np.max(np.abs(lam_err[after_ramps])))
+        m["tip_error_rms_after_ramps"] = rms(tip_error[after_ramps])
+        m["tip_error_max_after_ramps"] = float(np.max(tip_error[after_ramps]))
+    sliding = (speed > 0.5 * speed.max()) & (lam > 1.0) if speed.size and speed.max() > 0 else np.zeros(t.size, bool)
     T = np.linalg.norm(log["F_E"][:, 3:], axis=1)
     m["mean_T_over_lambda_sliding"] = float(np.mean(T[sliding] / lam[sliding])) if sliding.any() else float("nan")
     m["min_lambda_after_ramp"] = float(np.min(lam[after_ramp])) if after_ramp.any() else float("nan")

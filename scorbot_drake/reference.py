@@ -1,31 +1,41 @@
-"""The reference task (SPEC section 6; the paper's Section 4): a circle on the table, the tool
-pointing down, a roll sinusoid and a force ramp. Numbers come from `scenario.task`.
+"""The reference task (SPEC section 6; the paper's Section 4), from `scenario.task` and
+`scenario.surface`: a closed path on the contact surface, the tool's orientation, the roll and a
+force profile. The paper's task is a circle on the table with the tool pointing down.
 
 - Path speed profile sigma(t): the quintic smoothstep s(u) = 10u^3 - 15u^4 + 6u^5 (C2) rises
   from 0 to 1 over [0, ramp_time], holds 1, falls over the last ramp_time:
   sigma(t) = s(clip(t / T_r)) - s(clip((t - T + T_r) / T_r)).
-- Path angle psi_dot = omega sigma, omega = 2 pi / lap_period. Since the smoothstep's integral
+- Phase psi_dot = omega sigma, omega = 2 pi / lap_period. Since the smoothstep's integral
   over its ramp is T_r / 2, psi(T) = omega (T - T_r), and psi ends exactly at 2 pi laps when
-  T = laps * lap_period + ramp_time (`reference_duration`; the paper task lasts 21 s).
-- Tip point p_d = centre + radius (cos psi, sin psi), counter-clockwise from centre + (radius, 0);
-  roll q5d = roll_amplitude sin(psi); lambda_d = force s(clip(t / force_ramp_time)).
-- Desired joints: analytic, not a spline. q_d is the closed-form tool-down IK of p_d and q5d;
-  qdot_d and qddot_d are its exact derivatives by the chain rule through the task map's Drake
-  Jacobian and bias acceleration (`ConstraintKinematics.tool_down_rates`). Measured against
-  central finite differences (step 1e-5 s, 421 times over the paper task): qdot_d within
-  1.2e-10 rad/s, qddot_d within 2.3e-10 rad/s^2 (the finite differences' own error), and
-  |h(q_d)| <= 1e-16 m along the path; tests/test_reference.py pins them to 1e-9, 1e-8, 1e-12. One `at(t)` costs
-  about 50 us; validating the paper task's 21001 samples at 1 ms takes 1.6 s.
+  T = laps * lap_period + ramp_time (`reference_duration`; the paper task lasts 21 s). A polyline
+  with a `speed` sets lap_period = its length / speed.
+- The path c(psi) in the surface's (u, v) (scorbot_drake/paths.py: circle, figure_eight,
+  oscillation, polyline), mapped onto the surface by its chart p(u, v) with the chain rule
+  (scorbot_drake/surfaces.py). The paper's circle: p_d = centre + radius (cos psi, sin psi) on
+  the table, whose (u, v) are (x, y). Point D is that point, or, for a ball tip, the ball's
+  centre rho along the normal from it.
+- The tool's pitch gamma = q2 + q3 + q4: "normal" points the tool's axis along -n (n the
+  surface normal at the point) as far as the arm's pitch plane allows, gamma = atan2(a_z, a_r)
+  of a = -n in the plane's (e_r, e_z), with its rates by differentiating that (n is affine in p
+  on every surface); "fixed_pitch" holds tool_pitch.
+- Roll q5d = roll_offset + roll_amplitude sin(roll_cycles psi); lambda_d from the force profile.
+- Desired joints: analytic, not a spline. q_d is the closed-form IK of (p_D, gamma, q5d);
+  qdot_d and qddot_d are its exact derivatives through the task map's Jacobian and bias
+  acceleration (`ConstraintKinematics.task_motion`); tests/test_reference.py holds them to
+  finite differences and |h(q_d)| to 1e-12.
 - theta1d = q_d[[0, 2, 3, 4]] (and its rates): the reduced coordinates of SPEC section 3. Since
   J_h qdot_d = 0, qdot_d = L theta1d_dot (P-7) and qddot_d = L theta1d_ddot + Ldot theta1d_dot (P-8).
 
-`validate_reference` refuses, before any simulation, a path point out of reach or off the table,
-a joint beyond its URDF range, or a joint faster than its datasheet speed (URDF velocity limit),
+`validate_reference` refuses, before any simulation, a path point out of reach or off the
+surface's body, a joint beyond its URDF range or faster than its datasheet speed (URDF velocity
+limit), a surface normal out of the arm's pitch plane by more than task.pitch_plane_tolerance
+(tool "normal"), and a constraint singular for the dependent shoulder (|dh/dq2| < MIN_DH_DQ2),
 naming the time, the point and the limit.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,9 +43,11 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
 
-from .kinematics import THETA1_INDEX, ConstraintKinematics
+from . import paths
+from .kinematics import MIN_DH_DQ2, THETA1_INDEX, ConstraintKinematics
 from .packing import export_split
 from .scenario import Scenario, ScenarioError, TaskConfig
+from .surfaces import Plane, Sphere, Cylinder, surface_from_config
 from .world import JOINT_NAMES
 
 # --- timing laws ---------------------------------------------------------------------------------
@@ -94,8 +106,71 @@ def path_angle(t: float, task: TaskConfig) -> tuple[float, float, float]:
 
 
 def desired_force(t: float, task: TaskConfig) -> float:
-    """lambda_d(t): the quintic ramp from 0 to task.force over [0, force_ramp_time], then constant."""
-    return task.force * smoothstep(t / task.force_ramp_time)[0]
+    """lambda_d(t) of the task's force profile (the paper's: the quintic ramp from 0 to
+    task.force over [0, force_ramp_time], then constant)."""
+    return make_force_profile(task).at(t)[0]
+
+
+def make_curve(task: TaskConfig) -> paths.Curve:
+    """The task's path c(psi) in the surface's (u, v) (task.path)."""
+    try:
+        if task.path == "circle":
+            return paths.Circle(task.center_xy, task.radius)
+        if task.path == "figure_eight":
+            return paths.FigureEight(task.center_xy, task.amplitude)
+        if task.path == "oscillation":
+            return paths.Oscillation(task.center_xy, task.direction, task.amplitude[0])
+        if task.path == "polyline":
+            return paths.Polyline(task.waypoints, task.blend_radius)
+    except ValueError as e:
+        raise ScenarioError(f"task.path '{task.path}': {e}") from None
+    raise ScenarioError(f"task.path = {task.path!r} is out of range: allowed circle, figure_eight, oscillation, polyline")
+
+
+def make_force_profile(task: TaskConfig) -> paths.ForceProfile:
+    """lambda_d(t) of task.force_profile."""
+    try:
+        if task.force_profile == "steps":
+            return paths.Steps(task.force_levels, task.force_times, task.force_ramp_time)
+        if task.force_profile == "sinusoid":
+            return paths.Sinusoid(task.force, task.force_amplitude, task.force_frequency, task.force_ramp_time)
+        return paths.RampHold(task.force, task.force_ramp_time)
+    except ValueError as e:
+        raise ScenarioError(f"task.force_profile '{task.force_profile}': {e}") from None
+
+
+def timed_task(task: TaskConfig, curve: paths.Curve) -> TaskConfig:
+    """task with lap_period = length / speed for a polyline that sets a speed."""
+    if task.path == "polyline" and task.speed > 0:
+        return dataclasses.replace(task, lap_period=curve.length / task.speed)
+    return task
+
+
+def tool_pitch_rates(a, a_dot, a_ddot, q1, q1_dot, q1_ddot):
+    """(gamma, gamma_dot, gamma_ddot, out_of_plane) of the tool axis a(t) (3, unit) seen in the
+    pitch plane at base angle q1(t): with e_r = (cos q1, sin q1, 0), e_p = (-sin q1, cos q1, 0),
+    z = a.e_r + i a_z, gamma = arg z, gamma_dot = Im(z'/z), gamma_ddot = Im(z''/z - (z'/z)^2);
+    out_of_plane = a.e_p (the sine of the angle by which a leaves the plane)."""
+    c, s = math.cos(q1), math.sin(q1)
+    e_r, e_p = np.array([c, s, 0.0]), np.array([-s, c, 0.0])
+    a, a_dot, a_ddot = (np.asarray(x, float) for x in (a, a_dot, a_ddot))
+    ar = a @ e_r
+    ar_dot = a_dot @ e_r + q1_dot * (a @ e_p)
+    ar_ddot = a_ddot @ e_r + 2 * q1_dot * (a_dot @ e_p) + q1_ddot * (a @ e_p) - q1_dot**2 * ar
+    z = complex(ar, a[2])
+    w1 = complex(ar_dot, a_dot[2]) / z
+    w2 = complex(ar_ddot, a_ddot[2]) / z
+    return math.atan2(a[2], ar), w1.imag, (w2 - w1 * w1).imag, float(a @ e_p)
+
+
+def base_angle_rates(p, p_dot, p_ddot):
+    """(q1, q1_dot, q1_ddot) of q1 = atan2(y, x) along p(t)."""
+    x, y = p[0], p[1]
+    xd, yd = p_dot[0], p_dot[1]
+    r2 = x * x + y * y
+    w = (x * yd - y * xd) / r2
+    w_dot = (x * p_ddot[1] - y * p_ddot[0]) / r2 - 2.0 * (x * xd + y * yd) * w / r2
+    return math.atan2(y, x), w, w_dot
 
 
 # --- the desired trajectory ----------------------------------------------------------------------
@@ -108,11 +183,18 @@ class ReferenceSample:
     t: float
     psi: float
     p_d: np.ndarray
-    """Desired tip point (x, y) on the table [m]."""
+    """Desired contact point in the surface's (u, v) [m]: (x, y) on the table."""
     q_d: np.ndarray
     qdot_d: np.ndarray
     qddot_d: np.ndarray
     lambda_d: float
+    p_D_d: np.ndarray
+    """Desired point D in the world (3) [m]."""
+    gamma_d: float
+    """Desired tool pitch q2 + q3 + q4 [rad]."""
+    out_of_plane: float
+    """The sine of the angle by which the tool's ideal axis (-n, tool "normal") leaves the arm's
+    pitch plane (0 for "fixed_pitch")."""
 
     @property
     def theta1d(self) -> np.ndarray:
@@ -127,43 +209,69 @@ class ReferenceSample:
         return self.qddot_d[THETA1_INDEX]
 
 
-SAMPLE_KEYS = ("t", "psi", "p_d", "q_d", "qdot_d", "qddot_d", "theta1d", "theta1d_dot", "theta1d_ddot", "lambda_d")
+SAMPLE_KEYS = ("t", "psi", "p_d", "q_d", "qdot_d", "qddot_d", "theta1d", "theta1d_dot", "theta1d_ddot", "lambda_d",
+               "p_D_d", "gamma_d")
 
 
 class TaskReference:
-    """The desired path, roll, joints and force of scenario.task as functions of time."""
+    """The desired path, tool pitch, roll, joints and force of the scenario's task as functions
+    of time."""
 
     def __init__(self, scenario: Scenario, kinematics: ConstraintKinematics | None = None):
-        check_task_timing(scenario.task)
         self.scenario = scenario
-        self.task = scenario.task
-        self.duration = reference_duration(scenario.task)
+        self.curve = make_curve(scenario.task)
+        self.task = timed_task(scenario.task, self.curve)
+        check_task_timing(self.task)
+        self.force_profile = make_force_profile(self.task)
+        self.duration = reference_duration(self.task)
         self.kinematics = kinematics or ConstraintKinematics.from_scenario(scenario)
+        self.surface = surface_from_config(scenario)
+        """The contact surface the path is written on (D runs on it, or rho off it for a ball)."""
+        self.rho = scenario.tip.radius if scenario.tip.shape == "ball" else 0.0
+
+    @staticmethod
+    def timed(scenario: Scenario) -> TaskConfig:
+        """scenario.task with its effective lap_period (a polyline's length / speed)."""
+        return timed_task(scenario.task, make_curve(scenario.task))
 
     def path(self, t: float):
-        """(psi, p_d, p_dot, p_ddot, q5d, q5d_dot, q5d_ddot) at t."""
+        """(psi, uv, p, p_dot, p_ddot): the phase, the path point in (u, v) and the contact
+        point on the surface in the world with its rates, at t."""
+        psi, psi_dot, psi_ddot = path_angle(t, self.task)
+        c, dc, ddc = self.curve.at(psi)
+        uv_dot = dc * psi_dot
+        uv_ddot = ddc * psi_dot**2 + dc * psi_ddot
+        try:
+            p, p_dot, p_ddot = self.surface.motion(c, uv_dot, uv_ddot)
+        except ValueError as e:
+            raise ScenarioError(f"reference at t = {t:.3f} s: {e}") from None
+        return psi, psi_dot, psi_ddot, c, p, p_dot, p_ddot
+
+    def roll(self, psi, psi_dot, psi_ddot):
+        """(q5d, its rate and second rate): roll_offset + roll_amplitude sin(roll_cycles psi)."""
         k = self.task
-        psi, psi_dot, psi_ddot = path_angle(t, k)
-        c, s = math.cos(psi), math.sin(psi)
-        r = k.radius
-        p = np.array([k.center_xy[0] + r * c, k.center_xy[1] + r * s])
-        p_dot = r * psi_dot * np.array([-s, c])
-        p_ddot = r * psi_dot**2 * np.array([-c, -s]) + r * psi_ddot * np.array([-s, c])
-        A = k.roll_amplitude
-        q5 = A * s
-        q5_dot = A * c * psi_dot
-        q5_ddot = -A * s * psi_dot**2 + A * c * psi_ddot
-        return psi, p, p_dot, p_ddot, q5, q5_dot, q5_ddot
+        A, n = k.roll_amplitude, k.roll_cycles
+        s, c = math.sin(n * psi), math.cos(n * psi)
+        return (k.roll_offset + A * s, A * n * c * psi_dot, -A * n * n * s * psi_dot**2 + A * n * c * psi_ddot)
 
     def at(self, t: float) -> ReferenceSample:
         """The reference at t (held at rest before 0 and after the duration)."""
         t = float(t)
-        psi, p, p_dot, p_ddot, q5, q5_dot, q5_ddot = self.path(t)
+        psi, psi_dot, psi_ddot, uv, p, p_dot, p_ddot = self.path(t)
+        n, n_dot, n_ddot = self.surface.normal_rates(p, p_dot, p_ddot)
+        D = (p + self.rho * n, p_dot + self.rho * n_dot, p_ddot + self.rho * n_ddot)
+        q1 = base_angle_rates(*D)
+        if self.task.tool == "normal":
+            *gamma, out_of_plane = tool_pitch_rates(-n, -n_dot, -n_ddot, *q1)
+        else:
+            gamma, out_of_plane = (math.radians(self.task.tool_pitch), 0.0, 0.0), 0.0
+        q5 = self.roll(psi, psi_dot, psi_ddot)
         try:
-            q, qdot, qddot = self.kinematics.tool_down_motion(p, p_dot, p_ddot, q5, q5_dot, q5_ddot)
+            q, qdot, qddot = self.kinematics.task_motion(*D, gamma, q5)
         except ValueError as e:
             raise ScenarioError(f"reference at t = {t:.3f} s: {e}") from None
-        return ReferenceSample(t, psi, p, q, qdot, qddot, desired_force(t, self.task))
+        lambda_d = self.force_profile.at(t)[0]
+        return ReferenceSample(t, psi, uv, q, qdot, qddot, lambda_d, D[0], gamma[0], out_of_plane)
 
     def sample_times(self, dt: float | None = None) -> np.ndarray:
         """0, dt, 2 dt, ... up to the first grid time >= the duration (dt: the plant step)."""
@@ -184,19 +292,57 @@ def stack_samples(samples: list[ReferenceSample]) -> dict[str, np.ndarray]:
 # --- validation ----------------------------------------------------------------------------------
 
 
+def _where(s: ReferenceSample, scenario: Scenario) -> str:
+    if scenario.surface.kind == "table":
+        return f"reference at t = {s.t:.3f} s, tip point (x, y) = ({s.p_d[0]:.4f}, {s.p_d[1]:.4f}) m"
+    p = s.p_D_d
+    return (f"reference at t = {s.t:.3f} s, path point (u, v) = ({s.p_d[0]:.4f}, {s.p_d[1]:.4f}) m on the "
+            f"{scenario.surface.kind}, D at (x, y, z) = ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m")
+
+
+def _check_on_body(s: ReferenceSample, scenario: Scenario, where: str) -> None:
+    """The path point must lie on the part of the surface the plant's solid has."""
+    if scenario.surface.kind == "table":
+        tb = scenario.table
+        half = np.asarray(tb.size_xy) / 2
+        lo, hi = np.asarray(tb.center_xy) - half, np.asarray(tb.center_xy) + half
+        if np.any(s.p_d < lo) or np.any(s.p_d > hi):
+            raise ScenarioError(
+                f"{where}: the point lies off the table top x in [{lo[0]:.3f}, {hi[0]:.3f}], "
+                f"y in [{lo[1]:.3f}, {hi[1]:.3f}] m (table.center_xy, table.size_xy)"
+            )
+        return
+    f = scenario.surface
+    if f.kind == "plane":
+        half = np.asarray(f.size) / 2
+        lo, hi = np.asarray(f.center_uv) - half, np.asarray(f.center_uv) + half
+        if np.any(s.p_d < lo) or np.any(s.p_d > hi):
+            raise ScenarioError(f"{where}: the point lies off the plane's body u in [{lo[0]:.3f}, {hi[0]:.3f}], "
+                                f"v in [{lo[1]:.3f}, {hi[1]:.3f}] m (surface.center_uv, surface.size)")
+    elif f.kind == "cylinder" and abs(s.p_d[0]) > f.length / 2:
+        raise ScenarioError(f"{where}: the point lies beyond the cylinder's end, |u| <= {f.length / 2:.3f} m "
+                            "(surface.length)")
+
+
 def _check_sample(s: ReferenceSample, scenario: Scenario, kin: ConstraintKinematics, lower, upper, vmax) -> None:
-    where = f"reference at t = {s.t:.3f} s, tip point (x, y) = ({s.p_d[0]:.4f}, {s.p_d[1]:.4f}) m"
-    tb = scenario.table
-    half = np.asarray(tb.size_xy) / 2
-    lo, hi = np.asarray(tb.center_xy) - half, np.asarray(tb.center_xy) + half
-    if np.any(s.p_d < lo) or np.any(s.p_d > hi):
+    where = _where(s, scenario)
+    _check_on_body(s, scenario, where)
+    e = kin.evaluate(s.q_d)
+    if abs(e.h) > 1e-9:
+        raise ScenarioError(f"{where}: the IK misses the surface by h = {e.h:.3g} m (is the URDF the SPEC's DH arm?)")
+    tol = scenario.task.pitch_plane_tolerance
+    angle = math.degrees(math.asin(min(1.0, abs(s.out_of_plane))))
+    if angle > tol:
         raise ScenarioError(
-            f"{where}: the point lies off the table top x in [{lo[0]:.3f}, {hi[0]:.3f}], "
-            f"y in [{lo[1]:.3f}, {hi[1]:.3f}] m (table.center_xy, table.size_xy)"
+            f"{where}: the surface normal leaves the arm's pitch plane (the vertical plane through the "
+            f"base axis and the tip) by {angle:.2f} deg, more than task.pitch_plane_tolerance = {tol} deg: "
+            "the 5-axis arm cannot hold its tool normal there; use task.tool 'fixed_pitch' with a ball tip"
         )
-    h = kin.h(s.q_d)
-    if abs(h) > 1e-9:
-        raise ScenarioError(f"{where}: the IK misses the table by h = {h:.3g} m (is the URDF the SPEC's DH arm?)")
+    if abs(e.dh_dq2) < MIN_DH_DQ2:
+        raise ScenarioError(
+            f"{where}: the constraint is singular for the dependent shoulder joint: |dh/dq2| = "
+            f"{abs(e.dh_dq2):.4f} m is below {MIN_DH_DQ2} m (the shoulder barely moves the tip along the normal)"
+        )
     for i, name in enumerate(JOINT_NAMES):
         q = s.q_d[i]
         if not lower[i] <= q <= upper[i]:
@@ -208,11 +354,12 @@ def _check_sample(s: ReferenceSample, scenario: Scenario, kin: ConstraintKinemat
     for i, name in enumerate(JOINT_NAMES):
         v = abs(s.qdot_d[i])
         if v > vmax[i] * (1 + 1e-12):
+            k = scenario.task
             raise ScenarioError(
                 f"{where}: joint '{name}' speed {v:.4f} rad/s ({math.degrees(v):.1f} deg/s) exceeds its "
                 f"datasheet speed {vmax[i]:.4f} rad/s ({math.degrees(vmax[i]):.0f} deg/s, the URDF "
-                f"velocity limit); the path is too fast (task.lap_period = {scenario.task.lap_period} s, "
-                f"task.radius = {scenario.task.radius} m, task.roll_amplitude = {scenario.task.roll_amplitude} rad)"
+                f"velocity limit); the path is too fast (task.path = {k.path}, task.lap_period = {k.lap_period} s, "
+                f"task.speed = {k.speed} m/s, task.radius = {k.radius} m, task.roll_amplitude = {k.roll_amplitude} rad)"
             )
 
 
@@ -237,14 +384,16 @@ def validate_reference(
 
 
 def initial_state(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """(q0, v0): at rest at the circle's first point, tool down, the tip just touching (h = 0)."""
+    """(q0, v0): at rest at the path's first point, the tool at its pitch, the tip just touching
+    the surface (h = 0)."""
     q0 = TaskReference(scenario).at(0.0).q_d
     return q0, np.zeros_like(q0)
 
 
 def write_reference(scenario: Scenario, path) -> Path:
     """Validates the reference and writes it, sampled at the plant step, to an .npz with the
-    arrays t, psi, p_d, q_d, qdot_d, qddot_d, theta1d, theta1d_dot, theta1d_ddot, lambda_d."""
+    arrays of SAMPLE_KEYS (t, psi, p_d, q_d, qdot_d, qddot_d, theta1d, theta1d_dot, theta1d_ddot,
+    lambda_d, p_D_d, gamma_d)."""
     samples = validate_reference(scenario)
     path = Path(path)
     np.savez(path, **samples)

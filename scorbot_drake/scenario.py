@@ -99,13 +99,64 @@ class TableConfig:
 
 
 @dataclass
+class SurfaceConfig:
+    """The task's contact surface (scorbot_drake/surfaces.py): the table's top by default, or a
+    compliant hydroelastic plane, sphere or cylinder added to the world beside the table."""
+
+    kind: str = "table"
+    """"table" (the table's top plane; the other keys are unused), "plane", "sphere", "cylinder"."""
+    point: list[float] = field(default_factory=lambda: [0.35, 0.0, 0.0])
+    """plane: a point on it, the origin of its (u, v); sphere: the centre; cylinder: a point on
+    the axis, the origin of u [m]."""
+    normal: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.0])
+    """plane: the outward normal (need not be unit)."""
+    axis_u: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    """plane: the direction of u, projected on the plane (zeros: world x, or y for a plane
+    normal to x)."""
+    axis: list[float] = field(default_factory=lambda: [0.0, 1.0, 0.0])
+    """cylinder: the axis direction."""
+    radius: float = 0.1
+    """sphere, cylinder [m]."""
+    length: float = 0.4
+    """cylinder: the body's length along its axis [m]."""
+    size: list[float] = field(default_factory=lambda: [0.3, 0.3])
+    """plane: the body's extent along u and v [m] ..."""
+    center_uv: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    """... centred at this (u, v) [m] ..."""
+    thickness: float = 0.05
+    """... and its thickness below the plane [m]."""
+    hydroelastic_modulus: float = 1.0e7
+    """E [Pa] of the compliant body."""
+    resolution_hint: float = 0.005
+    """[m], the tetrahedral mesh's edge length for a sphere or cylinder (a box needs none)."""
+    mu: float = 0.2
+    """Coulomb friction of the body, static and dynamic; the tip takes the same (the pair has mu)."""
+    hunt_crossley_dissipation: float = 10.0
+    """[s/m]"""
+    relaxation_time: float = 0.0
+    """[s], SAP only."""
+
+
+@dataclass
 class TipConfig:
-    """The rigid hydroelastic pad at the tool tip (its geometry is in the URDF)."""
+    """The tool's tip: the rigid hydroelastic flat pad of the URDF, or a ball."""
 
     hunt_crossley_dissipation: float = 10.0
     """[s/m]"""
     relaxation_time: float = 0.0
     """[s], SAP only."""
+    shape: str = "pad"
+    """"pad" (the URDF's 20 x 20 mm flat pad, point D its face's centre: for a tool held normal
+    to the surface) or "ball" (a sphere of `radius` in place of the pad, its lowest point where
+    the pad's face was and point D its centre: for a tool held at a fixed pitch)."""
+    radius: float = 0.01
+    """The ball's radius [m]."""
+    compliant: bool = False
+    """The ball compliant hydroelastic (of hydroelastic_modulus) instead of rigid."""
+    hydroelastic_modulus: float = 1.0e7
+    """E [Pa] of a compliant ball."""
+    resolution_hint: float = 0.002
+    """[m], the ball's mesh resolution."""
 
 
 @dataclass
@@ -129,21 +180,66 @@ class SensorConfig:
 
 @dataclass
 class TaskConfig:
-    """The reference task (SPEC section 6): a circle on the table with a force profile."""
+    """The reference task: a closed path in the surface's (u, v) coordinates (SPEC section 6's
+    circle on the table by default), the tool's orientation, the roll and a force profile.
 
+    Every path is a curve c(psi) traversed by the phase psi(t), psi_dot = omega sigma(t) with the
+    quintic speed ramps of SPEC section 6, psi from 0 to 2 pi laps (scorbot_drake/paths.py)."""
+
+    path: str = "circle"
+    """"circle" (center_xy, radius), "figure_eight" (center_xy, amplitude: a 1:2 Lissajous),
+    "oscillation" (back and forth: center_xy, direction, amplitude[0]) or "polyline"
+    (waypoints, blend_radius, speed: a closed polygon with rounded corners at constant speed)."""
     center_xy: list[float] = field(default_factory=lambda: [0.35, 0.0])
+    """The path's centre in the surface's (u, v) [m] (x, y on the table)."""
     radius: float = 0.05
+    """circle [m]."""
+    amplitude: list[float] = field(default_factory=lambda: [0.04, 0.03])
+    """figure_eight: (A_u, A_v) [m]; oscillation: amplitude[0] [m]."""
+    direction: list[float] = field(default_factory=lambda: [1.0, 0.0])
+    """oscillation: the direction in (u, v)."""
+    waypoints: list[list[float]] = field(default_factory=list)
+    """polyline: the corners (u, v) [m], at least 3; the path closes back to the first."""
+    blend_radius: float = 0.01
+    """polyline: the size of each corner's rounding [m] (scorbot_drake/paths.py)."""
+    speed: float = 0.0
+    """polyline: the path speed [m/s] after the ramp; sets lap_period = length / speed (0: keep
+    lap_period)."""
     laps: float = 2.0
     lap_period: float = 10.0
     """2 pi / omega [s]: the time of one lap at full path speed."""
     ramp_time: float = 1.0
     """Rise (and fall) time of the quintic path-speed profile [s]."""
+    tool: str = "normal"
+    """The tool's axis: "normal" to the surface (in the arm's pitch plane; the flat pad), or
+    "fixed_pitch" at tool_pitch (a ball tip)."""
+    tool_pitch: float = -90.0
+    """fixed_pitch: q2 + q3 + q4 in degrees (-90 points the tool straight down)."""
+    pitch_plane_tolerance: float = 2.0
+    """tool "normal": the largest angle [deg] by which the surface normal may leave the arm's
+    pitch plane (the vertical plane through the base axis and the tip) before the task is refused."""
     roll_amplitude: float = 0.5
-    """q5d = roll_amplitude sin(psi) [rad]."""
+    """q5d = roll_offset + roll_amplitude sin(roll_cycles psi) [rad]."""
+    roll_offset: float = 0.0
+    """[rad]"""
+    roll_cycles: float = 1.0
+    """Roll cycles per lap."""
+    force_profile: str = "ramp_hold"
+    """"ramp_hold" (force after a quintic ramp over force_ramp_time), "steps" (force_levels at
+    force_times, each reached by a quintic ramp over force_ramp_time) or "sinusoid" (force as the
+    mean, plus force_amplitude sin(2 pi force_frequency t), all ramped in over force_ramp_time)."""
     force: float = 10.0
-    """Desired normal force lambda_d after its ramp [N]."""
+    """Desired normal force lambda_d after its ramp [N] (the mean of a sinusoid)."""
     force_ramp_time: float = 1.0
     """[s]"""
+    force_levels: list[float] = field(default_factory=list)
+    """steps: the levels [N]."""
+    force_times: list[float] = field(default_factory=list)
+    """steps: when each level's ramp starts [s]; the first is 0."""
+    force_amplitude: float = 0.0
+    """sinusoid [N], below force."""
+    force_frequency: float = 0.5
+    """sinusoid [Hz]."""
 
 
 @dataclass
@@ -265,6 +361,7 @@ class Scenario:
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
     table: TableConfig = field(default_factory=TableConfig)
     tip: TipConfig = field(default_factory=TipConfig)
+    surface: SurfaceConfig = field(default_factory=SurfaceConfig)
     sensor: SensorConfig = field(default_factory=SensorConfig)
     task: TaskConfig = field(default_factory=TaskConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
@@ -360,6 +457,84 @@ def _vector(value, key, n, check=None):
             check(v, f"{key}[{i}]")
 
 
+SURFACE_KINDS = ("table", "plane", "sphere", "cylinder")
+TIP_SHAPES = ("pad", "ball")
+PATHS = ("circle", "figure_eight", "oscillation", "polyline")
+TOOL_MODES = ("normal", "fixed_pitch")
+FORCE_PROFILES = ("ramp_hold", "steps", "sinusoid")
+
+
+def _nonzero_vector(value, key):
+    _vector(value, key, 3)
+    _require(math.hypot(*value) > 1e-9, key, "a non-zero 3-vector", value)
+
+
+def _validate_surface(s: Scenario) -> None:
+    f = s.surface
+    _require(f.kind in SURFACE_KINDS, "surface.kind", f"one of {SURFACE_KINDS}", f.kind)
+    _vector(f.point, "surface.point", 3)
+    _nonzero_vector(f.normal, "surface.normal")
+    _vector(f.axis_u, "surface.axis_u", 3)
+    _nonzero_vector(f.axis, "surface.axis")
+    _positive(f.radius, "surface.radius")
+    _positive(f.length, "surface.length")
+    _vector(f.size, "surface.size", 2, _positive)
+    _vector(f.center_uv, "surface.center_uv", 2)
+    _positive(f.thickness, "surface.thickness")
+    _positive(f.hydroelastic_modulus, "surface.hydroelastic_modulus")
+    _positive(f.resolution_hint, "surface.resolution_hint")
+    _require(_finite(f.mu) and 0 <= f.mu <= 2, "surface.mu", "0 <= mu <= 2", f.mu)
+    _nonneg(f.hunt_crossley_dissipation, "surface.hunt_crossley_dissipation")
+    _nonneg(f.relaxation_time, "surface.relaxation_time")
+    t = s.tip
+    _require(t.shape in TIP_SHAPES, "tip.shape", f"one of {TIP_SHAPES}", t.shape)
+    _require(_finite(t.radius) and 0.001 <= t.radius <= 0.05, "tip.radius", "0.001 to 0.05 m", t.radius)
+    _positive(t.hydroelastic_modulus, "tip.hydroelastic_modulus")
+    _positive(t.resolution_hint, "tip.resolution_hint")
+
+
+def _validate_task(k: TaskConfig) -> None:
+    _require(k.path in PATHS, "task.path", f"one of {PATHS}", k.path)
+    _vector(k.center_xy, "task.center_xy", 2)
+    _positive(k.radius, "task.radius")
+    _vector(k.amplitude, "task.amplitude", 2)
+    _vector(k.direction, "task.direction", 2)
+    for i, w in enumerate(k.waypoints):
+        _vector(w, f"task.waypoints[{i}]", 2)
+    if k.path == "polyline":
+        _require(len(k.waypoints) >= 3, "task.waypoints", "at least 3 points (u, v) for path 'polyline'", k.waypoints)
+    if k.path == "oscillation":
+        _require(math.hypot(*k.direction) > 1e-9, "task.direction", "a non-zero (u, v) direction", k.direction)
+        _require(k.amplitude[0] > 0, "task.amplitude[0]", "> 0 for path 'oscillation'", k.amplitude[0])
+    _positive(k.blend_radius, "task.blend_radius")
+    _nonneg(k.speed, "task.speed")
+    _positive(k.laps, "task.laps")
+    _positive(k.lap_period, "task.lap_period")
+    _positive(k.ramp_time, "task.ramp_time")
+    _require(k.tool in TOOL_MODES, "task.tool", f"one of {TOOL_MODES}", k.tool)
+    _require(_finite(k.tool_pitch) and -180 <= k.tool_pitch <= 180, "task.tool_pitch", "-180 to 180 deg", k.tool_pitch)
+    _require(_finite(k.pitch_plane_tolerance) and 0 <= k.pitch_plane_tolerance <= 45, "task.pitch_plane_tolerance",
+             "0 to 45 deg", k.pitch_plane_tolerance)
+    _require(_finite(k.roll_amplitude), "task.roll_amplitude", "a finite number", k.roll_amplitude)
+    _require(_finite(k.roll_offset), "task.roll_offset", "a finite number", k.roll_offset)
+    _require(_finite(k.roll_cycles), "task.roll_cycles", "a finite number", k.roll_cycles)
+    _require(k.force_profile in FORCE_PROFILES, "task.force_profile", f"one of {FORCE_PROFILES}", k.force_profile)
+    _nonneg(k.force, "task.force")
+    _positive(k.force_ramp_time, "task.force_ramp_time")
+    for i, v in enumerate(k.force_levels):
+        _nonneg(v, f"task.force_levels[{i}]")
+    for i, v in enumerate(k.force_times):
+        _nonneg(v, f"task.force_times[{i}]")
+    if k.force_profile == "steps":
+        _require(len(k.force_levels) >= 1 and len(k.force_levels) == len(k.force_times), "task.force_levels",
+                 f"as many levels as task.force_times ({len(k.force_times)}), at least 1", k.force_levels)
+    _nonneg(k.force_amplitude, "task.force_amplitude")
+    if k.force_profile == "sinusoid":
+        _require(k.force_amplitude < k.force, "task.force_amplitude", f"below task.force = {k.force} N (the tool "
+                 "would lift off)", k.force_amplitude)
+    _positive(k.force_frequency, "task.force_frequency")
+
+
 def validate(s: Scenario) -> Scenario:
     """Range checks that the YAML types cannot express. Returns s; raises ScenarioError."""
     p = s.plant
@@ -431,15 +606,8 @@ def validate(s: Scenario) -> Scenario:
     _require(_finite(f.mu_change) and 0 <= f.mu_change <= 2, "faults.mu_change", "0 (none) or mu <= 2", f.mu_change)
     _nonneg(f.mu_change_time, "faults.mu_change_time")
 
-    k = s.task
-    _vector(k.center_xy, "task.center_xy", 2)
-    _positive(k.radius, "task.radius")
-    _positive(k.laps, "task.laps")
-    _positive(k.lap_period, "task.lap_period")
-    _positive(k.ramp_time, "task.ramp_time")
-    _require(_finite(k.roll_amplitude), "task.roll_amplitude", "a finite number", k.roll_amplitude)
-    _nonneg(k.force, "task.force")
-    _positive(k.force_ramp_time, "task.force_ramp_time")
+    _validate_surface(s)
+    _validate_task(s.task)
     c = s.controller
     _vector(c.Lambda, "controller.Lambda", 4, _positive)
     _vector(c.K_D, "controller.K_D", NUM_JOINTS, _positive)

@@ -10,9 +10,13 @@ environment on the tool:
 i.e. the reading tared for the tool's own weight, as a real sensor is. Shifted to point D (the
 tool tip) it yields the measured signals of the controllers:
 
-    lambda = f_env . z_W                     normal force, > 0 when the tool presses down
-    F_E    = [tau_D; f_env - lambda z_W]     the rest of the wrench at D (moments; friction
-                                             force), expressed in the tool-tip frame.
+    lambda = f_env . n                       normal force, > 0 when the tool presses on the
+                                             surface; n = grad phi(p_D), the task surface's
+                                             outward normal at D (z_W on the table)
+    F_E    = [tau_D; f_env - lambda n]       the rest of the wrench at D (moments; friction
+                                             force), expressed in the tool-tip frame D.
+
+D is the frame `world.tip_frame_name` names: the pad's face centre, or a ball tip's centre.
 
 F_E uses Drake's spatial order, moment first, to match the rows of the spatial Jacobian J_b.
 Optional Gaussian noise and a first-order low-pass act on the tared wrench at D in the tool-tip
@@ -35,6 +39,7 @@ from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, Leaf
 from .packing import export_split
 from .scenario import SensorConfig
 from .world import SENSOR_JOINT, TOOL_TIP_FRAME
+from .surfaces import Plane
 
 
 READING = (("lambda", 1), ("F_E", 6), ("wrench_D_W", 6))
@@ -60,15 +65,18 @@ def _raw_wrench(F_J, R_WB, map_J, map_g, weight_W):
 
 
 @njit(cache=True)
-def _pack_reading(w, R_WD, out):
-    """out = [lambda; F_E; wrench_D_W] (READING) of the wrench w at D in D: lambda = f . z_W with
-    z_W in D the row R_WD[2]; F_E = w less lambda z_W on its force; wrench_D_W = w in W."""
-    lam = R_WD[2, 0] * w[3] + R_WD[2, 1] * w[4] + R_WD[2, 2] * w[5]
+def _pack_reading(w, R_WD, n_W, out):
+    """out = [lambda; F_E; wrench_D_W] (READING) of the wrench w at D in D: lambda = f . n with
+    n in D = R_WD^T n_W; F_E = w less lambda n on its force; wrench_D_W = w in W."""
+    n_D = np.empty(3)
+    for k in range(3):
+        n_D[k] = R_WD[0, k] * n_W[0] + R_WD[1, k] * n_W[1] + R_WD[2, k] * n_W[2]
+    lam = n_D[0] * w[3] + n_D[1] * w[4] + n_D[2] * w[5]
     out[0] = lam
     for k in range(6):
         out[1 + k] = w[k]
     for k in range(3):
-        out[4 + k] -= lam * R_WD[2, k]
+        out[4 + k] -= lam * n_D[k]
         out[7 + k] = R_WD[k, 0] * w[0] + R_WD[k, 1] * w[1] + R_WD[k, 2] * w[2]
         out[10 + k] = R_WD[k, 0] * w[3] + R_WD[k, 1] * w[4] + R_WD[k, 2] * w[5]
 
@@ -82,16 +90,20 @@ class SensorReading(LeafSystem):
             of READING.
     """
 
-    def __init__(self, plant, config: SensorConfig | None = None, time_step: float = 0.001):
+    def __init__(self, plant, config: SensorConfig | None = None, time_step: float = 0.001,
+                 frame_name: str = TOOL_TIP_FRAME, surface=None):
         super().__init__()
         config = config or SensorConfig()
+        # The surface normal that defines lambda: constant for a plane (world z by default).
+        self._surface = surface
+        self._n_const = surface.n.copy() if isinstance(surface, Plane) else (None if surface else np.array([0.0, 0.0, 1.0]))
         joint = plant.GetJointByName(SENSOR_JOINT)
         self._joint_index = int(joint.index())
         tool = joint.child_body()
         self._tool_index = int(tool.index())
-        tip = plant.GetFrameByName(TOOL_TIP_FRAME)
+        tip = plant.GetFrameByName(frame_name)
         if tip.body().index() != tool.index():
-            raise ValueError(f"frame '{TOOL_TIP_FRAME}' must be on the sensor's child body '{tool.name()}'")
+            raise ValueError(f"frame '{frame_name}' must be on the sensor's child body '{tool.name()}'")
         # Poses within the tool body B: joint child frame Jc, tip frame D, centre of mass.
         self._X_BJc = joint.frame_on_child().GetFixedPoseInBodyFrame()
         self._X_BD = tip.GetFixedPoseInBodyFrame()
@@ -127,7 +139,7 @@ class SensorReading(LeafSystem):
         self._dropout = (float(config.dropout_start), float(config.dropout_start + config.dropout_duration))
         self._dropout_mode = config.dropout_mode
         if config.dropout_duration > 0:
-            initial = np.concatenate([[float(self._faulty_at(0.0))], np.zeros(6), np.eye(3).ravel()])
+            initial = np.concatenate([[float(self._faulty_at(0.0))], np.zeros(6), np.eye(3).ravel(), [0.0, 0.0, 1.0]])
             self._fault_index = self.DeclareDiscreteState(initial)
             self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._UpdateDropout)
             source = source | {self.discrete_state_ticket(self._fault_index)}
@@ -153,6 +165,13 @@ class SensorReading(LeafSystem):
         F_J = self._reaction_port.Eval(context)[self._joint_index].get_coeffs()
         R_WB = self._poses_port.Eval(context)[self._tool_index].rotation().matrix()
         return _raw_wrench(F_J, R_WB, self._map_J, self._map_g, self._weight_W), R_WB
+
+    def _normal(self, context) -> np.ndarray:
+        """The surface's outward normal n at the measured point D (world)."""
+        if self._n_const is not None:
+            return self._n_const
+        X_WB = self._poses_port.Eval(context)[self._tool_index]
+        return self._surface.gradient(X_WB.multiply(self._X_BD.translation()))
 
     def _reading_map(self) -> tuple[np.ndarray, np.ndarray]:
         """(M_J 6x6, M_g 6x3): raw_wrench_D_D = M_J [tau_J; f_J] + M_g f_g_B."""
@@ -189,11 +208,11 @@ class SensorReading(LeafSystem):
         discrete_state.get_mutable_vector(self._state_index).SetFromVector(np.concatenate([y, n]))
 
     def _reading(self, context):
-        """(w, R_WD) of the working sensor: raw, or noisy and filtered."""
+        """(w, R_WD, n_W) of the working sensor: raw, or noisy and filtered."""
         w, R_WB = self._raw_and_R_WB(context)
         if self._filtered:
             w = self._filter(context.get_discrete_state(self._state_index).value(), w)
-        return w, R_WB @ self._R_BD
+        return w, R_WB @ self._R_BD, self._normal(context)
 
     def _faulty_at(self, t: float) -> bool:
         start, end = self._dropout
@@ -208,25 +227,25 @@ class SensorReading(LeafSystem):
         when t_k+1 is in the window. The last good reading is held for the 'freeze' mode."""
         x = context.get_discrete_state(self._fault_index).value().copy()
         if x[0] < 0.5:
-            w, R_WD = self._reading(context)
-            x[1:7], x[7:] = w, R_WD.ravel()
+            w, R_WD, n_W = self._reading(context)
+            x[1:7], x[7:16], x[16:19] = w, R_WD.ravel(), n_W
         x[0] = float(self._faulty_at(context.get_time() + self._time_step))
         discrete_state.get_mutable_vector(self._fault_index).SetFromVector(x)
 
     def _measured(self, context):
-        """(w, R_WD) shown over the context's sample: the working sensor's, or in a dropout NaN
-        or the last good reading."""
+        """(w, R_WD, n_W) shown over the context's sample: the working sensor's, or in a dropout
+        NaN or the last good reading."""
         if self.faulty(context):
             x = context.get_discrete_state(self._fault_index).value()
             w = np.full(6, np.nan) if self._dropout_mode == "nan" else x[1:7].copy()
-            return w, x[7:].reshape(3, 3).copy()
+            return w, x[7:16].reshape(3, 3).copy(), x[16:19].copy()
         return self._reading(context)
 
     def CalcReading(self, context, output: BasicVector):
-        """[lambda; F_E; wrench_D_W]: lambda = f . z_W; F_E the wrench at D in D less the normal
-        force lambda z_W (expressed in D: the row z_W of R_WD); wrench_D_W all of it in W."""
-        w, R_WD = self._measured(context)
-        _pack_reading(w, R_WD, output.get_mutable_value())
+        """[lambda; F_E; wrench_D_W]: lambda = f . n; F_E the wrench at D in D less the normal
+        force lambda n (expressed in D); wrench_D_W all of it in W."""
+        w, R_WD, n_W = self._measured(context)
+        _pack_reading(w, R_WD, n_W, output.get_mutable_value())
 
 
 class ForceTorqueSensor(Diagram):
@@ -240,10 +259,11 @@ class ForceTorqueSensor(Diagram):
     the loggers that read them cost no more (scorbot_drake/packing.py).
     """
 
-    def __init__(self, plant, config: SensorConfig | None = None, time_step: float = 0.001):
+    def __init__(self, plant, config: SensorConfig | None = None, time_step: float = 0.001,
+                 frame_name: str = TOOL_TIP_FRAME, surface=None):
         super().__init__()
         builder = DiagramBuilder()
-        reading = builder.AddNamedSystem("reading", SensorReading(plant, config, time_step))
+        reading = builder.AddNamedSystem("reading", SensorReading(plant, config, time_step, frame_name, surface))
         for name in ("reaction_forces", "body_poses"):
             builder.ExportInput(reading.GetInputPort(name), name)
         export_split(builder, reading.get_output_port(), READING)

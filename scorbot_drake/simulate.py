@@ -23,7 +23,7 @@ from .diagram import Station, build_diagram
 from .faults import scheduled_changes
 from .world import scale_arm_masses
 from .metrics import compute_metrics
-from .reference import initial_state, reference_duration, validate_reference
+from .reference import TaskReference, initial_state, reference_duration, validate_reference
 from .scenario import Scenario, ScenarioError, load_scenario
 
 
@@ -95,7 +95,7 @@ def simulate(
     """Runs the task (or its first `duration` seconds) and returns the metrics."""
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    t_end = reference_duration(scenario.task) if duration is None else float(duration)
+    t_end = reference_duration(TaskReference.timed(scenario)) if duration is None else float(duration)
     if not t_end > 0:
         raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
     out_path = Path(out_dir) if out_dir is not None else None

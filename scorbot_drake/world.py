@@ -17,6 +17,12 @@ tests/test_contact.py):
 
 Only the pad carries collision geometry on the arm: the links cannot touch the table in the task,
 and one contact pair keeps the step cheap.
+
+A task on another surface (scenario.surface, scorbot_drake/surfaces.py) adds that surface's solid
+as one more compliant hydroelastic geometry beside the table, of its own modulus, mu and
+dissipation; the tip then takes the surface's mu. A ball tip (tip.shape "ball") takes the pad's
+place on the tool: a sphere whose lowest point, with the tool pointing down, is where the pad's
+face was, and point D is its centre (frame `tool_ball_center`); the pad keeps its visual only.
 """
 
 from __future__ import annotations
@@ -32,12 +38,15 @@ from pydrake.geometry import (
     AddContactMaterial,
     Box,
     ProximityProperties,
+    Role,
     RoleAssign,
     SceneGraph,
+    Sphere,
 )
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
+from pydrake.multibody.tree import FixedOffsetFrame
 from pydrake.systems.framework import DiagramBuilder
 
 from .scenario import Scenario
@@ -47,6 +56,8 @@ BASE_BODY = "base_link"
 TOOL_BODY = "tool"
 FLANGE_BODY = "roll_flange"
 TOOL_TIP_FRAME = "tool_tip"
+BALL_CENTER_FRAME = "tool_ball_center"
+SURFACE_GEOMETRY = "task_surface"
 SENSOR_JOINT = "ft_sensor_weld"
 TIP_GEOMETRY = "tip_pad"
 TABLE_GEOMETRY = "table"
@@ -76,16 +87,53 @@ def table_properties(scenario: Scenario) -> ProximityProperties:
     return props
 
 
+def contact_mu(scenario: Scenario) -> float:
+    """mu of the task's contact: the table's, or the task surface's."""
+    return scenario.table.mu if scenario.surface.kind == "table" else scenario.surface.mu
+
+
+def tip_frame_name(scenario: Scenario) -> str:
+    """The frame whose origin is point D: the pad's face centre, or a ball tip's centre."""
+    return BALL_CENTER_FRAME if scenario.tip.shape == "ball" else TOOL_TIP_FRAME
+
+
 def tip_properties(scenario: Scenario) -> ProximityProperties:
+    tip = scenario.tip
     props = ProximityProperties()
-    AddRigidHydroelasticProperties(properties=props)
-    AddContactMaterial(
-        dissipation=scenario.tip.hunt_crossley_dissipation,
-        friction=CoulombFriction(scenario.table.mu, scenario.table.mu),
-        properties=props,
-    )
-    props.AddProperty("material", "relaxation_time", scenario.tip.relaxation_time)
+    if tip.shape == "ball" and tip.compliant:
+        AddCompliantHydroelasticProperties(tip.resolution_hint, tip.hydroelastic_modulus, props)
+    elif tip.shape == "ball":
+        AddRigidHydroelasticProperties(tip.resolution_hint, props)
+    else:
+        AddRigidHydroelasticProperties(properties=props)
+    mu = contact_mu(scenario)
+    AddContactMaterial(dissipation=tip.hunt_crossley_dissipation, friction=CoulombFriction(mu, mu), properties=props)
+    props.AddProperty("material", "relaxation_time", tip.relaxation_time)
     return props
+
+
+def surface_properties(scenario: Scenario) -> ProximityProperties:
+    """The task surface's compliant hydroelastic material (scenario.surface)."""
+    f = scenario.surface
+    props = ProximityProperties()
+    AddCompliantHydroelasticProperties(resolution_hint=f.resolution_hint, hydroelastic_modulus=f.hydroelastic_modulus,
+                                       properties=props)
+    AddContactMaterial(dissipation=f.hunt_crossley_dissipation, friction=CoulombFriction(f.mu, f.mu), properties=props)
+    props.AddProperty("material", "relaxation_time", f.relaxation_time)
+    return props
+
+
+def add_surface(plant: MultibodyPlant, scenario: Scenario):
+    """Registers the task's surface (unless it is the table itself) as a compliant body on the
+    world; returns its GeometryId, or None."""
+    from .surfaces import surface_from_config
+
+    if scenario.surface.kind == "table":
+        return None
+    shape, X_WS = surface_from_config(scenario).shape_and_pose()
+    gid = plant.RegisterCollisionGeometry(plant.world_body(), X_WS, shape, SURFACE_GEOMETRY, surface_properties(scenario))
+    plant.RegisterVisualGeometry(plant.world_body(), X_WS, shape, SURFACE_GEOMETRY + "_visual", np.array([0.35, 0.5, 0.6, 1.0]))
+    return gid
 
 
 def add_bump(plant: MultibodyPlant, scenario: Scenario):
@@ -116,17 +164,31 @@ def add_table(plant: MultibodyPlant, scenario: Scenario):
 
 
 def add_arm(plant: MultibodyPlant, scenario: Scenario):
-    """Parses the URDF, welds its base at the world origin; returns the model instance."""
+    """Parses the URDF, welds its base at the world origin; returns the model instance. With a
+    ball tip, adds the frame of its centre (point D) on the tool."""
     (model,) = Parser(plant).AddModels(str(scenario.urdf_path()))
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_BODY, model))
+    if scenario.tip.shape == "ball":
+        tip = plant.GetFrameByName(TOOL_TIP_FRAME, model)
+        plant.AddFrame(FixedOffsetFrame(BALL_CENTER_FRAME, tip, RigidTransform([0.0, 0.0, -scenario.tip.radius])))
     return model
 
 
 def set_tip_properties(plant: MultibodyPlant, scene_graph: SceneGraph, scenario: Scenario) -> None:
-    """Replaces the URDF's pad properties with the scenario's (mu, dissipation, relaxation)."""
+    """Replaces the URDF's pad properties with the scenario's (mu, dissipation, relaxation); a
+    ball tip takes the pad's proximity role and a sphere centred on point D is registered."""
     tool = plant.GetBodyByName(TOOL_BODY)
+    props = tip_properties(scenario)
+    if scenario.tip.shape == "ball":
+        for gid in plant.GetCollisionGeometriesForBody(tool):
+            scene_graph.RemoveRole(plant.get_source_id(), gid, Role.kProximity)
+        X_TB = plant.GetFrameByName(BALL_CENTER_FRAME).GetFixedPoseInBodyFrame()
+        ball = Sphere(scenario.tip.radius)
+        plant.RegisterCollisionGeometry(tool, X_TB, ball, "tip_ball", props)
+        plant.RegisterVisualGeometry(tool, X_TB, ball, "tip_ball_visual", np.array([0.8, 0.8, 0.8, 1.0]))
+        return
     for gid in plant.GetCollisionGeometriesForBody(tool):
-        scene_graph.AssignRole(plant.get_source_id(), gid, tip_properties(scenario), RoleAssign.kReplace)
+        scene_graph.AssignRole(plant.get_source_id(), gid, props, RoleAssign.kReplace)
 
 
 def add_world(builder: DiagramBuilder, scenario: Scenario) -> World:
@@ -136,6 +198,7 @@ def add_world(builder: DiagramBuilder, scenario: Scenario) -> World:
     scene_graph.set_name("scene_graph")
     model = add_arm(plant, scenario)
     add_table(plant, scenario)
+    add_surface(plant, scenario)
     if scenario.faults.bump_height > 0:
         add_bump(plant, scenario)
     set_tip_properties(plant, scene_graph, scenario)

@@ -72,7 +72,7 @@ def test_ik_at_the_circle_centre_gives_the_spec_angles(kin):
 
 @pytest.mark.parametrize("x, y", [(0.7, 0.0), (0.0, 0.45), (0.42, 0.0)])
 def test_ik_out_of_reach_names_the_point(kin, x, y):
-    with pytest.raises(ValueError, match=rf"\({x:.4f}, {y:.4f}\).*out of reach"):
+    with pytest.raises(ValueError, match=rf"\({x:.4f}, {y:.4f}, 0.0000\) m is out of reach"):
         kin.tool_down_ik(x, y, 0.0)
 
 

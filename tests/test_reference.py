@@ -229,7 +229,7 @@ def test_sampled_reference_holds_the_next_plant_step_over_each_step(paper, ref):
 
 def test_validation_refuses_an_off_reach_circle(paper):
     s = with_task(paper, center_xy=[0.7, 0.0])
-    with pytest.raises(ScenarioError, match=r"t = 0\.000 s.*\(0\.7500, 0\.0000\).*out of reach.*0\.4420 m"):
+    with pytest.raises(ScenarioError, match=r"t = 0\.000 s.*\(0\.7500, 0\.0000, 0\.0000\).*out of reach.*0\.4420 m"):
         validate_reference(s, dt=0.01)
 
 
@@ -286,7 +286,7 @@ def test_write_reference_npz_holds_the_1_ms_samples(paper, ref, tmp_path):
         data = {k: f[k] for k in f.files}
     assert set(data) == set(SAMPLE_KEYS)
     n = 21001
-    shapes = {"t": (n,), "psi": (n,), "p_d": (n, 2), "lambda_d": (n,)}
+    shapes = {"t": (n,), "psi": (n,), "p_d": (n, 2), "lambda_d": (n,), "p_D_d": (n, 3), "gamma_d": (n,)}
     shapes.update({k: (n, 5) for k in ("q_d", "qdot_d", "qddot_d")})
     shapes.update({k: (n, 4) for k in ("theta1d", "theta1d_dot", "theta1d_ddot")})
     assert {k: v.shape for k, v in data.items()} == shapes
