@@ -145,7 +145,7 @@ def _cmd_reference(args) -> int:
               f"{scenario.plant.time_step * 1e3:g} ms)")
     if args.plot:
         data = args.out if args.out else validate_reference(scenario)
-        print(f"  wrote {plot_reference(data, args.plot)}")
+        print(f"  wrote {plot_reference(data, args.plot, scenario)}")
     return 0
 
 
@@ -158,6 +158,10 @@ def summary(m: dict) -> str:
         f"mean {m.get('mean_lambda_err_after_ramp', float('nan')):+.4f} N",
         f"  T/lambda sliding {m.get('mean_T_over_lambda_sliding', float('nan')):.4f}",
     ]
+    if "tip_error_rms_after_ramps" in m:
+        lines.append(f"  after the ramps: lambda_err RMS {m['rms_lambda_err_after_ramps']:.4f} N, max "
+                     f"{m['max_abs_lambda_err_after_ramps']:.4f} N; tip error RMS "
+                     f"{1e3 * m['tip_error_rms_after_ramps']:.3f} mm, max {1e3 * m['tip_error_max_after_ramps']:.3f} mm")
     if "max_W_fro" in m:
         lines.append(f"  max ||W||_F {m['max_W_fro']:.4f}")
     lines.append(f"  wall {m['wall_time']:.1f} s, {m['real_time_factor']:.2f}x real time")

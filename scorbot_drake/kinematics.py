@@ -105,10 +105,10 @@ class ConstraintEval:
         return float(self.J_h[0, THETA2_INDEX])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _L_of(J_h):
     """L (5x4) of the row J_h (5): identity rows for theta1 = (q1, q3, q4, q5), and the q2 row
-    dOmega/dtheta1 = -J_h[theta1] / J_h[q2]."""
+    dOmega/dtheta1 = -J_h[theta1] / J_h[q2] (inf where dh/dq2 = 0: the validation refuses it)."""
     L = np.zeros((5, 4))
     for c, i in enumerate((0, 2, 3, 4)):
         L[i, c] = 1.0

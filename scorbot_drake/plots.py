@@ -1,8 +1,10 @@
 """Figures of the paper, drawn headless (matplotlib's Agg canvas; pyplot is never imported, so
 the global backend is left alone).
 
-`plot_reference`: Fig. 3, the desired task: (a) the path in the table plane, (b) the desired
-normal force lambda_d(t), (c) the desired joint trajectories q_d(t).
+`plot_reference`: Fig. 3, the desired task: (a) the path in the table plane (on any other surface:
+the surface and the path of D in 3D), (b) the desired normal force lambda_d(t), (c) the desired
+joint trajectories q_d(t).
+`plot_path`: the surface with the desired path of D, and the one the run made, in 3D.
 `plot_run`: Figs. 4 to 6 of a run: the parts of one joint's control signal (u, f_hat, u_F,
 u_PD, nu), the normal and tangential forces with the force error, ||L s|| and the weights.
 `plot_compare`: the comparison's overlay of ||L s|| and lambda_err of several runs.
@@ -31,9 +33,64 @@ def _load(data_or_npz_path) -> dict[str, np.ndarray]:
     return data
 
 
-def plot_reference(data_or_npz_path, png_path) -> Path:
+def _surface_grid(scenario, p_path: np.ndarray, margin: float = 0.03):
+    """(X, Y, Z) of a patch of the task's surface around the path points p_path (n x 3)."""
+    from .surfaces import Cylinder, Plane, Sphere, surface_from_config
+
+    surface = surface_from_config(scenario)
+    if isinstance(surface, Plane):
+        uv = np.array([surface.uv_of(p) for p in p_path])
+        lo, hi = uv.min(axis=0) - margin, uv.max(axis=0) + margin
+        U, V = np.meshgrid(np.linspace(lo[0], hi[0], 12), np.linspace(lo[1], hi[1], 12))
+        P = surface.o + U[..., None] * surface.e_u + V[..., None] * surface.e_v
+    elif isinstance(surface, Sphere):
+        th, ph = np.meshgrid(np.linspace(0, np.pi / 2, 16), np.linspace(0, 2 * np.pi, 33))
+        P = surface.c + surface.R * np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], axis=-1)
+    elif isinstance(surface, Cylinder):
+        u = np.array([(p - surface.c) @ surface.a for p in p_path])
+        ang = np.array([np.arctan2((p - surface.c) @ surface.e_s, (p - surface.c) @ surface.e_up) for p in p_path])
+        U, A = np.meshgrid(np.linspace(u.min() - margin, u.max() + margin, 10),
+                           np.linspace(ang.min() - 0.6, ang.max() + 0.6, 24))
+        radial = np.cos(A)[..., None] * surface.e_up + np.sin(A)[..., None] * surface.e_s
+        P = surface.c + U[..., None] * surface.a + surface.R * radial
+    else:
+        raise ValueError(f"no drawing for surface {surface.kind!r}")
+    return P[..., 0], P[..., 1], P[..., 2], surface
+
+
+def draw_surface_path(ax, scenario, p_D_d: np.ndarray, p_D: np.ndarray | None = None) -> None:
+    """Draws on a 3D axes the task's surface, the desired path of the contact point (D, or for a
+    ball tip the foot of D on the surface) and the run's, the start and a few surface normals."""
+    from .surfaces import surface_from_config
+
+    surf = surface_from_config(scenario)
+    rho = scenario.tip.radius if scenario.tip.shape == "ball" else 0.0
+
+    def feet(points):
+        return np.array([p - rho * surf.gradient(p) for p in points]) if rho else points
+
+    c_d = feet(p_D_d)
+    X, Y, Z, _ = _surface_grid(scenario, c_d)
+    ax.plot_surface(X, Y, Z, color="tab:gray", alpha=0.25, linewidth=0.3, edgecolor="0.55")
+    ax.plot(*c_d.T, "k--", lw=1.2, label="desired contact path")
+    if p_D is not None:
+        ax.plot(*feet(p_D).T, color="tab:blue", lw=0.9, label="contact path in the run")
+    ax.plot(*c_d[0], "o", color="tab:red", label="start")
+    for k in np.linspace(0, len(c_d) - 1, 9).astype(int)[:-1]:
+        ax.quiver(*c_d[k], *(0.02 * surf.gradient(p_D_d[k])), color="tab:green", lw=0.8)
+    pts = np.vstack([c_d, np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])])
+    span = np.ptp(pts, axis=0)
+    ax.set_box_aspect(np.maximum(span, 0.2 * span.max()))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.legend(loc="upper left", fontsize="small")
+
+
+def plot_reference(data_or_npz_path, png_path, scenario=None) -> Path:
     """Draws Fig. 3 from reference samples (a dict as from `reference.validate_reference`, or
-    the .npz of `reference.write_reference`) into png_path; returns the path."""
+    the .npz of `reference.write_reference`) into png_path; returns the path. With a scenario
+    whose surface is not the table, panel (a) draws the surface and D's path in 3D."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -41,20 +98,27 @@ def plot_reference(data_or_npz_path, png_path) -> Path:
 
     d = _load(data_or_npz_path)
     t, p, q, lam = d["t"], d["p_d"], d["q_d"], d["lambda_d"]
-    fig = Figure(figsize=(15, 4.5), layout="constrained")
+    fig = Figure(figsize=(16, 4.8), layout="constrained")
     FigureCanvasAgg(fig)
-    ax_path, ax_force, ax_q = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1, 1.2, 1.5]})
-
-    ax_path.plot(p[:, 0], p[:, 1], lw=1.5)
-    ax_path.plot(p[0, 0], p[0, 1], "o", label="start")
-    k = len(p) // 8  # an arrow for the sense of travel
-    ax_path.annotate("", xy=p[k + 1], xytext=p[k], arrowprops={"arrowstyle": "-|>", "lw": 1.5})
-    ax_path.set_aspect("equal", adjustable="datalim")
-    ax_path.set_xlabel("x [m]")
-    ax_path.set_ylabel("y [m]")
-    ax_path.set_title("(a) desired path on the table")
-    ax_path.legend(loc="best")
-    ax_path.grid(True, alpha=0.3)
+    grid = fig.add_gridspec(1, 3, width_ratios=[1.3, 1.2, 1.5])
+    in_3d = scenario is not None and scenario.surface.kind != "table" and "p_D_d" in d
+    if in_3d:
+        ax_path = fig.add_subplot(grid[0], projection="3d")
+        draw_surface_path(ax_path, scenario, d["p_D_d"])
+        ax_path.set_title(f"(a) desired path on the {scenario.surface.kind}")
+    else:
+        ax_path = fig.add_subplot(grid[0])
+        ax_path.plot(p[:, 0], p[:, 1], lw=1.5)
+        ax_path.plot(p[0, 0], p[0, 1], "o", label="start")
+        k = len(p) // 8  # an arrow for the sense of travel
+        ax_path.annotate("", xy=p[k + 1], xytext=p[k], arrowprops={"arrowstyle": "-|>", "lw": 1.5})
+        ax_path.set_aspect("equal", adjustable="datalim")
+        ax_path.set_xlabel("x [m]")
+        ax_path.set_ylabel("y [m]")
+        ax_path.set_title("(a) desired path on the table")
+        ax_path.legend(loc="best")
+        ax_path.grid(True, alpha=0.3)
+    ax_force, ax_q = fig.add_subplot(grid[1]), fig.add_subplot(grid[2])
 
     ax_force.plot(t, lam, lw=1.5)
     ax_force.set_xlabel("t [s]")
@@ -70,6 +134,27 @@ def plot_reference(data_or_npz_path, png_path) -> Path:
     ax_q.legend(loc="best", fontsize="small")
     ax_q.grid(True, alpha=0.3)
 
+    png_path = Path(png_path)
+    fig.savefig(png_path, dpi=110)
+    return png_path
+
+
+def plot_path(scenario, log, png_path) -> Path:
+    """The surface with the desired path of D and the path D took in the run (from the logged
+    q and q_d), in 3D; returns the PNG path."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from .metrics import tip_points
+
+    p_D, p_D_d = tip_points(log, scenario)
+    fig = Figure(figsize=(8, 6.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(projection="3d")
+    draw_surface_path(ax, scenario, p_D_d, p_D)
+    err = 1e3 * np.linalg.norm(p_D - p_D_d, axis=1)
+    ax.set_title(f"{scenario.name}: the tip's path on the {scenario.surface.kind} "
+                 f"(tip error RMS {np.sqrt(np.mean(err**2)):.2f} mm, max {err.max():.2f} mm)", fontsize="medium")
     png_path = Path(png_path)
     fig.savefig(png_path, dpi=110)
     return png_path
@@ -176,7 +261,23 @@ def plot_run(run_dir_or_log, out_dir=None, joint: int = 2) -> list[Path]:
     b.set_xlabel("t [s]")
     paths.append(out_dir / f"fig6_learning_joint{joint}.png")
     fig.savefig(paths[-1], dpi=110)
+
+    # The path of D on the surface, in 3D (the scenario is in the log of every run since the
+    # surfaces came; older logs lack it and get Figs. 4 to 6 alone).
+    scenario = _logged_scenario(log)
+    if scenario is not None and "reference.q_d" in log and len(t):
+        paths.append(plot_path(scenario, log, out_dir / "fig7_path.png"))
     return paths
+
+
+def _logged_scenario(log):
+    """The scenario a run logged as YAML text (meta.scenario_yaml), or None."""
+    text = log.get("meta.scenario_yaml")
+    if text is None:
+        return None
+    from .scenario import scenario_from_text
+
+    return scenario_from_text(str(text))
 
 
 COMPARE_COLORS = {"neural": "tab:blue", "adaptive": "tab:orange", "pd": "tab:green"}

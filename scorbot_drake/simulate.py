@@ -21,10 +21,10 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from .diagram import Station, build_diagram
 from .faults import scheduled_changes
-from .world import scale_arm_masses
+from .world import contact_mu, scale_arm_masses
 from .metrics import compute_metrics
 from .reference import TaskReference, initial_state, reference_duration, validate_reference
-from .scenario import Scenario, ScenarioError, load_scenario
+from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario
 
 
 def _progress(t: float, t_end: float, wall: float, stream) -> None:
@@ -163,12 +163,14 @@ def simulate(
         log["t"] = np.zeros(0)
     log["meta.controller"] = np.array(name)
     log["meta.scenario"] = np.array(scenario.name)
-    log["meta.mu"] = np.array(scenario.table.mu)
+    log["meta.mu"] = np.array(contact_mu(scenario))
+    log["meta.scenario_yaml"] = np.array(dump_scenario(scenario))
     sizes = getattr(station.controller.compensator, "hidden", None) if hasattr(station.controller, "compensator") else None
     if sizes is not None:
         log["meta.W_sizes"] = np.array(sizes)
     if out_path is not None:
         np.savez_compressed(out_path / "log.npz", **log)
         (out_path / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        (out_path / "scenario.yaml").write_text(dump_scenario(scenario))
         metrics["out_dir"] = str(out_path)
     return metrics
