@@ -111,6 +111,14 @@ def desired_force(t: float, task: TaskConfig) -> float:
     return make_force_profile(task).at(t)[0]
 
 
+_PATH_KEYS = {"circle": "task.center_xy, task.radius", "figure_eight": "task.center_xy, task.amplitude",
+              "oscillation": "task.center_xy, task.direction, task.amplitude",
+              "polyline": "task.waypoints, task.blend_radius"}
+_FORCE_KEYS = {"ramp_hold": "task.force, task.force_ramp_time",
+               "steps": "task.force_levels, task.force_times, task.force_ramp_time",
+               "sinusoid": "task.force, task.force_amplitude, task.force_frequency, task.force_ramp_time"}
+
+
 def make_curve(task: TaskConfig) -> paths.Curve:
     """The task's path c(psi) in the surface's (u, v) (task.path)."""
     try:
@@ -123,7 +131,7 @@ def make_curve(task: TaskConfig) -> paths.Curve:
         if task.path == "polyline":
             return paths.Polyline(task.waypoints, task.blend_radius)
     except ValueError as e:
-        raise ScenarioError(f"task.path '{task.path}': {e}") from None
+        raise ScenarioError(f"{_PATH_KEYS[task.path]} (task.path '{task.path}'): {e}") from None
     raise ScenarioError(f"task.path = {task.path!r} is out of range: allowed circle, figure_eight, oscillation, polyline")
 
 
@@ -136,7 +144,8 @@ def make_force_profile(task: TaskConfig) -> paths.ForceProfile:
             return paths.Sinusoid(task.force, task.force_amplitude, task.force_frequency, task.force_ramp_time)
         return paths.RampHold(task.force, task.force_ramp_time)
     except ValueError as e:
-        raise ScenarioError(f"task.force_profile '{task.force_profile}': {e}") from None
+        raise ScenarioError(f"{_FORCE_KEYS.get(task.force_profile, 'task.force_profile')} (task.force_profile "
+                            f"'{task.force_profile}'): {e}") from None
 
 
 def timed_task(task: TaskConfig, curve: paths.Curve) -> TaskConfig:

@@ -519,7 +519,7 @@ def _validate_task(k: TaskConfig) -> None:
     _require(_finite(k.roll_offset), "task.roll_offset", "a finite number", k.roll_offset)
     _require(_finite(k.roll_cycles), "task.roll_cycles", "a finite number", k.roll_cycles)
     _require(k.force_profile in FORCE_PROFILES, "task.force_profile", f"one of {FORCE_PROFILES}", k.force_profile)
-    _nonneg(k.force, "task.force")
+    _positive(k.force, "task.force")
     _positive(k.force_ramp_time, "task.force_ramp_time")
     for i, v in enumerate(k.force_levels):
         _nonneg(v, f"task.force_levels[{i}]")
@@ -533,6 +533,16 @@ def _validate_task(k: TaskConfig) -> None:
         _require(k.force_amplitude < k.force, "task.force_amplitude", f"below task.force = {k.force} N (the tool "
                  "would lift off)", k.force_amplitude)
     _positive(k.force_frequency, "task.force_frequency")
+    _check_path_and_force(k)
+
+
+def _check_path_and_force(k: TaskConfig) -> None:
+    """Builds the task's path and force profile (scorbot_drake/paths.py, plain geometry) so that
+    what they refuse is named by its keys before anything runs."""
+    from .reference import make_curve, make_force_profile  # reference imports this module
+
+    make_curve(k)
+    make_force_profile(k)
 
 
 def validate(s: Scenario) -> Scenario:

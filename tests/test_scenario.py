@@ -60,10 +60,35 @@ def test_wrong_type_is_refused(tmp_path):
         ("task: {radius: 0}", "task.radius", "> 0"),
         ("plant: {discrete_contact_approximation: magic}", "plant.discrete_contact_approximation", "lagged"),
         ("robot: {urdf: nowhere/arm.urdf}", "robot.urdf", "existing URDF"),
+        ("surface: {kind: cone}", "surface.kind", "sphere"),
+        ("surface: {kind: sphere, radius: -0.1}", "surface.radius", "> 0"),
+        ("surface: {normal: [0, 0, 0]}", "surface.normal", "non-zero"),
+        ("tip: {shape: needle}", "tip.shape", "ball"),
+        ("tip: {shape: ball, radius: 0.2}", "tip.radius", "0.001 to 0.05 m"),
+        ("task: {path: spiral}", "task.path", "polyline"),
+        ("task: {path: polyline, waypoints: [[0.3, 0], [0.4, 0]]}", "task.waypoints", "at least 3"),
+        ("task: {tool: sideways}", "task.tool", "fixed_pitch"),
+        ("task: {force_profile: steps, force_levels: [5, 10], force_times: [0]}", "task.force_levels", "as many"),
+        ("task: {force_profile: sinusoid, force: 10, force_amplitude: 12}", "task.force_amplitude", "below"),
+        ("task: {force: 0}", "task.force", "> 0"),
     ],
 )
 def test_out_of_range_is_refused_naming_key_and_range(tmp_path, text, key, allowed):
     with pytest.raises(ScenarioError, match=f"{key}.*out of range.*{allowed}"):
+        load_scenario(write(tmp_path, text + "\n"))
+
+
+@pytest.mark.parametrize(
+    "text, keys, allowed",
+    [
+        ("task: {path: polyline, waypoints: [[0.3, 0], [0.31, 0], [0.31, 0.01]], blend_radius: 0.02}",
+         "task.waypoints, task.blend_radius", "overlap"),
+        ("task: {force_profile: steps, force_levels: [5, 10], force_times: [0, 0.5]}",
+         "task.force_levels, task.force_times, task.force_ramp_time", "ramps would overlap"),
+    ],
+)
+def test_a_path_or_force_profile_that_cannot_be_built_names_its_keys(tmp_path, text, keys, allowed):
+    with pytest.raises(ScenarioError, match=f"{keys}.*{allowed}"):
         load_scenario(write(tmp_path, text + "\n"))
 
 

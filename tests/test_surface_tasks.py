@@ -154,3 +154,31 @@ def test_surface_scenario_closed_loop_tracks_force_and_path(name):
     mu = contact_mu(s)
     assert abs(m["mean_T_over_lambda_sliding"] - mu) <= 0.1 * mu
     assert m["max_W_fro"] < 10.0
+
+
+@pytest.mark.parametrize(
+    "profile",
+    [
+        {"force_profile": "steps", "force_levels": [6.0, 12.0], "force_times": [0.0, 1.5], "force_ramp_time": 0.5},
+        {"force_profile": "sinusoid", "force": 10.0, "force_amplitude": 2.0, "force_frequency": 1.0},
+    ],
+    ids=["steps", "sinusoid"],
+)
+def test_force_profiles_are_tracked_on_the_table(profile, tmp_path):
+    from scorbot_drake.plots import load_run
+
+    s = load_scenario("tuned")
+    for key, value in profile.items():
+        setattr(s.task, key, value)
+    m = simulate(s, controller="neural", duration=3.5, out_dir=tmp_path)
+    assert m["status"] == "completed"
+    assert m["rms_lambda_err_after_ramps"] <= 0.3
+    assert m["max_abs_lambda_err_after_ramps"] <= 1.0
+    log = load_run(tmp_path)
+    t, lambda_d, lam = log["t"], log["reference.lambda_d"].ravel(), log["lambda"].ravel()
+    late = t > 2.5
+    if profile["force_profile"] == "steps":
+        assert np.allclose(lambda_d[late], 12.0) and abs(lam[late].mean() - 12.0) < 0.1
+    else:  # the sinusoid's swing is asked for and made
+        assert np.ptp(lambda_d[late]) == pytest.approx(4.0, rel=0.01)
+        assert np.ptp(lam[late]) == pytest.approx(4.0, rel=0.1)

@@ -1,0 +1,38 @@
+"""A task of one's own on a curved surface, set up from Python: a circle over the top of a ball
+lying on the table, traced by a ball tip with the tool held straight down, at a force that
+steps from 8 to 12 N; then its figures of merit and the drawing of the tip's path on the ball.
+
+    python examples/surface_task.py [--duration SECONDS] [--out DIR]
+
+The same task as a file is `scenarios/ball.yaml` with `task.path: circle` and the force keys
+below; every key is in scorbot_drake/scenario.py.
+"""
+
+import argparse
+
+import scorbot_drake
+from scorbot_drake.plots import load_run, plot_path
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--duration", type=float, default=None, help="shorten the run (default: the whole task)")
+    p.add_argument("--out", default="out/example_surface_task")
+    args = p.parse_args()
+
+    scenario = scorbot_drake.load_scenario("ball")  # the ball on the table, a ball tip, stiff gains
+    task = scenario.task
+    task.path, task.center_xy, task.radius = "circle", [0.0, 0.0], 0.03  # (u, v) seen from above
+    task.lap_period, task.laps = 10.0, 1.0
+    task.force_profile, task.force_levels, task.force_times = "steps", [8.0, 12.0], [0.0, 5.0]
+    scenario.name = "ball_circle"
+
+    metrics = scorbot_drake.simulate(scenario, controller="neural", out_dir=args.out, duration=args.duration)
+    print(f"{scenario.name}: eps_s = {metrics['eps_s']:.4f} rad/s, eps_lambda = {metrics['eps_lambda']:.4f} N, "
+          f"tip error RMS after the ramps {1e3 * metrics['tip_error_rms_after_ramps']:.2f} mm, "
+          f"T/lambda sliding {metrics['mean_T_over_lambda_sliding']:.3f}, status {metrics['status']}")
+    print("wrote", plot_path(scenario, load_run(args.out), f"{args.out}/fig7_path.png"))
+
+
+if __name__ == "__main__":
+    main()
