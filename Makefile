@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install demo test bench bench-contact figures clean
+.PHONY: install demo test bench bench-contact bench-surfaces figures clean
 
 install: $(STAMP)
 
@@ -47,9 +47,14 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/speed.py
 	$(BIN)/python benchmarks/cache_pressure.py
 
-# The contact alternatives of the world (SPEC section 2) on the contact rig.
+# The contact alternatives of the world (SPEC section 2) on the contact rig, on the table and on
+# the curved surfaces (about 8 minutes); then the surface scenarios run whole (about 5 minutes).
 bench-contact: $(STAMP)
 	$(BIN)/python benchmarks/contact_study.py
+	$(BIN)/python benchmarks/contact_surfaces.py
+
+bench-surfaces: $(STAMP)
+	$(BIN)/python benchmarks/surface_tasks.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info scorbot_drake.egg-info
