@@ -33,7 +33,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ["table_square", "table_figure8", "incline", "pipe", "ball"]
 KEYS = ["status", "stopped_at", "eps_s", "eps_lambda", "rms_lambda_err_after_ramps", "max_abs_lambda_err_after_ramps",
-        "tip_error_rms_after_ramps", "tip_error_max_after_ramps", "mean_T_over_lambda_sliding", "max_W_fro",
+        "tip_error_rms_after_ramps", "tip_error_max_after_ramps", "mean_T_over_lambda_sliding",
+        "tip_error_tangential_rms_after_ramps", "tip_sink_mean_after_ramps", "max_W_fro",
         "saturated_fraction", "real_time_factor"]
 
 

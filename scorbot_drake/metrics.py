@@ -8,7 +8,8 @@ largest ||W||_F, the mean T / lambda while sliding (T the tangential force, the 
 force part; sliding: the desired speed of point D above half its largest value and lambda > 1 N),
 RMS figures per lap, and after the ramps (t past both the speed and the force ramp) the RMS and
 largest |lambda_err| and the tip error |p_D(q) - p_D(q_d)| (RMS and largest), point D from the
-task's kinematics.
+task's kinematics, with its part in the surface's tangent plane (RMS) and its mean sink along the
+normal (how deep the contact lets D sit below the surface it is asked to run on).
 """
 
 from __future__ import annotations
@@ -25,13 +26,17 @@ def rms(x) -> float:
     return float(np.sqrt(np.mean(x**2))) if x.size else float("nan")
 
 
-def tip_points(log: dict, scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """(p_D, p_D_d) (n x 3): point D at the logged q and at the logged q_d, in the world."""
+def tip_points(log: dict, scenario: Scenario, with_normals: bool = False):
+    """(p_D, p_D_d) (n x 3): point D at the logged q and at the logged q_d, in the world; with
+    with_normals also the surface normal at each p_D_d."""
     kin = ConstraintKinematics.from_scenario(scenario)
     chain = kin._chain
     q, q_d = log["plant_state"][:, :5], log["reference.q_d"]
-    return (np.array([chain.forward(np.ascontiguousarray(x))[1] for x in q]),
-            np.array([chain.forward(np.ascontiguousarray(x))[1] for x in q_d]))
+    p_D = np.array([chain.forward(np.ascontiguousarray(x))[1] for x in q]).reshape(-1, 3)
+    p_D_d = np.array([chain.forward(np.ascontiguousarray(x))[1] for x in q_d]).reshape(-1, 3)
+    if not with_normals:
+        return p_D, p_D_d
+    return p_D, p_D_d, np.array([kin.surface.gradient(p) for p in p_D_d]).reshape(-1, 3)
 
 
 def compute_metrics(log: dict, scenario: Scenario) -> dict:
@@ -53,8 +58,11 @@ def compute_metrics(log: dict, scenario: Scenario) -> dict:
         m["max_W_fro"] = float(np.max(np.linalg.norm(W, axis=1)))
         m["final_W_fro"] = float(np.linalg.norm(W[-1]))
     task = TaskReference.timed(scenario)
-    p_D, p_D_d = tip_points(log, scenario)
-    tip_error = np.linalg.norm(p_D - p_D_d, axis=1)
+    p_D, p_D_d, normals = tip_points(log, scenario, with_normals=True)
+    e = p_D - p_D_d
+    tip_error = np.linalg.norm(e, axis=1)
+    e_n = np.einsum("ij,ij->i", e, normals)  # along the surface normal: the contact's sink (< 0)
+    tip_error_tangential = np.linalg.norm(e - e_n[:, None] * normals, axis=1)
     speed = np.linalg.norm(np.gradient(p_D_d, t, axis=0), axis=1) if t.size > 1 else np.zeros(t.size)
     after_ramps = t > max(task.ramp_time, task.force_ramp_time)
     if after_ramps.any():
@@ -62,6 +70,8 @@ def compute_metrics(log: dict, scenario: Scenario) -> dict:
         m["max_abs_lambda_err_after_ramps"] = float(np.max(np.abs(lam_err[after_ramps])))
         m["tip_error_rms_after_ramps"] = rms(tip_error[after_ramps])
         m["tip_error_max_after_ramps"] = float(np.max(tip_error[after_ramps]))
+        m["tip_error_tangential_rms_after_ramps"] = rms(tip_error_tangential[after_ramps])
+        m["tip_sink_mean_after_ramps"] = float(-np.mean(e_n[after_ramps]))
     sliding = (speed > 0.5 * speed.max()) & (lam > 1.0) if speed.size and speed.max() > 0 else np.zeros(t.size, bool)
     T = np.linalg.norm(log["F_E"][:, 3:], axis=1)
     m["mean_T_over_lambda_sliding"] = float(np.mean(T[sliding] / lam[sliding])) if sliding.any() else float("nan")
