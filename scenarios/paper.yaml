@@ -21,7 +21,7 @@ simulator:
 gravity: [0.0, 0.0, -9.81]
 
 robot:
-  urdf: models/scorbot.urdf
+  urdf: package://scorbot_drake/models/scorbot.urdf
   initial_q: [0.0, -0.0646, -0.9669, -0.5393, 0.0]
 
 # Plant truth, unknown to the neural controller: tau_f = b qdot + F_c tanh(qdot / v_s).

@@ -11,6 +11,7 @@ Headless unless scenario.visualize is set.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, PortDataType
@@ -18,7 +19,7 @@ from pydrake.systems.primitives import LogVectorOutput, Multiplexer
 
 from .friction import JointFriction
 from .hardware import add_sampled_io, control_period
-from .reference import REFERENCE_PORTS, ReferenceSource
+from .reference import REFERENCE_PORTS, ReferenceSource, initial_state
 from .scenario import Scenario
 from .sensors import ForceTorqueSensor
 from .surfaces import surface_from_config
@@ -90,6 +91,12 @@ def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None
     builder = DiagramBuilder()
     world, friction, sensor = add_station(builder, scenario)
     plant = world.plant
+    # The default context is the scenario's start: at rest at the path's first point, touching.
+    plant.SetDefaultPositions(world.model, initial_state(scenario)[0])
+    if scenario.robot.mass_scale != 1.0:
+        warnings.warn("robot.mass_scale scales the arm in a context (simulate and prepare do it), not in the "
+                      "diagram's default context: a Simulator of your own runs the nominal masses unless you "
+                      "call world.scale_arm_masses on its context", stacklevel=2)
     reference = None
     signals = {}  # exported name -> output port
     if controller is None:

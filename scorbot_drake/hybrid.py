@@ -306,8 +306,8 @@ class HybridForceController(LeafSystem):
 
         self._inputs = {name: self.DeclareVectorInputPort(name=name, size=size) for name, size in INPUTS}
         self._input_ports = list(self._inputs.values())
-        if n:
-            self.DeclareContinuousState(n)
+        if n:  # the default context starts the compensator where the scenario says (e.g. a_hat(0))
+            self.DeclareContinuousState(BasicVector(self.initial_state()))
         signal_tickets = {p.ticket() for p in self._inputs.values()}
         self.sensor_fault_policy = config.sensor_fault
         if self.sensor_fault_policy not in ("stop", "hold"):

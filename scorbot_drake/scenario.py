@@ -2,7 +2,8 @@
 
 `Scenario` embeds Drake's own `MultibodyPlantConfig` and `SimulatorConfig` beside the project's
 sections (robot, joint friction, disturbance, table, tip, sensor, task). Files live in
-`scenarios/`; `load_scenario("paper")` reads `scenarios/paper.yaml`, and any other path works too.
+`scenarios/` (inside the package when it is installed from a wheel: scorbot_drake/resources.py);
+`load_scenario("paper")` reads `scenarios/paper.yaml`, and any other path works too.
 Keys missing from a file keep the defaults below, which are the paper preset (SPEC sections 1, 2
 and 6). Unknown keys, wrong types and values out of range are refused with a `ScenarioError` that
 names the key (as a dotted path) and what is allowed.
@@ -19,9 +20,12 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_data, yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-SCENARIO_DIR = REPO_ROOT / "scenarios"
-MODEL_DIR = REPO_ROOT / "models"
+from .resources import MODEL_URL, data_root, model_dir, resolve, scenario_dir
+
+REPO_ROOT = data_root()
+"""The folder holding models/ and scenarios/ (the repository, or the installed package)."""
+SCENARIO_DIR = scenario_dir()
+MODEL_DIR = model_dir()
 
 NUM_JOINTS = 5
 
@@ -34,8 +38,9 @@ class ScenarioError(ValueError):
 class RobotConfig:
     """The arm (SPEC section 1)."""
 
-    urdf: str = "models/scorbot.urdf"
-    """Path of the model, relative to the repository root or absolute."""
+    urdf: str = MODEL_URL
+    """The model: a package://scorbot_drake/... URL (the package's own), a path relative to the
+    package's data folder (models/scorbot.urdf, as older files say), or any other file path."""
 
     initial_q: list[float] = field(default_factory=lambda: [0.0, -0.0646, -0.9669, -0.5393, 0.0])
     """Joint angles at t = 0 when no task sets them [rad] (near the circle's first point)."""
@@ -373,8 +378,7 @@ class Scenario:
     """Meshcat visualisation; off by default (runs are headless)."""
 
     def urdf_path(self) -> Path:
-        p = Path(self.robot.urdf)
-        return p if p.is_absolute() else REPO_ROOT / p
+        return resolve(self.robot.urdf)
 
 
 def available_scenarios() -> list[str]:

@@ -49,6 +49,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, Multibod
 from pydrake.multibody.tree import FixedOffsetFrame
 from pydrake.systems.framework import DiagramBuilder
 
+from .resources import add_package
 from .scenario import Scenario
 
 MODEL_NAME = "scorbot"
@@ -166,7 +167,9 @@ def add_table(plant: MultibodyPlant, scenario: Scenario):
 def add_arm(plant: MultibodyPlant, scenario: Scenario):
     """Parses the URDF, welds its base at the world origin; returns the model instance. With a
     ball tip, adds the frame of its centre (point D) on the tool."""
-    (model,) = Parser(plant).AddModels(str(scenario.urdf_path()))
+    parser = Parser(plant)
+    add_package(parser.package_map())  # the URDF's mesh is package://scorbot_drake/models/...
+    (model,) = parser.AddModels(str(scenario.urdf_path()))
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_BODY, model))
     if scenario.tip.shape == "ball":
         tip = plant.GetFrameByName(TOOL_TIP_FRAME, model)

@@ -14,6 +14,7 @@ import pytest
 from numpy.testing import assert_allclose
 from pydrake.systems.framework import DiagramBuilder
 
+from scorbot_drake.resources import add_package
 from scorbot_drake.scenario import MODEL_DIR
 from scorbot_drake.world import JOINT_NAMES, SENSOR_JOINT, TIP_GEOMETRY, TOOL_TIP_FRAME, add_world, make_arm_plant
 
@@ -104,7 +105,9 @@ def test_reflected_inertia_enters_the_mass_matrix(arm):
     plant.SetPositions(ctx, np.zeros(5))
     M = plant.CalcMassMatrix(ctx)
     bare = MultibodyPlant(0.0)
-    Parser(bare).AddModels(str(MODEL_DIR / "scorbot.urdf"))
+    parser = Parser(bare)
+    add_package(parser.package_map())
+    parser.AddModels(str(MODEL_DIR / "scorbot.urdf"))
     bare.WeldFrames(bare.world_frame(), bare.GetFrameByName("base_link"))
     bare.Finalize()
     bctx = bare.CreateDefaultContext()
