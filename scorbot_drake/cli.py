@@ -1,13 +1,17 @@
 """The command line: `scorbot-drake COMMAND --scenario NAME_OR_FILE ...`.
 
 Commands:
-  simulate  the closed loop on the task, headless: DIR/log.npz, DIR/metrics.json, a summary.
+  simulate  the closed loop on the task, headless: DIR/log.npz, DIR/metrics.json,
+            DIR/scenario.yaml, the figures and DIR/report.html (--no-report: without them), a summary.
   compare   the neural, adaptive and PD controllers on the same task (neural for several
-            seeds), in parallel processes: DIR/compare.json, compare.md, compare.png, runs/.
+            seeds), in parallel processes: DIR/compare.json, compare.md, compare.png, runs/,
+            report.html.
+  report    DIR/report.html for a simulate or compare folder: one offline page with the
+            figures of merit beside the paper's, the figures, the scenario and a 3D replay.
   sweep     an uncertainty study: N scenarios drawn with --vary KEY=LOW:HIGH, neural and
             adaptive on each, on the local cores or a Dask cluster (--address): DIR/rows.csv,
             summary.json, summary.png; an interrupted sweep resumes.
-  plot      Figs. 4 to 6 of the paper from a run's folder.
+  plot      Figs. 4 to 6 of the paper from a run's folder, and the tip's path on the surface (7).
   reference the desired task sampled at the plant step (.npz), and Fig. 3.
   press   the arm held by a constant (statics) torque presses on the table; prints the
           measured force beside the commanded one.
@@ -56,10 +60,35 @@ def _cmd_simulate(args) -> int:
     print(f"scenario {scenario.name}, controller {args.controller}" + (f", first {args.duration} s" if args.duration else ""))
     m = simulate(scenario, controller=args.controller, out_dir=args.out, duration=args.duration, progress=not args.quiet)
     print(summary(m))
+    if args.out and not args.no_report:
+        _write_report(args.out)
     if m["status"] != "completed":
         print(f"scorbot-drake: run {m['status']} at t = {m['stopped_at']:.3f} s: {m['reason']}; the log up to there is in {args.out}",
               file=sys.stderr)
         return 1
+    return 0
+
+
+def _write_report(folder) -> bool:
+    """The run's report.html (figures, metrics, 3D replay); a failure to draw it is said, not raised."""
+    from .report import write_report
+
+    try:
+        print(f"  wrote {write_report(folder)}")
+        return True
+    except Exception as e:  # the run's own files are written; the report is a view of them
+        print(f"scorbot-drake: could not write the report of {folder}: {type(e).__name__}: {e}", file=sys.stderr)
+        return False
+
+
+def _cmd_report(args) -> int:
+    from .report import write_report
+
+    try:
+        print(f"  wrote {write_report(args.dir, replay=not args.no_replay)}")
+    except FileNotFoundError as e:
+        print(f"scorbot-drake: error: {e}", file=sys.stderr)
+        return 2
     return 0
 
 
@@ -79,6 +108,8 @@ def _cmd_compare(args) -> int:
         return 130
     print((Path(args.out) / "compare.md").read_text())
     print(f"  wrote {args.out}/compare.json, compare.md, compare.png, runs/")
+    if not args.no_report:
+        _write_report(args.out)
     failed = [r["label"] for c in result["controllers"].values() for r in c["runs"] if r["status"] != "completed"]
     if failed:
         print(f"scorbot-drake: runs that did not complete: {', '.join(failed)} (see compare.md)", file=sys.stderr)
@@ -179,6 +210,7 @@ def make_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default=None, help="output folder for log.npz and metrics.json")
     s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.add_argument("--no-report", action="store_true", help="do not write OUT/report.html (figures, 3D replay)")
     s.set_defaults(func=_cmd_simulate)
     s = sub.add_parser("compare", help="the controllers side by side on the same task")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
@@ -188,7 +220,13 @@ def make_parser() -> argparse.ArgumentParser:
     s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
     s.add_argument("--workers", type=int, default=None, help="processes at once (default: the cores)")
     s.add_argument("--quiet", action="store_true", help="no line per finished run")
+    s.add_argument("--no-report", action="store_true", help="do not write OUT/report.html")
     s.set_defaults(func=_cmd_compare)
+    s = sub.add_parser("report", help="DIR/report.html: one offline page with a run's (or a comparison's) "
+                       "figures, metrics and 3D replay")
+    s.add_argument("dir", help="the --out folder of simulate or compare")
+    s.add_argument("--no-replay", action="store_true", help="leave out the 3D replay (a smaller file)")
+    s.set_defaults(func=_cmd_report)
     s = sub.add_parser("sweep", help="an uncertainty study over drawn scenarios")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
     s.add_argument("--vary", nargs="+", required=True, metavar="KEY=LOW:HIGH",

@@ -1,0 +1,249 @@
+"""The run report: one self-contained HTML file that opens offline (DIR/report.html).
+
+It holds, for each run: its figures of merit beside the paper's (SPEC section 7), Figs. 4 to 7
+(PNG, embedded), the scenario as YAML, and a 3D replay of the logged run, Drake's Meshcat
+recording of the logged joint trajectory exported with `Meshcat.StaticHtml()` (its scripts
+inside), with the desired contact path drawn on the surface and the measured contact force as an
+arrow (5 mm per newton) drawn 4 cm beside the contact point, towards the viewer: at the point
+itself the tool, whose axis the force runs along, would hide it. `simulate` writes it for every run with an output
+folder and `compare` one for all its runs; `scorbot-drake report DIR` writes it for a run folder
+or a comparison folder after the fact.
+
+The replay is built in a Meshcat of its own (a local server Drake starts, which nothing needs
+to connect to): the world's plant, scene graph and a MeshcatVisualizer of the illustration
+geometry are set to each logged sample in turn, at `fps` frames per second of simulated time.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import logging
+import math
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+PAPER = {"neural": (0.0363, 0.0667), "adaptive": (0.0439, 0.0671)}
+"""The paper's (eps_s [rad/s], eps_lambda [N]) (SPEC section 7)."""
+FORCE_SCALE = 0.005
+"""The contact-force arrow's length per newton [m/N]."""
+ARROW_OFFSET = 0.04
+"""How far beside the contact point the force arrow is drawn, towards the viewer [m]."""
+
+_METRIC_ROWS = (
+    ("status", "status", "{}"),
+    ("eps_s", "eps_s [rad/s]", "{:.4f}"),
+    ("eps_lambda", "eps_lambda [N]", "{:.4f}"),
+    ("rms_lambda_err_after_ramps", "RMS lambda_err after the ramps [N]", "{:.4f}"),
+    ("max_abs_lambda_err_after_ramps", "max |lambda_err| after the ramps [N]", "{:.4f}"),
+    ("tip_error_rms_after_ramps", "tip error RMS after the ramps [m]", "{:.5f}"),
+    ("mean_T_over_lambda_sliding", "T / lambda sliding", "{:.4f}"),
+    ("max_W_fro", "max ||W||_F", "{:.4f}"),
+    ("stopped_at", "stopped at [s]", "{:.3f}"),
+    ("real_time_factor", "x real time", "{:.2f}"),
+)
+
+
+def _cone_obj(path: Path, radius: float = 0.006, height: float = 0.015, n: int = 16) -> Path:
+    """A cone along +z, its base at z = 0: the arrow's head."""
+    lines = ["v 0 0 %.6f" % height, "v 0 0 0"]
+    for k in range(n):
+        a = 2 * math.pi * k / n
+        lines.append("v %.6f %.6f 0" % (radius * math.cos(a), radius * math.sin(a)))
+    for k in range(n):
+        i, j = 3 + k, 3 + (k + 1) % n
+        lines.append(f"f 1 {i} {j}")
+        lines.append(f"f 2 {j} {i}")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _rotation_to(direction: np.ndarray):
+    """A RotationMatrix whose z axis is direction (unit)."""
+    from pydrake.math import RotationMatrix
+
+    z = direction / np.linalg.norm(direction)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return RotationMatrix(np.column_stack([x, np.cross(z, x), z]))
+
+
+def replay_html(scenario, log: dict, fps: float = 25.0) -> str:
+    """The 3D replay of a logged run, as Meshcat's static HTML (one file, scripts inside)."""
+    from pydrake.geometry import (Cylinder, Mesh, Meshcat, MeshcatAnimation, MeshcatVisualizer, MeshcatVisualizerParams,
+                                  Rgba, Role)
+    from pydrake.math import RigidTransform
+    from pydrake.systems.framework import DiagramBuilder
+
+    from .metrics import tip_points
+    from .surfaces import surface_from_config
+    from .world import add_world
+
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    drake_log.setLevel(logging.WARNING)  # not the "listening at" line: nothing connects to it
+    try:
+        meshcat = Meshcat()
+    finally:
+        drake_log.setLevel(level)
+    builder = DiagramBuilder()
+    world = add_world(builder, scenario)
+    params = MeshcatVisualizerParams()
+    params.role = Role.kIllustration
+    params.publish_period = 1.0 / fps
+    visualizer = MeshcatVisualizer.AddToBuilder(builder, world.scene_graph, meshcat, params)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant = world.plant
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    vis_context = visualizer.GetMyContextFromRoot(context)
+
+    t = log["t"]
+    q = log["plant_state"][:, :5]
+    p_D, p_D_d, normals = tip_points(log, scenario, with_normals=True)
+    surface = surface_from_config(scenario)
+    rho = scenario.tip.radius if scenario.tip.shape == "ball" else 0.0
+    desired_contact = p_D_d - rho * normals
+    target = desired_contact.mean(axis=0) if len(desired_contact) else np.array([0.3, 0.0, 0.0])
+    view = np.array([0.25, -0.6, 0.4])
+    meshcat.SetCameraPose(target + view, target)
+    # The force runs along the tool's axis, inside its links: the arrow is drawn ARROW_OFFSET
+    # beside the contact point, towards the viewer, at the contact's height.
+    beside = ARROW_OFFSET * np.array([view[0], view[1], 0.0]) / np.hypot(view[0], view[1])
+    meshcat.SetProperty("/Grid", "visible", False)
+    step = max(1, len(p_D_d) // 2000)
+    meshcat.SetLine("/desired_path", np.ascontiguousarray(desired_contact[::step].T), 3.0, Rgba(0.1, 0.1, 0.1, 1.0))
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cone = _cone_obj(Path(tmp) / "cone.obj", radius=0.008, height=0.02)
+        red = Rgba(0.85, 0.15, 0.1, 1.0)
+        meshcat.SetObject("/contact_force/shaft", Cylinder(0.003, 1.0), red)
+        meshcat.SetObject("/contact_force/head", Mesh(str(cone)), red)
+        recording = visualizer.StartRecording(set_transforms_while_recording=False)
+        wrench = log.get("wrench_D_W")
+        frames = np.arange(0.0, t[-1] + 1e-9, 1.0 / fps) if len(t) else np.zeros(0)
+        for frame, time in enumerate(frames):
+            k = min(int(np.searchsorted(t, time)), len(t) - 1)
+            context.SetTime(float(time))
+            plant.SetPositions(plant_context, world.model, q[k])
+            visualizer.ForcedPublish(vis_context)
+            force = wrench[k, 3:] if wrench is not None else np.zeros(3)
+            length = FORCE_SCALE * float(np.linalg.norm(force))
+            foot = p_D[k] - rho * surface.gradient(p_D[k]) if rho else p_D[k]
+            visible = length > 1e-4 and np.all(np.isfinite(force))
+            R = _rotation_to(force) if visible else _rotation_to(np.array([0.0, 0.0, 1.0]))
+            recording.SetTransform(frame, "/contact_force", RigidTransform(R, foot + beside))
+            recording.SetTransform(frame, "/contact_force/shaft", RigidTransform([0.0, 0.0, max(length, 1e-4) / 2]))
+            recording.SetProperty(frame, "/contact_force/shaft", "scale", [1.0, 1.0, max(length, 1e-4)])
+            recording.SetTransform(frame, "/contact_force/head", RigidTransform([0.0, 0.0, max(length, 1e-4)]))
+            recording.SetProperty(frame, "/contact_force", "visible", bool(visible))
+        visualizer.StopRecording()
+        recording.set_loop_mode(MeshcatAnimation.LoopMode.kLoopRepeat)  # it plays on until paused
+        recording.set_repetitions(1_000_000)
+        visualizer.PublishRecording()
+        return meshcat.StaticHtml()
+
+
+def _img(path: Path) -> str:
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    return f'<figure><img alt="{html.escape(path.name)}" src="data:image/png;base64,{data}"><figcaption>{html.escape(path.stem)}</figcaption></figure>'
+
+
+def _metrics_table(metrics: dict) -> str:
+    name = metrics.get("controller", "")
+    paper = PAPER.get(name)
+    rows = ["<tr><th>figure</th><th>this run</th><th>paper (Gierlak 2012)</th></tr>"]
+    for key, label, fmt in _METRIC_ROWS:
+        if key not in metrics or metrics[key] is None:
+            continue
+        value = metrics[key]
+        text = fmt.format(value) if not isinstance(value, str) else value
+        ref = ""
+        if paper and key in ("eps_s", "eps_lambda"):
+            ref = f"{paper[0 if key == 'eps_s' else 1]:.4f} ({name})"
+        rows.append(f"<tr><td>{html.escape(label)}</td><td>{html.escape(text)}</td><td>{ref}</td></tr>")
+    if metrics.get("reason"):
+        rows.append(f"<tr><td>reason</td><td colspan=2>{html.escape(metrics['reason'])}</td></tr>")
+    return "<table>" + "".join(rows) + "</table>"
+
+
+STYLE = """body{font-family:sans-serif;max-width:1200px;margin:1em auto;padding:0 1em;color:#222}
+table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #ccc;padding:.2em .6em;text-align:left}
+figure{display:inline-block;margin:.3em}img{max-width:560px}figcaption{font-size:small;color:#555}
+iframe.replay{width:100%;height:560px;border:1px solid #ccc}pre{background:#f6f6f6;padding:.5em;overflow:auto;
+max-height:24em}section{border-top:2px solid #ddd;margin-top:1.5em}"""
+
+
+def run_section(run_dir: Path, replay: bool = True, title: str | None = None) -> str:
+    """The HTML of one run folder (as simulate writes it): metrics, figures, replay, scenario."""
+    from .plots import load_run, plot_run
+    from .scenario import scenario_from_text
+
+    run_dir = Path(run_dir)
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    log = load_run(run_dir)
+    scenario_text = (run_dir / "scenario.yaml").read_text() if (run_dir / "scenario.yaml").is_file() else None
+    figures = sorted(run_dir.glob("fig*.png"))
+    if not figures and len(log.get("t", [])):
+        figures = plot_run(run_dir)
+    heading = title or f"{metrics.get('scenario')} / {metrics.get('controller')}"
+    parts = [f"<section><h2>{html.escape(heading)}</h2>", _metrics_table(metrics)]
+    if replay and scenario_text and len(log.get("t", [])):
+        page = replay_html(scenario_from_text(scenario_text), log)
+        parts.append("<h3>3D replay of the logged run</h3><p>The arm as logged, the desired contact path (black) "
+                     "and the measured contact force (red, 5 mm per N, drawn 4 cm beside the contact point so "
+                     "that the tool does not hide it). Drag to turn, scroll to zoom; the animation controls "
+                     "are in the panel on the right.</p>")
+        parts.append(f'<iframe class="replay" title="3D replay" srcdoc="{html.escape(page, quote=True)}"></iframe>')
+    parts.append("".join(_img(p) for p in figures))
+    if scenario_text:
+        parts.append(f"<details><summary>scenario</summary><pre>{html.escape(scenario_text)}</pre></details>")
+    parts.append("</section>")
+    return "".join(parts)
+
+
+def _comparison_header(folder: Path) -> tuple[str, list[Path]]:
+    """The comparison's table and overlay, and its runs' folders (compare.json)."""
+    result = json.loads((folder / "compare.json").read_text())
+    runs = [Path(r["out_dir"]) for c in result["controllers"].values() for r in c["runs"]
+            if r.get("out_dir") and (Path(r["out_dir"]) / "metrics.json").is_file()]
+    parts = ["<section><h2>The comparison</h2>"]
+    if (folder / "compare.md").is_file():
+        parts.append(f"<pre>{html.escape((folder / 'compare.md').read_text())}</pre>")
+    if (folder / "compare.png").is_file():
+        parts.append(_img(folder / "compare.png"))
+    parts.append("</section>")
+    return "".join(parts), runs
+
+
+def write_report(folder, run_dirs=None, replay: bool = True, title: str | None = None) -> Path:
+    """Writes folder/report.html for the run in folder (simulate's --out), for a comparison's
+    folder (compare.json: its table, overlay and every run, each controller's first run
+    replayed), or for run_dirs; returns its path."""
+    folder = Path(folder)
+    header = ""
+    if run_dirs is None and (folder / "compare.json").is_file():
+        header, run_dirs = _comparison_header(folder)
+    elif run_dirs is None:
+        run_dirs = [folder] if (folder / "metrics.json").is_file() else sorted(
+            p.parent for p in folder.glob("*/metrics.json"))
+    if not run_dirs:
+        raise FileNotFoundError(f"no run in '{folder}': give the --out folder of `scorbot-drake simulate` or `compare`")
+    sections, replayed = [header], set()
+    for run in run_dirs:
+        controller = json.loads((Path(run) / "metrics.json").read_text()).get("controller")
+        sections.append(run_section(Path(run), replay=replay and controller not in replayed,
+                                    title=Path(run).name if len(run_dirs) > 1 else None))
+        replayed.add(controller)
+    head = title or f"scorbot_drake report: {folder.name}"
+    page = (f"<!DOCTYPE html><html lang=en><head><meta charset=utf-8><title>{html.escape(head)}</title>"
+            f"<style>{STYLE}</style></head><body><h1>{html.escape(head)}</h1>"
+            "<p>Hybrid position/force control of the SCORBOT-ER 4pc (P. Gierlak, ICAISC 2012), simulated with "
+            "Drake by scorbot_drake. Figures of merit: SPEC section 7.</p>" + "".join(sections) + "</body></html>")
+    out = folder / "report.html"
+    out.write_text(page)
+    return out
