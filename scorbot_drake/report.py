@@ -239,6 +239,9 @@ def write_report(folder, run_dirs=None, replay: bool = True, title: str | None =
         sections.append(run_section(Path(run), replay=replay and controller not in replayed,
                                     title=Path(run).name if len(run_dirs) > 1 else None))
         replayed.add(controller)
+    if title is None and len(run_dirs) == 1:
+        m = json.loads((Path(run_dirs[0]) / "metrics.json").read_text())
+        title = f"scorbot_drake report: {m.get('scenario')}, {m.get('controller')} controller"
     head = title or f"scorbot_drake report: {folder.name}"
     page = (f"<!DOCTYPE html><html lang=en><head><meta charset=utf-8><title>{html.escape(head)}</title>"
             f"<style>{STYLE}</style></head><body><h1>{html.escape(head)}</h1>"
