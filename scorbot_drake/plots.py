@@ -164,11 +164,18 @@ def plot_path(scenario, log, png_path) -> Path:
 
 
 def load_run(run_dir_or_log) -> dict[str, np.ndarray]:
-    """A run's log: the folder written by `simulate(..., out_dir=DIR)`, its log.npz, or a dict."""
+    """A run's log: the folder written by `simulate(..., out_dir=DIR)` (or, for a run that was
+    killed, its checkpoints), its log.npz, or a dict."""
     if isinstance(run_dir_or_log, dict):
         return run_dir_or_log
     path = Path(run_dir_or_log)
     if path.is_dir():
+        if not (path / "log.npz").is_file():  # a run that was killed: its checkpoints
+            from .checkpoint import load_checkpoint
+
+            log = load_checkpoint(path)
+            if log is not None:
+                return log
         path = path / "log.npz"
     if not path.is_file():
         raise FileNotFoundError(f"no run log at '{path}': give the --out folder of `scorbot-drake simulate`")

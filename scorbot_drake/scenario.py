@@ -31,7 +31,11 @@ NUM_JOINTS = 5
 
 
 class ScenarioError(ValueError):
-    """A scenario that cannot be run, with the key and the allowed range in the message."""
+    """A scenario that cannot be run, with the key and the allowed range in the message, always
+    one line (a YAML parser's several lines are joined)."""
+
+    def __init__(self, message=""):
+        super().__init__(" ".join(str(message).split()))
 
 
 @dataclass
@@ -341,6 +345,17 @@ class FaultsConfig:
 
 
 @dataclass
+class ChecksConfig:
+    """What ends a run that goes wrong, with status "failed" (scorbot_drake/checkpoint.py)."""
+
+    max_force: float = 0.0
+    """The largest normal force [N] allowed after the force ramp; 0: 10 x the largest lambda_d."""
+    max_contact_loss: float = 0.5
+    """The longest time [s] the tool may be off the surface (lambda below a tenth of lambda_d)
+    after the force ramp; 0: no limit."""
+
+
+@dataclass
 class Scenario:
     """Everything a run needs. Defaults are the paper preset."""
 
@@ -372,6 +387,7 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     faults: FaultsConfig = field(default_factory=FaultsConfig)
     hardware: HardwareConfig = field(default_factory=HardwareConfig)
+    checks: ChecksConfig = field(default_factory=ChecksConfig)
     log_period: float = 0.0
     """Logging period [s]; 0 logs every plant step (a 10 ms log hides a 500 Hz oscillation)."""
     visualize: bool = False
@@ -413,8 +429,36 @@ def _schema_fields(schema) -> dict:
     return {f.name: f.type for f in schema.__fields__}
 
 
+_TYPE_NAMES = {float: "a number", int: "an integer", bool: "true or false", str: "a string"}
+
+
+def _check_type(value, t, path: str) -> None:
+    """Refuse a value of the wrong type, naming the dotted key and the type allowed (the YAML
+    loader's own message names neither)."""
+    def refuse(allowed):
+        raise ScenarioError(f"{path} = {value!r} is of the wrong type: allowed {allowed}")
+
+    if _is_dataclass_type(t):
+        if not isinstance(value, dict):
+            refuse(f"a mapping of the keys of {t.__name__}")
+        _check_keys(value, t, path)
+    elif typing.get_origin(t) is list:
+        if not isinstance(value, list):
+            refuse("a list")
+        (item,) = typing.get_args(t)
+        for i, v in enumerate(value):
+            _check_type(v, item, f"{path}[{i}]")
+    elif t is float and (isinstance(value, bool) or not isinstance(value, (int, float))):
+        refuse("a number")
+    elif t is int and (isinstance(value, bool) or not isinstance(value, int)):
+        refuse("an integer")
+    elif t in (bool, str) and not isinstance(value, t):
+        refuse(_TYPE_NAMES[t])
+
+
 def _check_keys(data, schema, where: str) -> None:
-    """Refuse keys unknown to the schema, naming the dotted path and the allowed keys."""
+    """Refuse keys unknown to the schema and values of the wrong type, naming the dotted path and
+    what is allowed."""
     if not isinstance(data, dict):
         return
     hints = _schema_fields(schema)
@@ -425,14 +469,7 @@ def _check_keys(data, schema, where: str) -> None:
         path = f"{where}.{key}" if where else str(key)
         if key not in names:
             raise ScenarioError(f"unknown key '{path}': allowed keys here are {names}")
-        t = hints[key]
-        if _is_dataclass_type(t):
-            _check_keys(value, t, path)
-        elif typing.get_origin(t) is list:
-            (item,) = typing.get_args(t)
-            if _is_dataclass_type(item) and isinstance(value, list):
-                for i, v in enumerate(value):
-                    _check_keys(v, item, f"{path}[{i}]")
+        _check_type(value, hints[key], path)
 
 
 def _require(cond: bool, key: str, allowed: str, value) -> None:
@@ -641,6 +678,8 @@ def validate(s: Scenario) -> Scenario:
     _require(_finite(c.adaptive.initial_fraction), "controller.adaptive.initial_fraction", "a finite number",
              c.adaptive.initial_fraction)
     _nonneg(s.log_period, "log_period")
+    _nonneg(s.checks.max_force, "checks.max_force")
+    _nonneg(s.checks.max_contact_loss, "checks.max_contact_loss")
     return s
 
 
@@ -658,7 +697,10 @@ def load_scenario(path_or_name: str | Path = "paper", _chain: tuple = ()) -> Sce
         data = {}
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: the top level must be a mapping of keys, got {type(data).__name__}")
-    _check_keys(data, Scenario, "")
+    try:
+        _check_keys(data, Scenario, "")
+    except ScenarioError as e:
+        raise ScenarioError(f"{path}: {e}") from None
     defaults = Scenario()
     if data.get("base"):
         try:

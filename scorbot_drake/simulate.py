@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
+from .checkpoint import Checkpointer, RunChecks, atomic_savez, atomic_write_text, check_loop_stability
 from .diagram import Station, build_diagram
 from .faults import scheduled_changes
 from .world import contact_mu, scale_arm_masses
@@ -46,16 +47,17 @@ def check_out_dir(out_dir: Path) -> None:
         raise ScenarioError(f"output folder '{out_dir}' cannot be written: {e.strerror or e}") from None
 
 
-def collect_log(station: Station, context, t_stop: float | None = None) -> dict:
-    """The loggers' data as arrays: t (n,) and one (n, size) array per signal."""
+def collect_log(station: Station, context, t_stop: float | None = None, start: int = 0) -> dict:
+    """The loggers' data as arrays: t (n,) and one (n, size) array per signal (from sample
+    `start` on)."""
     out = {}
     t = None
     for name, logger in station.loggers.items():
         log = logger.FindLog(context)
         if t is None:
-            t = log.sample_times().copy()
+            t = log.sample_times()[start:].copy()
             out["t"] = t
-        data = log.data().T
+        data = log.data()[:, start:].T
         if name in station.packed:  # split a packed logger back into its signals
             start = 0
             for signal_name, size in station.packed[name]:
@@ -69,6 +71,7 @@ def collect_log(station: Station, context, t_stop: float | None = None) -> dict:
 def prepare(scenario: Scenario, controller="neural") -> tuple[Station, object, Simulator]:
     """Builds the closed loop with logging, sets the initial state, returns a simulator."""
     validate_reference(scenario)
+    check_loop_stability(scenario)
     station = build_diagram(scenario, controller=controller, log=True)
     diagram, plant = station.diagram, station.plant
     simulator = Simulator(diagram)
@@ -84,6 +87,10 @@ def prepare(scenario: Scenario, controller="neural") -> tuple[Station, object, S
     return station, context, simulator
 
 
+STOP_SIGNALS = {signal.SIGINT: "the user (Ctrl-C)", signal.SIGTERM: "SIGTERM", signal.SIGHUP: "SIGHUP"}
+"""The signals that stop a run as Ctrl-C does: the log and metrics are written, status interrupted."""
+
+
 def simulate(
     scenario: Scenario | str,
     controller="neural",
@@ -91,8 +98,14 @@ def simulate(
     duration: float | None = None,
     progress: bool = False,
     chunk: float = 0.1,
+    checkpoint_period: float = 1.0,
 ) -> dict:
-    """Runs the task (or its first `duration` seconds) and returns the metrics."""
+    """Runs the task (or its first `duration` seconds) and returns the metrics.
+
+    With out_dir, the log is checkpointed there every `checkpoint_period` of simulated time
+    (scorbot_drake/checkpoint.py), so a run that is killed leaves its log up to the last
+    checkpoint; SIGINT, SIGTERM and SIGHUP stop it with its log and metrics written and status
+    "interrupted" naming the signal; a run that goes wrong (checks.*) stops with status "failed"."""
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     t_end = reference_duration(TaskReference.timed(scenario)) if duration is None else float(duration)
@@ -105,20 +118,31 @@ def simulate(
     station, context, simulator = prepare(scenario, controller)
     status, reason = "completed", ""
     stream = sys.stderr
+    meta = _meta(scenario, station, name)
+    head = {"scenario": scenario.name, "controller": name, "duration": t_end}
+    checkpoints = None
+    if out_path is not None:
+        atomic_write_text(out_path / "scenario.yaml", dump_scenario(scenario))
+        checkpoints = Checkpointer(out_path, meta, head)
+    checks = RunChecks(scenario)
     wall0 = time.perf_counter()
     simulator.Initialize()
-    # Ctrl-C sets a flag that the loop reads between chunks, so that the interrupt never has to
-    # travel through Drake's C++ (where it could surface as some other error); a second Ctrl-C
+    # A stop signal sets a flag that the loop reads between chunks, so that it never has to
+    # travel through Drake's C++ (where it could surface as some other error); a second one
     # raises at once.
-    interrupt = {"requested": False}
+    interrupt = {"requested": None}
 
-    def on_sigint(signum, frame):
+    def on_signal(signum, frame):
         if interrupt["requested"]:
             raise KeyboardInterrupt
-        interrupt["requested"] = True
+        interrupt["requested"] = STOP_SIGNALS.get(signum, f"signal {signum}")
 
-    previous = signal.signal(signal.SIGINT, on_sigint) if threading.current_thread() is threading.main_thread() else None
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+        previous = {sig: signal.signal(sig, on_signal) for sig in STOP_SIGNALS}
     changes = scheduled_changes(scenario, station)  # faults that change the plant mid-run
+    written = 0  # samples checked (and checkpointed) so far
+    next_checkpoint = checkpoint_period
     try:
         t = 0.0
         while t < t_end - 1e-12:
@@ -130,18 +154,28 @@ def simulate(
             simulator.AdvanceTo(t)
             while changes and changes[0][0] <= t + 1e-12:
                 changes.pop(0)[1](context)
+            if t >= next_checkpoint - 1e-12 or t >= t_end - 1e-12:
+                next_checkpoint += checkpoint_period
+                new = collect_log(station, context, start=written)
+                written += len(new["t"])
+                problem = checks.check(new)
+                if checkpoints is not None:
+                    checkpoints.write(new, context.get_time())
+                if problem:
+                    status, reason = "failed", problem
+                    break
             if progress:
                 _progress(context.get_time(), t_end, time.perf_counter() - wall0, stream)
     except KeyboardInterrupt:
-        status, reason = "interrupted", "interrupted by the user (Ctrl-C)"
+        status, reason = "interrupted", f"interrupted by {interrupt['requested'] or STOP_SIGNALS[signal.SIGINT]}"
     except Exception as e:  # a solver failure or a non-finite signal: keep what we have
         if interrupt["requested"]:
-            status, reason = "interrupted", "interrupted by the user (Ctrl-C)"
+            status, reason = "interrupted", f"interrupted by {interrupt['requested']}"
         else:
             status, reason = "failed", f"{type(e).__name__}: {str(e).strip().splitlines()[0] if str(e).strip() else ''}"
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     wall = time.perf_counter() - wall0
     if progress:
         stream.write("\n")
@@ -161,16 +195,20 @@ def simulate(
         metrics.update(compute_metrics(log, scenario))
     else:
         log["t"] = np.zeros(0)
-    log["meta.controller"] = np.array(name)
-    log["meta.scenario"] = np.array(scenario.name)
-    log["meta.mu"] = np.array(contact_mu(scenario))
-    log["meta.scenario_yaml"] = np.array(dump_scenario(scenario))
-    sizes = getattr(station.controller.compensator, "hidden", None) if hasattr(station.controller, "compensator") else None
-    if sizes is not None:
-        log["meta.W_sizes"] = np.array(sizes)
+    log.update(meta)
     if out_path is not None:
-        np.savez_compressed(out_path / "log.npz", **log)
-        (out_path / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-        (out_path / "scenario.yaml").write_text(dump_scenario(scenario))
+        atomic_savez(out_path / "log.npz", compressed=True, **log)
+        atomic_write_text(out_path / "metrics.json", json.dumps(metrics, indent=2) + "\n")
+        checkpoints.remove()  # the whole log is in log.npz now
         metrics["out_dir"] = str(out_path)
     return metrics
+
+
+def _meta(scenario: Scenario, station: Station, name: str) -> dict:
+    """The log's meta.* entries: what plots and reports read besides the signals."""
+    meta = {"meta.controller": np.array(name), "meta.scenario": np.array(scenario.name),
+            "meta.mu": np.array(contact_mu(scenario)), "meta.scenario_yaml": np.array(dump_scenario(scenario))}
+    sizes = getattr(station.controller.compensator, "hidden", None) if hasattr(station.controller, "compensator") else None
+    if sizes is not None:
+        meta["meta.W_sizes"] = np.array(sizes)
+    return meta

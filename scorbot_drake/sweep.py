@@ -9,8 +9,10 @@ the draw, an integer field (a seed) to its rounding, and a list field (e.g. the 
 coefficients `joint_friction.coulomb`) is scaled by it. `robot.mass_scale` scales every link's
 mass and inertia of the simulated arm while the controllers keep the nominal model.
 
-Writes DIR/rows.csv (one row per run, appended as each finishes: a sweep that is interrupted
-keeps the rows it finished, and run again with the same arguments it does only the missing ones),
+Writes DIR/rows.csv (one row per run, appended and synced as each finishes: a sweep that is
+interrupted or killed keeps the rows it finished, and run again with the same arguments it does
+only the missing ones, each (sample, controller) exactly once; a run whose worker died is not a
+row and runs again; a Dask worker that dies has its runs moved to the others),
 DIR/summary.json (per controller: completed runs and the distribution of eps_s and eps_lambda;
 how often the neural controller has the lower eps_s on the same sample) and DIR/summary.png.
 
@@ -160,18 +162,30 @@ def sweep(
     rows = _read_rows(rows_path)
     if rows and list(rows[0].keys()) != columns:
         raise ScenarioError(f"{rows_path} holds another sweep (columns {list(rows[0].keys())}): use another --out")
-    done = {(int(r["sample"]), r["controller"]) for r in rows if r["status"] in ("completed", "failed")}
-    rows = [r for r in rows if (int(r["sample"]), r["controller"]) in done]
+    # Keep each finished (sample, controller) once: a row cut short by a kill (its status
+    # missing) or written twice is dropped, and what is missing runs again.
+    kept, done = [], set()
+    for r in rows:
+        try:
+            key = (int(r["sample"]), r["controller"])
+        except (TypeError, ValueError):
+            continue
+        if r.get("status") in ("completed", "failed") and r.get("reason") is not None and key not in done:
+            done.add(key)
+            kept.append(r)
+    rows = kept
     jobs = [
         (i, values, Job(f"sample{i}_{c}", c, None, dump_scenario(s), None, duration))
         for i, values, s in drawn
         for c in controllers
         if (i, c) not in done
     ]
-    with rows_path.open("w", newline="") as f:  # rewrite the kept rows, then append as runs end
+    tmp = rows_path.with_name(rows_path.name + ".tmp")
+    with tmp.open("w", newline="") as f:  # rewrite the kept rows (atomically), then append as runs end
         writer = csv.DictWriter(f, fieldnames=columns)
         writer.writeheader()
         writer.writerows(rows)
+    os.replace(tmp, rows_path)
     by_label = {job.label: (i, values, job) for i, values, job in jobs}
 
     def record(m: dict) -> None:
@@ -180,8 +194,10 @@ def sweep(
         row["reason"] = str(row["reason"]).replace("\n", " ")
         if row["status"] == "interrupted":
             return  # not kept: it runs again next time
-        with rows_path.open("a", newline="") as f:
+        with rows_path.open("a", newline="") as f:  # one whole line, on disk before the next
             csv.DictWriter(f, fieldnames=columns).writerow(row)
+            f.flush()
+            os.fsync(f.fileno())
         rows.append({k: str(v) for k, v in row.items()})
         if progress:
             progress(row)
@@ -197,12 +213,22 @@ def sweep(
     return summary
 
 
+def _lost(job: Job, e: Exception) -> dict:
+    """A run whose worker died: not a row (it runs again when the sweep is run again)."""
+    return {"label": job.label, "status": "interrupted", "stopped_at": float("nan"),
+            "reason": f"its worker was lost: {type(e).__name__}: {e}"}
+
+
 def _run_locally(jobs: list[Job], workers: int | None, record) -> None:
     workers = min(workers or os.cpu_count() or 1, len(jobs))
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = [pool.submit(run_job, job) for job in jobs]
+        futures = {pool.submit(run_job, job): job for job in jobs}
         for fut in as_completed(futures):
-            record(fut.result())
+            try:
+                m = fut.result()
+            except Exception as e:  # a worker process that died takes the pool with it
+                m = _lost(futures[fut], e)
+            record(m)
 
 
 def _run_on_dask(address: str, jobs: list[Job], record) -> None:
@@ -215,9 +241,16 @@ def _run_on_dask(address: str, jobs: list[Job], record) -> None:
     except (OSError, TimeoutError) as e:
         raise ScenarioError(f"no Dask scheduler at '{address}': {e}") from None
     try:
+        # A worker that dies has its runs rescheduled on the others (Dask's allowed-failures);
+        # one that fails for good is reported and left for the next call.
         futures = client.map(run_job, jobs, pure=False)
+        by_key = {f.key: job for f, job in zip(futures, jobs)}
         for fut in dask_completed(futures):
-            record(fut.result())
+            try:
+                m = fut.result()
+            except Exception as e:
+                m = _lost(by_key[fut.key], e)
+            record(m)
     finally:
         client.close()
 

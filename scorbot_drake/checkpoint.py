@@ -1,0 +1,154 @@
+"""Nothing lost on a stop: a run's log written to its folder in pieces while it runs, and the
+checks that end a run going wrong.
+
+`Checkpointer` writes, every `period` of simulated time, the samples logged since its last piece
+to DIR/checkpoint/log-NNNNN.npz and DIR/metrics.json with status "running" and the time reached,
+each file written whole to a temporary name and renamed into place (a rename is atomic on one
+file system, so a reader, or a SIGKILL, never meets half a file). A run that ends writes its
+whole log as DIR/log.npz and removes the pieces; a run that is killed leaves them, and
+`load_checkpoint` (which `plots.load_run`, and so `plot` and `report`, fall back on) joins them
+into the log up to the last piece.
+
+`RunChecks` looks at the same new samples: the normal force after the force ramp above
+`checks.max_force` (default 10 x the largest lambda_d), or the tool off the surface (lambda below
+a tenth of lambda_d) for longer than `checks.max_contact_loss`, end the run with status "failed" and a reason that
+names the time, the value and the key. The choice: a broken run stops and says so rather than
+completing with a flag that a script reading only `status` would miss.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+CHECKPOINT_DIR = "checkpoint"
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def atomic_savez(path: Path, compressed: bool = False, **arrays) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        (np.savez_compressed if compressed else np.savez)(f, **arrays)
+    os.replace(tmp, path)
+
+
+class Checkpointer:
+    """The log in pieces under out_dir/checkpoint, and a 'running' metrics.json beside it."""
+
+    def __init__(self, out_dir: Path, meta: dict, head: dict):
+        self.out_dir = Path(out_dir)
+        self.dir = self.out_dir / CHECKPOINT_DIR
+        if self.dir.exists():
+            shutil.rmtree(self.dir)
+        self.dir.mkdir(parents=True)
+        self.meta = meta  # meta.* arrays, stored with the first piece
+        self.head = head  # what metrics.json says of the run while it runs
+        self.parts = 0
+
+    def write(self, chunk: dict, t: float) -> None:
+        """Writes the samples of chunk (t and the signals, since the last piece) and the time."""
+        if len(chunk.get("t", ())):
+            arrays = dict(chunk, **(self.meta if self.parts == 0 else {}))
+            atomic_savez(self.dir / f"log-{self.parts:05d}.npz", **arrays)
+            self.parts += 1
+        status = dict(self.head, status="running", stopped_at=float(t),
+                      reason=f"the run was still going at its last checkpoint, t = {t:.3f} s")
+        atomic_write_text(self.out_dir / "metrics.json", json.dumps(status, indent=2) + "\n")
+
+    def remove(self) -> None:
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def load_checkpoint(run_dir) -> dict[str, np.ndarray] | None:
+    """The log of a run that was killed, joined from its pieces; None if it has none."""
+    parts = sorted((Path(run_dir) / CHECKPOINT_DIR).glob("log-*.npz"))
+    if not parts:
+        return None
+    pieces = []
+    for p in parts:
+        with np.load(p) as f:
+            pieces.append({k: f[k] for k in f.files})
+    out = {}
+    for key, value in pieces[0].items():
+        if key.startswith("meta."):
+            out[key] = value
+        else:
+            out[key] = np.concatenate([piece[key] for piece in pieces if key in piece])
+    return out
+
+
+class RunChecks:
+    """Ends a run that goes wrong (see the module docstring): check(chunk) returns the reason, or ''."""
+
+    def __init__(self, scenario):
+        from .reference import TaskReference, make_force_profile, reference_duration
+
+        profile = make_force_profile(scenario.task)
+        T = reference_duration(TaskReference.timed(scenario))
+        max_lambda_d = max(profile.at(t)[0] for t in np.linspace(0.0, T, 2001))
+        c = scenario.checks
+        self.max_force = c.max_force if c.max_force > 0 else 10.0 * max_lambda_d
+        self.max_contact_loss = c.max_contact_loss
+        self.after = scenario.task.force_ramp_time
+        self._lost_since = math.nan  # the time the tool left the surface, while it is off
+
+    def check(self, chunk: dict) -> str:
+        t = chunk.get("t")
+        if t is None or not len(t) or "lambda" not in chunk:
+            return ""
+        lam = chunk["lambda"].ravel()
+        late = t > self.after
+        if self.max_force and late.any():
+            k = np.flatnonzero(late & (lam > self.max_force))
+            if k.size:
+                i = k[0]
+                return (f"the normal force reached {lam[i]:.1f} N at t = {t[i]:.3f} s, above checks.max_force = "
+                        f"{self.max_force:g} N (the contact bounces or the force loop is unstable)")
+        if self.max_contact_loss > 0:
+            # Off the surface: the force below a tenth of the one asked for (a tared sensor
+            # reads some 0.07 N of the tool's own inertia in the air, not 0).
+            lam_d = chunk["reference.lambda_d"].ravel() if "reference.lambda_d" in chunk else np.ones_like(lam)
+            for ti, off in zip(t[late], (lam < 0.1 * lam_d)[late]):
+                if not off:
+                    self._lost_since = math.nan
+                    continue
+                if math.isnan(self._lost_since):
+                    self._lost_since = ti
+                if ti - self._lost_since > self.max_contact_loss:
+                    return (f"the tool left the surface at t = {self._lost_since:.3f} s and was off it for more than "
+                            f"checks.max_contact_loss = {self.max_contact_loss:g} s")
+        return ""
+
+
+def check_loop_stability(scenario) -> None:
+    """Refuses, before a run, gains that the plant step cannot hold: the torque K_D L s is held
+    over a step h, so joint j's velocity feedback is a discrete loop of gain h K_D,j / I_j, which
+    must stay below 2 (I_j the joint's inertia at q(0), the mass matrix's diagonal, the rotor's
+    reflected inertia included). Raises a ScenarioError naming the joint and the limit."""
+    from .reference import initial_state
+    from .scenario import ScenarioError
+    from .world import JOINT_NAMES, make_arm_plant
+
+    plant = make_arm_plant(scenario)
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, initial_state(scenario)[0])
+    inertia = np.diag(plant.CalcMassMatrix(ctx))
+    h = scenario.plant.time_step
+    for j, (K_D, I) in enumerate(zip(scenario.controller.K_D, inertia)):
+        limit = 2.0 * I / h
+        if K_D >= limit:
+            raise ScenarioError(
+                f"controller.K_D[{j}] = {K_D:g} cannot be stable at plant.time_step = {h:g} s: joint "
+                f"'{JOINT_NAMES[j]}' (inertia {I:.4f} kg m^2 at q(0), the rotor's included) needs "
+                f"K_D < 2 I / h = {limit:.3g}; lower the gain or the step"
+            )
