@@ -1,7 +1,9 @@
 """What the checkpoints cost: the paper task with its log written to DIR every 1 s of simulated
 time (the default) against the same run checkpointed once, at its end; repetitions interleaved
-in one process (these machines are noisy), wall time of the simulation loop and of the whole
-simulate() call (with the final log.npz and metrics).
+in one process, wall time of the simulation loop and of the whole simulate() call (with the final
+log.npz and metrics). These machines are noisy (two runs of the same code differ by 10% and
+more), so the run also times its own checkpoint work (collecting the new samples, the checks,
+the writes: metrics["checkpoint_wall_time"]), and its share of the loop is the figure to read.
 
     python benchmarks/checkpoint_overhead.py [--repeats 3] [--duration 21]
 
@@ -37,14 +39,20 @@ def main(argv=None) -> int:
                 t0 = time.perf_counter()
                 m = simulate(s, out_dir=tmp, duration=args.duration, checkpoint_period=period)
                 total = time.perf_counter() - t0
-            rows[label].append({"loop_wall_s": m["wall_time"], "simulate_wall_s": total})
-            print(f"{label:12s} loop {m['wall_time']:.2f} s, simulate() {total:.2f} s", flush=True)
+            rows[label].append({"loop_wall_s": m["wall_time"], "simulate_wall_s": total,
+                                "checkpoint_wall_s": m["checkpoint_wall_time"]})
+            print(f"{label:12s} loop {m['wall_time']:.2f} s (checkpoints {m['checkpoint_wall_time']:.3f} s), "
+                  f"simulate() {total:.2f} s", flush=True)
     med = {k: statistics.median(r["loop_wall_s"] for r in v) for k, v in rows.items()}
     ratios = [a["loop_wall_s"] / b["loop_wall_s"] for a, b in zip(rows["every_1s"], rows["at_end_only"])]
+    share = [r["checkpoint_wall_s"] / (r["loop_wall_s"] - r["checkpoint_wall_s"]) for r in rows["every_1s"]]
     out = {"runs": rows, "median_loop_wall_s": med, "overhead_per_repeat": [r - 1 for r in ratios],
-           "overhead_median": statistics.median(ratios) - 1}
-    print(f"checkpoint overhead (loop wall, every 1 s vs none): median {100 * out['overhead_median']:+.1f}% "
-          f"(per repetition {', '.join(f'{100 * (r - 1):+.1f}%' for r in ratios)})")
+           "overhead_median": statistics.median(ratios) - 1, "checkpoint_share_of_loop": share,
+           "checkpoint_share_median": statistics.median(share)}
+    print(f"checkpoint work, timed in the run: median {100 * out['checkpoint_share_median']:.2f}% of the rest of the "
+          f"loop (per repetition {', '.join(f'{100 * x:.2f}%' for x in share)})")
+    print(f"loop wall, every 1 s against none: median {100 * out['overhead_median']:+.1f}% "
+          f"(per repetition {', '.join(f'{100 * (r - 1):+.1f}%' for r in ratios)}; machine noise included)")
     Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
     return 0
 

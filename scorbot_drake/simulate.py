@@ -142,6 +142,7 @@ def simulate(
         previous = {sig: signal.signal(sig, on_signal) for sig in STOP_SIGNALS}
     changes = scheduled_changes(scenario, station)  # faults that change the plant mid-run
     written = 0  # samples checked (and checkpointed) so far
+    checkpoint_wall = 0.0  # the wall time the checks and checkpoints took
     next_checkpoint = checkpoint_period
     try:
         t = 0.0
@@ -155,12 +156,14 @@ def simulate(
             while changes and changes[0][0] <= t + 1e-12:
                 changes.pop(0)[1](context)
             if t >= next_checkpoint - 1e-12 or t >= t_end - 1e-12:
+                t_ck = time.perf_counter()
                 next_checkpoint += checkpoint_period
                 new = collect_log(station, context, start=written)
                 written += len(new["t"])
                 problem = checks.check(new)
                 if checkpoints is not None:
                     checkpoints.write(new, context.get_time())
+                checkpoint_wall += time.perf_counter() - t_ck
                 if problem:
                     status, reason = "failed", problem
                     break
@@ -190,6 +193,7 @@ def simulate(
         "duration": t_end,
         "wall_time": wall,
         "real_time_factor": t_stop / wall if wall > 0 else float("nan"),
+        "checkpoint_wall_time": checkpoint_wall,
     }
     if log.get("t") is not None and len(log["t"]):
         metrics.update(compute_metrics(log, scenario))

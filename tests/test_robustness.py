@@ -103,8 +103,8 @@ def test_a_tool_off_the_surface_too_long_ends_the_run_failed():
 def test_gains_the_plant_step_cannot_hold_are_refused_before_the_run():
     s = load_scenario("tuned")
     s.plant.time_step = s.simulator.max_step_size = 0.01
-    with pytest.raises(ScenarioError, match=r"controller\.K_D\[4\] = 10 cannot be stable at plant\.time_step = "
-                                            r"0\.01 s: joint 'wrist_roll' .* needs K_D < 2 I / h = 6\.\d+"):
+    with pytest.raises(ScenarioError, match=r"controller\.K_D\[3\] = 10 cannot be stable at plant\.time_step = "
+                                            r"0\.01 s: joint 'wrist_pitch' .* needs K_D < 2 I / h = 7\.5"):
         check_loop_stability(s)
     check_loop_stability(load_scenario("tuned"))  # the 1 ms step holds it
     r = subprocess.run([sys.executable, "-m", "scorbot_drake.cli", "simulate", "--scenario", "tuned", "--duration",
