@@ -97,7 +97,7 @@ def _cmd_compare(args) -> int:
 
     scenario = load_scenario(args.scenario)
     print(f"scenario {scenario.name}: {', '.join(args.controllers)}"
-          + (f", neural for {args.seeds} seeds" if args.seeds > 1 and "neural" in args.controllers else "")
+          + (f", the networks for {args.seeds} seeds" if args.seeds > 1 and ({"neural", "neural_force"} & set(args.controllers)) else "")
           + (f", first {args.duration} s" if args.duration else "") + f", out {args.out}")
     try:
         result = compare(scenario, args.out, controllers=args.controllers, seeds=args.seeds, duration=args.duration,
@@ -206,7 +206,7 @@ def make_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("simulate", help="run the closed loop on the task")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
-    s.add_argument("--controller", default="neural", help="neural, adaptive or pd")
+    s.add_argument("--controller", default="neural", help="neural, neural_force, adaptive, pd or FILE.py:FUNCTION")
     s.add_argument("--out", default=None, help="output folder for log.npz and metrics.json")
     s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
     s.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -71,15 +71,20 @@ def run_job(job: Job) -> dict:
     return m
 
 
+SEEDED_CONTROLLERS = ("neural", "neural_force")
+"""The controllers with random parts (the networks' D), run once per seed."""
+
+
 def make_jobs(scenario: Scenario, out_dir: Path, controllers, seeds: int, duration) -> list[Job]:
-    """The runs of a comparison: the neural one once per seed (scenario seed, +1, ...), the others once."""
+    """The runs of a comparison: each network controller (random input weights D) once per seed
+    (scenario seed, +1, ...), the others once."""
     jobs = []
     for name in controllers:
-        if name == "neural":
+        if name in SEEDED_CONTROLLERS:
             for k in range(seeds):
                 s = copy.deepcopy(scenario)
                 s.controller.neural.seed = scenario.controller.neural.seed + k
-                label = f"neural_seed{s.controller.neural.seed}"
+                label = f"{name}_seed{s.controller.neural.seed}"
                 jobs.append(Job(label, name, s.controller.neural.seed, dump_scenario(s), str(out_dir / "runs" / label), duration))
         else:
             label = name if name in CONTROLLER_NAMES else _label_of(name)

@@ -5,6 +5,8 @@
              regressor Y from Drake's inverse dynamics, a_hat_dot = Gamma Y^T L s
              (scorbot_drake/adaptive.py)
     pd       the baseline: f_hat = 0 (hybrid PD with force feedback)
+    neural_force  the paper's networks with a law that also learns from the force error
+             (ours; scorbot_drake/neural.py, NeuralForceCompensator)
 
 A controller of one's own goes by the same road as "FILE.py:FUNCTION" or "MODULE:FUNCTION":
 FUNCTION(scenario, kinematics) returns the LeafSystem (with the ports of HybridForceController,
@@ -19,11 +21,11 @@ import numpy as np
 from .adaptive import AdaptiveHybridController
 from .hybrid import HybridForceController, NoCompensator
 from .kinematics import ConstraintKinematics
-from .neural import NeuralHybridController
+from .neural import NeuralForceHybridController, NeuralHybridController
 from .scenario import Scenario, ScenarioError
 from .world import make_arm_plant
 
-CONTROLLER_NAMES = ("neural", "adaptive", "pd")
+CONTROLLER_NAMES = ("neural", "adaptive", "pd", "neural_force")
 
 
 def effort_limits(plant) -> np.ndarray:
@@ -80,6 +82,8 @@ def make_controller(scenario: Scenario, name: str = "neural", kinematics: Constr
     limits = effort_limits(kinematics.plant)
     if name == "neural":
         return NeuralHybridController(kinematics, scenario.controller, limits)
+    if name == "neural_force":
+        return NeuralForceHybridController(kinematics, scenario.controller, limits)
     if name == "adaptive":
         return AdaptiveHybridController(kinematics, scenario.controller, limits, scenario.joint_friction.viscous)
     return HybridForceController(kinematics, scenario.controller, NoCompensator(), limits)

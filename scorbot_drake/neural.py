@@ -155,6 +155,51 @@ class NeuralCompensator(Compensator):
         return sig.features if sig.features is not None else self.features(sig, None)
 
 
+@njit(cache=True)
+def _force_adaptation(W, sigma, L_s, J_h, lambda_err, joint_of_neuron, F_W, k_W, k_lambda):
+    """W_dot = F_W sigma_j r_j - k_W F_W ||r|| W_j with r = L s - k_lambda J_h^T lambda_err."""
+    r = np.empty(L_s.shape[0])
+    norm2 = 0.0
+    for j in range(L_s.shape[0]):
+        r[j] = L_s[j] - k_lambda * J_h[j] * lambda_err
+        norm2 += r[j] * r[j]
+    leak = k_W * np.sqrt(norm2)
+    out = np.empty(W.shape[0])
+    for h in range(W.shape[0]):
+        out[h] = F_W * (sigma[h] * r[joint_of_neuron[h]] - leak * W[h])
+    return out
+
+
+class NeuralForceCompensator(NeuralCompensator):
+    """The paper's networks with a law that also learns from the force error (ours):
+
+        W_j_dot = F_W sigma_j r_j - k_W F_W ||r|| W_j,   r = L s - k_lambda J_h^T lambda_err
+
+    Why: (P-23) sees only L^T (f - f_hat), and J_h L = 0, so the part of f along J_h^T (most
+    of the arm's weight) is never learned; (P-29) then leaves lambda_err ~ -lambda_0 / (K_F + 1)
+    with lambda_0 = J_h (f - f_hat) / (J_h J_h^T), some 6 N on the paper task.
+
+    Lyapunov argument. With W* the ideal weights, f - f_hat = W~^T sigma + eps (W~ = W* - W,
+    |eps| bounded on the task), and V = 1/2 s^T Mbar s + 1/2 tr(W~^T F_W^-1 W~) (P-21), the
+    new term adds to V_dot  k_lambda lambda_err J_h W~^T sigma = k_lambda lambda_err (J_h (f -
+    f_hat) - J_h eps). In steady contact the force balance along the normal (the relation behind
+    (P-29)) is J_h (f - f_hat) = -(K_F + 1) |J_h|^2 lambda_err, so the term is
+        -k_lambda (K_F + 1) |J_h|^2 lambda_err^2 - k_lambda lambda_err J_h eps,
+    negative definite in lambda_err up to the approximation error, and with the e-modification
+    on ||r|| the closed loop is uniformly ultimately bounded with |lambda_err| of the order of
+    |J_h eps| / ((K_F + 1) |J_h|^2) instead of lambda_0 / (K_F + 1). The argument is quasi-static
+    (it takes the contact's fast dynamics as settled), as (P-29) itself is.
+    """
+
+    def __init__(self, config: NeuralConfig, k_lambda: float):
+        super().__init__(config)
+        self.k_lambda = float(k_lambda)
+
+    def derivative(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
+        return _force_adaptation(state, self._sigma(sig), sig.L_s, sig.kin.J_h[0], sig.lambda_err,
+                                 self._joint_of_neuron, self.F_W, self.k_W, self.k_lambda)
+
+
 class NeuralHybridController(HybridForceController):
     """The paper's controller: the hybrid law (P-17) with the neural compensator (P-18..P-23).
 
@@ -163,3 +208,11 @@ class NeuralHybridController(HybridForceController):
 
     def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits):
         super().__init__(kinematics, config, NeuralCompensator(config.neural), effort_limits)
+
+
+class NeuralForceHybridController(HybridForceController):
+    """The hybrid law (P-17) with the paper's networks adapted by NeuralForceCompensator's law."""
+
+    def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits):
+        super().__init__(kinematics, config, NeuralForceCompensator(config.neural, config.neural_force.k_lambda),
+                         effort_limits)

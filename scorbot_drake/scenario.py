@@ -269,6 +269,15 @@ class NeuralConfig:
 
 
 @dataclass
+class NeuralForceConfig:
+    """The neural_force controller: the paper's networks (controller.neural) adapted by
+    r = L s - k_lambda J_h^T lambda_err instead of L s (scorbot_drake/neural.py)."""
+
+    k_lambda: float = 5.0
+    """The force error's weight in the adaptation [(rad/s) / (N m)]; 0 is the paper's law."""
+
+
+@dataclass
 class AdaptiveConfig:
     """The model-based comparison: f_hat = Y(q, qdot, qr_dot, qr_ddot) a_hat (SPEC section 5)."""
 
@@ -300,6 +309,7 @@ class ControllerConfig:
     port and the time) or "hold" (hold the last finite reading, freeze the adaptation and the
     force integral until the sensor is back, and flag it on the `sensor_fault` output)."""
     neural: NeuralConfig = field(default_factory=NeuralConfig)
+    neural_force: NeuralForceConfig = field(default_factory=NeuralForceConfig)
     adaptive: AdaptiveConfig = field(default_factory=AdaptiveConfig)
 
 
@@ -675,6 +685,7 @@ def validate(s: Scenario) -> Scenario:
     _nonneg(n.F_W, "controller.neural.F_W")
     _nonneg(n.k_W, "controller.neural.k_W")
     _nonneg(c.adaptive.Gamma, "controller.adaptive.Gamma")
+    _nonneg(c.neural_force.k_lambda, "controller.neural_force.k_lambda")
     _require(_finite(c.adaptive.initial_fraction), "controller.adaptive.initial_fraction", "a finite number",
              c.adaptive.initial_fraction)
     _nonneg(s.log_period, "log_period")

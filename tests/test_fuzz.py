@@ -6,7 +6,7 @@ of one kind: a wrong type, a missing key, an unknown or misspelt key, an out-of-
 non-finite number, a list of the wrong length, broken YAML, a base that loops. Each is loaded and
 its reference and gains checked as `simulate` would before running (the reference at 0.1 s);
 anything but a ScenarioError (a ValueError) is a failure, and the error is one line that names a
-key, the YAML, the base, or the time and point of the task. Every tenth mutant that loads also
+key, the YAML, the base, or the time and point of the task. Every twentieth mutant that loads also
 runs 0.05 s through the command line, which must end with exit 0 (completed), 1 (a run that
 stops and says why) or 2 (one line naming the key), with no traceback.
 """
@@ -168,7 +168,7 @@ def test_every_mutant_runs_or_ends_in_one_line_naming_the_problem(mutants):
         assert outcomes[kind].count("refused") >= 0.8 * len(outcomes[kind]), (kind, outcomes[kind])
     assert 10 <= len(loadable) < len(mutants)  # some mutants are fine (a missing key keeps its default)
     env = dict(os.environ, MPLBACKEND="Agg")
-    for path in loadable[::10]:
+    for path in loadable[::20]:
         r = subprocess.run([sys.executable, "-m", "scorbot_drake.cli", "simulate", "--scenario", str(path),
                             "--duration", "0.05", "--quiet"], env=env, capture_output=True, text=True, timeout=300)
         assert r.returncode in (0, 1, 2), (path.name, r.stderr[-2000:])

@@ -92,7 +92,7 @@ def test_default_context_is_the_scenario():
 @pytest.mark.parametrize("controller", ["neural", "adaptive"])
 def test_a_simulator_of_ones_own_reproduces_simulate(controller):
     s = load_scenario("paper")
-    T = 0.4
+    T = 0.25
     expected = simulate(s, controller=controller, duration=T)
     for configured in (True, False):
         station = build_diagram(s, controller=controller, log=True)

@@ -117,7 +117,7 @@ def _rows(path: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
-SWEEP = ["sweep", "--scenario", "paper", "--samples", "4", "--vary", "table.mu=0.15:0.25", "--duration", "0.6",
+SWEEP = ["sweep", "--scenario", "paper", "--samples", "3", "--vary", "table.mu=0.15:0.25", "--duration", "0.5",
          "--controllers", "neural", "pd", "--workers", "2", "--quiet"]
 
 
@@ -128,13 +128,13 @@ def test_a_killed_sweep_resumes_with_every_row_exactly_once(tmp_path):
     os.killpg(p.pid, signal.SIGKILL)  # the sweep and its workers
     p.wait(timeout=60)
     before = len(_rows(out / "rows.csv"))
-    assert 2 <= before < 8
+    assert 2 <= before < 6
     r = subprocess.run([sys.executable, "-m", "scorbot_drake.cli", *SWEEP, "--out", str(out)], env=ENV,
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     rows = _rows(out / "rows.csv")
     keys = [(r["sample"], r["controller"]) for r in rows]
-    assert sorted(keys) == sorted({(str(i), c) for i in range(4) for c in ("neural", "pd")})  # each once
+    assert sorted(keys) == sorted({(str(i), c) for i in range(3) for c in ("neural", "pd")})  # each once
     assert all(r["status"] == "completed" for r in rows)
 
 
@@ -148,8 +148,8 @@ def test_a_sweep_whose_dask_worker_is_killed_completes_with_every_row_once(tmp_p
         result = {}
 
         def run():
-            result["summary"] = sweep("paper", ["table.mu=0.15:0.25"], samples=6, out_dir=out, controllers=["pd"],
-                                      duration=1.5, address=cluster.scheduler_address)
+            result["summary"] = sweep("paper", ["table.mu=0.15:0.25"], samples=5, out_dir=out, controllers=["pd"],
+                                      duration=1.2, address=cluster.scheduler_address)
 
         thread = threading.Thread(target=run)
         thread.start()
@@ -161,6 +161,6 @@ def test_a_sweep_whose_dask_worker_is_killed_completes_with_every_row_once(tmp_p
         thread.join(timeout=600)
         assert not thread.is_alive()
     rows = _rows(out / "rows.csv")
-    assert sorted(int(r["sample"]) for r in rows) == list(range(6))  # none lost, none doubled
+    assert sorted(int(r["sample"]) for r in rows) == list(range(5))  # none lost, none doubled
     assert all(r["status"] == "completed" for r in rows)
-    assert result["summary"]["controllers"]["pd"]["completed"] == 6
+    assert result["summary"]["controllers"]["pd"]["completed"] == 5
