@@ -21,3 +21,9 @@ controller:
     seed: 0
     F_W: 20.0
     k_W: 0.1
+
+# neural_force (ours): with the force integral above, the paper preset's force-learning rate
+# F_W k_lambda = 4 x 5 = 20 makes the force loop unstable (measured: the run stops on
+# checks.max_force within 0.2 s of the ramp); 20 x 0.25 = 5 holds (eps_lambda 0.201 N).
+  neural_force:
+    k_lambda: 0.25
