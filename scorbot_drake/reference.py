@@ -269,6 +269,9 @@ class TaskReference:
         psi, psi_dot, psi_ddot, uv, p, p_dot, p_ddot = self.path(t)
         n, n_dot, n_ddot = self.surface.normal_rates(p, p_dot, p_ddot)
         D = (p + self.rho * n, p_dot + self.rho * n_dot, p_ddot + self.rho * n_ddot)
+        if math.hypot(D[0][0], D[0][1]) < 1e-6:
+            raise ScenarioError(f"reference at t = {t:.3f} s: point D ({D[0][0]:.4f}, {D[0][1]:.4f}, {D[0][2]:.4f}) m "
+                                "is on the base's axis, where the base angle is undefined; move the path (task.center_xy)")
         q1 = base_angle_rates(*D)
         if self.task.tool == "normal":
             *gamma, out_of_plane = tool_pitch_rates(-n, -n_dot, -n_ddot, *q1)
@@ -336,6 +339,9 @@ def _check_on_body(s: ReferenceSample, scenario: Scenario, where: str) -> None:
 def _check_sample(s: ReferenceSample, scenario: Scenario, kin: ConstraintKinematics, lower, upper, vmax) -> None:
     where = _where(s, scenario)
     _check_on_body(s, scenario, where)
+    for name in ("q_d", "qdot_d", "qddot_d"):
+        if not np.all(np.isfinite(getattr(s, name))):
+            raise ScenarioError(f"{where}: the desired joints are not finite ({name}): the task is singular there")
     e = kin.evaluate(s.q_d)
     if abs(e.h) > 1e-9:
         raise ScenarioError(f"{where}: the IK misses the surface by h = {e.h:.3g} m (is the URDF the SPEC's DH arm?)")
