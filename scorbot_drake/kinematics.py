@@ -331,9 +331,12 @@ class ConstraintKinematics:
         e2 = np.zeros(5)
         e2[THETA2_INDEX] = 1.0
         b = self._biases_D(e.q, np.vstack([v + u, v - u, v + e2, v - e2])) @ e.g
-        curvature = self._curvature_term(e, v, np.column_stack([u, e2]))
-        j1dot_w = (b[0] - b[1]) / 4.0 + curvature[0]
-        j2dot = (b[2] - b[3]) / 4.0 + curvature[1]
+        j1dot_w = (b[0] - b[1]) / 4.0
+        j2dot = (b[2] - b[3]) / 4.0
+        if self._plane_normal is None:  # a curved surface: its share (the adaptive loop's hot path on a plane skips it)
+            curvature = self._curvature_term(e, v, np.column_stack([u, e2]))
+            j1dot_w += curvature[0]
+            j2dot += curvature[1]
         j = e.J_h[0]
         j2 = j[THETA2_INDEX]
         j1_w = float(j[THETA1_INDEX] @ np.asarray(w, float))

@@ -237,6 +237,11 @@ class TaskReference:
         self.surface = surface_from_config(scenario)
         """The contact surface the path is written on (D runs on it, or rho off it for a ball)."""
         self.rho = scenario.tip.radius if scenario.tip.shape == "ball" else 0.0
+        plane = self.kinematics._plane_normal
+        self._down_on_a_level_plane = plane is not None and plane[2] == 1.0
+        """D on a level plane (the paper's table): the tool pointing down has the closed form
+        `tool_down_motion`, a third of the general task map's cost (the reference is sampled at
+        every plant step of the task, twice: validated, then tabled)."""
 
     @staticmethod
     def timed(scenario: Scenario) -> TaskConfig:
@@ -273,13 +278,18 @@ class TaskReference:
             raise ScenarioError(f"reference at t = {t:.3f} s: point D ({D[0][0]:.4f}, {D[0][1]:.4f}, {D[0][2]:.4f}) m "
                                 "is on the base's axis, where the base angle is undefined; move the path (task.center_xy)")
         q1 = base_angle_rates(*D)
-        if self.task.tool == "normal":
+        if self.task.tool == "normal" and self._down_on_a_level_plane:
+            gamma, out_of_plane = (-math.pi / 2, 0.0, 0.0), 0.0  # what tool_pitch_rates gives there
+        elif self.task.tool == "normal":
             *gamma, out_of_plane = tool_pitch_rates(-n, -n_dot, -n_ddot, *q1)
         else:
             gamma, out_of_plane = (math.radians(self.task.tool_pitch), 0.0, 0.0), 0.0
         q5 = self.roll(psi, psi_dot, psi_ddot)
         try:
-            q, qdot, qddot = self.kinematics.task_motion(*D, gamma, q5)
+            if self._down_on_a_level_plane and tuple(gamma) == (-math.pi / 2, 0.0, 0.0):
+                q, qdot, qddot = self.kinematics.tool_down_motion(D[0][:2], D[1][:2], D[2][:2], *q5)
+            else:
+                q, qdot, qddot = self.kinematics.task_motion(*D, gamma, q5)
         except ValueError as e:
             raise ScenarioError(f"reference at t = {t:.3f} s: {e}") from None
         lambda_d = self.force_profile.at(t)[0]

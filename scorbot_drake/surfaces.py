@@ -108,6 +108,8 @@ class Plane(Surface):
             raise ValueError(f"axis_u = {a.tolist()} is out of range: allowed a direction not along the normal")
         self.e_u = e_u / np.linalg.norm(e_u)
         self.e_v = np.cross(self.n, self.e_u)
+        self._dp = np.column_stack([self.e_u, self.e_v])  # the chart's constant tangents
+        self._dp.flags.writeable = False
         self.size = np.asarray(size, float).reshape(2)
         self.thickness = float(thickness)
         self.center_uv = np.asarray(center_uv, float).reshape(2)
@@ -126,8 +128,12 @@ class Plane(Surface):
 
     def point(self, uv):
         u, v = float(uv[0]), float(uv[1])
-        dp = np.column_stack([self.e_u, self.e_v])
-        return self.o + u * self.e_u + v * self.e_v, dp, np.zeros((3, 2, 2))
+        return self.o + u * self.e_u + v * self.e_v, self._dp, np.zeros((3, 2, 2))
+
+    def motion(self, uv, uv_dot, uv_ddot):
+        """The chart is affine: p = o + [e_u e_v] uv, and its rates the tangents' (no curvature)."""
+        return self.o + self._dp @ np.asarray(uv, float), self._dp @ np.asarray(uv_dot, float), \
+            self._dp @ np.asarray(uv_ddot, float)
 
     def uv_of(self, p) -> np.ndarray:
         d = np.asarray(p, float) - self.o

@@ -74,18 +74,25 @@ class World:
     model: object  # ModelInstanceIndex of the arm
 
 
+def _with_material(props: ProximityProperties, mu: float, dissipation: float, relaxation_time: float):
+    """Coulomb mu (static and dynamic), Hunt-Crossley dissipation and SAP's relaxation time."""
+    AddContactMaterial(dissipation=dissipation, friction=CoulombFriction(mu, mu), properties=props)
+    props.AddProperty("material", "relaxation_time", relaxation_time)
+    return props
+
+
+def compliant_properties(resolution_hint: float, modulus: float, mu: float, dissipation: float,
+                         relaxation_time: float) -> ProximityProperties:
+    """A compliant hydroelastic body's proximity properties."""
+    props = ProximityProperties()
+    AddCompliantHydroelasticProperties(resolution_hint=resolution_hint, hydroelastic_modulus=modulus, properties=props)
+    return _with_material(props, mu, dissipation, relaxation_time)
+
+
 def table_properties(scenario: Scenario) -> ProximityProperties:
     t = scenario.table
-    props = ProximityProperties()
     # A box's resolution hint is not used (its mesh is the minimal one that carries the field).
-    AddCompliantHydroelasticProperties(resolution_hint=1.0, hydroelastic_modulus=t.hydroelastic_modulus, properties=props)
-    AddContactMaterial(
-        dissipation=t.hunt_crossley_dissipation,
-        friction=CoulombFriction(t.mu, t.mu),
-        properties=props,
-    )
-    props.AddProperty("material", "relaxation_time", t.relaxation_time)
-    return props
+    return compliant_properties(1.0, t.hydroelastic_modulus, t.mu, t.hunt_crossley_dissipation, t.relaxation_time)
 
 
 def contact_mu(scenario: Scenario) -> float:
@@ -100,28 +107,23 @@ def tip_frame_name(scenario: Scenario) -> str:
 
 def tip_properties(scenario: Scenario) -> ProximityProperties:
     tip = scenario.tip
-    props = ProximityProperties()
+    mu = contact_mu(scenario)
     if tip.shape == "ball" and tip.compliant:
-        AddCompliantHydroelasticProperties(tip.resolution_hint, tip.hydroelastic_modulus, props)
-    elif tip.shape == "ball":
+        return compliant_properties(tip.resolution_hint, tip.hydroelastic_modulus, mu, tip.hunt_crossley_dissipation,
+                                    tip.relaxation_time)
+    props = ProximityProperties()
+    if tip.shape == "ball":
         AddRigidHydroelasticProperties(tip.resolution_hint, props)
     else:
         AddRigidHydroelasticProperties(properties=props)
-    mu = contact_mu(scenario)
-    AddContactMaterial(dissipation=tip.hunt_crossley_dissipation, friction=CoulombFriction(mu, mu), properties=props)
-    props.AddProperty("material", "relaxation_time", tip.relaxation_time)
-    return props
+    return _with_material(props, mu, tip.hunt_crossley_dissipation, tip.relaxation_time)
 
 
 def surface_properties(scenario: Scenario) -> ProximityProperties:
     """The task surface's compliant hydroelastic material (scenario.surface)."""
     f = scenario.surface
-    props = ProximityProperties()
-    AddCompliantHydroelasticProperties(resolution_hint=f.resolution_hint, hydroelastic_modulus=f.hydroelastic_modulus,
-                                       properties=props)
-    AddContactMaterial(dissipation=f.hunt_crossley_dissipation, friction=CoulombFriction(f.mu, f.mu), properties=props)
-    props.AddProperty("material", "relaxation_time", f.relaxation_time)
-    return props
+    return compliant_properties(f.resolution_hint, f.hydroelastic_modulus, f.mu, f.hunt_crossley_dissipation,
+                                f.relaxation_time)
 
 
 def add_surface(plant: MultibodyPlant, scenario: Scenario):
