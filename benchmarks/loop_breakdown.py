@@ -5,7 +5,7 @@
 Runs the paper task and times, call by call, the pieces the controller's `signals` is made of
 (reading its inputs, which in the loop pulls the F/T sensor's reading first; the kinematics; the
 compensator's features) and the sensor's own reading, next to the controller's callbacks
-(hybrid.CallStats). Each piece is then timed again on the same context at rest, many times over,
+(profiling.CallStats). Each piece is then timed again on the same context at rest, many times over,
 where the caches stay warm: the two columns differ by what the contact solve between two
 control steps costs the Python that follows it (README, Performance). Writes --out (JSON).
 """
@@ -30,12 +30,13 @@ def main(argv=None) -> int:
         p.error("--duration must be > 0")
 
     from scorbot_drake import load_scenario
+    from scorbot_drake.controllers import make_controller
     from scorbot_drake.simulate import prepare
 
     scenario = load_scenario("paper")
-    station, context, simulator = prepare(scenario, args.controller)
+    station, context, simulator = prepare(scenario, make_controller(scenario, args.controller, profile=True))
     ctrl = station.controller
-    reading = station.ft_sensor.reading
+    reading = station.ft_sensor
     seconds, calls = defaultdict(float), defaultdict(int)
     pieces = {  # name -> (object, attribute)
         "read_inputs": (ctrl, "_read_inputs"),
@@ -96,7 +97,7 @@ def main(argv=None) -> int:
         rows.append({"piece": name, "calls_per_step": calls[name] / steps, "us_in_loop": loop, "us_at_rest": warm})
         print(f"{name:42s} {calls[name] / steps:8.2f} {loop:10.1f} us {warm:6.1f} us")
     print("  (in the loop, read_inputs includes the sensor's reading, the first to ask for it; at rest")
-    print("   the reading is cached and read_inputs is the seven input ports alone)")
+    print("   the reading is cached and read_inputs is the three input ports alone)")
     for name, c in ctrl.stats.summary(steps).items():
         print(f"  controller callback {name:12s} {c['calls_per_step']:4.2f} per step, {c['us_per_call']:6.1f} us a call in the loop")
     if args.out:

@@ -109,7 +109,9 @@ def run_case(case: str, duration: float, replay_path: str, log_dir: str | None) 
     else:
         if case == "neural_log10ms":
             scenario.log_period = 0.01
-        station, context, simulator = prepare(scenario, case.split("_")[0])
+        from scorbot_drake.controllers import make_controller
+
+        station, context, simulator = prepare(scenario, make_controller(scenario, case.split("_")[0], profile=True))
         controller = station.controller
     simulator.Initialize()
     if controller is not None:

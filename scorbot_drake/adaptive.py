@@ -46,17 +46,10 @@ AutoDiff parameters seeded with the identity, and Y's link columns are the deriv
 CalcInverseDynamics calls (gravity entering the first as the plant's UniformGravityField). The
 tests hold the two to each other and to Drake's float inverse dynamics.
 
-Cost (Drake 1.51, a 2-core machine, `python -m scorbot_drake.adaptive`): Y 13 us compiled, 240 to
-470 us by AutoDiff (the fastest route through Drake alone: column by column from float inverse
-dynamics with the parameters set per link, 100 calls, cost about 700 us, and 50 copies of the
-arm in one plant 360 us); `features` (Ldot_times, Y, M_r qr_ddot) once per sample; `evaluate`
-given them 3 us.
+What each call costs: `python benchmarks/call_costs.py`.
 """
 
 from __future__ import annotations
-
-import math
-import time
 
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, InitializeAutoDiff
@@ -296,52 +289,8 @@ class AdaptiveHybridController(HybridForceController):
     (the scenario's joint_friction.viscous).
     """
 
-    def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits, viscous):
+    def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits, viscous,
+                 profile: bool = False):
         compensator = AdaptiveCompensator(Regressor(kinematics.plant), config.adaptive, viscous)
-        super().__init__(kinematics, config, compensator, effort_limits)
+        super().__init__(kinematics, config, compensator, effort_limits, profile)
 
-
-def benchmark(scenario=None, n: int = 500) -> dict[str, float]:
-    """Microseconds per call near the task, best of 5 passes; `python -m scorbot_drake.adaptive`."""
-    from .hybrid import THETA1 as T1
-    from .scenario import load_scenario
-
-    scenario = scenario or load_scenario("paper")
-    kin = ConstraintKinematics.from_scenario(scenario)
-    reg = Regressor(kin.plant)
-    comp = AdaptiveCompensator(reg, scenario.controller.adaptive, scenario.joint_friction.viscous)
-    q0 = kin.tool_down_ik(0.4, 0.0, 0.0)
-    rng = np.random.default_rng(0)
-    qs = q0 + 1e-3 * rng.standard_normal((n, 5))
-    vs = 0.1 * rng.standard_normal((n, 5))
-    state = comp.initial_state()
-
-    def sig_at(q, v):
-        # Inputs [q; qdot; lambda; F_E; theta1d, its rate and acceleration; lambda_d], with
-        # s = 0.01 on every theta1 joint (theta1d = theta1, theta1d_dot = theta1dot + 0.01).
-        inputs = np.concatenate([q, v, [10.0], np.zeros(6), q[T1], v[T1] + 0.01, v[T1], [10.0]])
-        return ControlSignals.compute(0.0, inputs, kin.evaluate(q), np.ones(4), np.ones(5), 1.0)
-
-    sigs = [sig_at(q, v) for q, v in zip(qs, vs)]
-
-    def per_call(fn, repeats=5):
-        best = math.inf
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            for i in range(n):
-                fn(i)
-            best = min(best, time.perf_counter() - t0)
-        return best / n * 1e6
-
-    out = {"Y_new_q": per_call(lambda i: reg.compute(qs[i], vs[i], vs[i], vs[i]))}
-    out["Y_autodiff"] = per_call(lambda i: reg.links_autodiff(qs[i], vs[i], vs[i], vs[i]))
-    out["Y_same_q"] = per_call(lambda i: reg.compute(q0, vs[i], vs[i], vs[i]))
-    out["features"] = per_call(lambda i: comp.features(sigs[i], kin))
-    sigs[0].features = comp.features(sigs[0], kin)
-    out["evaluate_given_features"] = per_call(lambda i: comp.evaluate(state, sigs[0], kin))
-    return out
-
-
-if __name__ == "__main__":
-    for k, v in benchmark().items():
-        print(f"{k:16s} {v:7.1f} us")

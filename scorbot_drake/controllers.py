@@ -9,8 +9,10 @@
              (ours; scorbot_drake/neural.py, NeuralForceCompensator)
 
 A controller of one's own goes by the same road as "FILE.py:FUNCTION" or "MODULE:FUNCTION":
-FUNCTION(scenario, kinematics) returns the LeafSystem (with the ports of HybridForceController,
-most simply a HybridForceController around one's own Compensator). `simulate`, `compare` and
+FUNCTION(scenario, kinematics) returns the LeafSystem (with the ports of HybridForceController:
+`plant_state`, `sensor_reading`, `reference` in, `actuation` out, or the former `lambda`, `F_E`,
+`theta1d`, `theta1d_dot`, `theta1d_ddot`, `lambda_d` in place of the two packed ones; most
+simply a HybridForceController around one's own Compensator). `simulate`, `compare` and
 the command line then take it beside the built-in names.
 """
 
@@ -68,8 +70,10 @@ def load_factory(spec: str):
     return factory
 
 
-def make_controller(scenario: Scenario, name: str = "neural", kinematics: ConstraintKinematics | None = None):
-    """The named controller for scenario, with its own plant and kinematics."""
+def make_controller(scenario: Scenario, name: str = "neural", kinematics: ConstraintKinematics | None = None,
+                    profile: bool = False):
+    """The named controller for scenario, with its own plant and kinematics; profile=True times
+    a built-in controller's callbacks into its `stats` (profiling.CallStats)."""
     check_controller_spec(name)
     kinematics = kinematics or ConstraintKinematics.from_scenario(scenario)
     if name not in CONTROLLER_NAMES:
@@ -81,12 +85,12 @@ def make_controller(scenario: Scenario, name: str = "neural", kinematics: Constr
         return controller
     limits = effort_limits(kinematics.plant)
     if name == "neural":
-        return NeuralHybridController(kinematics, scenario.controller, limits)
+        return NeuralHybridController(kinematics, scenario.controller, limits, profile)
     if name == "neural_force":
-        return NeuralForceHybridController(kinematics, scenario.controller, limits)
+        return NeuralForceHybridController(kinematics, scenario.controller, limits, profile)
     if name == "adaptive":
-        return AdaptiveHybridController(kinematics, scenario.controller, limits, scenario.joint_friction.viscous)
-    return HybridForceController(kinematics, scenario.controller, NoCompensator(), limits)
+        return AdaptiveHybridController(kinematics, scenario.controller, limits, scenario.joint_friction.viscous, profile)
+    return HybridForceController(kinematics, scenario.controller, NoCompensator(), limits, profile)
 
 
 __all__ = ["CONTROLLER_NAMES", "make_controller", "check_controller_spec", "load_factory", "effort_limits", "make_arm_plant"]

@@ -19,9 +19,10 @@ from pydrake.systems.primitives import LogVectorOutput, Multiplexer
 
 from .friction import JointFriction
 from .hardware import add_sampled_io, control_period
-from .reference import REFERENCE_PORTS, ReferenceSource, initial_state
+from .hybrid import LEGACY_INPUTS
+from .reference import REFERENCE, ReferenceSource, initial_state
 from .scenario import Scenario
-from .sensors import ForceTorqueSensor
+from .sensors import READING, ForceTorqueSensor
 from .surfaces import surface_from_config
 from .world import World, add_world, tip_frame_name
 
@@ -76,13 +77,41 @@ def add_station(builder: DiagramBuilder, scenario: Scenario):
     return world, friction, sensor
 
 
+def uses_legacy_inputs(controller: LeafSystem) -> bool:
+    """Whether a controller declares the former one-signal input ports (`lambda`, `F_E`,
+    `theta1d`, ...) instead of the packed `sensor_reading` and `reference`."""
+    return not controller.HasInputPort("sensor_reading") and controller.HasInputPort("lambda")
+
+
+def connect_sensor(builder: DiagramBuilder, sensor_port_of, controller: LeafSystem) -> None:
+    """Wires the sensor's reading into the controller: `reading` into `sensor_reading`, or each
+    signal into its own port (the former ports). sensor_port_of is the sensor (or any system
+    with the sensor's output port names, e.g. a hold of them)."""
+    if uses_legacy_inputs(controller):
+        for name in ("lambda", "F_E"):
+            builder.Connect(sensor_port_of.GetOutputPort(name), controller.GetInputPort(name))
+    else:
+        builder.Connect(sensor_port_of.GetOutputPort("reading"), controller.GetInputPort("sensor_reading"))
+
+
+def connect_reference(builder: DiagramBuilder, reference: ReferenceSource, controller: LeafSystem) -> None:
+    """Wires the reference into the controller: `samples` into `reference`, or the former ports."""
+    if uses_legacy_inputs(controller):
+        for name in LEGACY_INPUTS:
+            if name in REFERENCE:
+                builder.Connect(reference.GetOutputPort(name), controller.GetInputPort(name))
+    else:
+        builder.Connect(reference.GetOutputPort("samples"), controller.GetInputPort("reference"))
+
+
 def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None, log: bool = False) -> Station:
     """Builds the diagram of scenario.
 
     controller: None (plant only; actuation exported), a name ("neural", "pd"), or a
-    LeafSystem with the input ports `plant_state`, `lambda`, `F_E`, `theta1d`, `theta1d_dot`,
-    `theta1d_ddot`, `lambda_d` and the output port `actuation` (a HybridForceController, or one
-    of your own); the reference is then added and wired to it.
+    LeafSystem with the input ports `plant_state`, `sensor_reading`, `reference` (or the former
+    `lambda`, `F_E`, `theta1d`, `theta1d_dot`, `theta1d_ddot`, `lambda_d`) and the output port
+    `actuation` (a HybridForceController, or one of your own); the reference is then added and
+    wired to it.
     """
     if isinstance(controller, str):
         from .controllers import make_controller
@@ -104,37 +133,38 @@ def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None
     else:
         builder.AddNamedSystem("controller", controller)
         T = control_period(scenario)
+        h = T if T > 0 else scenario.plant.time_step
+        reference = builder.AddNamedSystem("reference", ReferenceSource(scenario, period=h, lead=0 if T > 0 else 1))
         if T > 0:  # the hardware mode: encoders, holds, a sampled reference (hardware.py)
-            reference = builder.AddNamedSystem("reference", ReferenceSource(scenario, period=T, lead=0))
             add_sampled_io(builder, scenario, plant, world.model, sensor, controller)
         else:
-            reference = builder.AddNamedSystem("reference", ReferenceSource(scenario, period=scenario.plant.time_step))
             builder.Connect(plant.get_state_output_port(world.model), controller.GetInputPort("plant_state"))
-            builder.Connect(sensor.GetOutputPort("lambda"), controller.GetInputPort("lambda"))
-            builder.Connect(sensor.GetOutputPort("F_E"), controller.GetInputPort("F_E"))
+            connect_sensor(builder, sensor, controller)
             builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(world.model))
-        for name in ("theta1d", "theta1d_dot", "theta1d_ddot", "lambda_d"):
-            builder.Connect(reference.GetOutputPort(name), controller.GetInputPort(name))
+        connect_reference(builder, reference, controller)
         for system in (controller, reference):
             for i in range(system.num_output_ports()):
                 port = system.get_output_port(i)
                 signals[f"{system.get_name()}.{port.get_name()}"] = port
     signals["plant_state"] = plant.get_state_output_port(world.model)
     signals["contact_results"] = plant.get_contact_results_output_port()
-    for name in ("lambda", "F_E", "wrench_D_W"):
+    for name, _ in READING:
         signals[name] = sensor.GetOutputPort(name)
+    signals["ft_sensor.reading"] = sensor.GetOutputPort("reading")
     signals["joint_friction"] = friction.GetOutputPort("friction")
     signals["friction_energy"] = friction.GetOutputPort("friction_energy")
     # What is logged through one packed port instead of one logger per signal (fewer Python
     # callbacks per step: the unpacked names come back in collect_log).
     packed, logged = {}, dict(signals)
-    for system, port_name, layout in ((controller, "diagnostics", getattr(controller, "DIAGNOSTICS", None)),
-                                      (reference, "samples", REFERENCE_PORTS)):
-        if system is None or layout is None or not system.HasOutputPort(port_name):
+    for packed_name, layout, prefix in (
+        ("controller.diagnostics", getattr(controller, "DIAGNOSTICS", None), "controller."),
+        ("reference.samples", REFERENCE, "reference."),
+        ("ft_sensor.reading", READING, ""),
+    ):
+        if packed_name not in signals or layout is None:
             continue
-        prefix = system.get_name()
-        packed[f"{prefix}.{port_name}"] = [(f"{prefix}.{name}", size) for name, size in layout]
-        for name, _ in packed[f"{prefix}.{port_name}"]:
+        packed[packed_name] = [(f"{prefix}{name}", size) for name, size in layout]
+        for name, _ in packed[packed_name]:
             del logged[name]  # logged through the packed port, which `signals` already holds
     loggers, layouts = {}, {}
     period = scenario.log_period or scenario.plant.time_step

@@ -7,7 +7,7 @@ to 100 Hz), the diagram puts between the plant and the controller what a real co
   (SPEC section 1: 141.89 counts per degree at the base, 113.51 at the shoulder and elbow,
   27.90 at the wrist) and the velocities by the backward difference of two quantised samples,
   optionally low-passed (first order, `velocity_cutoff`); held until the next sample;
-- zero-order holds (Drake's) on lambda and F_E, sampled at t_k (the F/T sensor's own noise and
+- a zero-order hold (Drake's) on the sensor's reading (lambda, F_E), sampled at t_k (the F/T sensor's own noise and
   low-pass are `sensor.*` of the scenario);
 - a zero-order hold on u: the torque computed from the samples of t_k is applied from t_k+1 on
   (one sample of computation delay); over the first sample the arm gets no torque;
@@ -79,10 +79,13 @@ def add_sampled_io(builder, scenario, plant, model, sensor, controller):
     builder.Connect(plant.get_state_output_port(model), encoders.get_input_port())
     builder.Connect(encoders.get_output_port(), controller.GetInputPort("plant_state"))
     holds = {}
-    for name, size in (("lambda", 1), ("F_E", 6)):
-        zoh = builder.AddNamedSystem(f"hold_{name}", ZeroOrderHold(T, size))
+    from .diagram import uses_legacy_inputs
+
+    pairs = (("lambda", "lambda"), ("F_E", "F_E")) if uses_legacy_inputs(controller) else (("reading", "sensor_reading"),)
+    for name, port in pairs:
+        zoh = builder.AddNamedSystem(f"hold_{name}", ZeroOrderHold(T, sensor.GetOutputPort(name).size()))
         builder.Connect(sensor.GetOutputPort(name), zoh.get_input_port())
-        builder.Connect(zoh.get_output_port(), controller.GetInputPort(name))
+        builder.Connect(zoh.get_output_port(), controller.GetInputPort(port))
         holds[name] = zoh
     hold_u = builder.AddNamedSystem("hold_actuation", ZeroOrderHold(T, NUM_JOINTS))
     builder.Connect(controller.GetOutputPort("actuation"), hold_u.get_input_port())

@@ -10,6 +10,12 @@
 supplies f_hat and owns a continuous state with its time derivative: the neural networks
 (scorbot_drake/neural.py), a regressor with its parameter estimate, or nothing (hybrid PD).
 
+Inputs, three ports, each packed by one layout that everything else reads too:
+    plant_state     [q; qdot] (10)
+    sensor_reading  the F/T sensor's reading (sensors.READING: lambda, F_E, wrench_D_W)
+    reference       the reference's sample (reference.REFERENCE: theta1d, theta1d_dot,
+                    theta1d_ddot, lambda_d, q_d, qdot_d, qddot_d)
+
 Conventions, where the paper is silent:
 - L, J_h and J_b are evaluated at the measured q (on the table to within the contact's sink of
   some 60 um), not at (theta1, Omega(theta1)): it is what a controller on the real arm can do.
@@ -17,57 +23,46 @@ Conventions, where the paper is silent:
   continuous state after the compensator's.
 - u is clamped at the actuators' effort limits when `saturate` is set; the `saturated` output
   flags each joint that was clamped.
-- A non-finite value on any input raises a RuntimeError naming the port and the time; with
-  `sensor_fault: hold`, a non-finite lambda or F_E instead makes the law use the last finite
-  reading (a discrete state kept at every step) and freezes the adaptation and the force
-  integral until the sensor is back; the `sensor_fault` output flags those samples.
+- A non-finite value on any input raises a RuntimeError naming the port, the signal and the
+  time; with `sensor_fault: hold`, a non-finite sensor reading instead makes the law use the
+  last finite one (a discrete state kept at every step) and freezes the adaptation and the
+  force integral until the sensor is back; the `sensor_fault` output flags those samples.
 
-The work of a control step is split by what it depends on, so that nothing is done twice.
-The `signals` cache entry (e, s, L s, J_h, J_b, nu, u_PD, the force term without the integral,
-and the compensator's `features`, e.g. the networks' hidden outputs sigma) depends on the input
-ports only; the `step` cache entry (f_hat, u) on `signals` and the continuous state; the time
-derivatives on `signals` and the state, computed apart from `step`. The plant's state, the
-sensor's outputs and the reference are all sampled at the plant step, so the inputs stay fixed
-over an integrator step. With the simulator's explicit Euler at the plant step, a step then
-costs one `signals` (at the new plant state), one derivative (with the weights before the
-step) and one `step` (with the weights after it: what the loggers and the next plant update
-read). Nothing depends on time directly, and the diagram sees no algebraic loop. The
-inputs-only arithmetic is one compiled kernel (`_law_signals`, numba) writing the packed
-SIGNALS; inside the loop, where the contact solve between two steps leaves the caches cold,
-two dozen numpy operations on 4- and 5-vectors cost more than the kernel by some 15 us a step.
+The work of a control step is split by what it depends on, so that nothing is done twice: the
+`signals` cache entry (SIGNALS: e, s, L s, nu, u_PD, the force term, and the compensator's
+`features`, e.g. the networks' hidden outputs) depends on the input ports only; the `step`
+cache entry (f_hat, u) on `signals` and the continuous state; the time derivatives on
+`signals` and the state. The inputs are sampled at the plant step, so with the simulator's
+explicit Euler a step costs one of each. Nothing depends on time directly.
 """
 
 from __future__ import annotations
 
 import math
-from operator import attrgetter
-from time import perf_counter
 
 import numpy as np
 from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, ContinuousStateIndex, LeafSystem, ValueProducer
 
-from .kinematics import ConstraintEval, ConstraintKinematics
+from .kinematics import THETA1_INDEX, ConstraintEval, ConstraintKinematics
+from .layout import Layout
+from .profiling import CallStats
+from .reference import REFERENCE
 from .scenario import NUM_JOINTS, ControllerConfig
+from .sensors import READING
 
-THETA1 = np.array([0, 2, 3, 4])  # (q1, q3, q4, q5) in q
-N1 = 4
-INPUTS = (
-    ("plant_state", 2 * NUM_JOINTS),
-    ("lambda", 1),
-    ("F_E", 6),
-    ("theta1d", N1),
-    ("theta1d_dot", N1),
-    ("theta1d_ddot", N1),
-    ("lambda_d", 1),
-)
-"""The input ports, in the order of the stacked input vector (30)."""
-_STOPS = np.cumsum([size for _, size in INPUTS])
-_STARTS = _STOPS - [size for _, size in INPUTS]
-if tuple(_STARTS) != (0, 10, 11, 17, 21, 25, 29):  # the offsets _law_signals reads v at
-    raise ImportError(f"INPUTS changed ({tuple(_STARTS)}): update _law_signals' offsets")
-DIAGNOSTICS = (
+THETA1 = np.array(THETA1_INDEX)
+"""Positions of theta1 = (q1, q3, q4, q5) in q (kinematics.THETA1_INDEX)."""
+N1 = len(THETA1_INDEX)
+
+INPUTS = Layout(("plant_state", 2 * NUM_JOINTS), ("sensor_reading", READING.size), ("reference", REFERENCE.size))
+"""The input ports, by name and size."""
+LEGACY_INPUTS = {"lambda": 1, "F_E": 6, "theta1d": N1, "theta1d_dot": N1, "theta1d_ddot": N1, "lambda_d": 1}
+"""The input ports a controller of one's own may still declare in place of `sensor_reading` and
+`reference` (the names before the packed ports); build_diagram wires either."""
+
+DIAGNOSTICS = Layout(
     ("actuation", NUM_JOINTS),
     ("e", N1),
     ("s", N1),
@@ -81,14 +76,10 @@ DIAGNOSTICS = (
     ("saturated", NUM_JOINTS),
     ("sensor_fault", 1),
 )
-"""The signals of the packed `diagnostics` output, in order (46)."""
-DIAGNOSTICS_SIZE = sum(size for _, size in DIAGNOSTICS)
-_EMPTY = np.zeros(0)
-_ZEROS5 = np.zeros(NUM_JOINTS)
-_ZERO1, _ONE = np.zeros(1), np.ones(1)
+"""The signals of the packed `diagnostics` output (46); each is also an output port."""
+DIAGNOSTICS_SIZE = DIAGNOSTICS.size
 
-
-SIGNALS = (
+SIGNALS = Layout(
     ("e", N1),
     ("edot", N1),
     ("theta1d", N1),
@@ -105,49 +96,71 @@ SIGNALS = (
     ("nu", NUM_JOINTS),
     ("u_known", NUM_JOINTS),
 )
-"""The packed signals of a sample, in order (55); the first 20 entries are x (P-16)."""
-_SIG = {}
-_start = 0
-for _name, _size in SIGNALS:
-    _SIG[_name] = slice(_start, _start + _size)
-    _start += _size
-SIGNALS_SIZE = _start
-_X = slice(0, 5 * N1)
-_S, _R, _RR, _LS = (_SIG[n].start for n in ("s", "theta1r_dot", "theta1r_ddot", "L_s"))
-_NORM, _ERR, _FORCE, _UPD, _NU, _UK = (_SIG[n].start for n in ("L_s_norm", "lambda_err", "force", "u_PD", "nu", "u_known"))
+"""The packed signals of a sample; its first five fields are x of (P-16)."""
+SIGNALS_SIZE = SIGNALS.size
+X = slice(SIGNALS.start("e"), SIGNALS["theta1d_ddot"].stop)
+"""x = [e, edot, theta1d, theta1d_dot, theta1d_ddot] (P-16) within SIGNALS."""
+_E, _ED, _TD, _TDD, _TDDD, _S, _R, _RR, _LS, _NORM, _ERR, _FORCE, _UPD, _NU, _UK = (
+    SIGNALS.start(name) for name in SIGNALS.names)
+# Where the law reads its inputs, from their layouts (an argument of the kernel, not a constant
+# compiled into it, so that the kernel's cache can never hold an old layout).
+_INPUT_OFFSETS = np.array([REFERENCE.start("theta1d"), REFERENCE.start("theta1d_dot"), REFERENCE.start("theta1d_ddot"),
+                           REFERENCE.start("lambda_d"), READING.start("lambda"), READING.start("F_E")])
+_SENSED = slice(READING.start("lambda"), READING["F_E"].stop)  # what the law reads of the sensor
+_EMPTY = np.zeros(0)
 
 
 @njit(cache=True)
-def _law_signals(v, L, J_h, J_b, Lambda, K_D, K_F, p):
-    """The inputs-only part of the law, from the stacked inputs v (INPUTS) into p (SIGNALS):
+def _first_not_finite(x, reading, reference, sensed_start, sensed_stop):
+    """0 if every input the law reads is finite, else 1, 2 or 3: the first port that is not
+    (plant_state, the sensed entries of sensor_reading, reference)."""
+    for v in x:
+        if not np.isfinite(v):
+            return 1
+    for k in range(sensed_start, sensed_stop):
+        if not np.isfinite(reading[k]):
+            return 2
+    for v in reference:
+        if not np.isfinite(v):
+            return 3
+    return 0
+
+
+@njit(cache=True)
+def _law_signals(x, reading, reference, at, theta1, L, J_h, J_b, Lambda, K_D, K_F, p):
+    """The inputs-only part of the law into p (SIGNALS), from the plant state x = [q; qdot], the
+    sensor's reading and the reference's sample (read at the offsets `at`, _INPUT_OFFSETS):
     e = theta1d - theta1 (P-11), s = edot + Lambda e (P-12), theta1r_dot = theta1d_dot + Lambda e,
     theta1r_ddot = theta1d_ddot + Lambda edot, L s and ||L s||, lambda_err = lambda_d - lambda
     (P-14), the force term lambda_d + K_F lambda_err of (P-17), u_PD = K_D L s, nu = -J_b^T F_E
     (P-24), and u_known = u_PD - J_h^T force + nu (all of u but f_hat and the force integral)."""
-    for i in range(4):
-        j = THETA1[i]  # theta1 = (q1, q3, q4, q5)
-        e = v[17 + i] - v[j]
-        edot = v[21 + i] - v[5 + j]
-        p[i], p[4 + i] = e, edot
-        p[8 + i], p[12 + i], p[16 + i] = v[17 + i], v[21 + i], v[25 + i]
+    n = x.shape[0] // 2
+    for i in range(theta1.shape[0]):
+        j = theta1[i]
+        td, td_dot, td_ddot = reference[at[0] + i], reference[at[1] + i], reference[at[2] + i]
+        e = td - x[j]
+        edot = td_dot - x[n + j]
+        p[_E + i], p[_ED + i] = e, edot
+        p[_TD + i], p[_TDD + i], p[_TDDD + i] = td, td_dot, td_ddot
         p[_S + i] = edot + Lambda[i] * e
-        p[_R + i] = v[21 + i] + Lambda[i] * e
-        p[_RR + i] = v[25 + i] + Lambda[i] * edot
+        p[_R + i] = td_dot + Lambda[i] * e
+        p[_RR + i] = td_ddot + Lambda[i] * edot
     norm2 = 0.0
-    for r in range(5):
+    for r in range(n):
         L_s = 0.0
-        for c in range(4):
+        for c in range(theta1.shape[0]):
             L_s += L[r, c] * p[_S + c]
         p[_LS + r] = L_s
         norm2 += L_s * L_s
     p[_NORM] = np.sqrt(norm2)
-    lambda_err = v[29] - v[10]
-    force = v[29] + K_F * lambda_err
+    lambda_d = reference[at[3]]
+    lambda_err = lambda_d - reading[at[4]]
+    force = lambda_d + K_F * lambda_err
     p[_ERR], p[_FORCE] = lambda_err, force
-    for r in range(5):
+    for r in range(n):
         nu = 0.0
         for k in range(6):
-            nu -= v[11 + k] * J_b[k, r]
+            nu -= reading[at[5] + k] * J_b[k, r]
         u_PD = K_D[r] * p[_LS + r]
         p[_UPD + r], p[_NU + r] = u_PD, nu
         p[_UK + r] = u_PD - J_h[r] * force + nu
@@ -165,20 +178,22 @@ class ControlSignals:
         self.t, self.q, self.qdot, self.kin, self.F_E, self.lambda_d = t, q, qdot, kin, F_E, lambda_d
         self.packed = packed
         self.features = features  # what the compensator computed from these alone (Compensator.features)
-        self.sensor_fault = sensor_fault  # lambda or F_E not finite: the last finite reading stands in ("hold")
+        self.sensor_fault = sensor_fault  # the reading not finite: the last finite one stands in ("hold")
 
     @classmethod
-    def compute(cls, t: float, v: np.ndarray, kin: ConstraintEval, Lambda, K_D, K_F: float,
-                sensor_fault: bool = False) -> "ControlSignals":
-        """The signals of the stacked inputs v (INPUTS, 30) with the kinematics at q = v[:5]."""
+    def compute(cls, t: float, plant_state: np.ndarray, sensor_reading: np.ndarray, reference: np.ndarray,
+                kin: ConstraintEval, Lambda, K_D, K_F: float, sensor_fault: bool = False) -> "ControlSignals":
+        """The signals of the three inputs (INPUTS) with the kinematics at q = plant_state[:5]."""
         p = np.empty(SIGNALS_SIZE)
-        _law_signals(v, kin.L, kin.J_h[0], kin.J_b, Lambda, K_D, float(K_F), p)
-        return cls(t, v[0:5], v[5:10], kin, v[11:17], float(v[29]), p, None, sensor_fault)
+        _law_signals(plant_state, sensor_reading, reference, _INPUT_OFFSETS, THETA1, kin.L, kin.J_h[0], kin.J_b,
+                     Lambda, K_D, float(K_F), p)
+        return cls(t, plant_state[:NUM_JOINTS], plant_state[NUM_JOINTS:], kin, sensor_reading[READING["F_E"]],
+                   float(reference[_INPUT_OFFSETS[3]]), p, None, sensor_fault)
 
     @property
     def x(self) -> np.ndarray:
         """x = [e, edot, theta1d, theta1d_dot, theta1d_ddot] (P-16), 20 entries."""
-        return self.packed[_X]
+        return self.packed[X]
 
     @property
     def L_s_norm(self) -> float:
@@ -195,11 +210,12 @@ class ControlSignals:
 
     def view(self, name: str) -> np.ndarray:
         """The packed signal `name` of SIGNALS, as an array (1 entry for the scalars)."""
-        return self.packed[_SIG[name]]
+        return self.packed[SIGNALS[name]]
 
 
 def _signal_view(name):
-    return property(lambda self: self.packed[_SIG[name]], doc=f"{name} ({_SIG[name].stop - _SIG[name].start}), a view.")
+    entries = SIGNALS[name]
+    return property(lambda self: self.packed[entries], doc=f"{name} ({SIGNALS.size_of(name)}), a view.")
 
 
 for _name in ("e", "edot", "theta1d", "theta1d_dot", "theta1d_ddot", "s", "theta1r_dot", "theta1r_ddot", "L_s",
@@ -245,38 +261,49 @@ class NoCompensator(Compensator):
         return np.zeros(NUM_JOINTS), np.zeros(0)
 
 
-class ControlStep:
-    """One evaluation of the law: every signal the outputs need (the 1-element arrays L_s_norm,
-    lambda_err and sensor_fault are ready for their output ports)."""
+_U, _DE, _DS, _DLS, _DNORM, _FHAT, _DUPD, _UF, _DNU, _DERR, _SAT, _FAULT = (
+    DIAGNOSTICS.start(name) for name in DIAGNOSTICS.names)
 
-    __slots__ = ("e", "s", "L_s", "L_s_norm", "f_hat", "u_PD", "u_F", "nu", "lambda_err", "u", "saturated",
-                 "sensor_fault")
 
-    def __init__(self):
-        z4, z5 = np.zeros(N1), np.zeros(NUM_JOINTS)
-        self.e = self.s = z4
-        self.L_s = self.f_hat = self.u_PD = self.u_F = self.nu = self.u = self.saturated = z5
-        self.L_s_norm = self.lambda_err = self.sensor_fault = np.zeros(1)
-
-    @property
-    def actuation(self) -> np.ndarray:
-        return self.u
+@njit(cache=True)
+def _law_step(p, f_hat, J_h, integral, effort_limits, saturate, sensor_fault, out):
+    """One evaluation of (P-17) into out (DIAGNOSTICS), from the signals p (SIGNALS), f_hat and
+    K_I int lambda_err (0 without the integral): u = f_hat + u_known - J_h^T integral, clamped
+    at the effort limits if `saturate`; u_F = J_h^T (lambda_d + K_F lambda_err + integral)."""
+    n, n1 = f_hat.shape[0], _S - _ED
+    force = p[_FORCE] + integral
+    for i in range(n1):
+        out[_DE + i], out[_DS + i] = p[_E + i], p[_S + i]
+    for r in range(n):
+        u = f_hat[r] + p[_UK + r]
+        if integral != 0.0:
+            u = u - J_h[r] * integral
+        clamped = u
+        if saturate and u == u:  # a NaN passes, for the plant's checks to name it
+            clamped = min(max(u, -effort_limits[r]), effort_limits[r])
+        out[_U + r] = clamped
+        out[_SAT + r] = 1.0 if clamped != u else 0.0
+        out[_DLS + r], out[_FHAT + r] = p[_LS + r], f_hat[r]
+        out[_DUPD + r], out[_DNU + r] = p[_UPD + r], p[_NU + r]
+        out[_UF + r] = J_h[r] * force
+    out[_DNORM], out[_DERR] = p[_NORM], p[_ERR]
+    out[_FAULT] = 1.0 if sensor_fault else 0.0
 
 
 class HybridForceController(LeafSystem):
     """The hybrid position/force law (P-17) around a compensator.
 
-    `diagnostics` packs actuation and the diagnostics in the order of DIAGNOSTICS (46), for
-    a logger that records them all in one callback.
-
-    Inputs:  plant_state [q; qdot] (10), lambda (1), F_E (6, tool-tip frame, [moment; force]),
-             theta1d, theta1d_dot, theta1d_ddot (4 each), lambda_d (1).
-    Outputs: actuation u (5); diagnostics e, s (4), L_s (5), L_s_norm (1), f_hat, u_PD, u_F,
-             nu (5), lambda_err (1), saturated (5: 1 where u was clamped), sensor_fault (1: the
-             last finite reading stood in, adaptation and force integral stopped), and
-             compensator_state (its continuous state, e.g. the weights W).
+    Inputs:  plant_state [q; qdot] (10); sensor_reading (READING: lambda, F_E in the tool-tip
+             frame [moment; force], ...); reference (REFERENCE: theta1d, theta1d_dot,
+             theta1d_ddot, lambda_d, ...).
+    Outputs: actuation u (5); diagnostics, every signal of DIAGNOSTICS packed (for a logger that
+             records them in one callback), and each of them alone: e, s (4), L_s (5), L_s_norm
+             (1), f_hat, u_PD, u_F, nu (5), lambda_err (1), saturated (5: 1 where u was clamped),
+             sensor_fault (1: the last finite reading stood in, adaptation and force integral
+             stopped); compensator_state (its continuous state, e.g. the weights W).
     State:   the compensator's, then int lambda_err if K_I > 0; with sensor_fault "hold",
-             a discrete state: the last finite [lambda; F_E].
+             a discrete state: the last finite sensor reading.
+    profile: time the callbacks into `stats` (profiling.CallStats); off, nothing is timed.
     """
 
     DIAGNOSTICS = DIAGNOSTICS
@@ -287,9 +314,11 @@ class HybridForceController(LeafSystem):
         config: ControllerConfig,
         compensator: Compensator,
         effort_limits: np.ndarray,
+        profile: bool = False,
     ):
         super().__init__()
         self.stats = CallStats()
+        self.profile = bool(profile)
         self.kinematics = kinematics
         self.compensator = compensator
         self.Lambda = np.asarray(config.Lambda, float)
@@ -304,57 +333,50 @@ class HybridForceController(LeafSystem):
         n = self._nc + (1 if self._has_integral else 0)
         self._num_states = n
 
-        self._inputs = {name: self.DeclareVectorInputPort(name=name, size=size) for name, size in INPUTS}
-        self._input_ports = list(self._inputs.values())
+        self._plant_state = self.DeclareVectorInputPort(name="plant_state", size=INPUTS.size_of("plant_state"))
+        self._sensor_reading = self.DeclareVectorInputPort(name="sensor_reading", size=INPUTS.size_of("sensor_reading"))
+        self._reference = self.DeclareVectorInputPort(name="reference", size=INPUTS.size_of("reference"))
         if n:  # the default context starts the compensator where the scenario says (e.g. a_hat(0))
             self.DeclareContinuousState(BasicVector(self.initial_state()))
-        signal_tickets = {p.ticket() for p in self._inputs.values()}
+        signal_tickets = {p.ticket() for p in (self._plant_state, self._sensor_reading, self._reference)}
         self.sensor_fault_policy = config.sensor_fault
         if self.sensor_fault_policy not in ("stop", "hold"):
             raise ValueError(f"sensor_fault = {config.sensor_fault!r}: allowed 'stop' or 'hold'")
         if self.sensor_fault_policy == "hold":
-            # The last finite reading [lambda; F_E], kept at every step.
-            self._held_index = self.DeclareDiscreteState(7)
+            # The last finite sensor reading, kept at every step.
+            self._held_index = self.DeclareDiscreteState(READING.size)
             self.DeclarePerStepDiscreteUpdateEvent(self._HoldReading)
             signal_tickets.add(self.discrete_state_ticket(self._held_index))
         self._signals = self.DeclareCacheEntry(
             description="signals of the law (P-11..P-14, P-24) and the compensator's features",
-            value_producer=ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._timed("signals", self._CalcSignals)),
+            value_producer=ValueProducer(allocate=AbstractValue.Make(object()).Clone,
+                                         calc=self._timed("signals", self._CalcSignals)),
             prerequisites_of_calc=signal_tickets,
         )
         tickets = {self._signals.ticket()}
         if n:
             tickets.add(self.xc_ticket())
         self._step = self.DeclareCacheEntry(
-            description="control step (P-17)",
-            value_producer=ValueProducer(allocate=AbstractValue.Make(ControlStep()).Clone, calc=self._timed("step", self._CalcStep)),
+            description="control step (P-17): every signal of DIAGNOSTICS, packed",
+            value_producer=ValueProducer(allocate=AbstractValue.Make(np.zeros(DIAGNOSTICS.size)).Clone,
+                                         calc=self._timed("step", self._CalcStep)),
             prerequisites_of_calc=tickets,
         )
         step_ticket = {self._step.ticket()}
+        self._derivatives = self._timed("derivatives", self._CalcDerivatives)
 
-        def vector_output(name, size, getter):
+        def vector_output(name, entries):
             def calc(context, output: BasicVector):
-                output.SetFromVector(getter(self._step.Eval(context)))
+                output.SetFromVector(self._step.Eval(context)[entries])
 
             if name in ("actuation", "diagnostics"):
                 calc = self._timed(name, calc)
+            return self.DeclareVectorOutputPort(name=name, size=entries.stop - entries.start, calc=calc,
+                                                prerequisites_of_calc=step_ticket)
 
-            return self.DeclareVectorOutputPort(name=name, size=size, calc=calc, prerequisites_of_calc=step_ticket)
-
-        vector_output("actuation", NUM_JOINTS, lambda k: k.u)
-        vector_output("e", N1, lambda k: k.e)
-        vector_output("s", N1, lambda k: k.s)
-        vector_output("L_s", NUM_JOINTS, lambda k: k.L_s)
-        vector_output("L_s_norm", 1, lambda k: k.L_s_norm)
-        vector_output("f_hat", NUM_JOINTS, lambda k: k.f_hat)
-        vector_output("u_PD", NUM_JOINTS, lambda k: k.u_PD)
-        vector_output("u_F", NUM_JOINTS, lambda k: k.u_F)
-        vector_output("nu", NUM_JOINTS, lambda k: k.nu)
-        vector_output("lambda_err", 1, lambda k: k.lambda_err)
-        vector_output("saturated", NUM_JOINTS, lambda k: k.saturated)
-        vector_output("sensor_fault", 1, lambda k: k.sensor_fault)
-        diagnostics = attrgetter(*(name for name, _ in self.DIAGNOSTICS))
-        vector_output("diagnostics", DIAGNOSTICS_SIZE, lambda k: np.concatenate(diagnostics(k)))
+        for name, _ in DIAGNOSTICS:
+            vector_output(name, DIAGNOSTICS[name])
+        vector_output("diagnostics", slice(0, DIAGNOSTICS.size))
         if n and not self._has_integral:  # the state is the compensator's: read by Drake, no callback
             self.DeclareStateOutputPort("compensator_state", ContinuousStateIndex(0))
         else:
@@ -388,32 +410,45 @@ class HybridForceController(LeafSystem):
 
     # -- the law ------------------------------------------------------------------------------
     def _HoldReading(self, context, discrete_state):
-        reading = np.concatenate([self._inputs["lambda"].Eval(context), self._inputs["F_E"].Eval(context)])
-        if np.isfinite(reading).all():
+        reading = self._sensor_reading.Eval(context)
+        if np.isfinite(reading[_SENSED]).all():
             discrete_state.get_mutable_vector(self._held_index).SetFromVector(reading)
 
-    def _read_inputs(self, context) -> tuple[np.ndarray, bool]:
-        """Every input, stacked in the order of INPUTS (30), checked finite; and whether the
-        sensor's reading (lambda, F_E) was replaced by the last finite one (policy "hold")."""
-        v = np.concatenate([port.Eval(context) for port in self._input_ports])
+    def _read_inputs(self, context):
+        """(plant_state, sensor_reading, reference), each checked finite (what the law reads of
+        it); and whether the sensor's reading was replaced by the last finite one ("hold")."""
+        x = self._plant_state.Eval(context)
+        reading = self._sensor_reading.Eval(context)
+        reference = self._reference.Eval(context)
         fault = False
-        if self.sensor_fault_policy == "hold" and not np.isfinite(v[10:17]).all():
-            v[10:17] = context.get_discrete_state(self._held_index).value()
+        bad = _first_not_finite(x, reading, reference, _SENSED.start, _SENSED.stop)
+        if bad == 2 and self.sensor_fault_policy == "hold":
+            reading = context.get_discrete_state(self._held_index).value()
             fault = True
-        if not np.isfinite(v).all():
-            for (name, _), start, stop in zip(INPUTS, _STARTS, _STOPS):
-                if not np.isfinite(v[start:stop]).all():
-                    raise RuntimeError(
-                        f"controller input '{name}' is not finite at t = {context.get_time():.4f} s: "
-                        f"{np.array2string(v[start:stop], precision=4)}"
-                    )
-        return v, fault
+            bad = _first_not_finite(x, reading, reference, _SENSED.start, _SENSED.stop)
+        if bad:
+            port, layout, value = (("plant_state", None, x), ("sensor_reading", READING, reading),
+                                   ("reference", REFERENCE, reference))[bad - 1]
+            self._raise_not_finite(context, port, layout, value if layout is not READING else value[_SENSED])
+        return x, reading, reference, fault
+
+    @staticmethod
+    def _raise_not_finite(context, port, layout, value):
+        if layout is READING:
+            layout = READING.subset("lambda", "F_E")
+        parts = layout.split(value) if layout is not None else {port: value}
+        bad = [name for name, v in parts.items() if not np.isfinite(v).all()]
+        name = bad[0] if bad else port
+        where = f"'{port}'" if name == port else f"'{port}' ({name})"
+        raise RuntimeError(f"controller input {where} is not finite at t = {context.get_time():.4f} s: "
+                           f"{np.array2string(np.asarray(parts.get(name, value)), precision=4)}")
 
     def signals(self, context) -> ControlSignals:
         """The inputs-only signals of the law at this sample (P-11..P-14, P-24)."""
-        v, fault = self._read_inputs(context)
-        kin = self.kinematics.evaluate(v[0:5])
-        return ControlSignals.compute(context.get_time(), v, kin, self.Lambda, self.K_D, self.K_F, fault)
+        x, reading, reference, fault = self._read_inputs(context)
+        kin = self.kinematics.evaluate(x[:NUM_JOINTS])
+        return ControlSignals.compute(context.get_time(), x, reading, reference, kin, self.Lambda, self.K_D, self.K_F,
+                                      fault)
 
     def _CalcSignals(self, context, abstract_value):
         sig = self.signals(context)
@@ -444,34 +479,18 @@ class HybridForceController(LeafSystem):
         sig = self._signals.Eval(context)
         comp_state, integral_state = self._split_state(context)
         f_hat = self.compensator.output(comp_state, sig, self.kinematics)
-        J_h = sig.kin.J_h[0]
-        u = f_hat + sig.u_known
-        force = sig.force
-        if self._has_integral:
-            integral = self._integral_term(integral_state, sig)[0]
-            force = force + integral
-            u = u - J_h * integral
-        k = ControlStep.__new__(ControlStep)
-        k.e, k.s, k.L_s = sig.e, sig.s, sig.L_s
-        k.L_s_norm, k.lambda_err = sig.view("L_s_norm"), sig.view("lambda_err")
-        k.f_hat = f_hat
-        k.u_PD, k.nu = sig.u_PD, sig.nu
-        k.u_F = J_h * force  # [J_h^T (lambda_d + K_F lambda_err (+ K_I int))]
-        if self.saturate:
-            k.u = np.minimum(np.maximum(u, -self.effort_limits), self.effort_limits)
-            k.saturated = (k.u != u).astype(float)
-        else:
-            k.u = u
-            k.saturated = _ZEROS5
-        k.sensor_fault = _ONE if sig.sensor_fault else _ZERO1
-        abstract_value.set_value(k)
+        integral = self._integral_term(integral_state, sig)[0] if self._has_integral else 0.0
+        _law_step(sig.packed, np.asarray(f_hat, float), sig.kin.J_h[0], integral, self.effort_limits, self.saturate,
+                  sig.sensor_fault, abstract_value.get_mutable_value())
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         """The compensator's adaptation (e.g. P-23) and d/dt int lambda_err = lambda_err; both
         zero on a stale reading (sensor_fault "hold"), the integral's also while clamped."""
         if derivatives.size() == 0:
             return
-        t0 = perf_counter()
+        self._derivatives(context, derivatives)
+
+    def _CalcDerivatives(self, context, derivatives):
         sig = self._signals.Eval(context)
         comp_state, integral_state = self._split_state(context)
         if sig.sensor_fault:  # a stale reading: adapt nothing
@@ -482,45 +501,8 @@ class HybridForceController(LeafSystem):
             integrate = self._integral_term(integral_state, sig)[1]
             comp_dot = np.append(comp_dot, sig.lambda_err if integrate else 0.0)
         derivatives.get_mutable_vector().SetFromVector(comp_dot)
-        self.stats.add("derivatives", perf_counter() - t0)
 
-    # -- profiling ----------------------------------------------------------------------------
     def _timed(self, name: str, fn):
-        stats = self.stats
+        """fn, timed into `stats` under `name` when profiling; fn itself otherwise."""
+        return self.stats.timed(name, fn) if self.profile else fn
 
-        def timed(*args):
-            t0 = perf_counter()
-            fn(*args)
-            stats.add(name, perf_counter() - t0)
-
-        return timed
-
-
-class CallStats:
-    """Calls and wall time of the controller's callbacks, always on (a few tenths of a
-    microsecond per call): `signals` (the inputs-only work, inclusive of what its input ports
-    pull upstream), `step` (the state-dependent part), `actuation` (the output the plant reads),
-    `diagnostics` (the packed output the logger reads) and `derivatives`, the last three
-    inclusive of the first two when they trigger them."""
-
-    def __init__(self):
-        self.calls: dict[str, int] = {}
-        self.seconds: dict[str, float] = {}
-
-    def add(self, name: str, seconds: float) -> None:
-        self.calls[name] = self.calls.get(name, 0) + 1
-        self.seconds[name] = self.seconds.get(name, 0.0) + seconds
-
-    def reset(self) -> None:
-        self.calls.clear()
-        self.seconds.clear()
-
-    def summary(self, steps: int | None = None) -> dict[str, dict[str, float]]:
-        """Per callback: calls, microseconds per call, and calls per plant step if steps is given."""
-        out = {}
-        for name, n in self.calls.items():
-            row = {"calls": n, "us_per_call": 1e6 * self.seconds[name] / n}
-            if steps:
-                row["calls_per_step"] = n / steps
-            out[name] = row
-        return out

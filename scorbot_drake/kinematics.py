@@ -29,13 +29,12 @@ read from that same plant (joint origins at q = 0). None of it can drift from th
   direction of D from the base axis; -pi/2 points it down), elbow up (q3 < 0), roll q5; and its
   exact time derivatives through the Jacobian of that task map (`task_motion`).
 
-Timings of these calls are in benchmarks/ (`python benchmarks/loop_breakdown.py`).
+What each call costs: `python benchmarks/call_costs.py`.
 """
 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -494,38 +493,3 @@ class ConstraintKinematics:
         )
         return qdot, qddot
 
-
-def benchmark(scenario=None, n: int = 2000) -> dict[str, float]:
-    """Microseconds per call of the kinematics, each call at a new q near the task (so the
-    figures for Ldot and Omega include a fresh evaluate); `python -m scorbot_drake.kinematics`."""
-    from .scenario import load_scenario
-
-    kin = ConstraintKinematics.from_scenario(scenario or load_scenario("paper"))
-    q0 = kin.tool_down_ik(0.4, 0.0, 0.0)
-    rng = np.random.default_rng(0)
-    qs = q0 + 1e-3 * rng.standard_normal((n, 5))
-    t1d = 0.1 * rng.standard_normal(4)
-
-    def per_call(fn, repeats=5):
-        best = math.inf
-        for _ in range(repeats):  # the best of several passes, against a busy machine
-            t0 = time.perf_counter()
-            for q in qs:
-                fn(q)
-            best = min(best, time.perf_counter() - t0)
-        return best / n * 1e6
-
-    out = {"evaluate": per_call(kin.evaluate)}
-    kin.evaluate(q0)
-    out["evaluate_cached"] = per_call(lambda q: kin.evaluate(q0))
-    out["Ldot"] = per_call(lambda q: kin.Ldot(q, t1d))
-    out["Ldot_times"] = per_call(lambda q: kin.Ldot_times(q, t1d, t1d))
-    kin.omega(theta1_of(q0), q0[1])
-    out["omega"] = per_call(lambda q: kin.omega(theta1_of(q)))
-    out["tool_down_ik"] = per_call(lambda q: kin.tool_down_ik(0.35 + q[0], q[0], q[4]))
-    return out
-
-
-if __name__ == "__main__":
-    for k, v in benchmark().items():
-        print(f"{k:16s} {v:7.1f} us")

@@ -40,14 +40,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .hybrid import Compensator, ControlSignals, HybridForceController
-from .kinematics import ConstraintKinematics
+from .hybrid import SIGNALS, X, Compensator, ControlSignals, HybridForceController
+from .kinematics import THETA1_INDEX, ConstraintKinematics
 from .scenario import NUM_JOINTS, ControllerConfig, NeuralConfig
 
-# Offsets of the blocks of x, and the index of each theta1 joint in a block.
-E, ED, TD, TDD, TDDD, ONE = 0, 4, 8, 12, 16, 20
+# Offsets of the blocks of x in SIGNALS, the constant 1 after x, and the place of each theta1
+# joint (q1, q3, q4, q5) within a block.
+E, ED, TD, TDD, TDDD = (SIGNALS.start(name) for name in ("e", "edot", "theta1d", "theta1d_dot", "theta1d_ddot"))
+ONE = X.stop
 E_ALL = range(ONE)  # the 20 entries of x
-Q1, Q3, Q4, Q5 = 0, 1, 2, 3
+Q1, Q3, Q4, Q5 = (THETA1_INDEX.index(j) for j in (0, 2, 3, 4))
 
 PAPER_INPUTS = [
     [E + Q1, ED + Q1, TD + Q3, TD + Q4, TDD + Q1, TDD + Q3, TDD + Q4, TDDD + Q1, TDDD + Q3, TDDD + Q4, ONE],
@@ -206,13 +208,13 @@ class NeuralHybridController(HybridForceController):
     Its continuous state is the stacked weights W (69 of them with the paper's sizes).
     """
 
-    def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits):
-        super().__init__(kinematics, config, NeuralCompensator(config.neural), effort_limits)
+    def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits, profile: bool = False):
+        super().__init__(kinematics, config, NeuralCompensator(config.neural), effort_limits, profile)
 
 
 class NeuralForceHybridController(HybridForceController):
     """The hybrid law (P-17) with the paper's networks adapted by NeuralForceCompensator's law."""
 
-    def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits):
+    def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits, profile: bool = False):
         super().__init__(kinematics, config, NeuralForceCompensator(config.neural, config.neural_force.k_lambda),
-                         effort_limits)
+                         effort_limits, profile)

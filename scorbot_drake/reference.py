@@ -41,11 +41,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem
 
 from . import paths
 from .kinematics import MIN_DH_DQ2, THETA1_INDEX, ConstraintKinematics
-from .packing import export_split
+from .layout import Layout
 from .scenario import Scenario, ScenarioError, TaskConfig
 from .surfaces import Plane, Sphere, Cylinder, surface_from_config
 from .world import JOINT_NAMES
@@ -428,7 +428,7 @@ def write_reference(scenario: Scenario, path) -> Path:
 # --- the source system ---------------------------------------------------------------------------
 
 
-REFERENCE_PORTS = (
+REFERENCE = Layout(
     ("theta1d", 4),
     ("theta1d_dot", 4),
     ("theta1d_ddot", 4),
@@ -437,67 +437,23 @@ REFERENCE_PORTS = (
     ("qdot_d", 5),
     ("qddot_d", 5),
 )
-"""The reference's output ports, in the order of its packed output `samples` (28)."""
-PACKED_SIZE = sum(size for _, size in REFERENCE_PORTS)
+"""The reference's packed output `samples` (28): what the controller's `reference` port reads."""
+REFERENCE_PORTS = REFERENCE  # the former name
+PACKED_SIZE = REFERENCE.size
 
 
 def pack(sample: ReferenceSample) -> np.ndarray:
-    """One sample as the packed vector of REFERENCE_PORTS."""
-    return np.concatenate([np.atleast_1d(getattr(sample, name)) for name, _ in REFERENCE_PORTS])
+    """One sample as the packed vector of REFERENCE."""
+    return REFERENCE.pack(**{name: getattr(sample, name) for name in REFERENCE.names})
 
 
-class ReferenceSignal(LeafSystem):
-    """The reference's one Python system: its output `samples` (28, the order of
-    REFERENCE_PORTS) is the reference at the context's time (period = 0) or, sampled
-    (period = h > 0), a discrete state that one update per period rewrites (see ReferenceSource
-    for the timing). Sampled, the port is a state output port: reading it costs no callback."""
+class ReferenceSource(LeafSystem):
+    """The reference as a Drake source, a function of time only (no input).
 
-    def __init__(self, reference: TaskReference, period: float = 0.0, lead: int = 1):
-        super().__init__()
-        self._reference = reference
-        self.period = float(period)
-        self.lead = int(lead)
-        if not (math.isfinite(self.period) and self.period >= 0):
-            raise ValueError(f"period = {period!r} is out of range: allowed a number >= 0")
-        if self.period > 0:
-            n = math.ceil(reference.duration / self.period - 1e-9) + 1
-            self._table = np.array([pack(reference.at(k * self.period)) for k in range(n)])
-            self._table.flags.writeable = False
-            self._k = self.DeclareDiscreteState(1)  # k, the sample on the output
-            self._samples = self.DeclareDiscreteState(self._table[0])
-            self.DeclareStateOutputPort("samples", self._samples)
-            self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._Advance)
-        else:
-            self._table = None
-            self.DeclareVectorOutputPort(
-                name="samples", size=PACKED_SIZE, calc=self._CalcSamples, prerequisites_of_calc={self.time_ticket()}
-            )
-
-    def sample(self, k: int) -> np.ndarray:
-        """The packed sample of t = k h (at rest past the task's end)."""
-        if 0 <= k < len(self._table):
-            return self._table[k]
-        return pack(self._reference.at(k * self.period))
-
-    def sample_time(self, context) -> float:
-        """The time of the sample on the output (this system's context)."""
-        if self.period > 0:
-            return context.get_discrete_state(self._k).GetAtIndex(0) * self.period
-        return context.get_time()
-
-    def _Advance(self, context, discrete_state):
-        k = round(context.get_time() / self.period) + self.lead
-        discrete_state.set_value(self._k, np.array([float(k)]))
-        discrete_state.set_value(self._samples, self.sample(k))
-
-    def _CalcSamples(self, context, output: BasicVector):
-        output.SetFromVector(pack(self._reference.at(context.get_time())))
-
-
-class ReferenceSource(Diagram):
-    """The reference as a Drake source: outputs `theta1d`, `theta1d_dot`, `theta1d_ddot` (4),
-    `lambda_d` (1), `q_d`, `qdot_d`, `qddot_d` (5), functions of time only (no input), and all of
-    them packed in `samples` (28, the order of REFERENCE_PORTS; what the logger records).
+    Output `samples` (28, the layout REFERENCE): theta1d, theta1d_dot, theta1d_ddot (4),
+           lambda_d (1), q_d, qdot_d, qddot_d (5); what the controller and the logger read.
+    Outputs `theta1d`, ..., `qddot_d`: the same signals one by one (slices of `samples`,
+           computed only when something reads them).
     Add it as `builder.AddNamedSystem("reference", ReferenceSource(scenario, period=h))`.
 
     period = 0: the outputs are the reference at the context's time.
@@ -509,25 +465,36 @@ class ReferenceSource(Diagram):
     not change, so what depends on them (the controller's signals) is computed once per step, not
     at every integrator stage. With lead = 0 (the hardware mode, where the controller's inputs are
     held samples of t_k) the update at t_k puts the reference of t_k itself. The samples k h over
-    the task are computed once, when the system is built (the same values `validate_reference`
-    checks), and looked up.
-
-    Inside: one ReferenceSignal (`signal`) whose packed `samples` Drake's MatrixGains split into
-    the named ports. Sampled, the whole source costs one Python callback per plant step, the
-    update that writes the next row; the gains' outputs depend on their input alone, so nothing
-    downstream is recomputed when only the time moves.
+    the task are computed once, when the system is built, and looked up; `samples` is then a
+    state output port, and the whole source costs one small update per plant step.
     """
 
     def __init__(self, scenario: Scenario, reference: TaskReference | None = None, period: float = 0.0, lead: int = 1):
         super().__init__()
         self._reference = reference or TaskReference(scenario)
-        builder = DiagramBuilder()
-        signal = builder.AddNamedSystem("signal", ReferenceSignal(self._reference, period, lead))
-        export_split(builder, signal.get_output_port(), REFERENCE_PORTS)
-        builder.ExportOutput(signal.get_output_port(), "samples")
-        builder.BuildInto(self)
-        self.signal = signal
-        self.period, self.lead = signal.period, signal.lead
+        self.period = float(period)
+        self.lead = int(lead)
+        if not (math.isfinite(self.period) and self.period >= 0):
+            raise ValueError(f"period = {period!r} is out of range: allowed a number >= 0")
+        if self.period > 0:
+            n = math.ceil(self._reference.duration / self.period - 1e-9) + 1
+            self._table = np.array([pack(self._reference.at(k * self.period)) for k in range(n)])
+            self._table.flags.writeable = False
+            self._k = self.DeclareDiscreteState(1)  # k, the sample on the output
+            self._samples_state = self.DeclareDiscreteState(self._table[0])
+            self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._Advance)
+            source = {self.discrete_state_ticket(self._samples_state)}
+        else:
+            self._table = None
+            source = {self.time_ticket()}
+        for name, size in REFERENCE:  # the named signals, then the packed one (the ports' order)
+            self.DeclareVectorOutputPort(name=name, size=size, calc=self._slice_of_samples(REFERENCE[name]),
+                                         prerequisites_of_calc=source)
+        if self.period > 0:
+            self._samples = self.DeclareStateOutputPort("samples", self._samples_state)
+        else:
+            self._samples = self.DeclareVectorOutputPort(name="samples", size=REFERENCE.size, calc=self._CalcSamples,
+                                                         prerequisites_of_calc=source)
 
     @property
     def reference(self) -> TaskReference:
@@ -535,9 +502,31 @@ class ReferenceSource(Diagram):
 
     def sample(self, k: int) -> np.ndarray:
         """The packed sample of t = k h (at rest past the task's end)."""
-        return self.signal.sample(k)
+        if 0 <= k < len(self._table):
+            return self._table[k]
+        return pack(self._reference.at(k * self.period))
 
     def sample_time(self, context) -> float:
-        """The time of the sample on the outputs (context: the root context of a diagram that
-        holds this source, or this source's own)."""
-        return self.signal.sample_time(self.signal.GetMyContextFromRoot(context))
+        """The time of the sample on the outputs (context: this source's own, or the root
+        context of a diagram that holds it)."""
+        try:
+            self.ValidateContext(context)
+        except RuntimeError:
+            context = self.GetMyContextFromRoot(context)
+        if self.period > 0:
+            return context.get_discrete_state(self._k).GetAtIndex(0) * self.period
+        return context.get_time()
+
+    def _Advance(self, context, discrete_state):
+        k = round(context.get_time() / self.period) + self.lead
+        discrete_state.set_value(self._k, np.array([float(k)]))
+        discrete_state.set_value(self._samples_state, self.sample(k))
+
+    def _CalcSamples(self, context, output: BasicVector):
+        output.SetFromVector(pack(self._reference.at(context.get_time())))
+
+    def _slice_of_samples(self, entries: slice):
+        def calc(context, output: BasicVector):
+            output.SetFromVector(self._samples.Eval(context)[entries])
+
+        return calc

@@ -34,17 +34,17 @@ from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
-from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem
 
-from .packing import export_split
+from .layout import Layout
 from .scenario import SensorConfig
 from .world import SENSOR_JOINT, TOOL_TIP_FRAME
 from .surfaces import Plane
 
 
-READING = (("lambda", 1), ("F_E", 6), ("wrench_D_W", 6))
-"""The signals of the packed `reading`, in order (13)."""
-READING_SIZE = sum(size for _, size in READING)
+READING = Layout(("lambda", 1), ("F_E", 6), ("wrench_D_W", 6))
+"""The signals of the packed `reading` (13): what the controller's `sensor_reading` port reads."""
+READING_SIZE = READING.size
 
 
 @njit(cache=True)
@@ -81,13 +81,15 @@ def _pack_reading(w, R_WD, n_W, out):
         out[10 + k] = R_WD[k, 0] * w[3] + R_WD[k, 1] * w[4] + R_WD[k, 2] * w[5]
 
 
-class SensorReading(LeafSystem):
-    """Turns the weld's reaction wrench into lambda and F_E.
+class ForceTorqueSensor(LeafSystem):
+    """The F/T sensor: the weld's reaction wrench turned into lambda and F_E.
 
     Inputs  `reaction_forces` (the plant's, a list of SpatialForce), `body_poses` (the plant's).
     Output  `reading` (13): lambda (1), F_E (6, tool-tip frame, [moment; force]) and
             wrench_D_W (6, the whole tared environment wrench at D, world frame), in the order
-            of READING.
+            of READING: one callback per plant sample, what the controller and the logger read.
+    Outputs `lambda`, `F_E`, `wrench_D_W`: the same signals one by one (each a slice of
+            `reading`, computed only when something reads it).
     """
 
     def __init__(self, plant, config: SensorConfig | None = None, time_step: float = 0.001,
@@ -145,8 +147,12 @@ class SensorReading(LeafSystem):
             source = source | {self.discrete_state_ticket(self._fault_index)}
         else:
             self._fault_index = None
-        # One measurement per sample, one callback: the packed output is all there is.
-        self.DeclareVectorOutputPort(name="reading", size=READING_SIZE, calc=self.CalcReading, prerequisites_of_calc=source)
+        # One measurement per sample, one callback: the packed output; the named ones slice it.
+        for name, size in READING:  # the named signals, then the packed one (the ports' order)
+            self.DeclareVectorOutputPort(name=name, size=size, calc=self._slice_of_reading(READING[name]),
+                                         prerequisites_of_calc=source)
+        self._reading_output = self.DeclareVectorOutputPort(name="reading", size=READING.size, calc=self.CalcReading,
+                                                     prerequisites_of_calc=source)
 
     # -- the measurement ---------------------------------------------------------------------
     def raw_wrench_D_D(self, context) -> np.ndarray:
@@ -241,6 +247,12 @@ class SensorReading(LeafSystem):
             return w, x[7:16].reshape(3, 3).copy(), x[16:19].copy()
         return self._reading(context)
 
+    def _slice_of_reading(self, entries: slice):
+        def calc(context, output: BasicVector):
+            output.SetFromVector(self._reading_output.Eval(context)[entries])
+
+        return calc
+
     def CalcReading(self, context, output: BasicVector):
         """[lambda; F_E; wrench_D_W]: lambda = f . n; F_E the wrench at D in D less the normal
         force lambda n (expressed in D); wrench_D_W all of it in W."""
@@ -248,25 +260,5 @@ class SensorReading(LeafSystem):
         _pack_reading(w, R_WD, n_W, output.get_mutable_value())
 
 
-class ForceTorqueSensor(Diagram):
-    """The F/T sensor: a SensorReading and one selection gain per signal of its packed reading.
-
-    Inputs  `reaction_forces`, `body_poses` (the plant's).
-    Outputs `lambda` (1), `F_E` (6, tool-tip frame, [moment; force]), `wrench_D_W` (6, the whole
-            tared environment wrench at D, world frame), and `reading` (13, all three packed).
-    One Python callback per plant step computes the reading; the signals are split out of it by
-    Drake's MatrixGain (C++), whose outputs depend on their input alone, so the controller and
-    the loggers that read them cost no more (scorbot_drake/packing.py).
-    """
-
-    def __init__(self, plant, config: SensorConfig | None = None, time_step: float = 0.001,
-                 frame_name: str = TOOL_TIP_FRAME, surface=None):
-        super().__init__()
-        builder = DiagramBuilder()
-        reading = builder.AddNamedSystem("reading", SensorReading(plant, config, time_step, frame_name, surface))
-        for name in ("reaction_forces", "body_poses"):
-            builder.ExportInput(reading.GetInputPort(name), name)
-        export_split(builder, reading.get_output_port(), READING)
-        builder.ExportOutput(reading.get_output_port(), "reading")
-        builder.BuildInto(self)
-        self.reading = reading
+SensorReading = ForceTorqueSensor
+"""The former name of the reading system (it was the inside of a ForceTorqueSensor diagram)."""

@@ -16,3 +16,21 @@ def distinct_gains(s: Scenario) -> Scenario:
     s.controller.K_F = 2.5
     s.controller.saturate = False
     return s
+
+
+def fix_controller_inputs(ctrl, ctx, values: dict) -> None:
+    """Fixes a controller's three input ports from the signals by name: plant_state, lambda,
+    F_E, theta1d, theta1d_dot, theta1d_ddot, lambda_d (packed by the sensor's and the
+    reference's layouts; the entries the law does not read get distinct numbers)."""
+    import numpy as np
+
+    from scorbot_drake.reference import REFERENCE
+    from scorbot_drake.sensors import READING
+
+    reading = READING.pack(**{"lambda": values["lambda"], "F_E": values["F_E"], "wrench_D_W": np.arange(6.0)})
+    reference = REFERENCE.pack(theta1d=values["theta1d"], theta1d_dot=values["theta1d_dot"],
+                               theta1d_ddot=values["theta1d_ddot"], lambda_d=values["lambda_d"],
+                               q_d=np.full(5, 0.1), qdot_d=np.full(5, 0.2), qddot_d=np.full(5, 0.3))
+    ctrl.GetInputPort("plant_state").FixValue(ctx, np.asarray(values["plant_state"], float))
+    ctrl.GetInputPort("sensor_reading").FixValue(ctx, reading)
+    ctrl.GetInputPort("reference").FixValue(ctx, reference)

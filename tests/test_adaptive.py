@@ -19,7 +19,7 @@ import copy
 
 import numpy as np
 import pytest
-from conftest import distinct_gains
+from conftest import distinct_gains, fix_controller_inputs
 from numpy.testing import assert_allclose
 from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import MultibodyForces, SpatialInertia
@@ -257,8 +257,7 @@ def fix_inputs(ctrl, ctx, rng, q, lam=7.0, lam_d=10.0):
         theta1d_ddot=rng.normal(0, 0.3, 4), F_E=rng.normal(0, [0.01, 0.01, 0.01, 1.0, 1.0, 0.1]),
         **{"lambda": [lam], "lambda_d": [lam_d]},
     )
-    for name, v in values.items():
-        ctrl.GetInputPort(name).FixValue(ctx, np.asarray(v, float))
+    fix_controller_inputs(ctrl, ctx, values)
     return values
 
 

@@ -54,7 +54,7 @@ def test_sensor_dropout_without_the_policy_stops_cleanly_naming_the_port(tmp_pat
     s = load_scenario("fault_sensor_dropout")
     s.controller.sensor_fault = "stop"
     m = simulate(s, controller="neural", out_dir=tmp_path, duration=2.5)
-    assert m["status"] == "failed" and "'lambda'" in m["reason"] and "not finite" in m["reason"]
+    assert m["status"] == "failed" and "'sensor_reading' (lambda)" in m["reason"] and "not finite" in m["reason"]
     assert 1.998 <= m["stopped_at"] <= 2.0
     with np.load(tmp_path / "log.npz") as log:
         assert log["t"][-1] > 1.99  # the log up to the fault is kept

@@ -11,6 +11,7 @@ from pydrake.systems.analysis import Simulator
 from scorbot_drake import load_scenario, simulate
 from scorbot_drake.hardware import EncoderSampler, count_sizes, quantise
 from scorbot_drake.scenario import HardwareConfig, ScenarioError
+from scorbot_drake.controllers import make_controller
 from scorbot_drake.simulate import prepare
 
 
@@ -74,7 +75,7 @@ def test_sampled_loop_computes_once_per_sample(period):
     plant through the hold, and the encoder reading it gets is whole counts."""
     s = load_scenario("hardware")
     s.hardware.control_period = period
-    station, context, simulator = prepare(s, "neural")
+    station, context, simulator = prepare(s, make_controller(s, "neural", profile=True))
     simulator.Initialize()
     station.controller.stats.reset()
     simulator.AdvanceTo(0.5)

@@ -9,7 +9,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import distinct_gains
+from conftest import distinct_gains, fix_controller_inputs
 from numpy.testing import assert_allclose
 
 from scorbot_drake.controllers import make_controller
@@ -57,8 +57,7 @@ def fix_inputs(ctrl, ctx, rng, q, qdot=None, e=None, edot=None, lam=7.0, lam_d=1
         plant_state=np.concatenate([q, qdot]), theta1d=theta1d, theta1d_dot=theta1d_dot, theta1d_ddot=theta1d_ddot,
         F_E=F_E, **{"lambda": [lam], "lambda_d": [lam_d]},
     )
-    for name, v in values.items():
-        ctrl.GetInputPort(name).FixValue(ctx, np.asarray(v, float))
+    fix_controller_inputs(ctrl, ctx, values)
     return values
 
 
@@ -187,16 +186,18 @@ def test_saturation_clamps_and_flags(setup):
     assert flags[0] == 0.0
 
 
-@pytest.mark.parametrize("port", ["lambda", "F_E", "plant_state"])
-def test_non_finite_input_is_named_with_the_time(setup, port):
+@pytest.mark.parametrize("signal, port", [("lambda", "sensor_reading"), ("F_E", "sensor_reading"),
+                                          ("plant_state", "plant_state"), ("theta1d_dot", "reference")])
+def test_non_finite_input_is_named_with_the_time(setup, signal, port):
     s, ctrl, ctx = make(setup)
     rng = np.random.default_rng(8)
     values = fix_inputs(ctrl, ctx, rng, setup[2])
-    bad = np.array(values[port], float)
-    bad[0] = np.nan
-    ctrl.GetInputPort(port).FixValue(ctx, bad)
+    values[signal] = np.array(values[signal], float)
+    values[signal][0] = np.nan
+    fix_controller_inputs(ctrl, ctx, values)
     ctx.SetTime(1.234)
-    with pytest.raises(RuntimeError, match=rf"input '{port}' is not finite at t = 1.2340 s"):
+    named = f"'{port}'" if signal == port else f"'{port}' \\({signal}\\)"
+    with pytest.raises(RuntimeError, match=rf"input {named} is not finite at t = 1.2340 s"):
         ctrl.GetOutputPort("actuation").Eval(ctx)
 
 
@@ -208,7 +209,8 @@ def test_output_has_no_direct_time_dependence(setup):
     ctx.SetTime(5.0)
     assert_allclose(ctrl.GetOutputPort("actuation").Eval(ctx), u0, atol=0)
     # Feedthrough only from the inputs it reads; the reference inputs are what carry time.
-    assert ctrl.HasDirectFeedthrough(ctrl.GetInputPort("lambda").get_index(), ctrl.GetOutputPort("actuation").get_index())
+    assert ctrl.HasDirectFeedthrough(ctrl.GetInputPort("sensor_reading").get_index(),
+                                     ctrl.GetOutputPort("actuation").get_index())
 
 
 def test_unknown_controller_name(setup):

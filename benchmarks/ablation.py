@@ -1,0 +1,204 @@
+"""Where the closed loop's time goes: the neural loop with one piece at a time taken out.
+
+    python benchmarks/ablation.py [--duration 21] [--repeats 3] [--controller neural] [--out FILE]
+
+Records one closed-loop run of the paper task, then runs, interleaved in one process (so that a
+noisy machine weighs on all cases alike, ratios taken within a repetition):
+
+  floor          the plant, table and contact driven by C++ sources replaying the run's actuation
+                 and joint friction (no Python in the loop);
+  full           the closed loop as `simulate` builds it, with the full 1 kHz log;
+  no_logger      the same without any logger;
+  no_diagnostics  the logger without the controller's packed diagnostics output;
+  no_sensor      the F/T sensor replaced by C++ sources replaying its outputs (the plant then
+                 computes no reaction forces either: that cost goes with the sensor);
+  no_friction     the joint friction replaced by a C++ source replaying its torque;
+  no_reference    the reference replaced by C++ sources replaying its outputs;
+  no_port:NAME    one controller input port fed by a C++ source replaying what it read;
+  core           all of the above out at once: the plant, the controller, C++ sources.
+
+Each case's saving is full minus the case, in microseconds per 1 ms plant step (medians). The
+pieces overlap (what a system costs includes the plant's cache work it triggers), so the savings
+need not add up to the whole; `core` bounds what all of them cost together. Writes --out (JSON).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def record(scenario, controller: str, duration: float) -> dict:
+    """A closed-loop run's log (the replays' source)."""
+    from scorbot_drake.simulate import collect_log, prepare
+
+    station, context, simulator = prepare(scenario, controller)
+    simulator.Initialize()
+    simulator.AdvanceTo(duration)
+    return collect_log(station, context)
+
+
+def build(scenario, controller_name: str, log: dict, out: set[str]):
+    """The closed loop with the pieces named in `out` replaced (see the module's docstring)."""
+    from pydrake.systems.framework import DiagramBuilder, PortDataType
+    from pydrake.systems.primitives import LogVectorOutput, Multiplexer, TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from scorbot_drake.controllers import make_controller
+    from scorbot_drake.diagram import add_station
+    from scorbot_drake.friction import JointFriction
+    from scorbot_drake.reference import ReferenceSource
+    from scorbot_drake.sensors import ForceTorqueSensor
+    from scorbot_drake.surfaces import surface_from_config
+    from scorbot_drake.world import add_world, tip_frame_name
+
+    t = log["t"]
+
+    def replay(builder, values):
+        values = np.asarray(values, float).reshape(len(t), -1)
+        return builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(t, values.T))).get_output_port()
+
+    builder = DiagramBuilder()
+    world = add_world(builder, scenario)
+    plant, model = world.plant, world.model
+    ports = {}  # the signals a closed loop logs: name -> port
+    if "friction" in out:
+        builder.Connect(replay(builder, -log["joint_friction"]), plant.get_applied_generalized_force_input_port())
+    else:
+        friction = builder.AddNamedSystem("joint_friction", JointFriction(scenario.joint_friction, scenario.disturbance))
+        builder.Connect(plant.get_state_output_port(model), friction.get_input_port())
+        builder.Connect(friction.GetOutputPort("generalized_force"), plant.get_applied_generalized_force_input_port())
+        ports["joint_friction"] = friction.GetOutputPort("friction")
+        ports["friction_energy"] = friction.GetOutputPort("friction_energy")
+    ports["plant_state"] = plant.get_state_output_port(model)
+    if "floor" in out:
+        builder.Connect(replay(builder, log["controller.actuation"]), plant.get_actuation_input_port(model))
+        LogVectorOutput(plant.get_state_output_port(model), builder, scenario.plant.time_step)
+        return builder.Build(), world, None
+
+    sensed = {}
+    if "sensor" in out:
+        for name in ("lambda", "F_E"):
+            sensed[name] = replay(builder, log[name])
+    else:
+        surface = surface_from_config(scenario)
+        sensor = builder.AddNamedSystem("ft_sensor", ForceTorqueSensor(
+            plant, scenario.sensor, time_step=scenario.plant.time_step, frame_name=tip_frame_name(scenario), surface=surface))
+        builder.Connect(plant.get_reaction_forces_output_port(), sensor.GetInputPort("reaction_forces"))
+        builder.Connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
+        for name in ("lambda", "F_E", "wrench_D_W"):
+            ports[name] = sensor.GetOutputPort(name)
+        sensed = {name: sensor.GetOutputPort(name) for name in ("lambda", "F_E")}
+    references = ("theta1d", "theta1d_dot", "theta1d_ddot", "lambda_d")
+    if "reference" in out:
+        wanted = {name: replay(builder, log[f"reference.{name}"]) for name in references}
+    else:
+        reference = builder.AddNamedSystem("reference", ReferenceSource(scenario, period=scenario.plant.time_step))
+        wanted = {name: reference.GetOutputPort(name) for name in references}
+        ports["reference.samples"] = reference.GetOutputPort("samples")
+    controller = builder.AddNamedSystem("controller", make_controller(scenario, controller_name))
+    sources = {"plant_state": plant.get_state_output_port(model), **sensed, **wanted}
+    for name, port in sources.items():
+        if f"port:{name}" in out:
+            logged = log[name if name in ("plant_state", "lambda", "F_E") else f"reference.{name}"]
+            port = replay(builder, logged)
+        builder.Connect(port, controller.GetInputPort(name))
+    builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(model))
+    ports["controller.compensator_state"] = controller.GetOutputPort("compensator_state")
+    if "diagnostics" not in out:
+        ports["controller.diagnostics"] = controller.GetOutputPort("diagnostics")
+    else:
+        ports["controller.actuation"] = controller.GetOutputPort("actuation")
+    if "logger" not in out:
+        entries = [p for p in ports.values() if p.get_data_type() == PortDataType.kVectorValued and p.size() > 0]
+        mux = builder.AddSystem(Multiplexer([p.size() for p in entries]))
+        for i, p in enumerate(entries):
+            builder.Connect(p, mux.get_input_port(i))
+        LogVectorOutput(mux.get_output_port(), builder, scenario.plant.time_step)
+    return builder.Build(), world, controller
+
+
+def run(scenario, controller_name: str, log: dict, out: set[str], duration: float) -> float:
+    """Microseconds per plant step of one case."""
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+    from scorbot_drake.reference import initial_state
+
+    diagram, world, controller = build(scenario, controller_name, log, out)
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(scenario.simulator, simulator)
+    context = simulator.get_mutable_context()
+    q0, v0 = initial_state(scenario)
+    world.plant.SetPositions(world.plant.GetMyMutableContextFromRoot(context), q0)
+    if controller is not None:
+        controller.SetInitialState(controller.GetMyMutableContextFromRoot(context))
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    return 1e6 * (time.perf_counter() - start) / round(duration / scenario.plant.time_step)
+
+
+CASES = {
+    "floor": {"floor"},
+    "full": set(),
+    "no_logger": {"logger"},
+    "no_diagnostics": {"diagnostics"},
+    "no_sensor": {"sensor"},
+    "no_friction": {"friction"},
+    "no_reference": {"reference"},
+    **{f"no_port:{p}": {f"port:{p}"} for p in ("plant_state", "lambda", "F_E", "theta1d", "theta1d_dot",
+                                              "theta1d_ddot", "lambda_d")},
+    "core": {"logger", "sensor", "friction", "reference"},
+}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--duration", type=float, default=21.0)
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--controller", default="neural")
+    p.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
+    p.add_argument("--out", default=None)
+    args = p.parse_args(argv)
+    if args.duration <= 0 or args.repeats < 1:
+        p.error("--duration must be > 0 and --repeats >= 1")
+    from scorbot_drake import load_scenario
+
+    scenario = load_scenario("paper")
+    log = record(scenario, args.controller, args.duration)
+    cases = ["floor", "full"] + [c for c in args.cases if c not in ("floor", "full")]
+    us = {c: [] for c in cases}
+    run(scenario, args.controller, log, CASES["full"], min(args.duration, 0.5))  # load the compiled kernels
+    for r in range(args.repeats):
+        for c in cases:
+            us[c].append(run(scenario, args.controller, log, CASES[c], args.duration))
+        print(f"  repeat {r + 1}/{args.repeats}: " + ", ".join(f"{c} {us[c][-1]:.0f}" for c in cases), flush=True)
+    full = statistics.median(us["full"])
+    rows = {}
+    for c in cases:
+        rows[c] = {
+            "us_per_step": statistics.median(us[c]),
+            "ratio_to_floor": statistics.median(a / f for a, f in zip(us[c], us["floor"])),
+            "saving_us_per_step": statistics.median(f - a for a, f in zip(us[c], us["full"])),
+            "runs_us_per_step": us[c],
+        }
+    print(f"\n{args.controller}, paper task, {args.duration:g} s, 1 ms plant step, median of {args.repeats}:")
+    print(f"{'case':20s} {'us/step':>8s} {'/ floor':>8s} {'saving':>8s}")
+    for c, row in rows.items():
+        print(f"{c:20s} {row['us_per_step']:8.1f} {row['ratio_to_floor']:8.2f} {row['saving_us_per_step']:8.1f}")
+    print(f"(full: {full:.0f} us a step; the floor: {rows['floor']['us_per_step']:.0f})")
+    if args.out:
+        Path(args.out).write_text(json.dumps({"controller": args.controller, "duration": args.duration,
+                                              "repeats": args.repeats, "cases": rows}, indent=2) + "\n")
+        print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
