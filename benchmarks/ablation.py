@@ -19,7 +19,8 @@ noisy machine weighs on all cases alike, ratios taken within a repetition):
 
 Each case's saving is full minus the case, in microseconds per 1 ms plant step (medians). The
 pieces overlap (what a system costs includes the plant's cache work it triggers), so the savings
-need not add up to the whole; `core` bounds what all of them cost together. Writes --out (JSON).
+need not add up to the whole; `core` bounds what all of them cost together. --out FILE merges the
+figures into FILE (JSON) under "ablation".
 """
 
 from __future__ import annotations
@@ -194,9 +195,13 @@ def main(argv=None) -> int:
         print(f"{c:20s} {row['us_per_step']:8.1f} {row['ratio_to_floor']:8.2f} {row['saving_us_per_step']:8.1f}")
     print(f"(full: {full:.0f} us a step; the floor: {rows['floor']['us_per_step']:.0f})")
     if args.out:
-        Path(args.out).write_text(json.dumps({"controller": args.controller, "duration": args.duration,
-                                              "repeats": args.repeats, "cases": rows}, indent=2) + "\n")
-        print(f"wrote {args.out}")
+        # Merged into the file under "ablation" (benchmarks/results.json holds speed.py's figures too).
+        out = Path(args.out)
+        result = json.loads(out.read_text()) if out.exists() else {}
+        result.setdefault("ablation", {})[args.controller] = {"duration": args.duration, "repeats": args.repeats,
+                                                               "cases": rows}
+        out.write_text(json.dumps(result, indent=2) + "\n")
+        print(f"wrote {args.out} (ablation.{args.controller})")
     return 0
 
 

@@ -12,7 +12,9 @@ the paper task at the plant step of 1 ms:
             sensor (one Python callback a step) in the loop;
   neural    the paper's closed loop, logging every signal at 1 kHz (as `simulate` runs);
   neural_log10ms  the same, logging every 10 ms (scenario `log_period: 0.01`, for sweeps);
-  adaptive  the model-based comparison controller, the same way.
+  adaptive  the model-based comparison controller, the same way;
+  cli       `scorbot-drake simulate --scenario paper` as a process, timed from its start to its
+            exit (start-up included; its us/step is the whole wall time over the plant steps).
 
 For each: wall time and real-time factor (median of the repetitions, each repetition running
 the cases back to back so that a noisy machine weighs on all alike), the ratio to the floor
@@ -39,7 +41,7 @@ import tempfile
 import time
 from pathlib import Path
 
-CASES = ("floor", "station", "neural", "neural_log10ms", "adaptive")
+CASES = ("floor", "station", "neural", "neural_log10ms", "adaptive", "cli")
 
 
 def _peak_rss_mb() -> float:
@@ -86,8 +88,25 @@ def _replay_diagram(scenario, replay, with_station: bool):
     return builder.Build(), world
 
 
+def run_cli(duration: float) -> dict:
+    """`scorbot-drake simulate --scenario paper` as a user runs it, timed from process start to
+    exit (start-up, the reference, the run and the metrics)."""
+    import subprocess
+
+    exe = Path(sys.executable).with_name("scorbot-drake")
+    cmd = [str(exe), "simulate", "--scenario", "paper", "--controller", "neural", "--quiet", "--duration", str(duration)]
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, capture_output=True)
+    wall = time.perf_counter() - t0
+    return {"case": "cli", "wall_time": wall, "real_time_factor": duration / wall,
+            "us_per_step": 1e6 * wall / round(duration / 0.001), "derivative_evaluations": 0,
+            "peak_rss_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}
+
+
 def run_case(case: str, duration: float, replay_path: str, log_dir: str | None) -> dict:
     """One case, in this process; returns its figures."""
+    if case == "cli":
+        return run_cli(duration)
     import numpy as np
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
@@ -222,6 +241,9 @@ def main(argv=None) -> int:
         result["machine"]["drake"] = version("drake")
     except Exception:  # not installed from a wheel: leave it out
         pass
+    previous = json.loads(Path(args.out).read_text()) if Path(args.out).exists() else {}
+    if "ablation" in previous:  # benchmarks/ablation.py's figures, kept beside these
+        result["ablation"] = previous["ablation"]
     Path(args.out).write_text(json.dumps(result, indent=2) + "\n")
 
     print(f"\npaper task, {args.duration:g} s simulated, 1 ms plant step, median of {args.repeats}:")
@@ -237,6 +259,13 @@ def main(argv=None) -> int:
             print(f"  {case:9s} {name:12s} {c['calls_per_step']:4.1f} per step, {c['us_per_call']:7.1f} us per call")
     if "log_mb" in summary.get("neural", {}):
         print(f"  neural log.npz of the run: {summary['neural']['log_mb']:.1f} MB on disk")
+    targets = (("neural", "ratio_to_floor", "<=", 2.0), ("adaptive", "ratio_to_floor", "<=", 2.5),
+               ("cli", "real_time_factor", ">=", 3.0))
+    for case, key, op, limit in targets:
+        if case in summary and key in summary[case]:
+            v = summary[case][key]
+            met = v <= limit if op == "<=" else v >= limit
+            print(f"  target: {case} {key} {v:.2f} {op} {limit} ({'met' if met else 'not met'})")
     print(f"wrote {args.out}")
     return 0
 

@@ -270,7 +270,7 @@ def _law_step(p, f_hat, J_h, integral, effort_limits, saturate, sensor_fault, ou
     """One evaluation of (P-17) into out (DIAGNOSTICS), from the signals p (SIGNALS), f_hat and
     K_I int lambda_err (0 without the integral): u = f_hat + u_known - J_h^T integral, clamped
     at the effort limits if `saturate`; u_F = J_h^T (lambda_d + K_F lambda_err + integral)."""
-    n, n1 = f_hat.shape[0], _S - _ED
+    n, n1 = f_hat.shape[0], _ED - _E  # joints, theta1 entries
     force = p[_FORCE] + integral
     for i in range(n1):
         out[_DE + i], out[_DS + i] = p[_E + i], p[_S + i]

@@ -24,10 +24,8 @@ read from that same plant (joint origins at q = 0). None of it can drift from th
   full row). `Ldot_times` forms Ldot w directly (e.g. Ldot theta1r_dot of SPEC section 5) from 4.
 - J_b(q) (6x5): the geometric Jacobian of the tool_tip frame D, measured in the world, expressed
   in D, Drake's spatial order [angular; translational].
-- The task's IK: D at a point p, the tool's axis in the arm's pitch plane at the pitch
-  gamma = q2 + q3 + q4 (the axis is cos(gamma) e_r + sin(gamma) e_z, e_r the horizontal
-  direction of D from the base axis; -pi/2 points it down), elbow up (q3 < 0), roll q5; and its
-  exact time derivatives through the Jacobian of that task map (`task_motion`).
+- The task's IK lives in scorbot_drake/task_ik.py (`kinematics.task`; the methods of the same
+  names here forward to it).
 
 What each call costs: `python benchmarks/call_costs.py`.
 """
@@ -54,17 +52,6 @@ THETA2_INDEX = 1
 MIN_DH_DQ2 = 0.05
 """[m]: the smallest |dh/dq2| a task may reach (the shoulder's lever to the tip along the
 surface normal; about 0.3 m on the paper's circle). Below it Omega and L are ill-conditioned."""
-
-
-@dataclass(frozen=True)
-class DHGeometry:
-    """The DH lengths of SPEC section 1 [m], read from the plant at q = 0."""
-
-    d1: float  # shoulder axis height above the base
-    a1: float  # shoulder axis offset from the base axis
-    a2: float  # upper arm
-    a3: float  # forearm
-    d5: float  # wrist axis to point D
 
 
 @dataclass(slots=True)
@@ -122,6 +109,16 @@ def _constraint_kinematics(q, axes, points, R_M, p_M):
     return R_WD, p_WD, J_W, express_in(R_WD, J_W)
 
 
+@njit(cache=True)
+def _constraint_rows(g, J_W):
+    """(J_h = g^T J_D (1x5), L (5x4)) for the surface normal g at D."""
+    n = J_W.shape[1]
+    J_h = np.empty((1, n))
+    for c in range(n):
+        J_h[0, c] = g[0] * J_W[3, c] + g[1] * J_W[4, c] + g[2] * J_W[5, c]
+    return J_h, _L_of(J_h[0])
+
+
 def theta1_of(q) -> np.ndarray:
     """theta1 = (q1, q3, q4, q5)."""
     return np.asarray(q, float)[THETA1_INDEX]
@@ -152,6 +149,7 @@ class ConstraintKinematics:
         self._plant = plant
         self._context = plant.CreateDefaultContext()
         self._frame_D = plant.GetFrameByName(frame_name)
+        self.frame_name = frame_name
         self._world = plant.world_frame()
         self._origin = np.zeros(3)
         self._plane_normal = surface.n.copy() if isinstance(surface, Plane) else None
@@ -161,7 +159,7 @@ class ConstraintKinematics:
         self._last_q2 = 0.0
         self._ldot_key = None
         self._ldot = None
-        self.dh = self._read_dh_geometry()
+        self._task = None
 
     @classmethod
     def from_scenario(cls, scenario) -> "ConstraintKinematics":
@@ -217,8 +215,7 @@ class ConstraintKinematics:
 
     def _remember(self, q, R_WD, p_WD, J_W, J_b) -> ConstraintEval:
         g = self._normal(p_WD)
-        J_h = (g @ J_W[3:]).reshape(1, 5)
-        L = _L_of(J_h[0])
+        J_h, L = _constraint_rows(g, J_W)
         for a in (q, L, J_b, J_W, R_WD, p_WD, J_h):
             a.flags.writeable = False  # shared by every caller of this q
         e = ConstraintEval(q, self.surface.phi(p_WD), J_h, L, J_b, J_W, R_WD, p_WD, g)
@@ -374,122 +371,32 @@ class ConstraintKinematics:
         """The full q on the surface: (theta1, Omega(theta1))."""
         return q_of(theta1, self.omega(theta1, q2_guess))
 
-    # --- the task: D at a point, the tool at a pitch in the arm's pitch plane ----------------------
+    # --- the task's IK (scorbot_drake/task_ik.py; these forward to it) ----------------------------
 
-    def _read_dh_geometry(self) -> DHGeometry:
-        plant = self._plant
-        ctx = plant.CreateDefaultContext()
-        plant.SetPositions(ctx, np.zeros(5))
+    @property
+    def task(self):
+        """The task's inverse kinematics on this arm (task_ik.TaskIK)."""
+        if self._task is None:
+            from .task_ik import TaskIK
 
-        def origin(joint_name):
-            return plant.GetJointByName(joint_name).frame_on_child().CalcPoseInWorld(ctx).translation()
+            self._task = TaskIK(self)
+        return self._task
 
-        p_shoulder, p_elbow, p_wrist = (origin(n) for n in JOINT_NAMES[1:4])
-        p_D = self._frame_D.CalcPoseInWorld(ctx).translation()
-        return DHGeometry(
-            d1=float(p_shoulder[2]),
-            a1=float(p_shoulder[0]),
-            a2=float(p_elbow[0] - p_shoulder[0]),
-            a3=float(p_wrist[0] - p_elbow[0]),
-            d5=float(p_D[0] - p_wrist[0]),
-        )
+    @property
+    def dh(self):
+        return self.task.dh
 
     def task_ik(self, p, gamma: float, q5: float = 0.0) -> np.ndarray:
-        """q with point D at p (3), the tool's axis at the pitch gamma = q2 + q3 + q4 in the
-        arm's pitch plane (cos(gamma) e_r + sin(gamma) e_z; -pi/2 points down), elbow up
-        (q3 < 0) and roll q5. Closed form from the DH geometry (SPEC section 1): q1 = atan2(y, x);
-        the wrist sits d5 back along the tool's axis, and (q2, q3) is the planar two-link solution
-        for it relative to the shoulder. q1 is in (-pi, pi]: a path across the -x axis would jump
-        by 2 pi, but it lies beyond the base's +-155 deg range anyway. Raises ValueError naming the
-        point when it is out of reach."""
-        g = self.dh
-        x, y, z = float(p[0]), float(p[1]), float(p[2])
-        r = math.hypot(x, y)
-        u = r - g.d5 * math.cos(gamma) - g.a1
-        w = z - g.d5 * math.sin(gamma) - g.d1
-        c3 = (u * u + w * w - g.a2**2 - g.a3**2) / (2 * g.a2 * g.a3)
-        if not -1.0 <= c3 <= 1.0:
-            dist = math.hypot(u, w)
-            raise ValueError(
-                f"point (x, y, z) = ({x:.4f}, {y:.4f}, {z:.4f}) m is out of reach with the tool at pitch "
-                f"{math.degrees(gamma):.1f} deg: the wrist would be {dist:.4f} m from the shoulder, the "
-                f"arm reaches {abs(g.a2 - g.a3):.4f} to {g.a2 + g.a3:.4f} m (tip radius {r:.4f} m)"
-            )
-        q3 = -math.acos(c3)
-        q2 = math.atan2(w, u) - math.atan2(g.a3 * math.sin(q3), g.a2 + g.a3 * math.cos(q3))
-        q4 = gamma - q2 - q3
-        return np.array([math.atan2(y, x), q2, q3, q4, float(q5)])
+        return self.task.task_ik(p, gamma, q5)
 
     def tool_down_ik(self, x: float, y: float, q5: float = 0.0) -> np.ndarray:
-        """q with point D at (x, y) on the horizontal plane surface (the paper's table), the tool
-        pointing down (q2 + q3 + q4 = -pi/2), elbow up and roll q5 (`task_ik`)."""
-        return self.task_ik((x, y, self.table_z), -math.pi / 2, q5)
+        return self.task.tool_down_ik(x, y, q5)
 
     def task_motion(self, p, p_dot, p_ddot, gamma, q5):
-        """(q, qdot, qddot) of the task map F(q) = (p_D, q2 + q3 + q4, q5) at the desired
-        p, gamma, q5 with their rates (each a triple (value, rate, second rate); p's entries 3-vectors).
-
-        F is held at its desired values along the path, so J_F qdot = (p_dot, gamma_dot, q5_dot)
-        and J_F qddot = (p_ddot - Jdot_D qdot, gamma_ddot, q5_ddot), J_F = [J_D; 0 1 1 1 0; 0 0 0 0 1].
-        """
-        q = self.task_ik(p, gamma[0], q5[0])
-        e = self.evaluate(q)
-        J_F = np.zeros((5, 5))
-        J_F[:3] = e.J_D
-        J_F[3, 1:4] = 1.0
-        J_F[4, 4] = 1.0
-        qdot = np.linalg.solve(J_F, np.array([p_dot[0], p_dot[1], p_dot[2], gamma[1], q5[1]]))
-        a = self.bias_D(e.q, qdot)
-        qddot = np.linalg.solve(J_F, np.array([p_ddot[0] - a[0], p_ddot[1] - a[1], p_ddot[2] - a[2], gamma[2], q5[2]]))
-        return q, qdot, qddot
+        return self.task.task_motion(p, p_dot, p_ddot, gamma, q5)
 
     def tool_down_motion(self, p, p_dot, p_ddot, q5: float, q5_dot: float, q5_ddot: float):
-        """(q, qdot, qddot) of the tool-down task at the tip point p = (x, y) on the table, in
-        closed form from the DH geometry (`tool_down_rates` is the same from the kinematics'
-        Jacobians, and a test holds the two together).
-
-        With x = r cos q1, y = r sin q1 and the planar pair u = r - a1 = a2 c2 + a3 c23,
-        w = a2 s2 + a3 s23 held constant (the wrist d5 above the table):
-            q1dot = (x ydot - y xdot) / r^2,  rdot = (x xdot + y ydot) / r,
-            J23 (q2dot, q3dot) = (rdot, 0),  J23 (q2ddot, q3ddot) = (rddot, 0) + (a2 c2 q2dot^2 +
-            a3 c23 q23dot^2, a2 s2 q2dot^2 + a3 s23 q23dot^2),  q4 = -pi/2 - q2 - q3.
-        """
-        x, y = float(p[0]), float(p[1])
-        xd, yd = float(p_dot[0]), float(p_dot[1])
-        xdd, ydd = float(p_ddot[0]), float(p_ddot[1])
-        q = self.tool_down_ik(x, y, q5)
-        g = self.dh
-        r2 = x * x + y * y
-        r = math.sqrt(r2)
-        q1d = (x * yd - y * xd) / r2
-        rd = (x * xd + y * yd) / r
-        q1dd = (x * ydd - y * xdd - 2.0 * r * rd * q1d) / r2
-        rdd = (xd * xd + yd * yd + x * xdd + y * ydd - rd * rd) / r
-        q2, q3 = q[1], q[2]
-        s2, c2 = math.sin(q2), math.cos(q2)
-        s23, c23 = math.sin(q2 + q3), math.cos(q2 + q3)
-        j11, j12 = -g.a2 * s2 - g.a3 * s23, -g.a3 * s23
-        j21, j22 = g.a2 * c2 + g.a3 * c23, g.a3 * c23
-        det = j11 * j22 - j12 * j21
-
-        def solve(b1, b2):
-            return (j22 * b1 - j12 * b2) / det, (-j21 * b1 + j11 * b2) / det
-
-        q2d, q3d = solve(rd, 0.0)
-        q23d = q2d + q3d
-        q2dd, q3dd = solve(rdd + g.a2 * c2 * q2d**2 + g.a3 * c23 * q23d**2, g.a2 * s2 * q2d**2 + g.a3 * s23 * q23d**2)
-        qdot = np.array([q1d, q2d, q3d, -q23d, float(q5_dot)])
-        qddot = np.array([q1dd, q2dd, q3dd, -(q2dd + q3dd), float(q5_ddot)])
-        return q, qdot, qddot
+        return self.task.tool_down_motion(p, p_dot, p_ddot, q5, q5_dot, q5_ddot)
 
     def tool_down_rates(self, q, p_dot, p_ddot, q5_dot: float, q5_ddot: float):
-        """(qdot, qddot) of the tool-down task map at q on the table, exactly (`task_motion`'s
-        rates with p_dot, p_ddot the tip's (xdot, ydot), (xddot, yddot) and gamma constant)."""
-        e = self.evaluate(q)
-        p = e.p_WD
-        _, qdot, qddot = self.task_motion(
-            (p[0], p[1], self.table_z), (p_dot[0], p_dot[1], 0.0), (p_ddot[0], p_ddot[1], 0.0),
-            (-math.pi / 2, 0.0, 0.0), (q[4], q5_dot, q5_ddot)
-        )
-        return qdot, qddot
-
+        return self.task.tool_down_rates(q, p_dot, p_ddot, q5_dot, q5_ddot)

@@ -21,7 +21,8 @@ def test_speed_benchmark_short_run_writes_its_table(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     res = json.loads(out.read_text())
     cases = res["cases"]
-    assert set(cases) == {"floor", "station", "neural", "neural_log10ms", "adaptive"}
+    assert set(cases) == {"floor", "station", "neural", "neural_log10ms", "adaptive", "cli"}
+    assert cases["cli"]["wall_time"] > 0.3  # the process's start-up and the run
     for name, c in cases.items():
         assert c["wall_time"] > 0 and c["us_per_step"] > 0 and 50 < c["peak_rss_mb"] < 1024, (name, c)
     assert cases["floor"]["ratio_to_floor"] == 1.0

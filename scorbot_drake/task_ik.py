@@ -1,0 +1,157 @@
+"""The task's inverse kinematics: D at a point, the tool's axis at a pitch in the arm's pitch plane.
+
+From the DH lengths (SPEC section 1) read from the arm plant at q = 0, so that they cannot drift
+from the URDF: the task's IK D at a point p, the tool's axis in the arm's pitch plane at the
+pitch gamma = q2 + q3 + q4 (the axis is cos(gamma) e_r + sin(gamma) e_z, e_r the horizontal
+direction of D from the base axis; -pi/2 points it down), elbow up (q3 < 0), roll q5; and its
+exact time derivatives through the Jacobian of that task map (`task_motion`), with the paper's
+tool-down case on the table in closed form (`tool_down_motion`). What the reference
+(scorbot_drake/reference.py) turns a path into joints with.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .world import JOINT_NAMES
+
+
+@dataclass(frozen=True)
+class DHGeometry:
+    """The DH lengths of SPEC section 1 [m], read from the plant at q = 0."""
+
+    d1: float  # shoulder axis height above the base
+    a1: float  # shoulder axis offset from the base axis
+    a2: float  # upper arm
+    a3: float  # forearm
+    d5: float  # wrist axis to point D
+
+
+
+class TaskIK:
+    """The task's IK on the arm of a ConstraintKinematics (its plant, point D and surface)."""
+
+    def __init__(self, kinematics):
+        self._kin = kinematics
+        self.dh = self._read_dh_geometry()
+
+    def _read_dh_geometry(self) -> DHGeometry:
+        plant = self._kin.plant
+        ctx = plant.CreateDefaultContext()
+        plant.SetPositions(ctx, np.zeros(5))
+
+        def origin(joint_name):
+            return plant.GetJointByName(joint_name).frame_on_child().CalcPoseInWorld(ctx).translation()
+
+        p_shoulder, p_elbow, p_wrist = (origin(n) for n in JOINT_NAMES[1:4])
+        p_D = plant.GetFrameByName(self._kin.frame_name).CalcPoseInWorld(ctx).translation()
+        return DHGeometry(
+            d1=float(p_shoulder[2]),
+            a1=float(p_shoulder[0]),
+            a2=float(p_elbow[0] - p_shoulder[0]),
+            a3=float(p_wrist[0] - p_elbow[0]),
+            d5=float(p_D[0] - p_wrist[0]),
+        )
+
+    def task_ik(self, p, gamma: float, q5: float = 0.0) -> np.ndarray:
+        """q with point D at p (3), the tool's axis at the pitch gamma = q2 + q3 + q4 in the
+        arm's pitch plane (cos(gamma) e_r + sin(gamma) e_z; -pi/2 points down), elbow up
+        (q3 < 0) and roll q5. Closed form from the DH geometry (SPEC section 1): q1 = atan2(y, x);
+        the wrist sits d5 back along the tool's axis, and (q2, q3) is the planar two-link solution
+        for it relative to the shoulder. q1 is in (-pi, pi]: a path across the -x axis would jump
+        by 2 pi, but it lies beyond the base's +-155 deg range anyway. Raises ValueError naming the
+        point when it is out of reach."""
+        g = self.dh
+        x, y, z = float(p[0]), float(p[1]), float(p[2])
+        r = math.hypot(x, y)
+        u = r - g.d5 * math.cos(gamma) - g.a1
+        w = z - g.d5 * math.sin(gamma) - g.d1
+        c3 = (u * u + w * w - g.a2**2 - g.a3**2) / (2 * g.a2 * g.a3)
+        if not -1.0 <= c3 <= 1.0:
+            dist = math.hypot(u, w)
+            raise ValueError(
+                f"point (x, y, z) = ({x:.4f}, {y:.4f}, {z:.4f}) m is out of reach with the tool at pitch "
+                f"{math.degrees(gamma):.1f} deg: the wrist would be {dist:.4f} m from the shoulder, the "
+                f"arm reaches {abs(g.a2 - g.a3):.4f} to {g.a2 + g.a3:.4f} m (tip radius {r:.4f} m)"
+            )
+        q3 = -math.acos(c3)
+        q2 = math.atan2(w, u) - math.atan2(g.a3 * math.sin(q3), g.a2 + g.a3 * math.cos(q3))
+        q4 = gamma - q2 - q3
+        return np.array([math.atan2(y, x), q2, q3, q4, float(q5)])
+
+    def tool_down_ik(self, x: float, y: float, q5: float = 0.0) -> np.ndarray:
+        """q with point D at (x, y) on the horizontal plane surface (the paper's table), the tool
+        pointing down (q2 + q3 + q4 = -pi/2), elbow up and roll q5 (`task_ik`)."""
+        return self.task_ik((x, y, self._kin.table_z), -math.pi / 2, q5)
+
+    def task_motion(self, p, p_dot, p_ddot, gamma, q5):
+        """(q, qdot, qddot) of the task map F(q) = (p_D, q2 + q3 + q4, q5) at the desired
+        p, gamma, q5 with their rates (each a triple (value, rate, second rate); p's entries 3-vectors).
+
+        F is held at its desired values along the path, so J_F qdot = (p_dot, gamma_dot, q5_dot)
+        and J_F qddot = (p_ddot - Jdot_D qdot, gamma_ddot, q5_ddot), J_F = [J_D; 0 1 1 1 0; 0 0 0 0 1].
+        """
+        q = self.task_ik(p, gamma[0], q5[0])
+        e = self._kin.evaluate(q)
+        J_F = np.zeros((5, 5))
+        J_F[:3] = e.J_D
+        J_F[3, 1:4] = 1.0
+        J_F[4, 4] = 1.0
+        qdot = np.linalg.solve(J_F, np.array([p_dot[0], p_dot[1], p_dot[2], gamma[1], q5[1]]))
+        a = self._kin.bias_D(e.q, qdot)
+        qddot = np.linalg.solve(J_F, np.array([p_ddot[0] - a[0], p_ddot[1] - a[1], p_ddot[2] - a[2], gamma[2], q5[2]]))
+        return q, qdot, qddot
+
+    def tool_down_motion(self, p, p_dot, p_ddot, q5: float, q5_dot: float, q5_ddot: float):
+        """(q, qdot, qddot) of the tool-down task at the tip point p = (x, y) on the table, in
+        closed form from the DH geometry (`tool_down_rates` is the same from the kinematics'
+        Jacobians, and a test holds the two together).
+
+        With x = r cos q1, y = r sin q1 and the planar pair u = r - a1 = a2 c2 + a3 c23,
+        w = a2 s2 + a3 s23 held constant (the wrist d5 above the table):
+            q1dot = (x ydot - y xdot) / r^2,  rdot = (x xdot + y ydot) / r,
+            J23 (q2dot, q3dot) = (rdot, 0),  J23 (q2ddot, q3ddot) = (rddot, 0) + (a2 c2 q2dot^2 +
+            a3 c23 q23dot^2, a2 s2 q2dot^2 + a3 s23 q23dot^2),  q4 = -pi/2 - q2 - q3.
+        """
+        x, y = float(p[0]), float(p[1])
+        xd, yd = float(p_dot[0]), float(p_dot[1])
+        xdd, ydd = float(p_ddot[0]), float(p_ddot[1])
+        q = self.tool_down_ik(x, y, q5)
+        g = self.dh
+        r2 = x * x + y * y
+        r = math.sqrt(r2)
+        q1d = (x * yd - y * xd) / r2
+        rd = (x * xd + y * yd) / r
+        q1dd = (x * ydd - y * xdd - 2.0 * r * rd * q1d) / r2
+        rdd = (xd * xd + yd * yd + x * xdd + y * ydd - rd * rd) / r
+        q2, q3 = q[1], q[2]
+        s2, c2 = math.sin(q2), math.cos(q2)
+        s23, c23 = math.sin(q2 + q3), math.cos(q2 + q3)
+        j11, j12 = -g.a2 * s2 - g.a3 * s23, -g.a3 * s23
+        j21, j22 = g.a2 * c2 + g.a3 * c23, g.a3 * c23
+        det = j11 * j22 - j12 * j21
+
+        def solve(b1, b2):
+            return (j22 * b1 - j12 * b2) / det, (-j21 * b1 + j11 * b2) / det
+
+        q2d, q3d = solve(rd, 0.0)
+        q23d = q2d + q3d
+        q2dd, q3dd = solve(rdd + g.a2 * c2 * q2d**2 + g.a3 * c23 * q23d**2, g.a2 * s2 * q2d**2 + g.a3 * s23 * q23d**2)
+        qdot = np.array([q1d, q2d, q3d, -q23d, float(q5_dot)])
+        qddot = np.array([q1dd, q2dd, q3dd, -(q2dd + q3dd), float(q5_ddot)])
+        return q, qdot, qddot
+
+    def tool_down_rates(self, q, p_dot, p_ddot, q5_dot: float, q5_ddot: float):
+        """(qdot, qddot) of the tool-down task map at q on the table, exactly (`task_motion`'s
+        rates with p_dot, p_ddot the tip's (xdot, ydot), (xddot, yddot) and gamma constant)."""
+        e = self._kin.evaluate(q)
+        p = e.p_WD
+        _, qdot, qddot = self.task_motion(
+            (p[0], p[1], self._kin.table_z), (p_dot[0], p_dot[1], 0.0), (p_ddot[0], p_ddot[1], 0.0),
+            (-math.pi / 2, 0.0, 0.0), (q[4], q5_dot, q5_ddot)
+        )
+        return qdot, qddot
+
