@@ -20,9 +20,9 @@ For each: wall time and real-time factor (median of the repetitions, each repeti
 the cases back to back so that a noisy machine weighs on all alike), the ratio to the floor
 measured in the same repetition, microseconds per plant step, the controller's callbacks (calls
 per plant step and microseconds per call: its inputs-only `signals`, the state-dependent
-`step`, the `actuation` and `diagnostics` outputs and the `derivatives`; `derivatives` includes
-the `signals` it triggers, and `signals` the upstream work its input ports pull, i.e. the F/T
-sensor's reading), the controller's share of a step (the case's us/step less the station's, in
+`step` (the packed diagnostics output), the `actuation` output (a slice of it) and the
+`derivatives`; `derivatives` includes the `signals` it triggers, and `signals` the upstream work
+its input ports pull, i.e. the F/T sensor's reading), the controller's share of a step (the case's us/step less the station's, in
 the same repetition), the integrator's derivative evaluations, and peak memory (resident set). The neural run also writes its log.npz once, to
 report its size on disk. Prints a table and writes the figures to --out.
 """

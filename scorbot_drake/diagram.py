@@ -20,7 +20,7 @@ from pydrake.systems.primitives import LogVectorOutput, Multiplexer
 from .friction import JointFriction
 from .hardware import add_sampled_io, control_period
 from .hybrid import LEGACY_INPUTS
-from .reference import REFERENCE, ReferenceSource, initial_state
+from .reference import REFERENCE, ReferenceSource, TaskReference, initial_state
 from .scenario import Scenario
 from .sensors import READING, ForceTorqueSensor
 from .surfaces import surface_from_config
@@ -104,24 +104,27 @@ def connect_reference(builder: DiagramBuilder, reference: ReferenceSource, contr
         builder.Connect(reference.GetOutputPort("samples"), controller.GetInputPort("reference"))
 
 
-def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None, log: bool = False) -> Station:
+def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None, log: bool = False,
+                  reference: TaskReference | None = None) -> Station:
     """Builds the diagram of scenario.
 
     controller: None (plant only; actuation exported), a name ("neural", "pd"), or a
     LeafSystem with the input ports `plant_state`, `sensor_reading`, `reference` (or the former
     `lambda`, `F_E`, `theta1d`, `theta1d_dot`, `theta1d_ddot`, `lambda_d`) and the output port
     `actuation` (a HybridForceController, or one of your own); the reference is then added and
-    wired to it.
+    wired to it. reference: the scenario's TaskReference if one is at hand (its kinematics and
+    its samples are then shared, not built again).
     """
+    task = reference or TaskReference(scenario)
     if isinstance(controller, str):
         from .controllers import make_controller
 
-        controller = make_controller(scenario, controller)
+        controller = make_controller(scenario, controller, kinematics=task.kinematics)
     builder = DiagramBuilder()
     world, friction, sensor = add_station(builder, scenario)
     plant = world.plant
     # The default context is the scenario's start: at rest at the path's first point, touching.
-    plant.SetDefaultPositions(world.model, initial_state(scenario)[0])
+    plant.SetDefaultPositions(world.model, initial_state(scenario, task)[0])
     if scenario.robot.mass_scale != 1.0:
         warnings.warn("robot.mass_scale scales the arm in a context (simulate and prepare do it), not in the "
                       "diagram's default context: a Simulator of your own runs the nominal masses unless you "
@@ -134,7 +137,7 @@ def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None
         builder.AddNamedSystem("controller", controller)
         T = control_period(scenario)
         h = T if T > 0 else scenario.plant.time_step
-        reference = builder.AddNamedSystem("reference", ReferenceSource(scenario, period=h, lead=0 if T > 0 else 1))
+        reference = builder.AddNamedSystem("reference", ReferenceSource(scenario, task, period=h, lead=0 if T > 0 else 1))
         if T > 0:  # the hardware mode: encoders, holds, a sampled reference (hardware.py)
             add_sampled_io(builder, scenario, plant, world.model, sensor, controller)
         else:

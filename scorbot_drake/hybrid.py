@@ -30,9 +30,9 @@ Conventions, where the paper is silent:
 
 The work of a control step is split by what it depends on, so that nothing is done twice: the
 `signals` cache entry (SIGNALS: e, s, L s, nu, u_PD, the force term, and the compensator's
-`features`, e.g. the networks' hidden outputs) depends on the input ports only; the `step`
-cache entry (f_hat, u) on `signals` and the continuous state; the time derivatives on
-`signals` and the state. The inputs are sampled at the plant step, so with the simulator's
+`features`, e.g. the networks' hidden outputs) depends on the input ports only; the step
+(f_hat, u and the rest of DIAGNOSTICS, the packed `diagnostics` output that the actuation
+slices) on `signals` and the continuous state; the time derivatives on `signals` and the state. The inputs are sampled at the plant step, so with the simulator's
 explicit Euler a step costs one of each. Nothing depends on time directly.
 """
 
@@ -356,27 +356,25 @@ class HybridForceController(LeafSystem):
         tickets = {self._signals.ticket()}
         if n:
             tickets.add(self.xc_ticket())
-        self._step = self.DeclareCacheEntry(
-            description="control step (P-17): every signal of DIAGNOSTICS, packed",
-            value_producer=ValueProducer(allocate=AbstractValue.Make(np.zeros(DIAGNOSTICS.size)).Clone,
-                                         calc=self._timed("step", self._CalcStep)),
-            prerequisites_of_calc=tickets,
-        )
-        step_ticket = {self._step.ticket()}
         self._derivatives = self._timed("derivatives", self._CalcDerivatives)
 
-        def vector_output(name, entries):
+        # The control step (P-17) is the packed `diagnostics` output itself (every signal of
+        # DIAGNOSTICS, one kernel): an output port is a cache entry of its own, and the
+        # actuation and the named signals are slices of it.
+        def slice_of_step(name, entries):
             def calc(context, output: BasicVector):
-                output.SetFromVector(self._step.Eval(context)[entries])
+                output.SetFromVector(self._diagnostics.Eval(context)[entries])
 
-            if name in ("actuation", "diagnostics"):
+            if name == "actuation":
                 calc = self._timed(name, calc)
             return self.DeclareVectorOutputPort(name=name, size=entries.stop - entries.start, calc=calc,
-                                                prerequisites_of_calc=step_ticket)
+                                                prerequisites_of_calc=tickets)
 
         for name, _ in DIAGNOSTICS:
-            vector_output(name, DIAGNOSTICS[name])
-        vector_output("diagnostics", slice(0, DIAGNOSTICS.size))
+            slice_of_step(name, DIAGNOSTICS[name])
+        self._diagnostics = self.DeclareVectorOutputPort(name="diagnostics", size=DIAGNOSTICS.size,
+                                                         calc=self._timed("step", self._CalcStep),
+                                                         prerequisites_of_calc=tickets)
         if n and not self._has_integral:  # the state is the compensator's: read by Drake, no callback
             self.DeclareStateOutputPort("compensator_state", ContinuousStateIndex(0))
         else:
@@ -475,13 +473,13 @@ class HybridForceController(LeafSystem):
             integrate = integrate and (sig.lambda_err * integral < 0)
         return integral, integrate
 
-    def _CalcStep(self, context, abstract_value):
+    def _CalcStep(self, context, output: BasicVector):
         sig = self._signals.Eval(context)
         comp_state, integral_state = self._split_state(context)
         f_hat = self.compensator.output(comp_state, sig, self.kinematics)
         integral = self._integral_term(integral_state, sig)[0] if self._has_integral else 0.0
         _law_step(sig.packed, np.asarray(f_hat, float), sig.kin.J_h[0], integral, self.effort_limits, self.saturate,
-                  sig.sensor_fault, abstract_value.get_mutable_value())
+                  sig.sensor_fault, output.get_mutable_value())
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         """The compensator's adaptation (e.g. P-23) and d/dt int lambda_err = lambda_err; both

@@ -49,6 +49,7 @@ THETA1_INDEX = [0, 2, 3, 4]
 """Positions of theta1 = (q1, q3, q4, q5) in q."""
 THETA2_INDEX = 1
 """Position of theta2 = q2, the dependent shoulder joint."""
+_THETA1 = tuple(THETA1_INDEX)  # a constant of the compiled kernels (this file's: their cache follows it)
 MIN_DH_DQ2 = 0.05
 """[m]: the smallest |dh/dq2| a task may reach (the shoulder's lever to the tip along the
 surface normal; about 0.3 m on the paper's circle). Below it Omega and L are ill-conditioned."""
@@ -96,9 +97,9 @@ def _L_of(J_h):
     """L (5x4) of the row J_h (5): identity rows for theta1 = (q1, q3, q4, q5), and the q2 row
     dOmega/dtheta1 = -J_h[theta1] / J_h[q2] (inf where dh/dq2 = 0: the validation refuses it)."""
     L = np.zeros((5, 4))
-    for c, i in enumerate((0, 2, 3, 4)):
+    for c, i in enumerate(_THETA1):
         L[i, c] = 1.0
-        L[1, c] = -J_h[i] / J_h[1]
+        L[THETA2_INDEX, c] = -J_h[i] / J_h[THETA2_INDEX]
     return L
 
 

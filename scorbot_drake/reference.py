@@ -222,6 +222,11 @@ SAMPLE_KEYS = ("t", "psi", "p_d", "q_d", "qdot_d", "qddot_d", "theta1d", "theta1
                "p_D_d", "gamma_d")
 
 
+MAX_SAMPLES = 20_000_000
+"""The most samples a task may have at the plant step (5.5 hours at 1 ms; the reference's table
+and the log hold them all)."""
+
+
 class TaskReference:
     """The desired path, tool pitch, roll, joints and force of the scenario's task as functions
     of time."""
@@ -237,6 +242,7 @@ class TaskReference:
         self.surface = surface_from_config(scenario)
         """The contact surface the path is written on (D runs on it, or rho off it for a ball)."""
         self.rho = scenario.tip.radius if scenario.tip.shape == "ball" else 0.0
+        self._samples_every: dict[float, list[ReferenceSample]] = {}
         plane = self.kinematics._plane_normal
         self._down_on_a_level_plane = plane is not None and plane[2] == 1.0
         """D on a level plane (the paper's table): the tool pointing down has the closed form
@@ -299,12 +305,26 @@ class TaskReference:
         """0, dt, 2 dt, ... up to the first grid time >= the duration (dt: the plant step)."""
         dt = self.scenario.plant.time_step if dt is None else dt
         n = math.ceil(self.duration / dt - 1e-9)
+        if n > MAX_SAMPLES:
+            k = self.task
+            raise ScenarioError(
+                f"the task lasts {self.duration:.6g} s (task.laps = {k.laps} x task.lap_period = {k.lap_period} s + "
+                f"task.ramp_time = {k.ramp_time} s): {n} samples every {dt} s, more than the {MAX_SAMPLES:.0e} a run "
+                "can hold")
         return np.arange(n + 1) * dt
 
     def sample(self, times) -> dict[str, np.ndarray]:
         """The reference at each time, as arrays keyed by SAMPLE_KEYS."""
         samples = [self.at(t) for t in times]
         return stack_samples(samples)
+
+    def samples_every(self, dt: float | None = None) -> list[ReferenceSample]:
+        """The samples at sample_times(dt), computed once per dt and kept (what validation checks
+        and the source tables are the same samples)."""
+        dt = self.scenario.plant.time_step if dt is None else float(dt)
+        if dt not in self._samples_every:
+            self._samples_every[dt] = [self.at(t) for t in self.sample_times(dt)]
+        return self._samples_every[dt]
 
 
 def stack_samples(samples: list[ReferenceSample]) -> dict[str, np.ndarray]:
@@ -400,18 +420,46 @@ def validate_reference(
     plant = kin.plant
     lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
     vmax = plant.GetVelocityUpperLimits()
-    samples = []
-    for t in ref.sample_times(dt):
-        s = ref.at(t)
-        _check_sample(s, scenario, kin, lower, upper, vmax)
-        samples.append(s)
-    return stack_samples(samples)
+    samples = ref.samples_every(dt)  # kept: the source's table is the same samples
+    stacked = stack_samples(samples)
+    # Every check at once over the samples; the first sample that may fail is then checked
+    # alone, which names the time, the point and the limit.
+    for k in np.flatnonzero(_suspect_samples(stacked, samples, scenario, kin, lower, upper, vmax)):
+        _check_sample(samples[k], scenario, kin, lower, upper, vmax)
+    return stacked
 
 
-def initial_state(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+def _suspect_samples(stacked, samples, scenario: Scenario, kin: ConstraintKinematics, lower, upper, vmax) -> np.ndarray:
+    """A flag per sample: True where `_check_sample` may refuse it (never False where it would)."""
+    bad = np.zeros(len(samples), bool)
+    p = stacked["p_d"]
+    if scenario.surface.kind == "table":
+        tb = scenario.table
+        half = np.asarray(tb.size_xy) / 2
+        bad |= np.any((p < np.asarray(tb.center_xy) - half) | (p > np.asarray(tb.center_xy) + half), axis=1)
+    elif scenario.surface.kind == "plane":
+        f = scenario.surface
+        half = np.asarray(f.size) / 2
+        bad |= np.any((p < np.asarray(f.center_uv) - half) | (p > np.asarray(f.center_uv) + half), axis=1)
+    elif scenario.surface.kind == "cylinder":
+        bad |= np.abs(p[:, 0]) > scenario.surface.length / 2
+    for name in ("q_d", "qdot_d", "qddot_d"):
+        bad |= ~np.all(np.isfinite(stacked[name]), axis=1)
+    sin_tol = math.sin(math.radians(min(90.0, scenario.task.pitch_plane_tolerance)))
+    bad |= np.abs(np.array([s.out_of_plane for s in samples])) >= sin_tol * (1 - 1e-12)
+    q, qdot = stacked["q_d"], stacked["qdot_d"]
+    bad |= np.any((q < lower) | (q > upper), axis=1)
+    bad |= np.any(np.abs(qdot) > vmax * (1 + 1e-12), axis=1)
+    for k in np.flatnonzero(~bad):
+        h, dh_dq2 = kin._h_and_dh_dq2(q[k])
+        bad[k] = abs(h) > 1e-9 or abs(dh_dq2) < MIN_DH_DQ2
+    return bad
+
+
+def initial_state(scenario: Scenario, reference: TaskReference | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(q0, v0): at rest at the path's first point, the tool at its pitch, the tip just touching
     the surface (h = 0)."""
-    q0 = TaskReference(scenario).at(0.0).q_d
+    q0 = (reference or TaskReference(scenario)).at(0.0).q_d
     return q0, np.zeros_like(q0)
 
 
@@ -477,8 +525,7 @@ class ReferenceSource(LeafSystem):
         if not (math.isfinite(self.period) and self.period >= 0):
             raise ValueError(f"period = {period!r} is out of range: allowed a number >= 0")
         if self.period > 0:
-            n = math.ceil(self._reference.duration / self.period - 1e-9) + 1
-            self._table = np.array([pack(self._reference.at(k * self.period)) for k in range(n)])
+            self._table = np.array([pack(sample) for sample in self._reference.samples_every(self.period)])
             self._table.flags.writeable = False
             self._k = self.DeclareDiscreteState(1)  # k, the sample on the output
             self._samples_state = self.DeclareDiscreteState(self._table[0])

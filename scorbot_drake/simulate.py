@@ -70,14 +70,15 @@ def collect_log(station: Station, context, t_stop: float | None = None, start: i
 
 def prepare(scenario: Scenario, controller="neural") -> tuple[Station, object, Simulator]:
     """Builds the closed loop with logging, sets the initial state, returns a simulator."""
-    validate_reference(scenario)
+    reference = TaskReference(scenario)  # sampled once: validated, then tabled by the source
+    validate_reference(scenario, reference=reference)
     check_loop_stability(scenario)
-    station = build_diagram(scenario, controller=controller, log=True)
+    station = build_diagram(scenario, controller=controller, log=True, reference=reference)
     diagram, plant = station.diagram, station.plant
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
     context = simulator.get_mutable_context()
-    q0, v0 = initial_state(scenario)
+    q0, v0 = initial_state(scenario, reference)
     pc = plant.GetMyMutableContextFromRoot(context)
     if scenario.robot.mass_scale != 1.0:
         scale_arm_masses(plant, station.world.model, pc, scenario.robot.mass_scale)

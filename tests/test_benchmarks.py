@@ -31,13 +31,11 @@ def test_speed_benchmark_short_run_writes_its_table(tmp_path):
     assert cases["floor"]["replay_q_deviation_at_end"] < 1e-3
     # One plant step = one evaluation of the controller's inputs-only work, one derivative
     # evaluation (explicit Euler, at the weights before the step), one evaluation of the law at
-    # the weights after it, read by the actuation output and the logged diagnostics.
+    # the weights after it (the packed diagnostics output), which the actuation slices.
     for name in ("neural", "neural_log10ms", "adaptive"):
         cb = cases[name]["callbacks"]
         assert cb["signals"]["calls_per_step"] == 1.0, cb
         assert cb["step"]["calls_per_step"] == 1.0, cb
-        logged_every = 10 if name == "neural_log10ms" else 1  # plant steps per logged sample
-        assert cb["diagnostics"]["calls_per_step"] == pytest.approx(1.0 / logged_every, abs=0.01), cb
         # A difference of two noisy timings (it can come out negative in a 0.3 s run): reported.
         assert math.isfinite(cases[name]["controller_share_us_per_step"])
         assert cb["derivatives"]["calls_per_step"] == 1.0, cb
