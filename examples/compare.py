@@ -1,8 +1,11 @@
-"""The paper's comparison from Python: the neural controller (over several seeds of its random
-input weights D) against the adaptive model-based one, dry friction left out of its model, and
-the hybrid PD baseline, on the same task, in parallel processes.
+"""The comparison from Python: every compensator of the one hybrid law on the same task, in
+parallel processes. The paper's neural networks, Gaussian RBF networks, the two-layer network
+of Lewis et al. (both layers tuned), the paper's networks learning the force error too
+(neural_force), the adaptive model-based controller (dry friction left out of its model) and the
+hybrid PD baseline; those with random parts over several seeds.
 
     python examples/compare.py [--scenario tuned] [--seeds 3] [--duration S] [--out DIR]
+        [--controllers neural adaptive pd]
 
 Writes DIR/compare.json, compare.md (the table beside the paper's), compare.png (||L s|| and
 lambda_err overlaid) and every run's log under DIR/runs/.
@@ -20,17 +23,19 @@ def main():
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--duration", type=float, default=None)
     p.add_argument("--out", default="out/compare_example")
+    p.add_argument("--controllers", nargs="+", default=["neural", "rbf", "two_layer", "neural_force", "adaptive", "pd"])
     args = p.parse_args()
 
     scenario = scorbot_drake.load_scenario(args.scenario)
-    result = compare(scenario, args.out, seeds=args.seeds, duration=args.duration, progress=print_progress)
+    result = compare(scenario, args.out, controllers=args.controllers, seeds=args.seeds, duration=args.duration,
+                     progress=print_progress)
     for name, c in result["controllers"].items():
-        eps = c["summary"].get("eps_s")
+        eps, lam = c["summary"].get("eps_s"), c["summary"].get("eps_lambda")
         if eps:
-            print(f"{name:9s} eps_s = {eps['mean']:.4f} rad/s over {c['summary']['completed']} run(s)"
-                  f" (spread {eps['std']:.4f})")
+            print(f"{name:12s} eps_s = {eps['mean']:.4f} rad/s, eps_lambda = {lam['mean']:.3f} N over "
+                  f"{c['summary']['completed']} run(s) (spread {eps['std']:.4f})")
         else:
-            print(f"{name:9s} did not complete: {c['runs'][0]['reason']}")
+            print(f"{name:12s} did not complete: {c['runs'][0]['reason']}")
     print(f"table: {args.out}/compare.md")
 
 

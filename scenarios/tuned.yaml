@@ -27,3 +27,13 @@ controller:
 # checks.max_force within 0.2 s of the ramp); 20 x 0.25 = 5 holds (eps_lambda 0.201 N).
   neural_force:
     k_lambda: 0.25
+
+# rbf and two_layer (scorbot_drake/compensators.py): the learning gains 5 x their paper-preset
+# defaults, as for the neural networks above (F_W 4 -> 20). Measured on this preset over the
+# whole task: eps_s falls about as 1 / gain (rbf F_W 10 / 25 / 50: 0.0058 / 0.0028 / 0.0017 rad/s;
+# two_layer F 10 / 25 / 50: 0.0155 / 0.0077 / 0.0044), the force error stays at 0.20-0.21 N.
+  rbf:
+    F_W: 50.0
+  two_layer:
+    F: 50.0
+    G: 5.0

@@ -206,7 +206,7 @@ def make_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("simulate", help="run the closed loop on the task")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
-    s.add_argument("--controller", default="neural", help="neural, neural_force, adaptive, pd or FILE.py:FUNCTION")
+    s.add_argument("--controller", default="neural", help="neural, neural_force, rbf, two_layer, adaptive, pd or FILE.py:FUNCTION")
     s.add_argument("--out", default=None, help="output folder for log.npz and metrics.json")
     s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
     s.add_argument("--quiet", action="store_true", help="no progress bar")

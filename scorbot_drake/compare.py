@@ -1,8 +1,9 @@
 """The paper's comparison (its Section 5): the controllers on the same task, one table.
 
-`compare(scenario, out_dir)` runs the neural controller (for `seeds` draws of its random input
-weights D), the adaptive model-based controller (SPEC section 5, dry friction not modelled) and
-the hybrid PD baseline on the same scenario, with the same gains where they share them, each in
+`compare(scenario, out_dir)` runs the controllers (by default the neural one, for `seeds` draws
+of its random input weights D, the adaptive model-based controller (SPEC section 5, dry friction
+not modelled) and the hybrid PD baseline; any of controllers.CONTROLLER_NAMES, those with random
+parts once per seed) on the same scenario, with the same gains where they share them, each in
 its own process (as many at once as `workers`, by default the machine's cores). It writes
 
     out_dir/runs/LABEL/log.npz, metrics.json   every run, as `simulate` writes them
@@ -71,21 +72,25 @@ def run_job(job: Job) -> dict:
     return m
 
 
-SEEDED_CONTROLLERS = ("neural", "neural_force")
-"""The controllers with random parts (the networks' D), run once per seed."""
+SEEDED_CONTROLLERS = ("neural", "neural_force", "two_layer")
+"""The controllers with random parts (the networks' D, two_layer's V(0)), run once per seed."""
+SEED_SECTION = {"neural": "neural", "neural_force": "neural", "two_layer": "two_layer"}
+"""The controller section whose `seed` a seeded controller's runs step."""
 
 
 def make_jobs(scenario: Scenario, out_dir: Path, controllers, seeds: int, duration) -> list[Job]:
-    """The runs of a comparison: each network controller (random input weights D) once per seed
-    (scenario seed, +1, ...), the others once."""
+    """The runs of a comparison: each controller with random parts once per seed (its section's
+    seed, +1, ...: controller.neural.seed for the paper's networks, controller.two_layer.seed),
+    the others once."""
     jobs = []
     for name in controllers:
         if name in SEEDED_CONTROLLERS:
             for k in range(seeds):
                 s = copy.deepcopy(scenario)
-                s.controller.neural.seed = scenario.controller.neural.seed + k
-                label = f"{name}_seed{s.controller.neural.seed}"
-                jobs.append(Job(label, name, s.controller.neural.seed, dump_scenario(s), str(out_dir / "runs" / label), duration))
+                section = getattr(s.controller, SEED_SECTION[name])
+                section.seed = getattr(scenario.controller, SEED_SECTION[name]).seed + k
+                label = f"{name}_seed{section.seed}"
+                jobs.append(Job(label, name, section.seed, dump_scenario(s), str(out_dir / "runs" / label), duration))
         else:
             label = name if name in CONTROLLER_NAMES else _label_of(name)
             jobs.append(Job(label, name, None, dump_scenario(scenario), str(out_dir / "runs" / label), duration))
@@ -134,7 +139,8 @@ def table_markdown(result: dict) -> str:
         f"# Comparison on scenario `{result['scenario']}` ({result['duration']:g} s simulated)",
         "",
         "eps_s = RMS ||L s|| [rad/s], eps_lambda = RMS lambda_err [N] (SPEC section 7); with several "
-        "seeds of the neural controller's D: mean ± sample std (min to max).",
+        "seeds of a controller's random parts (the networks' D, two_layer's V(0)): mean ± sample std "
+        "(min to max).",
         "",
         "| controller | runs | eps_s | paper eps_s | eps_lambda | paper eps_lambda | max abs lambda_err after ramp | "
         "mean lambda_err after ramp | wall [s] | status |",

@@ -7,6 +7,10 @@
     pd       the baseline: f_hat = 0 (hybrid PD with force feedback)
     neural_force  the paper's networks with a law that also learns from the force error
              (ours; scorbot_drake/neural.py, NeuralForceCompensator)
+    rbf      Gaussian RBF networks per joint, fixed centres over the reference's range, weights
+             adapted by (P-23)'s law (scorbot_drake/compensators.py)
+    two_layer  one two-layer network, both layers tuned by the law of Lewis, Yesildirek and
+             Liu 1996 (scorbot_drake/compensators.py)
 
 A controller of one's own goes by the same road as "FILE.py:FUNCTION" or "MODULE:FUNCTION":
 FUNCTION(scenario, kinematics) returns the LeafSystem (with the ports of HybridForceController:
@@ -21,13 +25,14 @@ from __future__ import annotations
 import numpy as np
 
 from .adaptive import AdaptiveHybridController
+from .compensators import RBFHybridController, TwoLayerHybridController, reference_ranges
 from .hybrid import HybridForceController, NoCompensator
 from .kinematics import ConstraintKinematics
 from .neural import NeuralForceHybridController, NeuralHybridController
 from .scenario import Scenario, ScenarioError
 from .world import make_arm_plant
 
-CONTROLLER_NAMES = ("neural", "adaptive", "pd", "neural_force")
+CONTROLLER_NAMES = ("neural", "adaptive", "pd", "neural_force", "rbf", "two_layer")
 
 
 def effort_limits(plant) -> np.ndarray:
@@ -88,6 +93,11 @@ def make_controller(scenario: Scenario, name: str = "neural", kinematics: Constr
         return NeuralHybridController(kinematics, scenario.controller, limits, profile)
     if name == "neural_force":
         return NeuralForceHybridController(kinematics, scenario.controller, limits, profile)
+    if name == "rbf":
+        return RBFHybridController(kinematics, scenario.controller, limits, profile,
+                                   reference_range=reference_ranges(scenario, kinematics))
+    if name == "two_layer":
+        return TwoLayerHybridController(kinematics, scenario.controller, limits, profile)
     if name == "adaptive":
         return AdaptiveHybridController(kinematics, scenario.controller, limits, scenario.joint_friction.viscous, profile)
     return HybridForceController(kinematics, scenario.controller, NoCompensator(), limits, profile)

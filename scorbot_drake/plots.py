@@ -287,7 +287,8 @@ def _logged_scenario(log):
     return scenario_from_text(str(text))
 
 
-COMPARE_COLORS = {"neural": "tab:blue", "adaptive": "tab:orange", "pd": "tab:green", "neural_force": "tab:red"}
+COMPARE_COLORS = {"neural": "tab:blue", "adaptive": "tab:orange", "pd": "tab:green", "neural_force": "tab:red",
+                  "rbf": "tab:purple", "two_layer": "tab:brown"}
 COMPARE_ORDER = {"neural": 3, "neural_force": 2.8, "adaptive": 2, "pd": 1}  # the paper's controller on top
 
 

@@ -278,6 +278,52 @@ class NeuralForceConfig:
 
 
 @dataclass
+class RBFConfig:
+    """The rbf controller (scorbot_drake/compensators.py): one Gaussian radial-basis network per
+    joint, f_hat_j = W_j^T phi_j(x_j), on the paper's inputs x_j (neural.PAPER_INPUTS), with
+    fixed centres spread over the box the task's reference spans and W_j adapted by (P-23)."""
+
+    centres: list[int] = field(default_factory=lambda: [40, 40, 40, 40, 12])
+    """Gaussian units per joint network (1 to 1000 each), placed by the R_d low-discrepancy
+    sequence in the input box."""
+    bias: bool = True
+    """A constant unit (phi = 1) in each network besides the Gaussians."""
+    width_scale: float = 2.0
+    """Each network's common width w_j = width_scale times the mean distance from a centre to its
+    nearest neighbour, in the box's normalised coordinates."""
+    e_range: float = 0.02
+    """The box of the position errors e: [-e_range, e_range] [rad]."""
+    edot_range: float = 0.1
+    """The box of the rate errors edot: [-edot_range, edot_range] [rad/s]."""
+    margin: float = 0.1
+    """The reference's range of each input widened by this fraction of it on either side."""
+    F_W: float = 10.0
+    """Adaptation gain F_W of (P-23) on the RBF weights. 0 switches adaptation off."""
+    k_W: float = 0.1
+    """The e-modification gain k_W of (P-23)."""
+
+
+@dataclass
+class TwoLayerConfig:
+    """The two_layer controller (scorbot_drake/compensators.py): one network for all joints,
+    f_hat = W^T sigma(V^T xbar), both layers tuned by the law of Lewis, Yesildirek and Liu
+    (IEEE Trans. Neural Networks 7(2), 1996) with L s in place of their r."""
+
+    hidden: int = 20
+    """Hidden sigmoid neurons (1 to 1000); the output layer has them and a constant 1."""
+    seed: int = 0
+    """The seed of V(0) (`compare --seeds N` runs seed, seed + 1, ...)."""
+    V_init: float = 1.0
+    """V(0) uniform in [-V_init, V_init]; W(0) = 0."""
+    F: float = 10.0
+    """Output-layer gain F = F I. 0 switches its adaptation off."""
+    G: float = 1.0
+    """Hidden-layer gain G = G I. 0 switches its adaptation off (V stays V(0))."""
+    kappa: float = 0.1
+    """The e-modification gain kappa of both layers."""
+
+
+@dataclass
 class AdaptiveConfig:
     """The model-based comparison: f_hat = Y(q, qdot, qr_dot, qr_ddot) a_hat (SPEC section 5)."""
 
@@ -311,6 +357,8 @@ class ControllerConfig:
     neural: NeuralConfig = field(default_factory=NeuralConfig)
     neural_force: NeuralForceConfig = field(default_factory=NeuralForceConfig)
     adaptive: AdaptiveConfig = field(default_factory=AdaptiveConfig)
+    rbf: RBFConfig = field(default_factory=RBFConfig)
+    two_layer: TwoLayerConfig = field(default_factory=TwoLayerConfig)
 
 
 @dataclass
@@ -686,6 +734,24 @@ def validate(s: Scenario) -> Scenario:
     _nonneg(n.k_W, "controller.neural.k_W")
     _nonneg(c.adaptive.Gamma, "controller.adaptive.Gamma")
     _nonneg(c.neural_force.k_lambda, "controller.neural_force.k_lambda")
+    r = c.rbf
+    _require(len(r.centres) == NUM_JOINTS, "controller.rbf.centres", f"a list of {NUM_JOINTS} integers", r.centres)
+    for i, h in enumerate(r.centres):
+        _require(isinstance(h, int) and 1 <= h <= 1000, f"controller.rbf.centres[{i}]", "an integer 1 to 1000", h)
+    _positive(r.width_scale, "controller.rbf.width_scale")
+    _positive(r.e_range, "controller.rbf.e_range")
+    _positive(r.edot_range, "controller.rbf.edot_range")
+    _nonneg(r.margin, "controller.rbf.margin")
+    _nonneg(r.F_W, "controller.rbf.F_W")
+    _nonneg(r.k_W, "controller.rbf.k_W")
+    tl = c.two_layer
+    _require(isinstance(tl.hidden, int) and 1 <= tl.hidden <= 1000, "controller.two_layer.hidden", "an integer 1 to 1000",
+             tl.hidden)
+    _require(isinstance(tl.seed, int) and tl.seed >= 0, "controller.two_layer.seed", "an integer >= 0", tl.seed)
+    _positive(tl.V_init, "controller.two_layer.V_init")
+    _nonneg(tl.F, "controller.two_layer.F")
+    _nonneg(tl.G, "controller.two_layer.G")
+    _nonneg(tl.kappa, "controller.two_layer.kappa")
     _require(_finite(c.adaptive.initial_fraction), "controller.adaptive.initial_fraction", "a finite number",
              c.adaptive.initial_fraction)
     _nonneg(s.log_period, "log_period")

@@ -1,0 +1,273 @@
+"""The rbf and two_layer compensators (scorbot_drake/compensators.py), each alone: at fixed inputs
+the controller's outputs and time derivatives equal their formulas computed here from their
+parts; the RBF centres and widths follow the placement rule; the two-layer V(0) is seeded; the
+scenario refuses their bad keys by name; and a short closed loop on the paper preset completes
+with bounded weights, eps_s within a factor of the paper network's, and the force held where
+the paper network holds it (the (P-29) bound: their laws, too, learn only what L^T sees).
+"""
+
+import copy
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import distinct_gains, fix_controller_inputs
+from numpy.testing import assert_allclose
+
+from scorbot_drake.compare import SEEDED_CONTROLLERS, make_jobs
+from scorbot_drake.compensators import RBFCompensator, TwoLayerCompensator, reference_ranges
+from scorbot_drake.controllers import CONTROLLER_NAMES, make_controller
+from scorbot_drake.kinematics import ConstraintKinematics
+from scorbot_drake.neural import PAPER_INPUTS
+from scorbot_drake.reference import TaskReference, initial_state
+from scorbot_drake.scenario import ScenarioError, load_scenario, scenario_from_text
+from scorbot_drake.simulate import simulate
+
+THETA1 = [0, 2, 3, 4]
+ONE = 20  # the constant 1 after the 20 entries of x in PAPER_INPUTS
+
+
+def sigmoid(z):
+    return 1 / (1 + np.exp(-z))
+
+
+@pytest.fixture(scope="module")
+def setup():
+    s = distinct_gains(load_scenario("paper"))
+    s.controller.rbf.F_W = 3.0
+    s.controller.rbf.k_W = 0.2
+    s.controller.rbf.centres = [7, 6, 5, 8, 4]
+    s.controller.two_layer.hidden = 6
+    s.controller.two_layer.F = 3.0
+    s.controller.two_layer.G = 1.7
+    s.controller.two_layer.kappa = 0.3
+    kin = ConstraintKinematics.from_scenario(s)
+    q0, _ = initial_state(s)
+    return s, kin, q0
+
+
+def fix_inputs(ctrl, ctx, rng, q, lam=7.0, lam_d=10.0):
+    qdot = rng.normal(0, 0.1, 5)
+    e, edot = rng.normal(0, 0.02, 4), rng.normal(0, 0.05, 4)
+    values = dict(plant_state=np.concatenate([q, qdot]), theta1d=q[THETA1] + e, theta1d_dot=qdot[THETA1] + edot,
+                  theta1d_ddot=rng.normal(0, 0.3, 4), F_E=rng.normal(0, [0.01, 0.01, 0.01, 1.0, 1.0, 0.1]),
+                  **{"lambda": [lam], "lambda_d": [lam_d]})
+    fix_controller_inputs(ctrl, ctx, values)
+    return values
+
+
+def law_by_hand(s, kin, values, f_hat):
+    """The rest of (P-17) from its parts, and x and L s."""
+    q, qdot = values["plant_state"][:5], values["plant_state"][5:]
+    k = kin.evaluate(q)
+    e = values["theta1d"] - q[THETA1]
+    edot = values["theta1d_dot"] - qdot[THETA1]
+    Ls = k.L @ (edot + np.array(s.controller.Lambda) * e)
+    x = np.concatenate([e, edot, values["theta1d"], values["theta1d_dot"], values["theta1d_ddot"]])
+    lam_err = values["lambda_d"][0] - values["lambda"][0]
+    u_F = k.J_h[0] * (values["lambda_d"][0] + s.controller.K_F * lam_err)
+    u = f_hat + np.array(s.controller.K_D) * Ls - u_F - k.J_b.T @ values["F_E"]
+    return x, Ls, u, u_F
+
+
+# --- rbf ---------------------------------------------------------------------------------------
+
+
+def rbf_by_hand(comp, cfg, x, W):
+    """phi of each network from the box, centres and width; f_hat_j = W_j^T phi_j."""
+    f_hat, phis = [], []
+    for j, Wj in enumerate(comp.split(W)):
+        ix = [i for i in PAPER_INPUTS[j] if i != ONE]
+        u = (x[ix] - comp.lo[ix]) / (comp.hi[ix] - comp.lo[ix])
+        c, w = comp.centres[j], comp.widths[j]
+        phi = np.array([np.exp(-np.sum((u - ck) ** 2) / (2 * w**2)) for ck in c] + ([1.0] if cfg.bias else []))
+        phis.append(phi)
+        f_hat.append(Wj @ phi)
+    return np.array(f_hat), phis
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_rbf_outputs_and_derivatives_equal_the_formulas(setup, seed):
+    s, kin, q0 = setup
+    ctrl = make_controller(s, "rbf", kinematics=kin)
+    ctx = ctrl.CreateDefaultContext()
+    comp, cfg = ctrl.compensator, s.controller.rbf
+    assert comp.num_states == ctx.num_continuous_states() == sum(cfg.centres) + 5
+    rng = np.random.default_rng(seed)
+    values = fix_inputs(ctrl, ctx, rng, q0 + rng.normal(0, 0.02, 5))
+    W = rng.normal(0, 0.5, comp.num_states)
+    ctx.SetContinuousState(W)
+    x0, Ls, _, _ = law_by_hand(s, kin, values, np.zeros(5))
+    f_hat, phis = rbf_by_hand(comp, cfg, x0, W)
+    _, _, u, u_F = law_by_hand(s, kin, values, f_hat)
+    assert_allclose(ctrl.GetOutputPort("f_hat").Eval(ctx), f_hat, rtol=1e-12, atol=1e-14)
+    assert_allclose(ctrl.GetOutputPort("actuation").Eval(ctx), u, rtol=1e-12, atol=1e-14)
+    assert_allclose(ctrl.GetOutputPort("u_F").Eval(ctx), u_F, rtol=1e-12, atol=1e-14)
+    Ws = comp.split(W)
+    W_dot = np.concatenate([3.0 * phis[j] * Ls[j] - 0.2 * 3.0 * np.linalg.norm(Ls) * Ws[j] for j in range(5)])
+    assert_allclose(ctrl.EvalTimeDerivatives(ctx).CopyToVector(), W_dot, rtol=1e-12, atol=1e-14)
+    assert all(0 < p.min() and p.max() <= 1 for p in phis)
+
+
+def test_rbf_centres_widths_and_box_follow_the_rule(setup):
+    s, kin, _ = setup
+    cfg = s.controller.rbf
+    lo, hi = reference_ranges(s, kin)
+    # The reference's range: every sample of the task (on another grid) within it, its ends reached.
+    ref = TaskReference(s, kin)
+    smp = ref.sample(np.linspace(0, ref.duration, 157))
+    parts = np.hstack([smp["theta1d"], smp["theta1d_dot"], smp["theta1d_ddot"]])
+    assert np.all(parts >= lo - 1e-3) and np.all(parts <= hi + 1e-3)
+    assert np.all(parts.max(0) - parts.min(0) > 0.9 * (hi - lo))
+    comp = RBFCompensator(cfg, lo, hi)
+    assert_allclose(comp.lo[:4], -cfg.e_range) and assert_allclose(comp.hi[4:8], cfg.edot_range)
+    m = cfg.margin * (hi - lo)
+    assert_allclose(comp.lo[8:], lo - m) and assert_allclose(comp.hi[8:], hi + m)
+    for j, (c, w) in enumerate(zip(comp.centres, comp.widths)):
+        d = len([i for i in PAPER_INPUTS[j] if i != ONE])
+        assert c.shape == (cfg.centres[j], d) and np.all((0 <= c) & (c < 1))
+        # R_d: c_n = frac(1/2 + n g^-i), g^(d+1) = g + 1.
+        step = (c[1] - c[0]) % 1.0
+        g = 1 / step[0]
+        assert g ** (d + 1) == pytest.approx(g + 1, rel=1e-9)
+        assert_allclose(step, g ** -np.arange(1.0, d + 1), rtol=1e-9)
+        assert_allclose(c[0], (0.5 + step) % 1.0, atol=1e-12)
+        nearest = [min(np.linalg.norm(a - b) for k, b in enumerate(c) if k != i) for i, a in enumerate(c)]
+        assert w == pytest.approx(cfg.width_scale * np.mean(nearest), rel=1e-12)
+
+
+def test_rbf_input_that_does_not_move_is_left_out(setup):
+    s, kin, _ = setup
+    lo, hi = reference_ranges(s, kin)
+    lo, hi = lo.copy(), hi.copy()
+    hi[11 - 8] = lo[11 - 8]  # theta1d of q5 (an input of network 4 only) held still
+    comp = RBFCompensator(s.controller.rbf, lo, hi)
+    assert comp.centres[3].shape[1] == 10 and comp.centres[0].shape[1] == 10
+    x = np.random.default_rng(2).normal(0, 0.1, 20)
+    y = x.copy()
+    y[11] += 5.0
+    assert_allclose(comp.basis(x), comp.basis(y), rtol=0, atol=0)
+
+
+def test_rbf_needs_the_reference_range(setup):
+    from scorbot_drake.compensators import RBFHybridController
+    from scorbot_drake.controllers import effort_limits
+
+    s, kin, _ = setup
+    with pytest.raises(ValueError, match="reference_range"):
+        RBFHybridController(kin, s.controller, effort_limits(kin.plant))
+
+
+# --- two_layer ---------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_two_layer_outputs_and_derivatives_equal_lewis_law(setup, seed):
+    s, kin, q0 = setup
+    ctrl = make_controller(s, "two_layer", kinematics=kin)
+    ctx = ctrl.CreateDefaultContext()
+    N2 = 6
+    sel = sorted({i for ix in PAPER_INPUTS for i in ix if i != ONE})
+    assert len(sel) == 19 and 8 not in sel  # all of x but theta1d of the base
+    nW, nV = (N2 + 1) * 5, (len(sel) + 1) * N2
+    assert ctx.num_continuous_states() == nW + nV
+    rng = np.random.default_rng(seed)
+    values = fix_inputs(ctrl, ctx, rng, q0 + rng.normal(0, 0.02, 5))
+    state = rng.normal(0, 0.5, nW + nV)
+    ctx.SetContinuousState(state)
+    W, V = state[:nW].reshape(N2 + 1, 5), state[nW:].reshape(len(sel) + 1, N2)
+    x, r, _, _ = law_by_hand(s, kin, values, np.zeros(5))
+    xbar = np.append(x[sel], 1.0)
+    z = V.T @ xbar
+    sig_hat = np.concatenate([[1.0], sigmoid(z)])
+    dsig_hat = np.vstack([np.zeros(N2), np.diag(sigmoid(z) * (1 - sigmoid(z)))])  # d sig_hat / dz
+    # dsig_hat is the Jacobian of sig_hat (central differences)
+    h = 1e-6
+    fd = np.column_stack([(np.concatenate([[1.0], sigmoid(z + h * ek)]) - np.concatenate([[1.0], sigmoid(z - h * ek)]))
+                          / (2 * h) for ek in np.eye(N2)])
+    assert_allclose(fd, dsig_hat, atol=1e-9)
+    f_hat = W.T @ sig_hat
+    _, _, u, _ = law_by_hand(s, kin, values, f_hat)
+    assert_allclose(ctrl.GetOutputPort("f_hat").Eval(ctx), f_hat, rtol=1e-12, atol=1e-14)
+    assert_allclose(ctrl.GetOutputPort("actuation").Eval(ctx), u, rtol=1e-12, atol=1e-14)
+    F, G, kappa, nr = 3.0, 1.7, 0.3, np.linalg.norm(r)
+    W_dot = F * np.outer(sig_hat, r) - F * np.outer(dsig_hat @ V.T @ xbar, r) - kappa * F * nr * W
+    V_dot = G * np.outer(xbar, dsig_hat.T @ W @ r) - kappa * G * nr * V
+    derivatives = ctrl.EvalTimeDerivatives(ctx).CopyToVector()
+    assert_allclose(derivatives[:nW], W_dot.ravel(), rtol=1e-12, atol=1e-14)
+    assert_allclose(derivatives[nW:], V_dot.ravel(), rtol=1e-12, atol=1e-14)
+    assert_allclose(ctrl.GetOutputPort("compensator_state").Eval(ctx), state)
+
+
+def test_two_layer_starts_at_zero_W_and_seeded_V(setup):
+    s, kin, _ = setup
+    cfg = s.controller.two_layer
+    ctrl = make_controller(s, "two_layer", kinematics=kin)
+    x0 = ctrl.CreateDefaultContext().get_continuous_state_vector().CopyToVector()
+    comp = ctrl.compensator
+    nW = (cfg.hidden + 1) * 5
+    assert np.all(x0[:nW] == 0) and np.all(np.abs(x0[nW:]) <= cfg.V_init) and np.abs(x0[nW:]).max() > 0.5 * cfg.V_init
+    assert_allclose(x0[nW:], TwoLayerCompensator(cfg, cfg.seed).V0.ravel(), atol=0)
+    other = copy.deepcopy(s)
+    other.controller.two_layer.seed = 1
+    assert not np.array_equal(make_controller(other, "two_layer", kinematics=kin).compensator.V0, comp.V0)
+    # compare's seed sweep steps controller.two_layer.seed: each run draws its own V(0)
+    assert "two_layer" in SEEDED_CONTROLLERS and {"rbf", "two_layer"} <= set(CONTROLLER_NAMES)
+    jobs = make_jobs(s, Path("unused"), ["two_layer"], 3, 1.0)
+    V0s = [make_controller(scenario_from_text(j.scenario_text), "two_layer", kinematics=kin).compensator.V0 for j in jobs]
+    assert len(jobs) == 3 and not np.array_equal(V0s[0], V0s[1]) and not np.array_equal(V0s[1], V0s[2])
+    assert [scenario_from_text(j.scenario_text).controller.two_layer.seed for j in jobs] == [cfg.seed + k for k in range(3)]
+
+
+# --- scenario keys -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("text, key, allowed", [
+    ("controller: {rbf: {F_W: -1}}", "controller.rbf.F_W", ">= 0"),
+    ("controller: {rbf: {width_scale: 0}}", "controller.rbf.width_scale", "> 0"),
+    ("controller: {rbf: {e_range: .nan}}", "controller.rbf.e_range", "> 0"),
+    ("controller: {rbf: {centres: [4, 4, 4]}}", "controller.rbf.centres", "5 integers"),
+    ("controller: {rbf: {centres: [4, 4, 0, 4, 4]}}", r"controller.rbf.centres\[2\]", "1 to 1000"),
+    ("controller: {two_layer: {hidden: 0}}", "controller.two_layer.hidden", "1 to 1000"),
+    ("controller: {two_layer: {seed: -2}}", "controller.two_layer.seed", ">= 0"),
+    ("controller: {two_layer: {V_init: 0}}", "controller.two_layer.V_init", "> 0"),
+    ("controller: {two_layer: {kappa: -0.1}}", "controller.two_layer.kappa", ">= 0"),
+    ("controller: {two_layer: {G: .inf}}", "controller.two_layer.G", ">= 0"),
+])
+def test_bad_keys_are_refused_by_name(tmp_path, text, key, allowed):
+    p = tmp_path / "s.yaml"
+    p.write_text(text + "\n")
+    with pytest.raises(ScenarioError, match=f"{key}.*out of range.*{allowed}"):
+        load_scenario(p)
+
+
+def test_wrong_types_are_refused(tmp_path):
+    p = tmp_path / "s.yaml"
+    for text, key in (("controller: {rbf: {bias: maybe}}", "controller.rbf.bias"),
+                      ("controller: {two_layer: {hidden: 2.5}}", "controller.two_layer.hidden")):
+        p.write_text(text + "\n")
+        with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
+            load_scenario(p)
+
+
+# --- closed loop -------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def paper_runs():
+    s = load_scenario("paper")
+    return {name: simulate(s, controller=name, duration=4.0) for name in ("neural", "rbf", "two_layer")}
+
+
+@pytest.mark.parametrize("name, max_state_norm", [("rbf", 5.0), ("two_layer", 20.0)])
+def test_closed_loop_on_the_paper_preset(paper_runs, name, max_state_norm):
+    """two_layer's state holds V (norm about 12 at V(0)) beside W."""
+    m, paper = paper_runs[name], paper_runs["neural"]
+    assert m["status"] == "completed", m["reason"]
+    assert m["max_W_fro"] < max_state_norm
+    assert m["eps_s"] < 1.5 * paper["eps_s"]
+    # The force: held in contact and where the paper network holds it ((P-29): lambda_err about
+    # -lambda_0 / (K_F + 1), the weight along J_h^T that no L s-driven law learns).
+    assert m["min_lambda_after_ramp"] > 5.0
+    assert m["mean_lambda_err_after_ramp"] == pytest.approx(paper["mean_lambda_err_after_ramp"], rel=0.1)
+    assert m["max_abs_lambda_err_after_ramp"] < 1.2 * paper["max_abs_lambda_err_after_ramp"]
