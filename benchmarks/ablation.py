@@ -52,10 +52,9 @@ def build(scenario, controller_name: str, log: dict, out: set[str]):
     from pydrake.trajectories import PiecewisePolynomial
 
     from scorbot_drake.controllers import make_controller
-    from scorbot_drake.diagram import add_station
     from scorbot_drake.friction import JointFriction
-    from scorbot_drake.reference import ReferenceSource
-    from scorbot_drake.sensors import ForceTorqueSensor
+    from scorbot_drake.reference import REFERENCE, ReferenceSource
+    from scorbot_drake.sensors import READING, ForceTorqueSensor
     from scorbot_drake.surfaces import surface_from_config
     from scorbot_drake.world import add_world, tip_frame_name
 
@@ -83,32 +82,28 @@ def build(scenario, controller_name: str, log: dict, out: set[str]):
         LogVectorOutput(plant.get_state_output_port(model), builder, scenario.plant.time_step)
         return builder.Build(), world, None
 
-    sensed = {}
+    reading_log = np.hstack([log[name] for name in READING.names])  # the sensor's packed reading
+    reference_log = np.hstack([log[f"reference.{name}"] for name in REFERENCE.names])
     if "sensor" in out:
-        for name in ("lambda", "F_E"):
-            sensed[name] = replay(builder, log[name])
+        sensed = replay(builder, reading_log)
     else:
         surface = surface_from_config(scenario)
         sensor = builder.AddNamedSystem("ft_sensor", ForceTorqueSensor(
             plant, scenario.sensor, time_step=scenario.plant.time_step, frame_name=tip_frame_name(scenario), surface=surface))
         builder.Connect(plant.get_reaction_forces_output_port(), sensor.GetInputPort("reaction_forces"))
         builder.Connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
-        for name in ("lambda", "F_E", "wrench_D_W"):
-            ports[name] = sensor.GetOutputPort(name)
-        sensed = {name: sensor.GetOutputPort(name) for name in ("lambda", "F_E")}
-    references = ("theta1d", "theta1d_dot", "theta1d_ddot", "lambda_d")
+        sensed = ports["ft_sensor.reading"] = sensor.GetOutputPort("reading")
     if "reference" in out:
-        wanted = {name: replay(builder, log[f"reference.{name}"]) for name in references}
+        wanted = replay(builder, reference_log)
     else:
         reference = builder.AddNamedSystem("reference", ReferenceSource(scenario, period=scenario.plant.time_step))
-        wanted = {name: reference.GetOutputPort(name) for name in references}
-        ports["reference.samples"] = reference.GetOutputPort("samples")
+        wanted = ports["reference.samples"] = reference.GetOutputPort("samples")
     controller = builder.AddNamedSystem("controller", make_controller(scenario, controller_name))
-    sources = {"plant_state": plant.get_state_output_port(model), **sensed, **wanted}
+    sources = {"plant_state": plant.get_state_output_port(model), "sensor_reading": sensed, "reference": wanted}
+    logged = {"plant_state": log["plant_state"], "sensor_reading": reading_log, "reference": reference_log}
     for name, port in sources.items():
         if f"port:{name}" in out:
-            logged = log[name if name in ("plant_state", "lambda", "F_E") else f"reference.{name}"]
-            port = replay(builder, logged)
+            port = replay(builder, logged[name])
         builder.Connect(port, controller.GetInputPort(name))
     builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(model))
     ports["controller.compensator_state"] = controller.GetOutputPort("compensator_state")
@@ -153,8 +148,7 @@ CASES = {
     "no_sensor": {"sensor"},
     "no_friction": {"friction"},
     "no_reference": {"reference"},
-    **{f"no_port:{p}": {f"port:{p}"} for p in ("plant_state", "lambda", "F_E", "theta1d", "theta1d_dot",
-                                              "theta1d_ddot", "lambda_d")},
+    **{f"no_port:{p}": {f"port:{p}"} for p in ("plant_state", "sensor_reading", "reference")},
     "core": {"logger", "sensor", "friction", "reference"},
 }
 
