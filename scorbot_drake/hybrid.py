@@ -32,8 +32,9 @@ The work of a control step is split by what it depends on, so that nothing is do
 `signals` cache entry (SIGNALS: e, s, L s, nu, u_PD, the force term, and the compensator's
 `features`, e.g. the networks' hidden outputs) depends on the input ports only; the step
 (f_hat, u and the rest of DIAGNOSTICS, the packed `diagnostics` output that the actuation
-slices) on `signals` and the continuous state; the time derivatives on `signals` and the state. The inputs are sampled at the plant step, so with the simulator's
-explicit Euler a step costs one of each. Nothing depends on time directly.
+slices) on `signals` and the continuous state; the time derivatives on `signals` and the
+state. The inputs are sampled at the plant step, so with the simulator's explicit Euler a step
+costs one of each. Nothing depends on time directly.
 """
 
 from __future__ import annotations
@@ -282,7 +283,7 @@ def _law_step(p, f_hat, J_h, integral, effort_limits, saturate, sensor_fault, ou
         if saturate and u == u:  # a NaN passes, for the plant's checks to name it
             clamped = min(max(u, -effort_limits[r]), effort_limits[r])
         out[_U + r] = clamped
-        out[_SAT + r] = 1.0 if clamped != u else 0.0
+        out[_SAT + r] = 1.0 if saturate and clamped != u else 0.0
         out[_DLS + r], out[_FHAT + r] = p[_LS + r], f_hat[r]
         out[_DUPD + r], out[_DNU + r] = p[_UPD + r], p[_NU + r]
         out[_UF + r] = J_h[r] * force
