@@ -54,7 +54,7 @@ def build(scenario, controller_name: str, log: dict, out: set[str]):
     from scorbot_drake.controllers import make_controller
     from scorbot_drake.friction import JointFriction
     from scorbot_drake.reference import REFERENCE, ReferenceSource
-    from scorbot_drake.sensors import READING, ForceTorqueSensor
+    from scorbot_drake.sensors import READING, add_force_torque_sensor
     from scorbot_drake.surfaces import surface_from_config
     from scorbot_drake.world import add_world, tip_frame_name
 
@@ -88,10 +88,8 @@ def build(scenario, controller_name: str, log: dict, out: set[str]):
         sensed = replay(builder, reading_log)
     else:
         surface = surface_from_config(scenario)
-        sensor = builder.AddNamedSystem("ft_sensor", ForceTorqueSensor(
-            plant, scenario.sensor, time_step=scenario.plant.time_step, frame_name=tip_frame_name(scenario), surface=surface))
-        builder.Connect(plant.get_reaction_forces_output_port(), sensor.GetInputPort("reaction_forces"))
-        builder.Connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
+        sensor = add_force_torque_sensor(builder, plant, scenario.sensor, time_step=scenario.plant.time_step,
+                                         frame_name=tip_frame_name(scenario), surface=surface)
         sensed = ports["ft_sensor.reading"] = sensor.GetOutputPort("reading")
     if "reference" in out:
         wanted = replay(builder, reference_log)

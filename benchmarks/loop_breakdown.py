@@ -42,7 +42,7 @@ def main(argv=None) -> int:
         "read_inputs": (ctrl, "_read_inputs"),
         "kinematics.evaluate": (ctrl.kinematics, "evaluate"),
         "compensator.features": (ctrl.compensator, "features"),
-        "sensor reading": (reading, "_reading"),
+        "sensor reading": (reading, "_measure"),
     }
     originals = {}
     for name, (obj, attr) in pieces.items():

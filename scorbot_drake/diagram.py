@@ -22,7 +22,7 @@ from .hardware import add_sampled_io, control_period
 from .hybrid import LEGACY_INPUTS
 from .reference import REFERENCE, ReferenceSource, TaskReference, initial_state
 from .scenario import Scenario
-from .sensors import READING, ForceTorqueSensor
+from .sensors import READING, ForceTorqueSensor, SensorConditioning, add_force_torque_sensor
 from .surfaces import surface_from_config
 from .world import World, add_world, tip_frame_name
 
@@ -34,7 +34,9 @@ class Station:
     diagram: Diagram
     world: World
     joint_friction: JointFriction
-    ft_sensor: ForceTorqueSensor
+    ft_sensor: ForceTorqueSensor | SensorConditioning
+    """The system whose outputs are the sensor's reading (with noise, a low-pass or a dropout, the
+    SensorConditioning after the ideal sensor, which is then `ft_sensor_ideal`)."""
     controller: LeafSystem | None = None
     reference: ReferenceSource | None = None
     loggers: dict = field(default_factory=dict)
@@ -58,13 +60,8 @@ def add_station(builder: DiagramBuilder, scenario: Scenario):
     surface = surface_from_config(scenario)
     if scenario.tip.shape == "ball":
         surface = surface.offset(scenario.tip.radius)
-    sensor = builder.AddNamedSystem(
-        "ft_sensor",
-        ForceTorqueSensor(plant, scenario.sensor, time_step=scenario.plant.time_step,
-                          frame_name=tip_frame_name(scenario), surface=surface),
-    )
-    builder.Connect(plant.get_reaction_forces_output_port(), sensor.GetInputPort("reaction_forces"))
-    builder.Connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
+    sensor = add_force_torque_sensor(builder, plant, scenario.sensor, time_step=scenario.plant.time_step,
+                                     frame_name=tip_frame_name(scenario), surface=surface)
     if scenario.faults.push_force > 0 and scenario.faults.push_duration > 0:
         from .faults import ToolPush
 

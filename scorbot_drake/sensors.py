@@ -19,12 +19,12 @@ tool tip) it yields the measured signals of the controllers:
 D is the frame `world.tip_frame_name` names: the pad's face centre, or a ball tip's centre.
 
 F_E uses Drake's spatial order, moment first, to match the rows of the spatial Jacobian J_b.
-Optional Gaussian noise and a first-order low-pass act on the tared wrench at D in the tool-tip
-frame, sampled at the plant step; both are off by default. Neither adds a step of delay: the
-filter's state keeps the reading shown over the last sample and the output combines it with the
-raw reading of the present one (the discrete plant's sampled reaction output). An optional dropout
-(SensorConfig.dropout_*) makes the sensor read NaN, or freeze at its last reading, for a window
-of time: a fault for the controller to ride through.
+`ForceTorqueSensor` is the ideal sensor. What a real one adds is a `SensorConditioning` after it
+(`add_force_torque_sensor` puts it there when the scenario asks for it): Gaussian noise and a
+first-order low-pass on the tared wrench at D in the tool-tip frame, sampled at the plant step,
+neither adding a step of delay; and a dropout (SensorConfig.dropout_*) that makes the sensor read
+NaN, or freeze at its last reading, for a window of time: a fault for the controller to ride
+through. All are off by default.
 """
 
 from __future__ import annotations
@@ -81,8 +81,31 @@ def _pack_reading(w, R_WD, n_W, out):
         out[10 + k] = R_WD[k, 0] * w[3] + R_WD[k, 1] * w[4] + R_WD[k, 2] * w[5]
 
 
+MEASUREMENT = Layout(("w_D", 6), ("R_WD", 9), ("n_W", 3))
+"""The sensor's measurement before any conditioning (18): the tared wrench at D in D
+[moment; force], the tool-tip frame's orientation (row-major) and the surface normal at D."""
+
+
+def _outputs_of_reading(system: LeafSystem, calc_reading, source) -> None:
+    """Declares `lambda`, `F_E`, `wrench_D_W` (slices) and `reading` (13, one callback per
+    sample) on system, in that order."""
+    reading = []  # the packed port, declared last: the slices read it when they are evaluated
+
+    def slice_of_reading(entries):
+        def calc(context, output: BasicVector):
+            output.SetFromVector(reading[0].Eval(context)[entries])
+
+        return calc
+
+    for name, size in READING:
+        system.DeclareVectorOutputPort(name=name, size=size, calc=slice_of_reading(READING[name]),
+                                       prerequisites_of_calc=source)
+    reading.append(system.DeclareVectorOutputPort(name="reading", size=READING.size, calc=calc_reading,
+                                                  prerequisites_of_calc=source))
+
+
 class ForceTorqueSensor(LeafSystem):
-    """The F/T sensor: the weld's reaction wrench turned into lambda and F_E.
+    """The ideal F/T sensor: the weld's reaction wrench turned into lambda and F_E.
 
     Inputs  `reaction_forces` (the plant's, a list of SpatialForce), `body_poses` (the plant's).
     Output  `reading` (13): lambda (1), F_E (6, tool-tip frame, [moment; force]) and
@@ -90,12 +113,18 @@ class ForceTorqueSensor(LeafSystem):
             of READING: one callback per plant sample, what the controller and the logger read.
     Outputs `lambda`, `F_E`, `wrench_D_W`: the same signals one by one (each a slice of
             `reading`, computed only when something reads it).
+    Output  `measurement` (18, MEASUREMENT): what `reading` is computed from, for a
+            SensorConditioning (noise, low-pass, dropout) to act on.
+    A sensor with noise, a low-pass or a dropout is this and a SensorConditioning after it
+    (`add_force_torque_sensor`).
     """
 
     def __init__(self, plant, config: SensorConfig | None = None, time_step: float = 0.001,
                  frame_name: str = TOOL_TIP_FRAME, surface=None):
         super().__init__()
-        config = config or SensorConfig()
+        if config is not None and not is_ideal(config):
+            raise ValueError("a sensor with noise, a low-pass or a dropout is a ForceTorqueSensor and a "
+                             "SensorConditioning after it: use sensors.add_force_torque_sensor")
         # The surface normal that defines lambda: constant for a plane (world z by default).
         self._surface = surface
         self._n_const = surface.n.copy() if isinstance(surface, Plane) else (None if surface else np.array([0.0, 0.0, 1.0]))
@@ -117,12 +146,6 @@ class ForceTorqueSensor(LeafSystem):
         self._map_J, self._map_g = self._reading_map()
         self._R_BD = self._X_BD.rotation().matrix()
 
-        self._noise_f = float(config.force_noise_std)
-        self._noise_t = float(config.torque_noise_std)
-        self._filtered = config.cutoff_frequency > 0 or self._noise_f > 0 or self._noise_t > 0
-        self._alpha = float(np.exp(-2 * np.pi * config.cutoff_frequency * time_step)) if config.cutoff_frequency > 0 else 0.0
-        self._rng = np.random.default_rng(config.seed)
-
         self._reaction_port = self.DeclareAbstractInputPort(
             name="reaction_forces", model_value=AbstractValue.Make([SpatialForce()])
         )
@@ -130,29 +153,9 @@ class ForceTorqueSensor(LeafSystem):
             name="body_poses", model_value=AbstractValue.Make([RigidTransform()])
         )
         source = {self._reaction_port.ticket(), self._poses_port.ticket()}
-        if self._filtered:
-            # [y (6): the reading shown over the last sample; n (6): the noise of this sample]
-            self._state_index = self.DeclareDiscreteState(12)
-            self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._UpdateFilter)
-            source = source | {self.discrete_state_ticket(self._state_index)}
-        # A dropout (a fault of the sensor): a discrete state [faulty, held reading (w, R_WD)]
-        # set at each plant step, so that the outputs change at the plant's samples only.
-        self._time_step = float(time_step)
-        self._dropout = (float(config.dropout_start), float(config.dropout_start + config.dropout_duration))
-        self._dropout_mode = config.dropout_mode
-        if config.dropout_duration > 0:
-            initial = np.concatenate([[float(self._faulty_at(0.0))], np.zeros(6), np.eye(3).ravel(), [0.0, 0.0, 1.0]])
-            self._fault_index = self.DeclareDiscreteState(initial)
-            self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._UpdateDropout)
-            source = source | {self.discrete_state_ticket(self._fault_index)}
-        else:
-            self._fault_index = None
-        # One measurement per sample, one callback: the packed output; the named ones slice it.
-        for name, size in READING:  # the named signals, then the packed one (the ports' order)
-            self.DeclareVectorOutputPort(name=name, size=size, calc=self._slice_of_reading(READING[name]),
-                                         prerequisites_of_calc=source)
-        self._reading_output = self.DeclareVectorOutputPort(name="reading", size=READING.size, calc=self.CalcReading,
-                                                     prerequisites_of_calc=source)
+        _outputs_of_reading(self, self.CalcReading, source)
+        self.DeclareVectorOutputPort(name="measurement", size=MEASUREMENT.size, calc=self.CalcMeasurement,
+                                     prerequisites_of_calc=source)
 
     # -- the measurement ---------------------------------------------------------------------
     def raw_wrench_D_D(self, context) -> np.ndarray:
@@ -196,6 +199,73 @@ class ForceTorqueSensor(LeafSystem):
         M = np.vstack([R_DB @ T_D, R_DB @ F_f])
         return M[:, :6].copy(), M[:, 6:].copy()
 
+    def _measure(self, context):
+        """(w, R_WD, n_W): the tared wrench at D in D, the tip frame's orientation, the normal."""
+        w, R_WB = self._raw_and_R_WB(context)
+        return w, R_WB @ self._R_BD, self._normal(context)
+
+    def CalcMeasurement(self, context, output: BasicVector):
+        w, R_WD, n_W = self._measure(context)
+        output.SetFromVector(MEASUREMENT.pack(w_D=w, R_WD=R_WD.ravel(), n_W=n_W))
+
+    def CalcReading(self, context, output: BasicVector):
+        """[lambda; F_E; wrench_D_W]: lambda = f . n; F_E the wrench at D in D less the normal
+        force lambda n (expressed in D); wrench_D_W all of it in W."""
+        w, R_WD, n_W = self._measure(context)
+        _pack_reading(w, R_WD, n_W, output.get_mutable_value())
+
+
+def is_ideal(config: SensorConfig) -> bool:
+    """No noise, no low-pass, no dropout: the ForceTorqueSensor alone."""
+    return (config.force_noise_std == 0 and config.torque_noise_std == 0 and config.cutoff_frequency == 0
+            and config.dropout_duration == 0)
+
+
+class SensorConditioning(LeafSystem):
+    """What a real sensor adds to the ideal measurement: noise, a first-order low-pass, a dropout.
+
+    Input   `measurement` (18, MEASUREMENT: the ForceTorqueSensor's).
+    Outputs `lambda`, `F_E`, `wrench_D_W`, `reading`: as the ForceTorqueSensor's, from the
+            conditioned measurement.
+    Noise (Gaussian) and the low-pass act on the tared wrench at D in the tool-tip frame, sampled
+    at the plant step, without a step of delay: the filter's state keeps the reading shown over
+    the last sample and the output combines it with the raw reading of the present one. A dropout
+    (SensorConfig.dropout_*) makes the reading NaN, or freezes it at its last good value, over a
+    window of time.
+    """
+
+    def __init__(self, config: SensorConfig, time_step: float = 0.001):
+        super().__init__()
+        self._noise_f = float(config.force_noise_std)
+        self._noise_t = float(config.torque_noise_std)
+        self._filtered = config.cutoff_frequency > 0 or self._noise_f > 0 or self._noise_t > 0
+        self._alpha = float(np.exp(-2 * np.pi * config.cutoff_frequency * time_step)) if config.cutoff_frequency > 0 else 0.0
+        self._rng = np.random.default_rng(config.seed)
+        self._measurement = self.DeclareVectorInputPort(name="measurement", size=MEASUREMENT.size)
+        source = {self._measurement.ticket()}
+        if self._filtered:
+            # [y (6): the reading shown over the last sample; n (6): the noise of this sample]
+            self._state_index = self.DeclareDiscreteState(12)
+            self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._UpdateFilter)
+            source = source | {self.discrete_state_ticket(self._state_index)}
+        # A dropout (a fault of the sensor): a discrete state [faulty, held reading (w, R_WD, n)]
+        # set at each plant step, so that the outputs change at the plant's samples only.
+        self._time_step = float(time_step)
+        self._dropout = (float(config.dropout_start), float(config.dropout_start + config.dropout_duration))
+        self._dropout_mode = config.dropout_mode
+        if config.dropout_duration > 0:
+            initial = np.concatenate([[float(self._faulty_at(0.0))], np.zeros(6), np.eye(3).ravel(), [0.0, 0.0, 1.0]])
+            self._fault_index = self.DeclareDiscreteState(initial)
+            self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._UpdateDropout)
+            source = source | {self.discrete_state_ticket(self._fault_index)}
+        else:
+            self._fault_index = None
+        _outputs_of_reading(self, self.CalcReading, source)
+
+    def _raw(self, context):
+        m = MEASUREMENT.split(self._measurement.Eval(context))
+        return m["w_D"], m["R_WD"].reshape(3, 3), m["n_W"]
+
     def _filter(self, x, w):
         """The reading of a sample: y = a y_prev + (1 - a) (w + n), w the raw reading of this
         sample and n its noise (both in the state x = [y_prev; n])."""
@@ -205,7 +275,7 @@ class ForceTorqueSensor(LeafSystem):
         """At t_k: keep the reading shown over the sample that ends (so the filter runs on each
         sample's own raw reading, without a step of delay), and draw the next sample's noise."""
         x = context.get_discrete_state(self._state_index).value()
-        y = self._filter(x, self.raw_wrench_D_D(context))
+        y = self._filter(x, self._raw(context)[0])
         n = np.zeros(6)
         if self._noise_t > 0:
             n[:3] = self._rng.normal(0.0, self._noise_t, 3)
@@ -215,10 +285,10 @@ class ForceTorqueSensor(LeafSystem):
 
     def _reading(self, context):
         """(w, R_WD, n_W) of the working sensor: raw, or noisy and filtered."""
-        w, R_WB = self._raw_and_R_WB(context)
+        w, R_WD, n_W = self._raw(context)
         if self._filtered:
             w = self._filter(context.get_discrete_state(self._state_index).value(), w)
-        return w, R_WB @ self._R_BD, self._normal(context)
+        return w, R_WD, n_W
 
     def _faulty_at(self, t: float) -> bool:
         start, end = self._dropout
@@ -247,18 +317,25 @@ class ForceTorqueSensor(LeafSystem):
             return w, x[7:16].reshape(3, 3).copy(), x[16:19].copy()
         return self._reading(context)
 
-    def _slice_of_reading(self, entries: slice):
-        def calc(context, output: BasicVector):
-            output.SetFromVector(self._reading_output.Eval(context)[entries])
-
-        return calc
-
     def CalcReading(self, context, output: BasicVector):
-        """[lambda; F_E; wrench_D_W]: lambda = f . n; F_E the wrench at D in D less the normal
-        force lambda n (expressed in D); wrench_D_W all of it in W."""
         w, R_WD, n_W = self._measured(context)
         _pack_reading(w, R_WD, n_W, output.get_mutable_value())
 
 
-SensorReading = ForceTorqueSensor
-"""The former name of the reading system (it was the inside of a ForceTorqueSensor diagram)."""
+def add_force_torque_sensor(builder, plant, config: SensorConfig | None = None, time_step: float = 0.001,
+                            frame_name: str = TOOL_TIP_FRAME, surface=None, name: str = "ft_sensor"):
+    """Adds the F/T sensor of config to builder, reading the plant, and returns the system whose
+    outputs (`lambda`, `F_E`, `wrench_D_W`, `reading`) are its reading: the ForceTorqueSensor
+    itself (named `name`), or with noise, a low-pass or a dropout the SensorConditioning after it
+    (named `name`; the sensor then `name`_ideal)."""
+    config = config or SensorConfig()
+    ideal = is_ideal(config)
+    sensor = builder.AddNamedSystem(name if ideal else f"{name}_ideal",
+                                    ForceTorqueSensor(plant, None, time_step, frame_name, surface))
+    builder.Connect(plant.get_reaction_forces_output_port(), sensor.GetInputPort("reaction_forces"))
+    builder.Connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
+    if ideal:
+        return sensor
+    conditioning = builder.AddNamedSystem(name, SensorConditioning(config, time_step))
+    builder.Connect(sensor.GetOutputPort("measurement"), conditioning.GetInputPort("measurement"))
+    return conditioning

@@ -16,7 +16,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from scorbot_drake.diagram import build_diagram
 from scorbot_drake.scenario import SensorConfig
-from scorbot_drake.sensors import ForceTorqueSensor
+from scorbot_drake.sensors import MEASUREMENT, ForceTorqueSensor, SensorConditioning
 from scorbot_drake.statics import hold_torque
 from scorbot_drake.world import SENSOR_JOINT, TOOL_BODY, TOOL_TIP_FRAME, add_world
 
@@ -80,17 +80,26 @@ def test_no_contact_reads_zero_after_tare(world):
 
 def test_low_pass_filter_is_first_order(world):
     fc, dt = 20.0, 0.001
-    sensor = ForceTorqueSensor(world.plant, SensorConfig(cutoff_frequency=fc), time_step=dt)
-    ctx = sensor.CreateDefaultContext()
+    ideal = ForceTorqueSensor(world.plant)
+    ideal_ctx = ideal.CreateDefaultContext()
     react, poses = fixed_inputs(world, RigidTransform(RollPitchYaw(np.pi, 0, 0), [0.4, 0, 0]), np.array([0, 0, 10.0]), np.zeros(3))
-    sensor.GetInputPort("reaction_forces").FixValue(ctx, react)
-    sensor.GetInputPort("body_poses").FixValue(ctx, poses)
+    ideal.GetInputPort("reaction_forces").FixValue(ideal_ctx, react)
+    ideal.GetInputPort("body_poses").FixValue(ideal_ctx, poses)
+    # The conditioning alone, on the ideal sensor's measurement of that wrench.
+    sensor = SensorConditioning(SensorConfig(cutoff_frequency=fc), time_step=dt)
+    ctx = sensor.CreateDefaultContext()
+    sensor.GetInputPort("measurement").FixValue(ctx, ideal.GetOutputPort("measurement").Eval(ideal_ctx))
+    assert ideal.GetOutputPort("lambda").Eval(ideal_ctx)[0] == pytest.approx(10.0, rel=1e-12)
+    assert_allclose(MEASUREMENT.split(ideal.GetOutputPort("measurement").Eval(ideal_ctx))["w_D"][3:], [0, 0, -10.0],
+                    atol=1e-12)  # the tip frame points down: the push is -z in D
     sim = Simulator(sensor, ctx)
     a = np.exp(-2 * np.pi * fc * dt)
     # Before any update the output already sees the present raw reading: y = (1 - a) 10.
     assert sensor.GetOutputPort("lambda").Eval(ctx)[0] == pytest.approx(10.0 * (1 - a), rel=1e-12)
     sim.AdvanceTo(0.0505)  # updates at 0, 1, ..., 50 ms: 51 of them, then the sample of 51 ms
     assert sensor.GetOutputPort("lambda").Eval(ctx)[0] == pytest.approx(10.0 * (1 - a**52), rel=1e-9)
+    with pytest.raises(ValueError, match="SensorConditioning"):
+        ForceTorqueSensor(world.plant, SensorConfig(cutoff_frequency=fc))
 
 
 def contact_wrench_at_D(station, context):
