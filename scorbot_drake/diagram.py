@@ -1,11 +1,13 @@
 """One builder: a scenario (and optionally a controller) in, a Drake Diagram out.
 
-Systems are named `plant`, `scene_graph`, `joint_friction`, `ft_sensor`, with a controller
-also `controller` and `reference`, and with log=True `log_signals` (the Multiplexer in front of
-the one logger). Without a controller the plant's actuation is exported as the
-diagram input `actuation`. The measured signals are exported as outputs `plant_state`, `lambda`,
-`F_E`, `wrench_D_W`, `contact_results`, `joint_friction`, `friction_energy`; with a controller, its diagnostics
-(`controller.e`, `controller.L_s`, ...) and the reference's (`reference.q_d`, ...) too.
+Systems are named `plant`, `scene_graph`, `joint_friction`, `ft_sensor` (with sensor noise, a
+low-pass or a dropout, the SensorConditioning after the ideal `ft_sensor_ideal`), with a
+controller also `controller` and `reference`, and with log=True `log_signals` (the Multiplexer in
+front of the one logger). Without a controller the plant's actuation is exported as the diagram
+input `actuation`. The measured signals are exported as outputs `plant_state`, `lambda`, `F_E`,
+`wrench_D_W` (and all three packed, `ft_sensor.reading`), `contact_results`, `joint_friction`,
+`friction_energy`; with a controller, its diagnostics (`controller.e`, `controller.L_s`, ...) and
+the reference's (`reference.q_d`, ..., packed `reference.samples`) too.
 Headless unless scenario.visualize is set.
 """
 
