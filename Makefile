@@ -20,7 +20,8 @@ demo: $(STAMP)
 	$(BIN)/scorbot-drake simulate --scenario paper --controller neural --out out/demo
 	$(BIN)/scorbot-drake plot out/demo --joint 2
 
-# The README's numbers and figures: paper and tuned presets, the PD baseline, the task, the comparison.
+# The README's numbers and figures: paper and tuned presets, the PD baseline, the task, the comparisons
+# (the paper's three controllers, then all six compensators).
 figures: $(STAMP)
 	$(BIN)/scorbot-drake simulate --scenario paper --controller neural --out out/paper --quiet
 	$(BIN)/scorbot-drake simulate --scenario tuned --controller neural --out out/tuned --quiet
@@ -37,6 +38,10 @@ figures: $(STAMP)
 	$(BIN)/scorbot-drake compare --scenario tuned --seeds 5 --out out/compare_tuned --quiet
 	cp out/compare_paper/compare.png docs/figures/compare_paper.png
 	cp out/compare_tuned/compare.png docs/figures/compare_tuned.png
+	$(BIN)/scorbot-drake compare --scenario paper --controllers neural rbf two_layer neural_force adaptive pd --seeds 5 --out out/compare6_paper --quiet
+	$(BIN)/scorbot-drake compare --scenario tuned --controllers neural rbf two_layer neural_force adaptive pd --seeds 5 --out out/compare6_tuned --quiet
+	cp out/compare6_paper/compare.png docs/figures/compare6_paper.png
+	cp out/compare6_tuned/compare.png docs/figures/compare6_tuned.png
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
