@@ -49,11 +49,13 @@ test: $(STAMP)
 # The speed benchmark (floor, station, neural (full and decimated log), adaptive, the CLI from
 # process start to exit; medians of 3 interleaved repetitions of the whole task; the ratios to the
 # floor and the targets), then the ablation of the neural and the adaptive loop (each piece taken
-# out in turn), all into benchmarks/results.json; about 15 minutes.
+# out in turn) and the neural loop built up from the floor piece by piece, all into
+# benchmarks/results.json; about 17 minutes.
 bench: $(STAMP)
 	$(BIN)/python benchmarks/speed.py --repeats 3
 	$(BIN)/python benchmarks/ablation.py --repeats 3 --out benchmarks/results.json
 	$(BIN)/python benchmarks/ablation.py --repeats 3 --controller adaptive --cases floor full no_logger no_diagnostics no_sensor no_friction no_reference core --out benchmarks/results.json
+	$(BIN)/python benchmarks/build_up.py --repeats 5 --out benchmarks/results.json
 
 # The contact alternatives of the world (SPEC section 2) on the contact rig, on the table and on
 # the curved surfaces (about 8 minutes); then the surface scenarios run whole (about 5 minutes).

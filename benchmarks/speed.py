@@ -242,8 +242,9 @@ def main(argv=None) -> int:
     except Exception:  # not installed from a wheel: leave it out
         pass
     previous = json.loads(Path(args.out).read_text()) if Path(args.out).exists() else {}
-    if "ablation" in previous:  # benchmarks/ablation.py's figures, kept beside these
-        result["ablation"] = previous["ablation"]
+    for key in ("ablation", "build_up"):  # benchmarks/ablation.py's and build_up.py's figures, kept beside these
+        if key in previous:
+            result[key] = previous[key]
     Path(args.out).write_text(json.dumps(result, indent=2) + "\n")
 
     print(f"\npaper task, {args.duration:g} s simulated, 1 ms plant step, median of {args.repeats}:")

@@ -73,3 +73,22 @@ def test_loop_breakdown_short_run(tmp_path):
         assert row["calls_per_step"] == pytest.approx(1.0, abs=0.01), row  # +-1 call at the window's ends
         assert row["us_in_loop"] > 0 and row["us_at_rest"] > 0, row
     assert res["callbacks"]["signals"]["calls_per_step"] == pytest.approx(1.0, abs=0.01)
+
+
+def test_ablation_and_build_up_short_runs(tmp_path):
+    """The two accountings of a step run and write their tables; the build-up's increments add
+    up, within its one repetition, to the closed loop's whole cost."""
+    out = tmp_path / "results.json"
+    for script, extra in (("ablation.py", ["--cases", "floor", "full", "no_sensor", "core"]), ("build_up.py", [])):
+        r = subprocess.run([sys.executable, str(REPO / "benchmarks" / script), "--duration", "0.2", "--repeats", "1",
+                            "--out", str(out), *extra], cwd=REPO, capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr[-2000:]
+    res = json.loads(out.read_text())
+    cases = res["ablation"]["neural"]["cases"]
+    assert set(cases) == {"floor", "full", "no_sensor", "core"}
+    assert cases["floor"]["ratio_to_floor"] == 1.0 and cases["full"]["saving_us_per_step"] == 0.0
+    assert all(c["us_per_step"] > 0 for c in cases.values())
+    stages = res["build_up"]["neural"]["stages"]
+    assert list(stages) == ["floor", "+friction", "+sensor", "+reference", "+controller", "+log"]
+    total = sum(s["increment_us_per_step"] for s in stages.values())
+    assert total == pytest.approx(stages["+log"]["us_per_step"], rel=1e-9)
