@@ -120,11 +120,16 @@ def build(scenario, controller_name: str, log: dict, out: set[str]):
 
 def run(scenario, controller_name: str, log: dict, out: set[str], duration: float) -> float:
     """Microseconds per plant step of one case."""
+    return time_steps(scenario, *build(scenario, controller_name, log, out), duration)
+
+
+def time_steps(scenario, diagram, world, controller, duration: float) -> float:
+    """Microseconds per plant step of diagram over the task's first `duration` seconds, from the
+    scenario's start (the arm at q(0); the controller, if any, at its initial state)."""
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
     from scorbot_drake.reference import initial_state
 
-    diagram, world, controller = build(scenario, controller_name, log, out)
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
     context = simulator.get_mutable_context()
@@ -187,14 +192,19 @@ def main(argv=None) -> int:
         print(f"{c:20s} {row['us_per_step']:8.1f} {row['ratio_to_floor']:8.2f} {row['saving_us_per_step']:8.1f}")
     print(f"(full: {full:.0f} us a step; the floor: {rows['floor']['us_per_step']:.0f})")
     if args.out:
-        # Merged into the file under "ablation" (benchmarks/results.json holds speed.py's figures too).
-        out = Path(args.out)
-        result = json.loads(out.read_text()) if out.exists() else {}
-        result.setdefault("ablation", {})[args.controller] = {"duration": args.duration, "repeats": args.repeats,
-                                                               "cases": rows}
-        out.write_text(json.dumps(result, indent=2) + "\n")
-        print(f"wrote {args.out} (ablation.{args.controller})")
+        merge_into(args.out, "ablation", args.controller,
+                   {"duration": args.duration, "repeats": args.repeats, "cases": rows})
     return 0
+
+
+def merge_into(path, section: str, controller: str, figures: dict) -> None:
+    """Writes figures into the JSON file at path under [section][controller], keeping the rest of
+    it (benchmarks/results.json holds speed.py's figures too)."""
+    out = Path(path)
+    result = json.loads(out.read_text()) if out.exists() else {}
+    result.setdefault(section, {})[controller] = figures
+    out.write_text(json.dumps(result, indent=2) + "\n")
+    print(f"wrote {path} ({section}.{controller})")
 
 
 if __name__ == "__main__":

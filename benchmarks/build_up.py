@@ -23,10 +23,8 @@ the repetitions of the difference between two neighbouring stages in the same re
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -94,21 +92,9 @@ def build(scenario, controller_name: str, log: dict, stage: str):
 
 def run(scenario, controller_name: str, log: dict, stage: str, duration: float) -> float:
     """Microseconds per plant step of one stage."""
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+    import ablation
 
-    from scorbot_drake.reference import initial_state
-
-    diagram, world, controller = build(scenario, controller_name, log, stage)
-    simulator = Simulator(diagram)
-    ApplySimulatorConfig(scenario.simulator, simulator)
-    context = simulator.get_mutable_context()
-    world.plant.SetPositions(world.plant.GetMyMutableContextFromRoot(context), initial_state(scenario)[0])
-    if controller is not None:
-        controller.SetInitialState(controller.GetMyMutableContextFromRoot(context))
-    simulator.Initialize()
-    start = time.perf_counter()
-    simulator.AdvanceTo(duration)
-    return 1e6 * (time.perf_counter() - start) / round(duration / scenario.plant.time_step)
+    return ablation.time_steps(scenario, *build(scenario, controller_name, log, stage), duration)
 
 
 def main(argv=None) -> int:
@@ -144,12 +130,8 @@ def main(argv=None) -> int:
     for s, row in rows.items():
         print(f"{s:12s} {row['us_per_step']:8.1f} {row['increment_us_per_step']:10.1f} {row['ratio_to_floor']:8.2f}")
     if args.out:
-        out = Path(args.out)
-        result = json.loads(out.read_text()) if out.exists() else {}
-        result.setdefault("build_up", {})[args.controller] = {"duration": args.duration, "repeats": args.repeats,
-                                                               "stages": rows}
-        out.write_text(json.dumps(result, indent=2) + "\n")
-        print(f"wrote {args.out} (build_up.{args.controller})")
+        ablation.merge_into(args.out, "build_up", args.controller,
+                            {"duration": args.duration, "repeats": args.repeats, "stages": rows})
     return 0
 
 

@@ -130,18 +130,20 @@ class RunChecks:
         return ""
 
 
-def check_loop_stability(scenario) -> None:
+def check_loop_stability(scenario, reference=None) -> None:
     """Refuses, before a run, gains that the plant step cannot hold: the torque K_D L s is held
     over a step h, so joint j's velocity feedback is a discrete loop of gain h K_D,j / I_j, which
     must stay below 2 (I_j the joint's inertia at q(0), the mass matrix's diagonal, the rotor's
-    reflected inertia included). Raises a ScenarioError naming the joint and the limit."""
-    from .reference import initial_state
+    reflected inertia included). Raises a ScenarioError naming the joint and the limit.
+    reference: the scenario's TaskReference if one is at hand (its arm plant is then used)."""
+    from .reference import TaskReference, initial_state
     from .scenario import ScenarioError
-    from .world import JOINT_NAMES, make_arm_plant
+    from .world import JOINT_NAMES
 
-    plant = make_arm_plant(scenario)
+    reference = reference or TaskReference(scenario)
+    plant = reference.kinematics.plant
     ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, initial_state(scenario)[0])
+    plant.SetPositions(ctx, initial_state(scenario, reference)[0])
     inertia = np.diag(plant.CalcMassMatrix(ctx))
     h = scenario.plant.time_step
     for j, (K_D, I) in enumerate(zip(scenario.controller.K_D, inertia)):

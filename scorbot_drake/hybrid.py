@@ -107,7 +107,8 @@ _E, _ED, _TD, _TDD, _TDDD, _S, _R, _RR, _LS, _NORM, _ERR, _FORCE, _UPD, _NU, _UK
 # compiled into it, so that the kernel's cache can never hold an old layout).
 _INPUT_OFFSETS = np.array([REFERENCE.start("theta1d"), REFERENCE.start("theta1d_dot"), REFERENCE.start("theta1d_ddot"),
                            REFERENCE.start("lambda_d"), READING.start("lambda"), READING.start("F_E")])
-_SENSED = slice(READING.start("lambda"), READING["F_E"].stop)  # what the law reads of the sensor
+_SENSED_LAYOUT = READING.subset("lambda", "F_E")  # what the law reads of the sensor, where it lies:
+_SENSED = slice(READING.start("lambda"), READING.start("lambda") + _SENSED_LAYOUT.size)
 _EMPTY = np.zeros(0)
 
 
@@ -426,15 +427,14 @@ class HybridForceController(LeafSystem):
             fault = True
             bad = _first_not_finite(x, reading, reference, _SENSED.start, _SENSED.stop)
         if bad:
-            port, layout, value = (("plant_state", None, x), ("sensor_reading", READING, reading),
+            port, layout, value = (("plant_state", None, x), ("sensor_reading", _SENSED_LAYOUT, reading[_SENSED]),
                                    ("reference", REFERENCE, reference))[bad - 1]
-            self._raise_not_finite(context, port, layout, value if layout is not READING else value[_SENSED])
+            self._raise_not_finite(context, port, layout, value)
         return x, reading, reference, fault
 
     @staticmethod
     def _raise_not_finite(context, port, layout, value):
-        if layout is READING:
-            layout = READING.subset("lambda", "F_E")
+        """Names the port, and within it the first signal of `layout` that is not finite."""
         parts = layout.split(value) if layout is not None else {port: value}
         bad = [name for name, v in parts.items() if not np.isfinite(v).all()]
         name = bad[0] if bad else port

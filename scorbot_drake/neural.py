@@ -37,6 +37,8 @@ The "full" preset gives every network all 20 entries of x and the constant 1.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -157,21 +159,6 @@ class NeuralCompensator(Compensator):
         return sig.features if sig.features is not None else self.features(sig, None)
 
 
-@njit(cache=True)
-def _force_adaptation(W, sigma, L_s, J_h, lambda_err, joint_of_neuron, F_W, k_W, k_lambda):
-    """W_dot = F_W sigma_j r_j - k_W F_W ||r|| W_j with r = L s - k_lambda J_h^T lambda_err."""
-    r = np.empty(L_s.shape[0])
-    norm2 = 0.0
-    for j in range(L_s.shape[0]):
-        r[j] = L_s[j] - k_lambda * J_h[j] * lambda_err
-        norm2 += r[j] * r[j]
-    leak = k_W * np.sqrt(norm2)
-    out = np.empty(W.shape[0])
-    for h in range(W.shape[0]):
-        out[h] = F_W * (sigma[h] * r[joint_of_neuron[h]] - leak * W[h])
-    return out
-
-
 class NeuralForceCompensator(NeuralCompensator):
     """The paper's networks with a law that also learns from the force error (ours):
 
@@ -198,8 +185,9 @@ class NeuralForceCompensator(NeuralCompensator):
         self.k_lambda = float(k_lambda)
 
     def derivative(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
-        return _force_adaptation(state, self._sigma(sig), sig.L_s, sig.kin.J_h[0], sig.lambda_err,
-                                 self._joint_of_neuron, self.F_W, self.k_W, self.k_lambda)
+        """(P-23)'s kernel with r in place of L s."""
+        r = sig.L_s - self.k_lambda * sig.kin.J_h[0] * sig.lambda_err
+        return _adaptation(state, self._sigma(sig), r, self._joint_of_neuron, self.F_W, self.k_W, math.sqrt(r @ r))
 
 
 class NeuralHybridController(HybridForceController):

@@ -72,7 +72,7 @@ def prepare(scenario: Scenario, controller="neural") -> tuple[Station, object, S
     """Builds the closed loop with logging, sets the initial state, returns a simulator."""
     reference = TaskReference(scenario)  # sampled once: validated, then tabled by the source
     validate_reference(scenario, reference=reference)
-    check_loop_stability(scenario)
+    check_loop_stability(scenario, reference)
     station = build_diagram(scenario, controller=controller, log=True, reference=reference)
     diagram, plant = station.diagram, station.plant
     simulator = Simulator(diagram)
