@@ -17,7 +17,7 @@ them in about 15 us on a warm cache, but inside a closed loop, between two conta
 evict the caches, the same calls cost 40 to 50 us (92 with the caches flushed before each
 call); this kernel (numba, explicit loops, no Python objects inside) costs 3 us warm and about
 20 us flushed, and ConstraintKinematics.evaluate as a whole 6 to 8 us warm and 16 to 22 in the
-loop (`python -m scorbot_drake.kinematics`, benchmarks/loop_breakdown.py).
+loop (benchmarks/call_costs.py, benchmarks/loop_breakdown.py).
 """
 
 from __future__ import annotations
