@@ -19,6 +19,8 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+import numpy as np
+
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -42,7 +44,7 @@ def main(argv=None) -> int:
         "read_inputs": (ctrl, "_read_inputs"),
         "kinematics.evaluate": (ctrl.kinematics, "evaluate"),
         "compensator.features": (ctrl.compensator, "features"),
-        "sensor reading": (reading, "_measure"),
+        "sensor reading": (reading, "_read_into"),
     }
     originals = {}
     for name, (obj, attr) in pieces.items():
@@ -70,6 +72,7 @@ def main(argv=None) -> int:
     # The same pieces at rest, on the last context, with warm caches.
     cctx = ctrl.GetMyContextFromRoot(context)
     sctx = reading.GetMyContextFromRoot(context)
+    buffer = np.empty(reading.GetOutputPort("reading").size())
     sig = ctrl.signals(cctx)
     q = sig.q.copy()
 
@@ -81,7 +84,7 @@ def main(argv=None) -> int:
         "read_inputs": lambda: originals["read_inputs"](cctx),
         "kinematics.evaluate": fresh_kinematics,
         "compensator.features": lambda: originals["compensator.features"](sig, ctrl.kinematics),
-        "sensor reading": lambda: originals["sensor reading"](sctx),
+        "sensor reading": lambda: originals["sensor reading"](sctx, buffer),
     }
     rows = []
     print(f"{args.controller}, {args.duration:g} s: {1e6 * wall / steps:.1f} us a plant step")

@@ -32,14 +32,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.math import SpatialForce
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from .layout import Layout
 from .scenario import SensorConfig
-from .world import SENSOR_JOINT, TOOL_TIP_FRAME
+from .screw import ScrewChain, chain_poses, compose
 from .surfaces import Plane
+from .world import JOINT_NAMES, SENSOR_JOINT, TOOL_TIP_FRAME
 
 
 READING = Layout(("lambda", 1), ("F_E", 6), ("wrench_D_W", 6))
@@ -48,11 +49,11 @@ READING_SIZE = READING.size
 
 
 @njit(cache=True)
-def _raw_wrench(F_J, R_WB, map_J, map_g, weight_W):
-    """M_J F_J + M_g (R_WB^T m g_W): the tared wrench at D in D (`raw_wrench_D_D`), compiled."""
-    f_g = np.empty(3)
+def _raw_wrench(F_J, R_WD, map_J, map_g, weight_W):
+    """M_J F_J + M_g (R_WD^T m g_W): the tared wrench at D in D (`raw_wrench_D_D`), compiled."""
+    f_g = np.empty(3)  # the tool's weight in D
     for c in range(3):
-        f_g[c] = R_WB[0, c] * weight_W[0] + R_WB[1, c] * weight_W[1] + R_WB[2, c] * weight_W[2]
+        f_g[c] = R_WD[0, c] * weight_W[0] + R_WD[1, c] * weight_W[1] + R_WD[2, c] * weight_W[2]
     w = np.empty(6)
     for r in range(6):
         acc = 0.0
@@ -62,6 +63,28 @@ def _raw_wrench(F_J, R_WB, map_J, map_g, weight_W):
             acc += map_g[r, k] * f_g[k]
         w[r] = acc
     return w
+
+
+@njit(cache=True)
+def _tool_pose(x, axes, points, R_M, p_M):
+    """(R_WD, p_WD): the tool-tip frame's pose at q = x[:n] (x = [q; qdot]), by the screw chain."""
+    S, R, t = chain_poses(x[: axes.shape[0]], axes, points)
+    return compose(R[-1], t[-1], R_M, p_M)
+
+
+@njit(cache=True)
+def _measure_at(x, F_J, axes, points, R_M, p_M, map_J, map_g, weight_W):
+    """(w, R_WD, p_WD): the tared wrench at D in D and the pose of D, at the plant state x."""
+    R_WD, p_WD = _tool_pose(x, axes, points, R_M, p_M)
+    return _raw_wrench(F_J, R_WD, map_J, map_g, weight_W), R_WD, p_WD
+
+
+@njit(cache=True)
+def _reading_at(x, F_J, axes, points, R_M, p_M, map_J, map_g, weight_W, n_W, out):
+    """The reading (READING) into out from the plant state x, the weld's reaction F_J and the
+    surface normal n_W at D: `_measure_at`, then `_pack_reading`, in one call."""
+    R_WD, _ = _tool_pose(x, axes, points, R_M, p_M)
+    _pack_reading(_raw_wrench(F_J, R_WD, map_J, map_g, weight_W), R_WD, n_W, out)
 
 
 @njit(cache=True)
@@ -107,7 +130,8 @@ def _outputs_of_reading(system: LeafSystem, calc_reading, source) -> None:
 class ForceTorqueSensor(LeafSystem):
     """The ideal F/T sensor: the weld's reaction wrench turned into lambda and F_E.
 
-    Inputs  `reaction_forces` (the plant's, a list of SpatialForce), `body_poses` (the plant's).
+    Inputs  `reaction_forces` (the plant's, a list of SpatialForce), `plant_state` (the arm's
+            [q; qdot], 10; the tool's pose at q from the plant's own screw axes, screw.py).
     Output  `reading` (13): lambda (1), F_E (6, tool-tip frame, [moment; force]) and
             wrench_D_W (6, the whole tared environment wrench at D, world frame), in the order
             of READING: one callback per plant sample, what the controller and the logger read.
@@ -131,7 +155,6 @@ class ForceTorqueSensor(LeafSystem):
         joint = plant.GetJointByName(SENSOR_JOINT)
         self._joint_index = int(joint.index())
         tool = joint.child_body()
-        self._tool_index = int(tool.index())
         tip = plant.GetFrameByName(frame_name)
         if tip.body().index() != tool.index():
             raise ValueError(f"frame '{frame_name}' must be on the sensor's child body '{tool.name()}'")
@@ -144,15 +167,15 @@ class ForceTorqueSensor(LeafSystem):
         self._gravity_W = plant.gravity_field().gravity_vector().copy()
         self._weight_W = self._mass * self._gravity_W
         self._map_J, self._map_g = self._reading_map()
-        self._R_BD = self._X_BD.rotation().matrix()
+        self._chain = ScrewChain.from_plant(plant, JOINT_NAMES, tip)
+        c = self._chain  # what the compiled reading takes besides the inputs
+        self._constants = (c.axes, c.points, c.R_M, c.p_M, self._map_J, self._map_g, self._weight_W)
 
         self._reaction_port = self.DeclareAbstractInputPort(
             name="reaction_forces", model_value=AbstractValue.Make([SpatialForce()])
         )
-        self._poses_port = self.DeclareAbstractInputPort(
-            name="body_poses", model_value=AbstractValue.Make([RigidTransform()])
-        )
-        source = {self._reaction_port.ticket(), self._poses_port.ticket()}
+        self._state_port = self.DeclareVectorInputPort(name="plant_state", size=2 * len(JOINT_NAMES))
+        source = {self._reaction_port.ticket(), self._state_port.ticket()}
         _outputs_of_reading(self, self.CalcReading, source)
         self.DeclareVectorOutputPort(name="measurement", size=MEASUREMENT.size, calc=self.CalcMeasurement,
                                      prerequisites_of_calc=source)
@@ -168,22 +191,20 @@ class ForceTorqueSensor(LeafSystem):
         then shifted to D (tau_D = tau_env - [p_BoD]x f_env) and expressed in D. The map from
         [tau_J; f_J; f_g] to the result is linear and constant, built once (`_reading_map`).
         """
-        return self._raw_and_R_WB(context)[0]
+        return self._measure(context)[0]
 
-    def _raw_and_R_WB(self, context):
-        F_J = self._reaction_port.Eval(context)[self._joint_index].get_coeffs()
-        R_WB = self._poses_port.Eval(context)[self._tool_index].rotation().matrix()
-        return _raw_wrench(F_J, R_WB, self._map_J, self._map_g, self._weight_W), R_WB
+    def tool_pose(self, context) -> RigidTransform:
+        """X_WD, the tool-tip frame's pose at the measured q."""
+        R_WD, p_WD = self._pose(context)
+        return RigidTransform(RotationMatrix(R_WD), p_WD)
 
-    def _normal(self, context) -> np.ndarray:
-        """The surface's outward normal n at the measured point D (world)."""
-        if self._n_const is not None:
-            return self._n_const
-        X_WB = self._poses_port.Eval(context)[self._tool_index]
-        return self._surface.gradient(X_WB.multiply(self._X_BD.translation()))
+    def _pose(self, context):
+        c = self._chain
+        return _tool_pose(self._state_port.Eval(context), c.axes, c.points, c.R_M, c.p_M)
 
     def _reading_map(self) -> tuple[np.ndarray, np.ndarray]:
-        """(M_J 6x6, M_g 6x3): raw_wrench_D_D = M_J [tau_J; f_J] + M_g f_g_B."""
+        """(M_J 6x6, M_g 6x3): raw_wrench_D_D = M_J [tau_J; f_J] + M_g f_g_D, f_g_D the tool's
+        weight in D."""
 
         def skew(p):
             return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
@@ -197,12 +218,16 @@ class ForceTorqueSensor(LeafSystem):
         T_f = -np.hstack([R_BJc, P_J @ R_BJc, P_cm])
         T_D = T_f - P_D @ F_f
         M = np.vstack([R_DB @ T_D, R_DB @ F_f])
-        return M[:, :6].copy(), M[:, 6:].copy()
+        return M[:, :6].copy(), M[:, 6:] @ R_DB.T  # f_g_B = R_BD f_g_D
 
     def _measure(self, context):
         """(w, R_WD, n_W): the tared wrench at D in D, the tip frame's orientation, the normal."""
-        w, R_WB = self._raw_and_R_WB(context)
-        return w, R_WB @ self._R_BD, self._normal(context)
+        w, R_WD, p_WD = _measure_at(self._state_port.Eval(context), self._reaction(context), *self._constants)
+        return w, R_WD, (self._n_const if self._n_const is not None else self._surface.gradient(p_WD))
+
+    def _reaction(self, context) -> np.ndarray:
+        """F_CJc_Jc of the weld, [tau_J; f_J]."""
+        return self._reaction_port.Eval(context)[self._joint_index].get_coeffs()
 
     def CalcMeasurement(self, context, output: BasicVector):
         w, R_WD, n_W = self._measure(context)
@@ -211,8 +236,14 @@ class ForceTorqueSensor(LeafSystem):
     def CalcReading(self, context, output: BasicVector):
         """[lambda; F_E; wrench_D_W]: lambda = f . n; F_E the wrench at D in D less the normal
         force lambda n (expressed in D); wrench_D_W all of it in W."""
-        w, R_WD, n_W = self._measure(context)
-        _pack_reading(w, R_WD, n_W, output.get_mutable_value())
+        self._read_into(context, output.get_mutable_value())
+
+    def _read_into(self, context, out: np.ndarray) -> None:
+        """The reading (READING) into out: the tool's pose at the measured q and the weld's
+        reaction, one compiled call (a curved surface's normal at D asks for the pose first)."""
+        x = self._state_port.Eval(context)
+        n_W = self._n_const if self._n_const is not None else self._surface.gradient(self._pose(context)[1])
+        _reading_at(x, self._reaction(context), *self._constants, n_W, out)
 
 
 def is_ideal(config: SensorConfig) -> bool:
@@ -333,7 +364,8 @@ def add_force_torque_sensor(builder, plant, config: SensorConfig | None = None, 
     sensor = builder.AddNamedSystem(name if ideal else f"{name}_ideal",
                                     ForceTorqueSensor(plant, None, time_step, frame_name, surface))
     builder.Connect(plant.get_reaction_forces_output_port(), sensor.GetInputPort("reaction_forces"))
-    builder.Connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
+    arm = plant.GetJointByName(SENSOR_JOINT).model_instance()
+    builder.Connect(plant.get_state_output_port(arm), sensor.GetInputPort("plant_state"))
     if ideal:
         return sensor
     conditioning = builder.AddNamedSystem(name, SensorConditioning(config, time_step))

@@ -8,14 +8,13 @@ ContactResults (on the tool, shifted to D), in a pressed case and in a sliding c
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
-from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.math import SpatialForce
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from scorbot_drake.diagram import build_diagram
-from scorbot_drake.scenario import SensorConfig
+from scorbot_drake.scenario import Scenario, SensorConfig
 from scorbot_drake.sensors import MEASUREMENT, ForceTorqueSensor, SensorConditioning
 from scorbot_drake.statics import hold_torque
 from scorbot_drake.world import SENSOR_JOINT, TOOL_BODY, TOOL_TIP_FRAME, add_world
@@ -30,11 +29,15 @@ def world():
     return add_world(DiagramBuilder(), Scenario())
 
 
-def fixed_inputs(world, X_WB, f_c_W, tau_c_W):
+def fixed_inputs(world, q, f_c_W, tau_c_W):
     """Reaction on the tool at its frame origin (in the tool frame) when the environment applies
-    (tau_c_W, f_c_W) at D and gravity acts on the tool: the tool's balance, by hand."""
+    (tau_c_W, f_c_W) at D and gravity acts on the tool, the arm at q: the tool's balance, by hand.
+    Returns (reaction forces, plant state [q; 0], the tool's pose X_WB from Drake)."""
     plant = world.plant
+    pc = plant.CreateDefaultContext()
+    plant.SetPositions(pc, q)
     tool = plant.GetBodyByName(TOOL_BODY)
+    X_WB = tool.EvalPoseInWorld(pc)
     m = tool.default_mass()
     p_Bcm = tool.default_spatial_inertia().get_com()
     p_BD = plant.GetFrameByName(TOOL_TIP_FRAME).GetFixedPoseInBodyFrame().translation()
@@ -46,22 +49,20 @@ def fixed_inputs(world, X_WB, f_c_W, tau_c_W):
     tau_react_W = -tau_Bo
     react = [SpatialForce() for _ in range(plant.num_joints())]
     react[int(plant.GetJointByName(SENSOR_JOINT).index())] = SpatialForce(R.T @ tau_react_W, R.T @ f_react_W)
-    poses = [RigidTransform() for _ in range(plant.num_bodies())]
-    poses[int(tool.index())] = X_WB
-    return react, poses
+    return react, np.concatenate([q, np.zeros(5)]), X_WB
 
 
-@pytest.mark.parametrize("rpy", [(np.pi, 0, 0), (np.pi + 0.05, -0.03, 0.7)])
-def test_sensor_alone_closed_form(world, rpy):
+@pytest.mark.parametrize("q", [(0.0, -0.4, 1.2, 0.8, 0.0), (0.3, -0.2, 0.9, 1.1, 0.7)])
+def test_sensor_alone_closed_form(world, q):
     sensor = ForceTorqueSensor(world.plant)
     ctx = sensor.CreateDefaultContext()
-    X_WB = RigidTransform(RollPitchYaw(*rpy), [0.4, 0.1, 0.02])
     f_c = np.array([-1.5, 0.7, 10.0])
     tau_c = np.array([0.01, -0.02, 0.003])
-    react, poses = fixed_inputs(world, X_WB, f_c, tau_c)
+    react, x, X_WB = fixed_inputs(world, np.array(q), f_c, tau_c)
     sensor.GetInputPort("reaction_forces").FixValue(ctx, react)
-    sensor.GetInputPort("body_poses").FixValue(ctx, poses)
+    sensor.GetInputPort("plant_state").FixValue(ctx, x)
     R_WD = X_WB.rotation().matrix()  # the tip frame is parallel to the tool frame
+    assert_allclose(sensor.tool_pose(ctx).rotation().matrix(), R_WD, atol=1e-12)  # the chain's pose is Drake's
     assert sensor.GetOutputPort("lambda").Eval(ctx)[0] == pytest.approx(10.0, abs=1e-12)
     F_E = sensor.GetOutputPort("F_E").Eval(ctx)
     assert_allclose(F_E[:3], R_WD.T @ tau_c, atol=1e-12)
@@ -72,9 +73,9 @@ def test_sensor_alone_closed_form(world, rpy):
 def test_no_contact_reads_zero_after_tare(world):
     sensor = ForceTorqueSensor(world.plant)
     ctx = sensor.CreateDefaultContext()
-    react, poses = fixed_inputs(world, RigidTransform(RollPitchYaw(2.0, 0.4, -1.0), [0.3, 0, 0.2]), np.zeros(3), np.zeros(3))
+    react, x, _ = fixed_inputs(world, np.array([2.0, 0.4, -1.0, 0.3, 0.2]), np.zeros(3), np.zeros(3))
     sensor.GetInputPort("reaction_forces").FixValue(ctx, react)
-    sensor.GetInputPort("body_poses").FixValue(ctx, poses)
+    sensor.GetInputPort("plant_state").FixValue(ctx, x)
     assert_allclose(sensor.GetOutputPort("wrench_D_W").Eval(ctx), np.zeros(6), atol=1e-14)
 
 
@@ -82,9 +83,11 @@ def test_low_pass_filter_is_first_order(world):
     fc, dt = 20.0, 0.001
     ideal = ForceTorqueSensor(world.plant)
     ideal_ctx = ideal.CreateDefaultContext()
-    react, poses = fixed_inputs(world, RigidTransform(RollPitchYaw(np.pi, 0, 0), [0.4, 0, 0]), np.array([0, 0, 10.0]), np.zeros(3))
+    q_down = np.array(Scenario().robot.initial_q)
+    q_down[3] = -np.pi / 2 - q_down[1] - q_down[2]  # the tool pointing straight down
+    react, x, _ = fixed_inputs(world, q_down, np.array([0, 0, 10.0]), np.zeros(3))
     ideal.GetInputPort("reaction_forces").FixValue(ideal_ctx, react)
-    ideal.GetInputPort("body_poses").FixValue(ideal_ctx, poses)
+    ideal.GetInputPort("plant_state").FixValue(ideal_ctx, x)
     # The conditioning alone, on the ideal sensor's measurement of that wrench.
     sensor = SensorConditioning(SensorConfig(cutoff_frequency=fc), time_step=dt)
     ctx = sensor.CreateDefaultContext()

@@ -1,0 +1,184 @@
+"""The loop's cost against the floor, with the cases interleaved in short chunks in one process.
+
+    python benchmarks/interleaved.py [--duration 21] [--repeats 3] [--chunk 0.25]
+                                     [--cases floor python neural adaptive] [--out FILE]
+
+This machine's speed drifts by tens of percent over seconds (a shared virtual machine), so cases
+run one after the other see different machines. Here every case's simulator is built once, in
+one process, and all of them advance through the paper task together, `chunk` simulated seconds
+each in turn: a slow second of the machine falls on all cases alike. Each repetition runs the
+whole task; its ratio of a case to the floor is the case's total wall time over the floor's in
+that repetition, and the figure is the median over the repetitions (with the median of the
+per-chunk ratios beside it).
+
+  floor     the plant, table and contact driven by C++ sources replaying a neural run's
+            actuation and joint friction (benchmarks/speed.py's floor);
+  python    the floor with the actuation from the least a Python controller does: a LeafSystem
+            with 69 continuous states (derivatives zero) that reads the plant state and the
+            weld's reaction forces and outputs the replayed actuation: what having Python in
+            the loop costs before any work is done in it;
+  neural, adaptive, ...  the closed loop of that controller as `simulate` runs it, full 1 kHz log.
+
+--out FILE merges the figures into FILE (JSON) under "interleaved".
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def minimal_controller(replay: dict, weld_index: int):
+    """The `python` case's controller (see the module's docstring)."""
+    from pydrake.common.value import AbstractValue
+    from pydrake.multibody.math import SpatialForce
+    from pydrake.systems.framework import LeafSystem
+
+    class MinimalController(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self._state = self.DeclareVectorInputPort("plant_state", 10)
+            self._reaction = self.DeclareAbstractInputPort("reaction_forces", AbstractValue.Make([SpatialForce()]))
+            self.DeclareContinuousState(69)
+            self.DeclareVectorOutputPort("actuation", 5, self._calc, prerequisites_of_calc={self.all_input_ports_ticket()})
+            self._zeros = np.zeros(69)
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            derivatives.get_mutable_vector().SetFromVector(self._zeros)
+
+        def _calc(self, context, output):
+            self._state.Eval(context)
+            self._reaction.Eval(context)[weld_index]
+            k = min(int(round(context.get_time() * 1000.0)), len(replay["u"]) - 1)
+            output.SetFromVector(replay["u"][k])
+
+    return MinimalController()
+
+
+def _replay(scenario, replay: dict, python: bool):
+    """The floor's diagram, or with `python` the minimal Python controller in place of the
+    actuation's replay; (simulator, its start context)."""
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from scorbot_drake.reference import initial_state
+    from scorbot_drake.world import SENSOR_JOINT, add_world
+
+    def zoh(values):
+        return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(replay["t"], values.T))
+
+    builder = DiagramBuilder()
+    world = add_world(builder, scenario)
+    plant = world.plant
+    tau = builder.AddSystem(zoh(-replay["friction"]))  # the plant gets -tau_f
+    builder.Connect(tau.get_output_port(), plant.get_applied_generalized_force_input_port())
+    if python:
+        u = builder.AddSystem(minimal_controller(replay, int(plant.GetJointByName(SENSOR_JOINT).index())))
+        builder.Connect(plant.get_state_output_port(world.model), u.GetInputPort("plant_state"))
+        builder.Connect(plant.get_reaction_forces_output_port(), u.GetInputPort("reaction_forces"))
+    else:
+        u = builder.AddSystem(zoh(replay["u"]))
+    builder.Connect(u.get_output_port(), plant.get_actuation_input_port(world.model))
+    LogVectorOutput(plant.get_state_output_port(world.model), builder, scenario.plant.time_step)
+    simulator = Simulator(builder.Build())
+    ApplySimulatorConfig(scenario.simulator, simulator)
+    context = simulator.get_mutable_context()
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), initial_state(scenario)[0])
+    return simulator, context.Clone()
+
+
+def build_cases(cases, duration: float) -> dict:
+    """case name -> (simulator, steps per simulated second); the floor replays a neural run."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import speed
+
+    from scorbot_drake import load_scenario
+    from scorbot_drake.simulate import prepare
+
+    scenario = load_scenario("paper")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = str(Path(tmp) / "replay.npz")
+        speed.record_replay(duration, path)
+        with np.load(path) as f:
+            replay = {k: f[k] for k in f.files}
+    sims = {}
+    for case in cases:
+        if case in ("floor", "python"):
+            sims[case] = _replay(scenario, replay, python=case == "python")
+        else:
+            station, context, simulator = prepare(scenario, case)
+            sims[case] = (simulator, context.Clone())
+    return sims
+
+
+def run(sims: dict, duration: float, chunk: float) -> dict:
+    """One pass through the task: case -> list of wall times of its chunks."""
+    for simulator, start in sims.values():
+        simulator.get_mutable_context().SetTimeStateAndParametersFrom(start)
+        simulator.Initialize()
+    walls = {case: [] for case in sims}
+    t = 0.0
+    while t < duration - 1e-9:
+        t = min(t + chunk, duration)
+        for case, (simulator, _) in sims.items():
+            t0 = time.perf_counter()
+            simulator.AdvanceTo(t)
+            walls[case].append(time.perf_counter() - t0)
+    return walls
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--duration", type=float, default=21.0)
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--chunk", type=float, default=0.25)
+    p.add_argument("--cases", nargs="+", default=["floor", "python", "neural", "adaptive"])
+    p.add_argument("--out", default=None)
+    args = p.parse_args(argv)
+    if args.duration <= 0 or args.repeats < 1 or args.chunk <= 0 or args.cases[0] != "floor":
+        p.error("--duration and --chunk must be > 0, --repeats >= 1, and the first case the floor")
+    sims = build_cases(args.cases, args.duration)
+    run(sims, min(0.1, args.duration), 0.1)  # the compiled kernels loaded
+    steps = round(args.duration / 0.001)
+    ratios = {c: [] for c in args.cases}
+    chunk_ratios = {c: [] for c in args.cases}
+    us = {c: [] for c in args.cases}
+    for r in range(args.repeats):
+        walls = run(sims, args.duration, args.chunk)
+        floor = walls["floor"]
+        for c in args.cases:
+            us[c].append(1e6 * sum(walls[c]) / steps)
+            ratios[c].append(sum(walls[c]) / sum(floor))
+            chunk_ratios[c].append(statistics.median(w / f for w, f in zip(walls[c], floor)))
+        print(f"  repeat {r + 1}/{args.repeats}: " + ", ".join(
+            f"{c} {us[c][-1]:.0f} us/step ({ratios[c][-1]:.2f}x)" for c in args.cases), flush=True)
+    figures = {c: {"us_per_step": statistics.median(us[c]), "ratio_to_floor": statistics.median(ratios[c]),
+                   "chunk_ratio_median": statistics.median(chunk_ratios[c]),
+                   "real_time_factor": 1e3 / statistics.median(us[c])} for c in args.cases}
+    print(f"\npaper task, {args.duration:g} s, chunks of {args.chunk:g} s interleaved, median of {args.repeats}:")
+    print(f"{'case':10s} {'us/step':>8s} {'/ floor':>8s} {'chunks':>7s} {'x real time':>11s}")
+    for c, f in figures.items():
+        print(f"{c:10s} {f['us_per_step']:8.1f} {f['ratio_to_floor']:8.2f} {f['chunk_ratio_median']:7.2f} "
+              f"{f['real_time_factor']:11.2f}")
+    for case, limit in (("neural", 2.0), ("adaptive", 2.5)):
+        if case in figures:
+            v = figures[case]["ratio_to_floor"]
+            print(f"  target: {case} ratio_to_floor {v:.2f} <= {limit} ({'met' if v <= limit else 'not met'})")
+    if args.out:
+        import ablation
+
+        ablation.merge_into(args.out, "interleaved", "paper", {"chunk": args.chunk, "duration": args.duration,
+                                                               "repeats": args.repeats, "cases": figures})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
