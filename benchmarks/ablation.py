@@ -52,6 +52,7 @@ def build(scenario, controller_name: str, log: dict, out: set[str]):
     from pydrake.trajectories import PiecewisePolynomial
 
     from scorbot_drake.controllers import make_controller
+    from scorbot_drake.diagram import actuation_port
     from scorbot_drake.friction import JointFriction
     from scorbot_drake.reference import REFERENCE, ReferenceSource
     from scorbot_drake.sensors import READING, add_force_torque_sensor
@@ -103,7 +104,10 @@ def build(scenario, controller_name: str, log: dict, out: set[str]):
         if f"port:{name}" in out:
             port = replay(builder, logged[name])
         builder.Connect(port, controller.GetInputPort(name))
-    builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(model))
+    # As build_diagram wires it (the packed diagnostics' first slice), or without the diagnostics
+    # the controller's own actuation port.
+    actuation = controller.GetOutputPort("actuation") if "diagnostics" in out else actuation_port(builder, controller)
+    builder.Connect(actuation, plant.get_actuation_input_port(model))
     ports["controller.compensator_state"] = controller.GetOutputPort("compensator_state")
     if "diagnostics" not in out:
         ports["controller.diagnostics"] = controller.GetOutputPort("diagnostics")

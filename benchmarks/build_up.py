@@ -40,6 +40,7 @@ def build(scenario, controller_name: str, log: dict, stage: str):
 
     import ablation
     from scorbot_drake.controllers import make_controller
+    from scorbot_drake.diagram import actuation_port
     from scorbot_drake.friction import JointFriction
     from scorbot_drake.reference import ReferenceSource
     from scorbot_drake.sensors import add_force_torque_sensor
@@ -77,7 +78,7 @@ def build(scenario, controller_name: str, log: dict, stage: str):
         builder.Connect(plant.get_state_output_port(model), controller.GetInputPort("plant_state"))
         builder.Connect(sensor.GetOutputPort("reading"), controller.GetInputPort("sensor_reading"))
         builder.Connect(reference.GetOutputPort("samples"), controller.GetInputPort("reference"))
-        builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(model))
+        builder.Connect(actuation_port(builder, controller), plant.get_actuation_input_port(model))
     else:
         builder.Connect(replay(builder, log["controller.actuation"]), plant.get_actuation_input_port(model))
     if len(logged) == 1:

@@ -77,7 +77,7 @@ def main(argv=None) -> int:
     q = sig.q.copy()
 
     def fresh_kinematics():
-        ctrl.kinematics._last = None  # a new q each time, as in the loop
+        ctrl.kinematics._last_key = None  # a new q each time, as in the loop
         return originals["kinematics.evaluate"](q)
 
     at_rest = {

@@ -17,7 +17,7 @@ import warnings
 from dataclasses import dataclass, field
 
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, PortDataType
-from pydrake.systems.primitives import LogVectorOutput, Multiplexer
+from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, Multiplexer
 
 from .friction import JointFriction
 from .hardware import add_sampled_io, control_period
@@ -74,6 +74,21 @@ def add_station(builder: DiagramBuilder, scenario: Scenario):
 
         MeshcatVisualizer.AddToBuilder(builder, world.scene_graph, StartMeshcat())
     return world, friction, sensor
+
+
+def actuation_port(builder: DiagramBuilder, controller: LeafSystem):
+    """The port to wire the plant's actuation from. A controller whose packed `diagnostics`
+    output starts with the actuation (a HybridForceController: DIAGNOSTICS) is read through a
+    C++ Demultiplexer of that output, so the plant's step costs no Python callback of its own
+    (the diagnostics are computed once per step anyway, for the log); any other controller
+    through its `actuation` port."""
+    layout = getattr(controller, "DIAGNOSTICS", None)
+    if layout is None or not controller.HasOutputPort("diagnostics") or layout.names[0] != "actuation":
+        return controller.GetOutputPort("actuation")
+    n = layout.size_of("actuation")
+    split = builder.AddNamedSystem(f"{controller.get_name()}_actuation", Demultiplexer([n, layout.size - n]))
+    builder.Connect(controller.GetOutputPort("diagnostics"), split.get_input_port())
+    return split.get_output_port(0)
 
 
 def uses_legacy_inputs(controller: LeafSystem) -> bool:
@@ -142,7 +157,7 @@ def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None
         else:
             builder.Connect(plant.get_state_output_port(world.model), controller.GetInputPort("plant_state"))
             connect_sensor(builder, sensor, controller)
-            builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(world.model))
+            builder.Connect(actuation_port(builder, controller), plant.get_actuation_input_port(world.model))
         connect_reference(builder, reference, controller)
         for system in (controller, reference):
             for i in range(system.num_output_ports()):

@@ -79,7 +79,7 @@ def add_sampled_io(builder, scenario, plant, model, sensor, controller):
     builder.Connect(plant.get_state_output_port(model), encoders.get_input_port())
     builder.Connect(encoders.get_output_port(), controller.GetInputPort("plant_state"))
     holds = {}
-    from .diagram import uses_legacy_inputs
+    from .diagram import actuation_port, uses_legacy_inputs
 
     pairs = (("lambda", "lambda"), ("F_E", "F_E")) if uses_legacy_inputs(controller) else (("reading", "sensor_reading"),)
     for name, port in pairs:
@@ -88,7 +88,7 @@ def add_sampled_io(builder, scenario, plant, model, sensor, controller):
         builder.Connect(zoh.get_output_port(), controller.GetInputPort(port))
         holds[name] = zoh
     hold_u = builder.AddNamedSystem("hold_actuation", ZeroOrderHold(T, NUM_JOINTS))
-    builder.Connect(controller.GetOutputPort("actuation"), hold_u.get_input_port())
+    builder.Connect(actuation_port(builder, controller), hold_u.get_input_port())
     builder.Connect(hold_u.get_output_port(), plant.get_actuation_input_port(model))
     holds["actuation"] = hold_u
     return encoders, holds

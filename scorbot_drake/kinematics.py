@@ -120,6 +120,16 @@ def _constraint_rows(g, J_W):
     return J_h, _L_of(J_h[0])
 
 
+@njit(cache=True)
+def _plane_kinematics(q, axes, points, R_M, p_M, n, o):
+    """(R_WD, p_WD, J_W, J_b, J_h, L, h) at q on the plane through o with normal n, in one call:
+    h = n . (p_WD - o) and g = n everywhere."""
+    R_WD, p_WD, J_W = forward(q, axes, points, R_M, p_M)
+    J_h, L = _constraint_rows(n, J_W)
+    h = n[0] * (p_WD[0] - o[0]) + n[1] * (p_WD[1] - o[1]) + n[2] * (p_WD[2] - o[2])
+    return R_WD, p_WD, J_W, express_in(R_WD, J_W), J_h, L, h
+
+
 def theta1_of(q) -> np.ndarray:
     """theta1 = (q1, q3, q4, q5)."""
     return np.asarray(q, float)[THETA1_INDEX]
@@ -154,9 +164,13 @@ class ConstraintKinematics:
         self._world = plant.world_frame()
         self._origin = np.zeros(3)
         self._plane_normal = surface.n.copy() if isinstance(surface, Plane) else None
+        self._plane_origin = surface.o.copy() if isinstance(surface, Plane) else None
+        if self._plane_normal is not None:
+            self._plane_normal.flags.writeable = False  # it is every evaluation's g
         self._chain = ScrewChain.from_plant(plant, JOINT_NAMES, self._frame_D)
         self._context_q: np.ndarray | None = None
         self._last: ConstraintEval | None = None
+        self._last_key: bytes | None = None  # the bytes of _last.q
         self._last_q2 = 0.0
         self._ldot_key = None
         self._ldot = None
@@ -191,11 +205,15 @@ class ConstraintKinematics:
         """h, J_h, L, J_b and X_WD at q (cached for a repeated q; its arrays are read-only), in
         closed form from the plant's own screw axes (scorbot_drake/screw.py)."""
         q = np.array(q, float)  # a copy: the caller may reuse its array
-        last = self._last
-        if last is not None and q.shape == last.q.shape and (q == last.q).all():
-            return last
+        key = q.tobytes()
+        if key == self._last_key:
+            return self._last
         c = self._chain
-        return self._remember(q, *_constraint_kinematics(q, c.axes, c.points, c.R_M, c.p_M))
+        if self._plane_normal is None:
+            return self._remember(q, *_constraint_kinematics(q, c.axes, c.points, c.R_M, c.p_M))
+        R_WD, p_WD, J_W, J_b, J_h, L, h = _plane_kinematics(q, c.axes, c.points, c.R_M, c.p_M, self._plane_normal,
+                                                            self._plane_origin)
+        return self._store(key, ConstraintEval(q, h, J_h, L, J_b, J_W, R_WD, p_WD, self._plane_normal))
 
     def evaluate_with_drake(self, q) -> ConstraintEval:
         """The same as evaluate(q), from Drake's CalcPoseInWorld and CalcJacobianSpatialVelocity
@@ -217,10 +235,13 @@ class ConstraintKinematics:
     def _remember(self, q, R_WD, p_WD, J_W, J_b) -> ConstraintEval:
         g = self._normal(p_WD)
         J_h, L = _constraint_rows(g, J_W)
-        for a in (q, L, J_b, J_W, R_WD, p_WD, J_h):
-            a.flags.writeable = False  # shared by every caller of this q
-        e = ConstraintEval(q, self.surface.phi(p_WD), J_h, L, J_b, J_W, R_WD, p_WD, g)
-        self._last = e
+        return self._store(q.tobytes(), ConstraintEval(q, self.surface.phi(p_WD), J_h, L, J_b, J_W, R_WD, p_WD, g))
+
+    def _store(self, key: bytes, e: ConstraintEval) -> ConstraintEval:
+        """Keeps e as the evaluation of the q whose bytes are key; its arrays made read-only."""
+        for a in (e.q, e.L, e.J_b, e.J_W, e.R_WD, e.p_WD, e.J_h):
+            a.setflags(write=False)  # shared by every caller of this q
+        self._last, self._last_key = e, key
         return e
 
     def _drake_at(self, q: np.ndarray) -> None:

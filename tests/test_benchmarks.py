@@ -31,7 +31,8 @@ def test_speed_benchmark_short_run_writes_its_table(tmp_path):
     assert cases["floor"]["replay_q_deviation_at_end"] < 1e-3
     # One plant step = one evaluation of the controller's inputs-only work, one derivative
     # evaluation (explicit Euler, at the weights before the step), one evaluation of the law at
-    # the weights after it (the packed diagnostics output), which the actuation slices.
+    # the weights after it (the packed diagnostics output), whose first slice the plant reads
+    # through a C++ Demultiplexer: the controller's own actuation port is never called.
     for name in ("neural", "neural_log10ms", "adaptive"):
         cb = cases[name]["callbacks"]
         assert cb["signals"]["calls_per_step"] == 1.0, cb
@@ -39,7 +40,7 @@ def test_speed_benchmark_short_run_writes_its_table(tmp_path):
         # A difference of two noisy timings (it can come out negative in a 0.3 s run): reported.
         assert math.isfinite(cases[name]["controller_share_us_per_step"])
         assert cb["derivatives"]["calls_per_step"] == 1.0, cb
-        assert cb["actuation"]["calls_per_step"] == 1.0, cb
+        assert "actuation" not in cb, cb
         assert cases[name]["derivative_evaluations"] == 300
     assert cases["neural"]["log_mb"] > 0
     assert "floor" in r.stdout and "x real time" in r.stdout
