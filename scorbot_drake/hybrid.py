@@ -109,6 +109,8 @@ _INPUT_OFFSETS = np.array([REFERENCE.start("theta1d"), REFERENCE.start("theta1d_
                            REFERENCE.start("lambda_d"), READING.start("lambda"), READING.start("F_E")])
 _SENSED_LAYOUT = READING.subset("lambda", "F_E")  # what the law reads of the sensor, where it lies:
 _SENSED = slice(READING.start("lambda"), READING.start("lambda") + _SENSED_LAYOUT.size)
+_F_E = READING["F_E"]
+_LAMBDA_D = int(_INPUT_OFFSETS[3])
 _EMPTY = np.zeros(0)
 
 
@@ -189,8 +191,8 @@ class ControlSignals:
         p = np.empty(SIGNALS_SIZE)
         _law_signals(plant_state, sensor_reading, reference, _INPUT_OFFSETS, THETA1, kin.L, kin.J_h[0], kin.J_b,
                      Lambda, K_D, float(K_F), p)
-        return cls(t, plant_state[:NUM_JOINTS], plant_state[NUM_JOINTS:], kin, sensor_reading[READING["F_E"]],
-                   float(reference[_INPUT_OFFSETS[3]]), p, None, sensor_fault)
+        return cls(t, plant_state[:NUM_JOINTS], plant_state[NUM_JOINTS:], kin, sensor_reading[_F_E],
+                   float(reference[_LAMBDA_D]), p, None, sensor_fault)
 
     @property
     def x(self) -> np.ndarray:
@@ -358,7 +360,8 @@ class HybridForceController(LeafSystem):
         tickets = {self._signals.ticket()}
         if n:
             tickets.add(self.xc_ticket())
-        self._derivatives = self._timed("derivatives", self._CalcDerivatives)
+        if self.profile:  # timed into `stats`; otherwise DoCalcTimeDerivatives does the work itself
+            self.DoCalcTimeDerivatives = self._timed("derivatives", self._CalcDerivatives)
 
         # The control step (P-17) is the packed `diagnostics` output itself (every signal of
         # DIAGNOSTICS, one kernel): an output port is a cache entry of its own, and the
@@ -452,14 +455,14 @@ class HybridForceController(LeafSystem):
     def _CalcSignals(self, context, abstract_value):
         sig = self.signals(context)
         sig.features = self.compensator.features(sig, self.kinematics)
-        sig.packed.flags.writeable = False  # shared by the step, the derivatives, the compensator
+        sig.packed.setflags(write=False)  # shared by the step, the derivatives, the compensator
         abstract_value.set_value(sig)
 
     def _split_state(self, context) -> tuple[np.ndarray, float]:
-        """(the compensator's state, int lambda_err or 0)."""
+        """(the compensator's state, int lambda_err or 0): a read-only view of the context's."""
         if not self._num_states:
             return _EMPTY, 0.0
-        state = context.get_continuous_state_vector().CopyToVector()
+        state = context.get_continuous_state_vector().value()
         if self._has_integral:
             return state[: self._nc], float(state[-1])
         return state, 0.0
@@ -485,11 +488,11 @@ class HybridForceController(LeafSystem):
     def DoCalcTimeDerivatives(self, context, derivatives):
         """The compensator's adaptation (e.g. P-23) and d/dt int lambda_err = lambda_err; both
         zero on a stale reading (sensor_fault "hold"), the integral's also while clamped."""
-        if derivatives.size() == 0:
-            return
-        self._derivatives(context, derivatives)
+        self._CalcDerivatives(context, derivatives)
 
     def _CalcDerivatives(self, context, derivatives):
+        if not self._num_states:
+            return
         sig = self._signals.Eval(context)
         comp_state, integral_state = self._split_state(context)
         if sig.sensor_fault:  # a stale reading: adapt nothing
