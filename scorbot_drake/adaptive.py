@@ -223,7 +223,10 @@ class Regressor:
 
     def compute(self, q, qdot, qr_dot, qr_ddot) -> np.ndarray:
         """Y (5 x 55): the link columns, then diag(qr_dot) for the viscous coefficients."""
-        return np.hstack([self.links(q, qdot, qr_dot, qr_ddot), np.diag(np.asarray(qr_dot, float))])
+        n = self._chain.n
+        Y = np.zeros((n, 11 * n))
+        Y[:, 10 * n:] = np.diag(np.asarray(qr_dot, float))
+        return self._chain.christoffel_into(q, qdot, qr_dot, qr_ddot, Y)
 
     def known_torque(self, qr_ddot) -> np.ndarray:
         """M_r qr_ddot, the reflected rotor inertia's share (known, not adapted)."""

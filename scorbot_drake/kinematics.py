@@ -130,6 +130,36 @@ def _plane_kinematics(q, axes, points, R_M, p_M, n, o):
     return R_WD, p_WD, J_W, express_in(R_WD, J_W), J_h, L, h
 
 
+@njit(cache=True)
+def _ldot_times_plane(p_WD, J_W, L, J_h, g, theta1dot, w):
+    """Ldot(q, theta1dot) w on a plane (`ConstraintKinematics.Ldot_times`; no curvature term),
+    from the kinematics at q, in one call."""
+    n = J_W.shape[1]
+    V = np.zeros((4, n))  # the polarisation's velocities: v + u, v - u, v + e2, v - e2
+    for r in range(n):
+        v = 0.0
+        for c in range(L.shape[1]):
+            v += L[r, c] * theta1dot[c]
+        V[0, r] = V[1, r] = V[2, r] = V[3, r] = v
+    j1_w = 0.0
+    for c, i in enumerate(_THETA1):
+        V[0, i] += w[c]
+        V[1, i] -= w[c]
+        j1_w += J_h[i] * w[c]
+    V[2, THETA2_INDEX] += 1.0
+    V[3, THETA2_INDEX] -= 1.0
+    B = point_bias_accelerations(p_WD, J_W, V)
+    b = np.empty(4)
+    for k in range(4):
+        b[k] = B[k, 0] * g[0] + B[k, 1] * g[1] + B[k, 2] * g[2]
+    j1dot_w = (b[0] - b[1]) / 4.0
+    j2dot = (b[2] - b[3]) / 4.0
+    j2 = J_h[THETA2_INDEX]
+    out = np.zeros(n)
+    out[THETA2_INDEX] = -(j1dot_w * j2 - j1_w * j2dot) / j2**2
+    return out
+
+
 def theta1_of(q) -> np.ndarray:
     """theta1 = (q1, q3, q4, q5)."""
     return np.asarray(q, float)[THETA1_INDEX]
@@ -344,6 +374,9 @@ class ConstraintKinematics:
         j2dot = Jdot_h(v) e_2, the arm's part of each by polarisation [B(v + x) - B(v - x)] / 4.
         """
         e = self.evaluate(q)
+        if self._plane_normal is not None:  # the hot path of the adaptive loop on a plane, compiled
+            return _ldot_times_plane(e.p_WD, e.J_W, e.L, e.J_h[0], e.g, np.asarray(theta1dot, float),
+                                     np.asarray(w, float))
         v = e.L @ np.asarray(theta1dot, float)
         u = q_of(w, 0.0)
         e2 = np.zeros(5)
@@ -351,7 +384,7 @@ class ConstraintKinematics:
         b = self._biases_D(e.q, np.vstack([v + u, v - u, v + e2, v - e2])) @ e.g
         j1dot_w = (b[0] - b[1]) / 4.0
         j2dot = (b[2] - b[3]) / 4.0
-        if self._plane_normal is None:  # a curved surface: its share (the adaptive loop's hot path on a plane skips it)
+        if self._plane_normal is None:  # a curved surface: its share
             curvature = self._curvature_term(e, v, np.column_stack([u, e2]))
             j1dot_w += curvature[0]
             j2dot += curvature[1]

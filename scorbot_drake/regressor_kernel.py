@@ -143,6 +143,21 @@ def add_id_regressor(S, R_link, p_link, v, vdot, a0_linear, scale, Y):
                 Y[j, 10 * i + col] += scale * acc_col
 
 
+@njit(cache=True)
+def christoffel_regressor(q, qdot, qr_dot, qr_ddot, axes, points, R_B0, p_B0, gravity, Y):
+    """Y[:, :10 n] = Y_links(q, qdot, qr_dot, qr_ddot) (`ChainRegressor.christoffel`), in one call;
+    Y's other columns are left as they are."""
+    n = q.shape[0]
+    S, R_link, p_link = link_frames(q, axes, points, R_B0, p_B0)  # once for both terms
+    v = np.empty(n)
+    for j in range(n):
+        v[j] = 0.5 * (qdot[j] + qr_dot[j])
+    add_id_regressor(S, R_link, p_link, v, qr_ddot, -gravity, 1.0, Y)
+    for j in range(n):
+        v[j] = 0.5 * (qdot[j] - qr_dot[j])
+    add_id_regressor(S, R_link, p_link, v, np.zeros(n), np.zeros(3), -1.0, Y)
+
+
 class ChainRegressor:
     """Y_id of the arm's links (n x 10 n), read from a Drake plant's joints and bodies at q = 0."""
 
@@ -162,9 +177,10 @@ class ChainRegressor:
     def christoffel(self, q, qdot, qr_dot, qr_ddot) -> np.ndarray:
         """Y_links with Y_links pi = M qr_ddot + C(q, qdot) qr_dot + G(q), C the Christoffel form:
         by polarisation, Y_id(q, v1, qr_ddot; -g) - Y_id(q, v2, 0; 0), v1,2 = (qdot +- qr_dot) / 2."""
-        q, qdot, qr_dot = np.asarray(q, float), np.asarray(qdot, float), np.asarray(qr_dot, float)
-        frames = link_frames(q, self.axes, self.points, self.R_B0, self.p_B0)  # once for both
-        Y = np.zeros((self.n, 10 * self.n))
-        add_id_regressor(*frames, 0.5 * (qdot + qr_dot), np.asarray(qr_ddot, float), -self.gravity, 1.0, Y)
-        add_id_regressor(*frames, 0.5 * (qdot - qr_dot), np.zeros(self.n), np.zeros(3), -1.0, Y)
+        return self.christoffel_into(q, qdot, qr_dot, qr_ddot, np.zeros((self.n, 10 * self.n)))
+
+    def christoffel_into(self, q, qdot, qr_dot, qr_ddot, Y: np.ndarray) -> np.ndarray:
+        """Adds Y_links into the first 10 n columns of Y (zeros there) and returns Y."""
+        christoffel_regressor(np.asarray(q, float), np.asarray(qdot, float), np.asarray(qr_dot, float),
+                              np.asarray(qr_ddot, float), self.axes, self.points, self.R_B0, self.p_B0, self.gravity, Y)
         return Y
