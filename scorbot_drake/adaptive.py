@@ -52,6 +52,7 @@ What each call costs: `python benchmarks/call_costs.py`.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, InitializeAutoDiff
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (
@@ -67,7 +68,7 @@ from pydrake.multibody.tree import (
 from .hybrid import THETA1, Compensator, ControlSignals, HybridForceController
 from .kinematics import ConstraintKinematics
 from .scenario import NUM_JOINTS, AdaptiveConfig, ControllerConfig
-from .regressor_kernel import ChainRegressor
+from .regressor_kernel import ChainRegressor, christoffel_regressor
 from .world import FLANGE_BODY, JOINT_NAMES, TOOL_BODY
 
 LINK_BODIES = ("turret", "upper_arm", "forearm", "wrist_pitch_link", FLANGE_BODY)
@@ -240,6 +241,25 @@ class Regressor:
 # --- the compensator and the controller ------------------------------------------------------
 
 
+@njit(cache=True)
+def _features(q, qdot, L, theta1r_dot, theta1r_ddot, Ldot_theta1r_dot, M_r, axes, points, R_B0, p_B0, gravity):
+    """(Y (n x 11 n), M_r qr_ddot) with qr_dot = L theta1r_dot, qr_ddot = L theta1r_ddot + Ldot
+    theta1r_dot: `AdaptiveCompensator.features` in one call (the regressor's link columns, then
+    diag(qr_dot) for the viscous coefficients)."""
+    n = q.shape[0]
+    qr_dot = np.zeros(n)
+    qr_ddot = Ldot_theta1r_dot.copy()
+    for r in range(n):
+        for c in range(L.shape[1]):
+            qr_dot[r] += L[r, c] * theta1r_dot[c]
+            qr_ddot[r] += L[r, c] * theta1r_ddot[c]
+    Y = np.zeros((n, 11 * n))
+    christoffel_regressor(q, qdot, qr_dot, qr_ddot, axes, points, R_B0, p_B0, gravity, Y)
+    for j in range(n):
+        Y[j, 10 * n + j] = qr_dot[j]
+    return Y, M_r * qr_ddot
+
+
 class AdaptiveCompensator(Compensator):
     """f_hat = Y a_hat + M_r qr_ddot, a_hat_dot = Gamma Y^T L s; state: a_hat (55, layout above)."""
 
@@ -264,9 +284,13 @@ class AdaptiveCompensator(Compensator):
 
     def features(self, sig: ControlSignals, kinematics: ConstraintKinematics):
         """(Y, M_r qr_ddot) of the signals: they do not depend on a_hat, so the controller computes
-        them once per sample (its `signals` cache entry) and every state shares them."""
-        qr_dot, qr_ddot = self.reference(sig, kinematics)
-        return self.regressor.compute(sig.q, sig.qdot, qr_dot, qr_ddot), self.regressor.known_torque(qr_ddot)
+        them once per sample (its `signals` cache entry) and every state shares them. One
+        compiled call (`_features`) after Ldot theta1r_dot: `reference` and `Regressor.compute`
+        are the same in numpy (the tests hold the law to them)."""
+        c = self.regressor._chain
+        Ldot_w = kinematics.Ldot_times(sig.q, sig.qdot[THETA1], sig.theta1r_dot)
+        return _features(sig.q, sig.qdot, sig.kin.L, sig.theta1r_dot, sig.theta1r_ddot, Ldot_w, self.regressor.M_r,
+                         c.axes, c.points, c.R_B0, c.p_B0, c.gravity)
 
     def output(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
         """f_hat = Y a_hat + M_r qr_ddot."""
