@@ -160,6 +160,18 @@ def _ldot_times_plane(p_WD, J_W, L, J_h, g, theta1dot, w):
     return out
 
 
+@njit(cache=True)
+def _plane_h_and_dh_dq2(qs, axes, points, R_M, p_M, n, o):
+    """(h, dh/dq2) at each row of qs on the plane through o with normal n."""
+    k = qs.shape[0]
+    h, dh = np.empty(k), np.empty(k)
+    for i in range(k):
+        _, p_WD, J_W = forward(qs[i], axes, points, R_M, p_M)
+        h[i] = n[0] * (p_WD[0] - o[0]) + n[1] * (p_WD[1] - o[1]) + n[2] * (p_WD[2] - o[2])
+        dh[i] = n[0] * J_W[3, THETA2_INDEX] + n[1] * J_W[4, THETA2_INDEX] + n[2] * J_W[5, THETA2_INDEX]
+    return h, dh
+
+
 def theta1_of(q) -> np.ndarray:
     """theta1 = (q1, q3, q4, q5)."""
     return np.asarray(q, float)[THETA1_INDEX]
@@ -284,6 +296,15 @@ class ConstraintKinematics:
         """h and dh/dq2 only: the cheap path of Newton's iteration."""
         _, p_WD, J_W = self._chain.forward(np.asarray(q, float))
         return self.surface.phi(p_WD), float(self._normal(p_WD) @ J_W[3:, THETA2_INDEX])
+
+    def h_and_dh_dq2_at(self, qs) -> tuple[np.ndarray, np.ndarray]:
+        """h and dh/dq2 at each row of qs (k x 5): on a plane in one compiled call, else by row."""
+        qs = np.ascontiguousarray(np.asarray(qs, float).reshape(-1, 5))
+        if self._plane_normal is not None:
+            c = self._chain
+            return _plane_h_and_dh_dq2(qs, c.axes, c.points, c.R_M, c.p_M, self._plane_normal, self._plane_origin)
+        pairs = [self._h_and_dh_dq2(q) for q in qs]
+        return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
     def h(self, q) -> float:
         """h(q) = phi(p_D(q)) [m]: z_D - z_table on the table."""

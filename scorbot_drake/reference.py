@@ -450,9 +450,9 @@ def _suspect_samples(stacked, samples, scenario: Scenario, kin: ConstraintKinema
     q, qdot = stacked["q_d"], stacked["qdot_d"]
     bad |= np.any((q < lower) | (q > upper), axis=1)
     bad |= np.any(np.abs(qdot) > vmax * (1 + 1e-12), axis=1)
-    for k in np.flatnonzero(~bad):
-        h, dh_dq2 = kin._h_and_dh_dq2(q[k])
-        bad[k] = abs(h) > 1e-9 or abs(dh_dq2) < MIN_DH_DQ2
+    ok = np.flatnonzero(~bad)
+    h, dh_dq2 = kin.h_and_dh_dq2_at(q[ok])
+    bad[ok] = (np.abs(h) > 1e-9) | (np.abs(dh_dq2) < MIN_DH_DQ2)
     return bad
 
 
@@ -525,7 +525,9 @@ class ReferenceSource(LeafSystem):
         if not (math.isfinite(self.period) and self.period >= 0):
             raise ValueError(f"period = {period!r} is out of range: allowed a number >= 0")
         if self.period > 0:
-            self._table = np.array([pack(sample) for sample in self._reference.samples_every(self.period)])
+            samples = self._reference.samples_every(self.period)
+            self._table = np.hstack([np.array([getattr(sample, name) for sample in samples]).reshape(len(samples), -1)
+                                     for name in REFERENCE.names])  # = pack of each sample, field by field
             self._table.flags.writeable = False
             self._k = self.DeclareDiscreteState(1)  # k, the sample on the output
             self._samples_state = self.DeclareDiscreteState(self._table[0])
