@@ -46,12 +46,14 @@ figures: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
-# The speed benchmark (floor, station, neural (full and decimated log), adaptive, the CLI from
-# process start to exit; medians of 3 interleaved repetitions of the whole task; the ratios to the
-# floor and the targets), then the ablation of the neural and the adaptive loop (each piece taken
+# The ratios to the floor and their targets (floor, a minimal Python controller, neural, adaptive,
+# side by side in 0.25 s chunks over the whole task, median of 3), the speed benchmark (floor,
+# station, neural (full and decimated log), adaptive, the CLI from process start to exit, each in
+# its own process: memory, log size, the CLI's real-time factor), then the ablation of the neural and the adaptive loop (each piece taken
 # out in turn) and the neural loop built up from the floor piece by piece, all into
 # benchmarks/results.json; about 17 minutes.
 bench: $(STAMP)
+	$(BIN)/python benchmarks/interleaved.py --repeats 3 --out benchmarks/results.json
 	$(BIN)/python benchmarks/speed.py --repeats 3
 	$(BIN)/python benchmarks/ablation.py --repeats 3 --out benchmarks/results.json
 	$(BIN)/python benchmarks/ablation.py --repeats 3 --controller adaptive --cases floor full no_logger no_diagnostics no_sensor no_friction no_reference core --out benchmarks/results.json

@@ -19,12 +19,19 @@ the paper task at the plant step of 1 ms:
 For each: wall time and real-time factor (median of the repetitions, each repetition running
 the cases back to back so that a noisy machine weighs on all alike), the ratio to the floor
 measured in the same repetition, microseconds per plant step, the controller's callbacks (calls
-per plant step and microseconds per call: its inputs-only `signals`, the state-dependent
-`step` (the packed diagnostics output), the `actuation` output (a slice of it) and the
-`derivatives`; `derivatives` includes the `signals` it triggers, and `signals` the upstream work
-its input ports pull, i.e. the F/T sensor's reading), the controller's share of a step (the case's us/step less the station's, in
-the same repetition), the integrator's derivative evaluations, and peak memory (resident set). The neural run also writes its log.npz once, to
-report its size on disk. Prints a table and writes the figures to --out.
+per plant step and microseconds per call, from a 1 s run of their own with the controller's
+profiling on, the timed run having none: its inputs-only `signals`, the state-dependent `step`
+(the packed diagnostics output, whose first slice the plant reads) and the `derivatives`;
+`derivatives` includes the `signals` it triggers, and `signals` the upstream work its input
+ports pull, i.e. the F/T sensor's reading), the controller's share of a step (the case's us/step
+less the station's, in the same repetition), the integrator's derivative evaluations, and peak
+memory (resident set). The neural run also writes its log.npz once, to report its size on disk.
+Prints a table and writes the figures to --out.
+
+The cases run one after the other, each in a fresh process, so their ratios to the floor carry
+the machine's drift between processes; the targets on the ratios are checked by
+benchmarks/interleaved.py, which runs the cases side by side in short chunks (`make bench` runs
+both). The CLI's real-time factor is this script's.
 """
 
 from __future__ import annotations
@@ -130,7 +137,7 @@ def run_case(case: str, duration: float, replay_path: str, log_dir: str | None) 
             scenario.log_period = 0.01
         from scorbot_drake.controllers import make_controller
 
-        station, context, simulator = prepare(scenario, make_controller(scenario, case.split("_")[0], profile=True))
+        station, context, simulator = prepare(scenario, make_controller(scenario, case.split("_")[0]))
         controller = station.controller
     simulator.Initialize()
     if controller is not None:
@@ -140,7 +147,6 @@ def run_case(case: str, duration: float, replay_path: str, log_dir: str | None) 
         warm = controller.GetMyContextFromRoot(context.Clone())
         controller.GetOutputPort("actuation").Eval(warm)
         controller.EvalTimeDerivatives(warm)
-        controller.stats.reset()
     t0 = time.perf_counter()
     simulator.AdvanceTo(duration)
     wall = time.perf_counter() - t0
@@ -157,8 +163,13 @@ def run_case(case: str, duration: float, replay_path: str, log_dir: str | None) 
         plant = world.plant
         q_end = plant.GetPositions(plant.GetMyContextFromRoot(context))
         out["replay_q_deviation_at_end"] = float(np.max(np.abs(q_end - replay["q"][-1])))
-    if controller is not None:
-        out["callbacks"] = controller.stats.summary(steps)
+    if controller is not None:  # the callbacks, timed in a run of their own (timing costs time)
+        profiled, _, sim = prepare(scenario, make_controller(scenario, case.split("_")[0], profile=True))
+        sim.Initialize()
+        sim.AdvanceTo(min(duration, 0.05))
+        profiled.controller.stats.reset()
+        sim.AdvanceTo(min(duration, 0.05) + min(duration, 1.0))
+        out["callbacks"] = profiled.controller.stats.summary(round(min(duration, 1.0) / scenario.plant.time_step))
     if log_dir and case == "neural":
         from scorbot_drake.simulate import simulate
 
@@ -242,7 +253,7 @@ def main(argv=None) -> int:
     except Exception:  # not installed from a wheel: leave it out
         pass
     previous = json.loads(Path(args.out).read_text()) if Path(args.out).exists() else {}
-    for key in ("ablation", "build_up"):  # benchmarks/ablation.py's and build_up.py's figures, kept beside these
+    for key in ("ablation", "build_up", "interleaved"):  # the other benchmarks' figures, kept beside these
         if key in previous:
             result[key] = previous[key]
     Path(args.out).write_text(json.dumps(result, indent=2) + "\n")
@@ -260,8 +271,7 @@ def main(argv=None) -> int:
             print(f"  {case:9s} {name:12s} {c['calls_per_step']:4.1f} per step, {c['us_per_call']:7.1f} us per call")
     if "log_mb" in summary.get("neural", {}):
         print(f"  neural log.npz of the run: {summary['neural']['log_mb']:.1f} MB on disk")
-    targets = (("neural", "ratio_to_floor", "<=", 2.0), ("adaptive", "ratio_to_floor", "<=", 2.5),
-               ("cli", "real_time_factor", ">=", 3.0))
+    targets = (("cli", "real_time_factor", ">=", 3.0),)  # the ratios' targets: benchmarks/interleaved.py
     for case, key, op, limit in targets:
         if case in summary and key in summary[case]:
             v = summary[case][key]

@@ -35,11 +35,11 @@ def test_speed_benchmark_short_run_writes_its_table(tmp_path):
     # through a C++ Demultiplexer: the controller's own actuation port is never called.
     for name in ("neural", "neural_log10ms", "adaptive"):
         cb = cases[name]["callbacks"]
-        assert cb["signals"]["calls_per_step"] == 1.0, cb
-        assert cb["step"]["calls_per_step"] == 1.0, cb
+        assert cb["signals"]["calls_per_step"] == pytest.approx(1.0, abs=0.01), cb  # +-1 at the window's ends
+        assert cb["step"]["calls_per_step"] == pytest.approx(1.0, abs=0.01), cb  # +-1 at the window's ends
         # A difference of two noisy timings (it can come out negative in a 0.3 s run): reported.
         assert math.isfinite(cases[name]["controller_share_us_per_step"])
-        assert cb["derivatives"]["calls_per_step"] == 1.0, cb
+        assert cb["derivatives"]["calls_per_step"] == pytest.approx(1.0, abs=0.01), cb  # +-1 at the window's ends
         assert "actuation" not in cb, cb
         assert cases[name]["derivative_evaluations"] == 300
     assert cases["neural"]["log_mb"] > 0
@@ -93,3 +93,21 @@ def test_ablation_and_build_up_short_runs(tmp_path):
     assert list(stages) == ["floor", "+friction", "+sensor", "+reference", "+controller", "+log"]
     total = sum(s["increment_us_per_step"] for s in stages.values())
     assert total == pytest.approx(stages["+log"]["us_per_step"], rel=1e-9)
+
+
+def test_interleaved_short_run(tmp_path):
+    """The cases side by side: each ratio is its own total over the floor's, in one process, and
+    the minimal Python controller and the closed loops cost more than the floor."""
+    out = tmp_path / "interleaved.json"
+    r = subprocess.run(
+        [sys.executable, str(REPO / "benchmarks" / "interleaved.py"), "--duration", "0.3", "--chunk", "0.1",
+         "--repeats", "1", "--cases", "floor", "python", "neural", "--out", str(out)],
+        cwd=REPO, capture_output=True, text=True, timeout=600,
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    cases = json.loads(out.read_text())["interleaved"]["paper"]["cases"]
+    assert set(cases) == {"floor", "python", "neural"}
+    assert cases["floor"]["ratio_to_floor"] == 1.0
+    for name in ("python", "neural"):
+        assert cases[name]["ratio_to_floor"] > 1.0 and cases[name]["us_per_step"] > 0, (name, cases[name])
+    assert "target: neural ratio_to_floor" in r.stdout
