@@ -73,6 +73,11 @@ class Curve:
         """(c, dc/dpsi, d2c/dpsi2), each shape (2,), at phase psi (any real; periodic 2 pi)."""
         raise NotImplementedError
 
+    def at_many(self, psi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`at` at each phase of psi (k,): three arrays (k x 2) (by default one call per phase)."""
+        rows = [self.at(float(x)) for x in np.asarray(psi, float)]
+        return tuple(np.array([r[i] for r in rows]).reshape(len(rows), 2) for i in range(3))
+
 
 def _periodic_length(speed, tol: float = 1e-14) -> float:
     """int_0^{2 pi} |c'| by the periodic trapezoidal rule, N doubled until it changes < tol."""
@@ -102,6 +107,12 @@ class Circle(Curve):
         cs = np.array([math.cos(a), math.sin(a)])
         r = self.radius
         return self.center + r * cs, r * np.array([-cs[1], cs[0]]), -r * cs
+
+    def at_many(self, psi):
+        a = np.asarray(psi, float) + self.start_angle
+        cs = np.column_stack([np.cos(a), np.sin(a)])
+        r = self.radius
+        return self.center + r * cs, r * np.column_stack([-cs[:, 1], cs[:, 0]]), -r * cs
 
 
 class FigureEight(Curve):
@@ -426,9 +437,10 @@ class Polyline(Curve):
 # --- force profiles -----------------------------------------------------------------------------
 
 
-def _smoothstep(u: float) -> tuple[float, float]:
-    """s(u) = 10u^3 - 15u^4 + 6u^5 on u clipped to [0, 1], and s'(u) = 30u^2 (1 - u)^2."""
-    u = min(max(u, 0.0), 1.0)
+def _smoothstep(u):
+    """s(u) = 10u^3 - 15u^4 + 6u^5 on u clipped to [0, 1], and s'(u) = 30u^2 (1 - u)^2 (u a
+    number or an array)."""
+    u = min(max(u, 0.0), 1.0) if isinstance(u, float) else np.clip(u, 0.0, 1.0)
     return u**3 * (10.0 + u * (-15.0 + 6.0 * u)), 30.0 * u**2 * (1.0 - u) ** 2
 
 
@@ -438,6 +450,10 @@ class ForceProfile:
     def at(self, t: float) -> tuple[float, float]:
         """(lambda_d, d lambda_d / dt) at time t; 0 before t = 0."""
         raise NotImplementedError
+
+    def at_many(self, t: np.ndarray) -> np.ndarray:
+        """lambda_d at each time of t (k,) (by default one call per time)."""
+        return np.array([self.at(float(x))[0] for x in np.asarray(t, float)])
 
 
 class RampHold(ForceProfile):
@@ -450,6 +466,9 @@ class RampHold(ForceProfile):
     def at(self, t):
         s, ds = _smoothstep(t / self.ramp_time)
         return self.force * s, self.force * ds / self.ramp_time
+
+    def at_many(self, t):
+        return self.force * _smoothstep(np.asarray(t, float) / self.ramp_time)[0]
 
 
 class Steps(ForceProfile):

@@ -53,9 +53,14 @@ from .world import JOINT_NAMES
 # --- timing laws ---------------------------------------------------------------------------------
 
 
+def _clip01(u):
+    return min(max(u, 0.0), 1.0) if isinstance(u, float) else np.clip(u, 0.0, 1.0)
+
+
 def smoothstep(u: float) -> tuple[float, float, float]:
-    """The quintic smoothstep s(u) = 10u^3 - 15u^4 + 6u^5 on u clipped to [0, 1], with s', s''."""
-    u = min(max(u, 0.0), 1.0)
+    """The quintic smoothstep s(u) = 10u^3 - 15u^4 + 6u^5 on u clipped to [0, 1], with s', s''
+    (u a number or an array, as in the other timing laws here)."""
+    u = _clip01(u)
     s = u**3 * (10.0 + u * (-15.0 + 6.0 * u))
     ds = 30.0 * u**2 * (1.0 - u) ** 2
     dds = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u)
@@ -64,7 +69,7 @@ def smoothstep(u: float) -> tuple[float, float, float]:
 
 def _smoothstep_integral(u: float) -> float:
     """int_0^u s = 2.5u^4 - 3u^5 + u^6 on u clipped to [0, 1] (1/2 at u = 1)."""
-    u = min(max(u, 0.0), 1.0)
+    u = _clip01(u)
     return u**4 * (2.5 + u * (-3.0 + u))
 
 
@@ -95,12 +100,12 @@ def path_angle(t: float, task: TaskConfig) -> tuple[float, float, float]:
     T, Tr = reference_duration(task), task.ramp_time
     w = 2.0 * math.pi / task.lap_period
     sigma, sigma_dot, _ = path_speed_profile(t, task)
-    t0 = max(t, 0.0)
+    t0 = np.maximum(t, 0.0)
     integral = (
         Tr * _smoothstep_integral(t0 / Tr)
-        + max(t0 - Tr, 0.0)
+        + np.maximum(t0 - Tr, 0.0)
         - Tr * _smoothstep_integral((t0 - T + Tr) / Tr)
-        - max(t0 - T, 0.0)
+        - np.maximum(t0 - T, 0.0)
     )
     return w * integral, w * sigma, w * sigma_dot
 
@@ -243,6 +248,7 @@ class TaskReference:
         """The contact surface the path is written on (D runs on it, or rho off it for a ball)."""
         self.rho = scenario.tip.radius if scenario.tip.shape == "ball" else 0.0
         self._samples_every: dict[float, list[ReferenceSample]] = {}
+        self._stacked_every: dict[float, dict[str, np.ndarray]] = {}
         plane = self.kinematics._plane_normal
         self._down_on_a_level_plane = plane is not None and plane[2] == 1.0
         """D on a level plane (the paper's table): the tool pointing down has the closed form
@@ -271,7 +277,7 @@ class TaskReference:
         """(q5d, its rate and second rate): roll_offset + roll_amplitude sin(roll_cycles psi)."""
         k = self.task
         A, n = k.roll_amplitude, k.roll_cycles
-        s, c = math.sin(n * psi), math.cos(n * psi)
+        s, c = np.sin(n * psi), np.cos(n * psi)  # psi a number or an array
         return (k.roll_offset + A * s, A * n * c * psi_dot, -A * n * n * s * psi_dot**2 + A * n * c * psi_ddot)
 
     def at(self, t: float) -> ReferenceSample:
@@ -301,6 +307,51 @@ class TaskReference:
         lambda_d = self.force_profile.at(t)[0]
         return ReferenceSample(t, psi, uv, q, qdot, qddot, lambda_d, D[0], gamma[0], out_of_plane)
 
+    def stacked_every(self, dt: float | None = None) -> dict[str, np.ndarray]:
+        """The samples at sample_times(dt) as arrays (SAMPLE_KEYS and out_of_plane), computed once
+        per dt and kept: what validation checks and the source's table holds."""
+        dt = self.scenario.plant.time_step if dt is None else float(dt)
+        if dt not in self._stacked_every:
+            self._stacked_every[dt] = self._stacked(self.sample_times(dt))
+        return self._stacked_every[dt]
+
+    def _stacked(self, times) -> dict[str, np.ndarray]:
+        """The samples at times as arrays: at once where the task has the closed-form tool-down
+        motion (`_tool_down_samples`), else one `at` per time."""
+        out = self._tool_down_samples(times)
+        if out is None:
+            samples = [self.at(t) for t in times]
+            out = stack_samples(samples)
+            out["out_of_plane"] = np.array([x.out_of_plane for x in samples])
+        return out
+
+    def _tool_down_samples(self, times) -> dict[str, np.ndarray] | None:
+        """`at` over all times at once, for D on a level plane with the tool "normal" (pointing
+        down: the paper's table); None for any other task. A time whose point `at` would refuse
+        (on the base's axis, out of reach) is handed to `at`, which raises with its message."""
+        if not (self._down_on_a_level_plane and self.task.tool == "normal"):
+            return None
+        t = np.asarray(times, float)
+        psi, psi_dot, psi_ddot = path_angle(t, self.task)
+        c, dc, ddc = self.curve.at_many(psi)
+        uv_dot = dc * psi_dot[:, None]
+        uv_ddot = ddc * psi_dot[:, None] ** 2 + dc * psi_ddot[:, None]
+        dp = self.surface._dp  # the plane's chart: p = o + [e_u e_v] uv
+        p, p_dot, p_ddot = self.surface.o + c @ dp.T, uv_dot @ dp.T, uv_ddot @ dp.T
+        D = p + self.rho * self.surface.n
+        q5 = self.roll(psi, psi_dot, psi_ddot)
+        motion = self.kinematics.task.tool_down_motion_many(D[:, :2], p_dot[:, :2], p_ddot[:, :2], *q5)
+        bad = np.hypot(D[:, 0], D[:, 1]) < 1e-6
+        if motion is None or bad.any():  # the first time `at` refuses names it
+            for k in np.flatnonzero(bad) if bad.any() else range(len(t)):
+                self.at(t[k])
+        q, qdot, qddot = motion
+        n = len(t)
+        return {"t": t, "psi": psi, "p_d": c, "q_d": q, "qdot_d": qdot, "qddot_d": qddot,
+                "theta1d": q[:, THETA1_INDEX], "theta1d_dot": qdot[:, THETA1_INDEX],
+                "theta1d_ddot": qddot[:, THETA1_INDEX], "lambda_d": self.force_profile.at_many(t), "p_D_d": D,
+                "gamma_d": np.full(n, -math.pi / 2), "out_of_plane": np.zeros(n)}
+
     def sample_times(self, dt: float | None = None) -> np.ndarray:
         """0, dt, 2 dt, ... up to the first grid time >= the duration (dt: the plant step)."""
         dt = self.scenario.plant.time_step if dt is None else dt
@@ -315,8 +366,8 @@ class TaskReference:
 
     def sample(self, times) -> dict[str, np.ndarray]:
         """The reference at each time, as arrays keyed by SAMPLE_KEYS."""
-        samples = [self.at(t) for t in times]
-        return stack_samples(samples)
+        out = self._stacked(np.asarray(times, float).reshape(-1))
+        return {key: out[key] for key in SAMPLE_KEYS}
 
     def samples_every(self, dt: float | None = None) -> list[ReferenceSample]:
         """The samples at sample_times(dt), computed once per dt and kept (what validation checks
@@ -420,18 +471,17 @@ def validate_reference(
     plant = kin.plant
     lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
     vmax = plant.GetVelocityUpperLimits()
-    samples = ref.samples_every(dt)  # kept: the source's table is the same samples
-    stacked = stack_samples(samples)
+    stacked = ref.stacked_every(dt)  # kept: the source's table is the same samples
     # Every check at once over the samples; the first sample that may fail is then checked
     # alone, which names the time, the point and the limit.
-    for k in np.flatnonzero(_suspect_samples(stacked, samples, scenario, kin, lower, upper, vmax)):
-        _check_sample(samples[k], scenario, kin, lower, upper, vmax)
-    return stacked
+    for k in np.flatnonzero(_suspect_samples(stacked, scenario, kin, lower, upper, vmax)):
+        _check_sample(ref.at(stacked["t"][k]), scenario, kin, lower, upper, vmax)
+    return {key: stacked[key] for key in SAMPLE_KEYS}
 
 
-def _suspect_samples(stacked, samples, scenario: Scenario, kin: ConstraintKinematics, lower, upper, vmax) -> np.ndarray:
+def _suspect_samples(stacked, scenario: Scenario, kin: ConstraintKinematics, lower, upper, vmax) -> np.ndarray:
     """A flag per sample: True where `_check_sample` may refuse it (never False where it would)."""
-    bad = np.zeros(len(samples), bool)
+    bad = np.zeros(len(stacked["t"]), bool)
     p = stacked["p_d"]
     if scenario.surface.kind == "table":
         tb = scenario.table
@@ -446,7 +496,7 @@ def _suspect_samples(stacked, samples, scenario: Scenario, kin: ConstraintKinema
     for name in ("q_d", "qdot_d", "qddot_d"):
         bad |= ~np.all(np.isfinite(stacked[name]), axis=1)
     sin_tol = math.sin(math.radians(min(90.0, scenario.task.pitch_plane_tolerance)))
-    bad |= np.abs(np.array([s.out_of_plane for s in samples])) >= sin_tol * (1 - 1e-12)
+    bad |= np.abs(stacked["out_of_plane"]) >= sin_tol * (1 - 1e-12)
     q, qdot = stacked["q_d"], stacked["qdot_d"]
     bad |= np.any((q < lower) | (q > upper), axis=1)
     bad |= np.any(np.abs(qdot) > vmax * (1 + 1e-12), axis=1)
@@ -525,9 +575,9 @@ class ReferenceSource(LeafSystem):
         if not (math.isfinite(self.period) and self.period >= 0):
             raise ValueError(f"period = {period!r} is out of range: allowed a number >= 0")
         if self.period > 0:
-            samples = self._reference.samples_every(self.period)
-            self._table = np.hstack([np.array([getattr(sample, name) for sample in samples]).reshape(len(samples), -1)
-                                     for name in REFERENCE.names])  # = pack of each sample, field by field
+            stacked = self._reference.stacked_every(self.period)
+            n = len(stacked["t"])
+            self._table = np.hstack([np.asarray(stacked[name], float).reshape(n, -1) for name in REFERENCE.names])
             self._table.flags.writeable = False
             self._k = self.DeclareDiscreteState(1)  # k, the sample on the output
             self._samples_state = self.DeclareDiscreteState(self._table[0])

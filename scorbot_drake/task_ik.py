@@ -144,6 +144,43 @@ class TaskIK:
         qddot = np.array([q1dd, q2dd, q3dd, -(q2dd + q3dd), float(q5_ddot)])
         return q, qdot, qddot
 
+    def tool_down_motion_many(self, p, p_dot, p_ddot, q5, q5_dot, q5_ddot):
+        """`tool_down_motion` at every row of p, p_dot, p_ddot (k x 2) with the roll's arrays (k),
+        at once: (q, qdot, qddot), each k x 5; None if a point is out of reach (`task_ik` names
+        it). The same closed form, written on arrays."""
+        g = self.dh
+        x, y = p[:, 0], p[:, 1]
+        xd, yd = p_dot[:, 0], p_dot[:, 1]
+        xdd, ydd = p_ddot[:, 0], p_ddot[:, 1]
+        r = np.hypot(x, y)
+        u = r - g.d5 * math.cos(-math.pi / 2) - g.a1  # the wrist d5 above the tip
+        w = self._kin.table_z - g.d5 * math.sin(-math.pi / 2) - g.d1
+        c3 = (u * u + w * w - g.a2**2 - g.a3**2) / (2 * g.a2 * g.a3)
+        if not np.all((c3 >= -1.0) & (c3 <= 1.0)):
+            return None
+        q3 = -np.arccos(c3)
+        q2 = np.arctan2(w, u) - np.arctan2(g.a3 * np.sin(q3), g.a2 + g.a3 * np.cos(q3))
+        q = np.column_stack([np.arctan2(y, x), q2, q3, -math.pi / 2 - q2 - q3, q5])
+        r2 = x * x + y * y
+        r = np.sqrt(r2)
+        q1d = (x * yd - y * xd) / r2
+        rd = (x * xd + y * yd) / r
+        q1dd = (x * ydd - y * xdd - 2.0 * r * rd * q1d) / r2
+        rdd = (xd * xd + yd * yd + x * xdd + y * ydd - rd * rd) / r
+        s2, c2 = np.sin(q2), np.cos(q2)
+        s23, c23 = np.sin(q2 + q3), np.cos(q2 + q3)
+        j11, j12 = -g.a2 * s2 - g.a3 * s23, -g.a3 * s23
+        j21, j22 = g.a2 * c2 + g.a3 * c23, g.a3 * c23
+        det = j11 * j22 - j12 * j21
+        q2d, q3d = j22 * rd / det, -j21 * rd / det
+        q23d = q2d + q3d
+        b1 = rdd + g.a2 * c2 * q2d**2 + g.a3 * c23 * q23d**2
+        b2 = g.a2 * s2 * q2d**2 + g.a3 * s23 * q23d**2
+        q2dd, q3dd = (j22 * b1 - j12 * b2) / det, (-j21 * b1 + j11 * b2) / det
+        qdot = np.column_stack([q1d, q2d, q3d, -q23d, q5_dot])
+        qddot = np.column_stack([q1dd, q2dd, q3dd, -(q2dd + q3dd), q5_ddot])
+        return q, qdot, qddot
+
     def tool_down_rates(self, q, p_dot, p_ddot, q5_dot: float, q5_ddot: float):
         """(qdot, qddot) of the tool-down task map at q on the table, exactly (`task_motion`'s
         rates with p_dot, p_ddot the tip's (xdot, ydot), (xddot, yddot) and gamma constant)."""

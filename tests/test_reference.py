@@ -306,3 +306,24 @@ def test_plot_reference_from_samples_and_refuses_incomplete_data(samples, tmp_pa
     assert png.stat().st_size > 10_000
     with pytest.raises(ValueError, match="p_d"):
         plot_reference({"t": samples["t"]}, tmp_path / "bad.png")
+
+
+@pytest.mark.parametrize("name", ["paper", "table_figure8", "table_square"])
+def test_samples_at_once_equal_the_samples_one_by_one(name):
+    """The tool-down tasks on the table are sampled all at once (validation and the source's
+    table); every key equals `at` at every time to rounding."""
+    from scorbot_drake.reference import SAMPLE_KEYS, stack_samples
+
+    ref = TaskReference(load_scenario(name))
+    times = ref.sample_times(0.01)
+    at_once = ref._tool_down_samples(times)
+    assert at_once is not None
+    one_by_one = stack_samples([ref.at(t) for t in times])
+    for key in SAMPLE_KEYS:
+        assert_allclose(at_once[key], one_by_one[key], rtol=0, atol=1e-13, err_msg=key)
+    assert_allclose(at_once["out_of_plane"], 0.0, atol=0)
+    assert ref.stacked_every(0.01)["q_d"].shape == (len(times), 5)
+
+
+def test_samples_at_once_only_where_the_closed_form_holds():
+    assert TaskReference(load_scenario("incline"))._tool_down_samples([0.0, 0.5]) is None
