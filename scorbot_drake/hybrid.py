@@ -233,7 +233,8 @@ class Compensator:
     features(), computed once per sample and handed on as sig.features. The controller asks for
     f_hat (output()) and for the state's derivative (derivative()) apart, at different states
     (after and before the integrator's step); both default to evaluate(), and a compensator may
-    override them to compute only what is asked."""
+    override them to compute only what is asked. `state` is a read-only view of the context's
+    continuous state, valid during the call: copy it to keep it."""
 
     num_states: int = 0
     needs_Ldot: bool = False

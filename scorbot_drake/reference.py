@@ -312,7 +312,10 @@ class TaskReference:
         per dt and kept: what validation checks and the source's table holds."""
         dt = self.scenario.plant.time_step if dt is None else float(dt)
         if dt not in self._stacked_every:
-            self._stacked_every[dt] = self._stacked(self.sample_times(dt))
+            stacked = self._stacked(self.sample_times(dt))
+            for a in stacked.values():
+                a.setflags(write=False)  # shared by every reader of these samples
+            self._stacked_every[dt] = stacked
         return self._stacked_every[dt]
 
     def _stacked(self, times) -> dict[str, np.ndarray]:
@@ -336,7 +339,7 @@ class TaskReference:
         c, dc, ddc = self.curve.at_many(psi)
         uv_dot = dc * psi_dot[:, None]
         uv_ddot = ddc * psi_dot[:, None] ** 2 + dc * psi_ddot[:, None]
-        dp = self.surface._dp  # the plane's chart: p = o + [e_u e_v] uv
+        dp = np.column_stack([self.surface.e_u, self.surface.e_v])  # the plane's chart: p = o + [e_u e_v] uv
         p, p_dot, p_ddot = self.surface.o + c @ dp.T, uv_dot @ dp.T, uv_ddot @ dp.T
         D = p + self.rho * self.surface.n
         q5 = self.roll(psi, psi_dot, psi_ddot)
