@@ -2,9 +2,9 @@
 
     python benchmarks/loop_breakdown.py [--controller neural] [--duration 5] [--out FILE]
 
-Runs the paper task and times, call by call, the pieces the controller's `signals` is made of
-(reading its inputs, which in the loop pulls the F/T sensor's reading first; the kinematics; the
-compensator's features) and the sensor's own reading, next to the controller's callbacks
+Runs the paper task and times, call by call, the controller's `signals` (reading its inputs,
+which in the loop pulls the F/T sensor's reading first, the kinematics and the law's signals),
+the kinematics and the compensator's features within it, and the sensor's own reading, next to the controller's callbacks
 (profiling.CallStats). Each piece is then timed again on the same context at rest, many times over,
 where the caches stay warm: the two columns differ by what the contact solve between two
 control steps costs the Python that follows it (README, Performance). Writes --out (JSON).
@@ -18,8 +18,6 @@ import sys
 import time
 from collections import defaultdict
 from pathlib import Path
-
-import numpy as np
 
 
 def main(argv=None) -> int:
@@ -35,30 +33,41 @@ def main(argv=None) -> int:
     from scorbot_drake.controllers import make_controller
     from scorbot_drake.simulate import prepare
 
-    scenario = load_scenario("paper")
-    station, context, simulator = prepare(scenario, make_controller(scenario, args.controller, profile=True))
-    ctrl = station.controller
-    reading = station.ft_sensor
-    seconds, calls = defaultdict(float), defaultdict(int)
-    pieces = {  # name -> (object, attribute)
-        "read_inputs": (ctrl, "_read_inputs"),
-        "kinematics.evaluate": (ctrl.kinematics, "evaluate"),
-        "compensator.features": (ctrl.compensator, "features"),
-        "sensor reading": (reading, "_read_into"),
-    }
-    originals = {}
-    for name, (obj, attr) in pieces.items():
-        fn = getattr(obj, attr)
-        originals[name] = fn
+    from pydrake.systems.framework import BasicVector
 
-        def timed(*a, _fn=fn, _name=name):
+    from scorbot_drake.sensors import ForceTorqueSensor
+
+    scenario = load_scenario("paper")
+    seconds, calls = defaultdict(float), defaultdict(int)
+
+    def timer(fn, name):
+        def timed(*a):
             t0 = time.perf_counter()
-            r = _fn(*a)
-            seconds[_name] += time.perf_counter() - t0
-            calls[_name] += 1
+            r = fn(*a)
+            seconds[name] += time.perf_counter() - t0
+            calls[name] += 1
             return r
 
-        setattr(obj, attr, timed)
+        return timed
+
+    # The sensor's reading is its output port's calc, bound when the sensor is built: timed on the class.
+    sensor_reading = ForceTorqueSensor.CalcReading
+    ForceTorqueSensor.CalcReading = timer(sensor_reading, "sensor reading")
+    try:
+        station, context, simulator = prepare(scenario, make_controller(scenario, args.controller, profile=True))
+    finally:
+        ForceTorqueSensor.CalcReading = sensor_reading
+    ctrl = station.controller
+    reading = station.ft_sensor
+    pieces = {  # name -> (object, attribute)
+        "signals (inputs, kinematics, law)": (ctrl, "signals"),
+        "kinematics.evaluate": (ctrl.kinematics, "evaluate"),
+        "compensator.features": (ctrl.compensator, "features"),
+    }
+    originals = {"sensor reading": lambda context, out: sensor_reading(reading, context, out)}
+    for name, (obj, attr) in pieces.items():
+        originals[name] = getattr(obj, attr)
+        setattr(obj, attr, timer(originals[name], name))
     simulator.Initialize()
     simulator.AdvanceTo(0.5)
     seconds.clear()
@@ -68,12 +77,13 @@ def main(argv=None) -> int:
     simulator.AdvanceTo(0.5 + args.duration)
     wall = time.perf_counter() - t0
     steps = round(args.duration / scenario.plant.time_step)
+    in_loop = {name: (seconds[name], calls[name]) for name in seconds}  # what runs at rest below is not counted
 
     # The same pieces at rest, on the last context, with warm caches.
     cctx = ctrl.GetMyContextFromRoot(context)
     sctx = reading.GetMyContextFromRoot(context)
-    buffer = np.empty(reading.GetOutputPort("reading").size())
-    sig = ctrl.signals(cctx)
+    buffer = BasicVector(reading.GetOutputPort("reading").size())
+    sig = originals["signals (inputs, kinematics, law)"](cctx)
     q = sig.q.copy()
 
     def fresh_kinematics():
@@ -81,7 +91,7 @@ def main(argv=None) -> int:
         return originals["kinematics.evaluate"](q)
 
     at_rest = {
-        "read_inputs": lambda: originals["read_inputs"](cctx),
+        "signals (inputs, kinematics, law)": lambda: originals["signals (inputs, kinematics, law)"](cctx),
         "kinematics.evaluate": fresh_kinematics,
         "compensator.features": lambda: originals["compensator.features"](sig, ctrl.kinematics),
         "sensor reading": lambda: originals["sensor reading"](sctx, buffer),
@@ -96,11 +106,12 @@ def main(argv=None) -> int:
         for _ in range(n):
             fn()
         warm = 1e6 * (time.perf_counter() - t1) / n
-        loop = 1e6 * seconds[name] / max(calls[name], 1)
-        rows.append({"piece": name, "calls_per_step": calls[name] / steps, "us_in_loop": loop, "us_at_rest": warm})
-        print(f"{name:42s} {calls[name] / steps:8.2f} {loop:10.1f} us {warm:6.1f} us")
-    print("  (in the loop, read_inputs includes the sensor's reading, the first to ask for it; at rest")
-    print("   the reading is cached and read_inputs is the three input ports alone)")
+        s_loop, n_loop = in_loop.get(name, (0.0, 0))
+        loop = 1e6 * s_loop / max(n_loop, 1)
+        rows.append({"piece": name, "calls_per_step": n_loop / steps, "us_in_loop": loop, "us_at_rest": warm})
+        print(f"{name:42s} {n_loop / steps:8.2f} {loop:10.1f} us {warm:6.1f} us")
+    print("  (in the loop, signals includes the sensor's reading, the first to ask for it, and the kinematics;")
+    print("   at rest the reading is cached)")
     for name, c in ctrl.stats.summary(steps).items():
         print(f"  controller callback {name:12s} {c['calls_per_step']:4.2f} per step, {c['us_per_call']:6.1f} us a call in the loop")
     if args.out:

@@ -448,7 +448,12 @@ class HybridForceController(LeafSystem):
 
     def signals(self, context) -> ControlSignals:
         """The inputs-only signals of the law at this sample (P-11..P-14, P-24)."""
-        x, reading, reference, fault = self._read_inputs(context)
+        x = self._plant_state.Eval(context)
+        reading = self._sensor_reading.Eval(context)
+        reference = self._reference.Eval(context)
+        fault = False
+        if _first_not_finite(x, reading, reference, _SENSED.start, _SENSED.stop):  # the hold, or the error
+            x, reading, reference, fault = self._read_inputs(context)
         kin = self.kinematics.evaluate(x[:NUM_JOINTS])
         return ControlSignals.compute(context.get_time(), x, reading, reference, kin, self.Lambda, self.K_D, self.K_F,
                                       fault)
@@ -503,7 +508,7 @@ class HybridForceController(LeafSystem):
         if self._has_integral:
             integrate = self._integral_term(integral_state, sig)[1]
             comp_dot = np.append(comp_dot, sig.lambda_err if integrate else 0.0)
-        derivatives.get_mutable_vector().SetFromVector(comp_dot)
+        derivatives.SetFromVector(comp_dot)
 
     def _timed(self, name: str, fn):
         """fn, timed into `stats` under `name` when profiling; fn itself otherwise."""

@@ -235,15 +235,13 @@ class ForceTorqueSensor(LeafSystem):
 
     def CalcReading(self, context, output: BasicVector):
         """[lambda; F_E; wrench_D_W]: lambda = f . n; F_E the wrench at D in D less the normal
-        force lambda n (expressed in D); wrench_D_W all of it in W."""
-        self._read_into(context, output.get_mutable_value())
-
-    def _read_into(self, context, out: np.ndarray) -> None:
-        """The reading (READING) into out: the tool's pose at the measured q and the weld's
-        reaction, one compiled call (a curved surface's normal at D asks for the pose first)."""
+        force lambda n (expressed in D); wrench_D_W all of it in W. One compiled call from the
+        measured q and the weld's reaction (a curved surface's normal at D asks for the pose
+        first)."""
         x = self._state_port.Eval(context)
         n_W = self._n_const if self._n_const is not None else self._surface.gradient(self._pose(context)[1])
-        _reading_at(x, self._reaction(context), *self._constants, n_W, out)
+        _reading_at(x, self._reaction_port.Eval(context)[self._joint_index].get_coeffs(), *self._constants, n_W,
+                    output.get_mutable_value())
 
 
 def is_ideal(config: SensorConfig) -> bool:
