@@ -348,6 +348,8 @@ class TaskReference:
         if motion is None or bad.any():  # the first time `at` refuses names it
             for k in np.flatnonzero(bad) if bad.any() else range(len(t)):
                 self.at(t[k])
+            if motion is None:  # `at` took every time (a point at the reach's very edge): one by one
+                return None
         q, qdot, qddot = motion
         n = len(t)
         return {"t": t, "psi": psi, "p_d": c, "q_d": q, "qdot_d": qdot, "qddot_d": qddot,
