@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 
-def minimal_controller(replay: dict, weld_index: int):
+def minimal_controller(replay: dict):
     """The `python` case's controller (see the module's docstring)."""
     from pydrake.common.value import AbstractValue
     from pydrake.multibody.math import SpatialForce
@@ -48,13 +48,14 @@ def minimal_controller(replay: dict, weld_index: int):
             self.DeclareContinuousState(69)
             self.DeclareVectorOutputPort("actuation", 5, self._calc, prerequisites_of_calc={self.all_input_ports_ticket()})
             self._zeros = np.zeros(69)
+            self.weld_index = None  # the sensor weld's joint index in the plant, set once wired
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             derivatives.get_mutable_vector().SetFromVector(self._zeros)
 
         def _calc(self, context, output):
             self._state.Eval(context)
-            self._reaction.Eval(context)[weld_index]
+            self._reaction.Eval(context)[self.weld_index]
             k = min(int(round(context.get_time() * 1000.0)), len(replay["u"]) - 1)
             output.SetFromVector(replay["u"][k])
 
@@ -62,36 +63,22 @@ def minimal_controller(replay: dict, weld_index: int):
 
 
 def _replay(scenario, replay: dict, python: bool):
-    """The floor's diagram, or with `python` the minimal Python controller in place of the
-    actuation's replay; (simulator, its start context)."""
+    """The floor's diagram (benchmarks/speed.py's), or with `python` the minimal Python controller
+    in place of the actuation's replay; (simulator, its start context)."""
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
-    from pydrake.trajectories import PiecewisePolynomial
 
+    import speed
     from scorbot_drake.reference import initial_state
-    from scorbot_drake.world import SENSOR_JOINT, add_world
+    from scorbot_drake.world import SENSOR_JOINT
 
-    def zoh(values):
-        return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(replay["t"], values.T))
-
-    builder = DiagramBuilder()
-    world = add_world(builder, scenario)
-    plant = world.plant
-    tau = builder.AddSystem(zoh(-replay["friction"]))  # the plant gets -tau_f
-    builder.Connect(tau.get_output_port(), plant.get_applied_generalized_force_input_port())
-    if python:
-        u = builder.AddSystem(minimal_controller(replay, int(plant.GetJointByName(SENSOR_JOINT).index())))
-        builder.Connect(plant.get_state_output_port(world.model), u.GetInputPort("plant_state"))
-        builder.Connect(plant.get_reaction_forces_output_port(), u.GetInputPort("reaction_forces"))
-    else:
-        u = builder.AddSystem(zoh(replay["u"]))
-    builder.Connect(u.get_output_port(), plant.get_actuation_input_port(world.model))
-    LogVectorOutput(plant.get_state_output_port(world.model), builder, scenario.plant.time_step)
-    simulator = Simulator(builder.Build())
+    controller = minimal_controller(replay) if python else None
+    diagram, world = speed._replay_diagram(scenario, replay, with_station=False, controller=controller)
+    if controller is not None:
+        controller.weld_index = int(world.plant.GetJointByName(SENSOR_JOINT).index())
+    simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
     context = simulator.get_mutable_context()
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), initial_state(scenario)[0])
+    world.plant.SetPositions(world.plant.GetMyMutableContextFromRoot(context), initial_state(scenario)[0])
     return simulator, context.Clone()
 
 

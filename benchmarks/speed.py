@@ -69,8 +69,10 @@ def record_replay(duration: float, path: str) -> None:
     np.savez(path, t=log["t"], u=log["controller.actuation"], friction=log["joint_friction"], q=log["plant_state"][:, :5])
 
 
-def _replay_diagram(scenario, replay, with_station: bool):
-    """The plant driven by the logged torques: C++ sources only, or through the Python station."""
+def _replay_diagram(scenario, replay, with_station: bool, controller=None):
+    """The plant driven by the logged torques: C++ sources only, or through the Python station;
+    with `controller` (a LeafSystem with inputs `plant_state`, `reaction_forces`) its actuation
+    in place of the replayed one."""
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
     from pydrake.trajectories import PiecewisePolynomial
@@ -89,7 +91,12 @@ def _replay_diagram(scenario, replay, with_station: bool):
         world = add_world(builder, scenario)
         tau = builder.AddSystem(zoh(-replay["friction"]))  # the plant gets -tau_f
         builder.Connect(tau.get_output_port(), world.plant.get_applied_generalized_force_input_port())
-    u = builder.AddSystem(zoh(replay["u"]))
+    if controller is None:
+        u = builder.AddSystem(zoh(replay["u"]))
+    else:
+        u = builder.AddSystem(controller)
+        builder.Connect(world.plant.get_state_output_port(world.model), u.GetInputPort("plant_state"))
+        builder.Connect(world.plant.get_reaction_forces_output_port(), u.GetInputPort("reaction_forces"))
     builder.Connect(u.get_output_port(), world.plant.get_actuation_input_port(world.model))
     LogVectorOutput(world.plant.get_state_output_port(world.model), builder, scenario.plant.time_step)
     return builder.Build(), world

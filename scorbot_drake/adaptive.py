@@ -275,18 +275,12 @@ class AdaptiveCompensator(Compensator):
     def initial_state(self) -> np.ndarray:
         return self.initial_fraction * self.a_true
 
-    def reference(self, sig: ControlSignals, kinematics: ConstraintKinematics):
-        """(qr_dot, qr_ddot) = (L theta1r_dot, L theta1r_ddot + Ldot theta1r_dot), Ldot along
-        the measured theta1dot."""
-        qr_dot = sig.kin.L @ sig.theta1r_dot
-        qr_ddot = sig.kin.L @ sig.theta1r_ddot + kinematics.Ldot_times(sig.q, sig.qdot[THETA1], sig.theta1r_dot)
-        return qr_dot, qr_ddot
-
     def features(self, sig: ControlSignals, kinematics: ConstraintKinematics):
         """(Y, M_r qr_ddot) of the signals: they do not depend on a_hat, so the controller computes
         them once per sample (its `signals` cache entry) and every state shares them. One
-        compiled call (`_features`) after Ldot theta1r_dot: `reference` and `Regressor.compute`
-        are the same in numpy (the tests hold the law to them)."""
+        compiled call (`_features`) after Ldot theta1r_dot, with qr_dot = L theta1r_dot and
+        qr_ddot = L theta1r_ddot + Ldot theta1r_dot; `Regressor.compute` is the same Y (the
+        tests hold the law to it)."""
         c = self.regressor._chain
         Ldot_w = kinematics.Ldot_times(sig.q, sig.qdot[THETA1], sig.theta1r_dot)
         return _features(sig.q, sig.qdot, sig.kin.L, sig.theta1r_dot, sig.theta1r_ddot, Ldot_w, self.regressor.M_r,

@@ -95,7 +95,7 @@ import numpy as np
 
 from .hybrid import Compensator, ControlSignals, HybridForceController
 from .kinematics import ConstraintKinematics
-from .neural import ED, ONE, PAPER_INPUTS, TD, E
+from .neural import ED, ONE, PAPER_INPUTS, TD, E, _adaptation, _segment_dot
 from .scenario import NUM_JOINTS, ControllerConfig, RBFConfig, Scenario, TwoLayerConfig
 
 RBF_INPUTS = [[i for i in ix if i != ONE] for ix in PAPER_INPUTS]
@@ -215,12 +215,12 @@ class RBFCompensator(Compensator):
         return sig.features if sig.features is not None else self.basis(sig.x)
 
     def output(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
-        """f_hat_j = W_j^T phi_j."""
-        return np.bincount(self._joint, weights=state * self._phi(sig), minlength=NUM_JOINTS)
+        """f_hat_j = W_j^T phi_j (the networks' segment sum, neural.py)."""
+        return _segment_dot(state, self._phi(sig), self._joint, NUM_JOINTS)
 
     def derivative(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
-        """W_j_dot = F_W phi_j (L s)_j - k_W F_W ||L s|| W_j."""
-        return self.F_W * (self._phi(sig) * sig.L_s[self._joint] - (self.k_W * sig.L_s_norm) * state)
+        """W_j_dot = F_W phi_j (L s)_j - k_W F_W ||L s|| W_j ((P-23)'s kernel, neural.py)."""
+        return _adaptation(state, self._phi(sig), sig.L_s, self._joint, self.F_W, self.k_W, sig.L_s_norm)
 
     def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
         return self.output(state, sig, kinematics), self.derivative(state, sig, kinematics)

@@ -404,13 +404,8 @@ class HybridForceController(LeafSystem):
         if self._num_states:
             context.get_mutable_continuous_state_vector().SetFromVector(self.initial_state())
 
-    def _state(self, context) -> np.ndarray:
-        if not self._num_states:
-            return np.zeros(0)
-        return context.get_continuous_state_vector().CopyToVector()
-
     def _CalcCompensatorState(self, context, output: BasicVector):
-        output.SetFromVector(self._state(context)[: self._nc])
+        output.SetFromVector(self._split_state(context)[0])
 
     # -- the law ------------------------------------------------------------------------------
     def _HoldReading(self, context, discrete_state):
@@ -418,14 +413,11 @@ class HybridForceController(LeafSystem):
         if np.isfinite(reading[_SENSED]).all():
             discrete_state.get_mutable_vector(self._held_index).SetFromVector(reading)
 
-    def _read_inputs(self, context):
-        """(plant_state, sensor_reading, reference), each checked finite (what the law reads of
-        it); and whether the sensor's reading was replaced by the last finite one ("hold")."""
-        x = self._plant_state.Eval(context)
-        reading = self._sensor_reading.Eval(context)
-        reference = self._reference.Eval(context)
+    def _not_finite(self, context, bad: int, x, reading, reference):
+        """An input the law reads is not finite (`bad`, from _first_not_finite): with the sensor
+        at fault and sensor_fault "hold", (the last finite reading, True); else raises, naming
+        the port and the signal."""
         fault = False
-        bad = _first_not_finite(x, reading, reference, _SENSED.start, _SENSED.stop)
         if bad == 2 and self.sensor_fault_policy == "hold":
             reading = context.get_discrete_state(self._held_index).value()
             fault = True
@@ -434,7 +426,7 @@ class HybridForceController(LeafSystem):
             port, layout, value = (("plant_state", None, x), ("sensor_reading", _SENSED_LAYOUT, reading[_SENSED]),
                                    ("reference", REFERENCE, reference))[bad - 1]
             self._raise_not_finite(context, port, layout, value)
-        return x, reading, reference, fault
+        return reading, fault
 
     @staticmethod
     def _raise_not_finite(context, port, layout, value):
@@ -452,8 +444,9 @@ class HybridForceController(LeafSystem):
         reading = self._sensor_reading.Eval(context)
         reference = self._reference.Eval(context)
         fault = False
-        if _first_not_finite(x, reading, reference, _SENSED.start, _SENSED.stop):  # the hold, or the error
-            x, reading, reference, fault = self._read_inputs(context)
+        bad = _first_not_finite(x, reading, reference, _SENSED.start, _SENSED.stop)
+        if bad:  # the hold, or the error
+            reading, fault = self._not_finite(context, bad, x, reading, reference)
         kin = self.kinematics.evaluate(x[:NUM_JOINTS])
         return ControlSignals.compute(context.get_time(), x, reading, reference, kin, self.Lambda, self.K_D, self.K_F,
                                       fault)

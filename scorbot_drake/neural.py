@@ -150,8 +150,7 @@ class NeuralCompensator(Compensator):
 
     def derivative(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
         """W_j_dot = F_W sigma_j (L s)_j - k_W F_W ||L s|| W_j (P-23)."""
-        sigma = sig.features if sig.features is not None else self.features(sig, kinematics)
-        return _adaptation(state, sigma, sig.L_s, self._joint_of_neuron, self.F_W, self.k_W, sig.L_s_norm)
+        return _adaptation(state, self._sigma(sig), sig.L_s, self._joint_of_neuron, self.F_W, self.k_W, sig.L_s_norm)
 
     def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
         return self.output(state, sig, kinematics), self.derivative(state, sig, kinematics)

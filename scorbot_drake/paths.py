@@ -437,11 +437,21 @@ class Polyline(Curve):
 # --- force profiles -----------------------------------------------------------------------------
 
 
-def _smoothstep(u):
-    """s(u) = 10u^3 - 15u^4 + 6u^5 on u clipped to [0, 1], and s'(u) = 30u^2 (1 - u)^2 (u a
-    number or an array)."""
-    u = min(max(u, 0.0), 1.0) if isinstance(u, float) else np.clip(u, 0.0, 1.0)
-    return u**3 * (10.0 + u * (-15.0 + 6.0 * u)), 30.0 * u**2 * (1.0 - u) ** 2
+def clip01(u):
+    """u clipped to [0, 1] (a number or an array)."""
+    return min(max(u, 0.0), 1.0) if isinstance(u, float) else np.clip(u, 0.0, 1.0)
+
+
+def smoothstep(u):
+    """The quintic smoothstep s(u) = 10u^3 - 15u^4 + 6u^5 on u clipped to [0, 1], with s', s''
+    (u a number or an array): the force profiles' ramps here and the path's speed profile
+    (scorbot_drake/reference.py)."""
+    u = clip01(u)
+    s = u**3 * (10.0 + u * (-15.0 + 6.0 * u))
+    ds = 30.0 * u**2 * (1.0 - u) ** 2
+    dds = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u)
+    return s, ds, dds
+
 
 
 class ForceProfile:
@@ -464,11 +474,11 @@ class RampHold(ForceProfile):
         self.ramp_time = _positive(ramp_time, "ramp_time")
 
     def at(self, t):
-        s, ds = _smoothstep(t / self.ramp_time)
+        s, ds, _ = smoothstep(t / self.ramp_time)
         return self.force * s, self.force * ds / self.ramp_time
 
     def at_many(self, t):
-        return self.force * _smoothstep(np.asarray(t, float) / self.ramp_time)[0]
+        return self.force * smoothstep(np.asarray(t, float) / self.ramp_time)[0]
 
 
 class Steps(ForceProfile):
@@ -502,7 +512,7 @@ class Steps(ForceProfile):
         T = self.ramp_time
         lam = dlam = 0.0
         for jump, ti in zip(self._jumps, self.times):
-            s, ds = _smoothstep((t - ti) / T)
+            s, ds, _ = smoothstep((t - ti) / T)
             lam += jump * s
             dlam += jump * ds / T
         return lam, dlam
@@ -526,7 +536,7 @@ class Sinusoid(ForceProfile):
     def at(self, t):
         if t <= 0.0:
             return 0.0, 0.0
-        s, ds = _smoothstep(t / self.ramp_time)
+        s, ds, _ = smoothstep(t / self.ramp_time)
         w = TWO_PI * self.frequency
         base = self.mean + self.amplitude * math.sin(w * t)
         return s * base, ds / self.ramp_time * base + s * self.amplitude * w * math.cos(w * t)

@@ -44,6 +44,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from . import paths
+from .paths import clip01, smoothstep
 from .kinematics import MIN_DH_DQ2, THETA1_INDEX, ConstraintKinematics
 from .layout import Layout
 from .scenario import Scenario, ScenarioError, TaskConfig
@@ -53,23 +54,9 @@ from .world import JOINT_NAMES
 # --- timing laws ---------------------------------------------------------------------------------
 
 
-def _clip01(u):
-    return min(max(u, 0.0), 1.0) if isinstance(u, float) else np.clip(u, 0.0, 1.0)
-
-
-def smoothstep(u: float) -> tuple[float, float, float]:
-    """The quintic smoothstep s(u) = 10u^3 - 15u^4 + 6u^5 on u clipped to [0, 1], with s', s''
-    (u a number or an array, as in the other timing laws here)."""
-    u = _clip01(u)
-    s = u**3 * (10.0 + u * (-15.0 + 6.0 * u))
-    ds = 30.0 * u**2 * (1.0 - u) ** 2
-    dds = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u)
-    return s, ds, dds
-
-
 def _smoothstep_integral(u: float) -> float:
-    """int_0^u s = 2.5u^4 - 3u^5 + u^6 on u clipped to [0, 1] (1/2 at u = 1)."""
-    u = _clip01(u)
+    """int_0^u s = 2.5u^4 - 3u^5 + u^6 on u clipped to [0, 1] (1/2 at u = 1), s = `smoothstep`."""
+    u = clip01(u)
     return u**4 * (2.5 + u * (-3.0 + u))
 
 

@@ -94,6 +94,13 @@ def compose(R, t, R_M, p_M):
 
 
 @njit(cache=True)
+def pose(q, axes, points, R_M, p_M):
+    """(R_WD (3x3), p_WD (3)): the pose of D alone at q (`forward` without the Jacobian)."""
+    S, R, t = chain_poses(q, axes, points)
+    return compose(R[q.shape[0] - 1], t[q.shape[0] - 1], R_M, p_M)
+
+
+@njit(cache=True)
 def forward(q, axes, points, R_M, p_M):
     """(R_WD (3x3), p_WD (3), J_W (6xn)): the pose of D and the geometric Jacobian of frame D
     measured in the world, expressed in the world, [angular; translational] (Drake's order):

@@ -38,7 +38,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from .layout import Layout
 from .scenario import SensorConfig
-from .screw import ScrewChain, chain_poses, compose
+from .screw import ScrewChain, pose
 from .surfaces import Plane
 from .world import JOINT_NAMES, SENSOR_JOINT, TOOL_TIP_FRAME
 
@@ -66,16 +66,9 @@ def _raw_wrench(F_J, R_WD, map_J, map_g, weight_W):
 
 
 @njit(cache=True)
-def _tool_pose(x, axes, points, R_M, p_M):
-    """(R_WD, p_WD): the tool-tip frame's pose at q = x[:n] (x = [q; qdot]), by the screw chain."""
-    S, R, t = chain_poses(x[: axes.shape[0]], axes, points)
-    return compose(R[-1], t[-1], R_M, p_M)
-
-
-@njit(cache=True)
 def _measure_at(x, F_J, axes, points, R_M, p_M, map_J, map_g, weight_W):
     """(w, R_WD, p_WD): the tared wrench at D in D and the pose of D, at the plant state x."""
-    R_WD, p_WD = _tool_pose(x, axes, points, R_M, p_M)
+    R_WD, p_WD = pose(x[: axes.shape[0]], axes, points, R_M, p_M)
     return _raw_wrench(F_J, R_WD, map_J, map_g, weight_W), R_WD, p_WD
 
 
@@ -83,7 +76,7 @@ def _measure_at(x, F_J, axes, points, R_M, p_M, map_J, map_g, weight_W):
 def _reading_at(x, F_J, axes, points, R_M, p_M, map_J, map_g, weight_W, n_W, out):
     """The reading (READING) into out from the plant state x, the weld's reaction F_J and the
     surface normal n_W at D: `_measure_at`, then `_pack_reading`, in one call."""
-    R_WD, _ = _tool_pose(x, axes, points, R_M, p_M)
+    R_WD, _ = pose(x[: axes.shape[0]], axes, points, R_M, p_M)
     _pack_reading(_raw_wrench(F_J, R_WD, map_J, map_g, weight_W), R_WD, n_W, out)
 
 
@@ -195,12 +188,9 @@ class ForceTorqueSensor(LeafSystem):
 
     def tool_pose(self, context) -> RigidTransform:
         """X_WD, the tool-tip frame's pose at the measured q."""
-        R_WD, p_WD = self._pose(context)
-        return RigidTransform(RotationMatrix(R_WD), p_WD)
-
-    def _pose(self, context):
         c = self._chain
-        return _tool_pose(self._state_port.Eval(context), c.axes, c.points, c.R_M, c.p_M)
+        R_WD, p_WD = pose(self._state_port.Eval(context)[: c.axes.shape[0]], c.axes, c.points, c.R_M, c.p_M)
+        return RigidTransform(RotationMatrix(R_WD), p_WD)
 
     def _reading_map(self) -> tuple[np.ndarray, np.ndarray]:
         """(M_J 6x6, M_g 6x3): raw_wrench_D_D = M_J [tau_J; f_J] + M_g f_g_D, f_g_D the tool's
@@ -235,13 +225,14 @@ class ForceTorqueSensor(LeafSystem):
 
     def CalcReading(self, context, output: BasicVector):
         """[lambda; F_E; wrench_D_W]: lambda = f . n; F_E the wrench at D in D less the normal
-        force lambda n (expressed in D); wrench_D_W all of it in W. One compiled call from the
-        measured q and the weld's reaction (a curved surface's normal at D asks for the pose
-        first)."""
-        x = self._state_port.Eval(context)
-        n_W = self._n_const if self._n_const is not None else self._surface.gradient(self._pose(context)[1])
-        _reading_at(x, self._reaction_port.Eval(context)[self._joint_index].get_coeffs(), *self._constants, n_W,
-                    output.get_mutable_value())
+        force lambda n (expressed in D); wrench_D_W all of it in W. On a plane one compiled call
+        from the measured q and the weld's reaction; on a curved surface the normal at D needs
+        the measurement first."""
+        if self._n_const is None:
+            _pack_reading(*self._measure(context), output.get_mutable_value())
+            return
+        _reading_at(self._state_port.Eval(context), self._reaction_port.Eval(context)[self._joint_index].get_coeffs(),
+                    *self._constants, self._n_const, output.get_mutable_value())
 
 
 def is_ideal(config: SensorConfig) -> bool:

@@ -106,48 +106,28 @@ class TaskIK:
         return q, qdot, qddot
 
     def tool_down_motion(self, p, p_dot, p_ddot, q5: float, q5_dot: float, q5_ddot: float):
-        """(q, qdot, qddot) of the tool-down task at the tip point p = (x, y) on the table, in
-        closed form from the DH geometry (`tool_down_rates` is the same from the kinematics'
-        Jacobians, and a test holds the two together).
+        """(q, qdot, qddot) of the tool-down task at the tip point p = (x, y) on the table: one
+        row of `tool_down_motion_many`; a point out of reach raises, named by `task_ik`."""
+        rows = [np.array([[float(v[0]), float(v[1])]]) for v in (p, p_dot, p_ddot)]
+        motion = self.tool_down_motion_many(*rows, *(np.array([float(v)]) for v in (q5, q5_dot, q5_ddot)))
+        if motion is None:
+            self.tool_down_ik(float(p[0]), float(p[1]), q5)  # raises ValueError, naming the point
+            raise ValueError(f"point (x, y) = ({float(p[0]):.4f}, {float(p[1]):.4f}) m is at the edge of the arm's reach")
+        return tuple(a[0] for a in motion)
 
-        With x = r cos q1, y = r sin q1 and the planar pair u = r - a1 = a2 c2 + a3 c23,
-        w = a2 s2 + a3 s23 held constant (the wrist d5 above the table):
+    def tool_down_motion_many(self, p, p_dot, p_ddot, q5, q5_dot, q5_ddot):
+        """(q, qdot, qddot), each k x 5, of the tool-down task at the tip points p (k x 2: x, y
+        on the table) with their rates p_dot, p_ddot and the roll's (k each), in closed form from
+        the DH geometry; None if a point is out of reach (`task_ik` names it). `tool_down_rates`
+        is the same from the kinematics' Jacobians, and a test holds the two together.
+
+        q is `task_ik` at gamma = -pi/2 (the wrist d5 above the tip). With x = r cos q1,
+        y = r sin q1 and the planar pair u = r - a1 = a2 c2 + a3 c23, w = a2 s2 + a3 s23 held
+        constant:
             q1dot = (x ydot - y xdot) / r^2,  rdot = (x xdot + y ydot) / r,
             J23 (q2dot, q3dot) = (rdot, 0),  J23 (q2ddot, q3ddot) = (rddot, 0) + (a2 c2 q2dot^2 +
             a3 c23 q23dot^2, a2 s2 q2dot^2 + a3 s23 q23dot^2),  q4 = -pi/2 - q2 - q3.
         """
-        x, y = float(p[0]), float(p[1])
-        xd, yd = float(p_dot[0]), float(p_dot[1])
-        xdd, ydd = float(p_ddot[0]), float(p_ddot[1])
-        q = self.tool_down_ik(x, y, q5)
-        g = self.dh
-        r2 = x * x + y * y
-        r = math.sqrt(r2)
-        q1d = (x * yd - y * xd) / r2
-        rd = (x * xd + y * yd) / r
-        q1dd = (x * ydd - y * xdd - 2.0 * r * rd * q1d) / r2
-        rdd = (xd * xd + yd * yd + x * xdd + y * ydd - rd * rd) / r
-        q2, q3 = q[1], q[2]
-        s2, c2 = math.sin(q2), math.cos(q2)
-        s23, c23 = math.sin(q2 + q3), math.cos(q2 + q3)
-        j11, j12 = -g.a2 * s2 - g.a3 * s23, -g.a3 * s23
-        j21, j22 = g.a2 * c2 + g.a3 * c23, g.a3 * c23
-        det = j11 * j22 - j12 * j21
-
-        def solve(b1, b2):
-            return (j22 * b1 - j12 * b2) / det, (-j21 * b1 + j11 * b2) / det
-
-        q2d, q3d = solve(rd, 0.0)
-        q23d = q2d + q3d
-        q2dd, q3dd = solve(rdd + g.a2 * c2 * q2d**2 + g.a3 * c23 * q23d**2, g.a2 * s2 * q2d**2 + g.a3 * s23 * q23d**2)
-        qdot = np.array([q1d, q2d, q3d, -q23d, float(q5_dot)])
-        qddot = np.array([q1dd, q2dd, q3dd, -(q2dd + q3dd), float(q5_ddot)])
-        return q, qdot, qddot
-
-    def tool_down_motion_many(self, p, p_dot, p_ddot, q5, q5_dot, q5_ddot):
-        """`tool_down_motion` at every row of p, p_dot, p_ddot (k x 2) with the roll's arrays (k),
-        at once: (q, qdot, qddot), each k x 5; None if a point is out of reach (`task_ik` names
-        it). The same closed form, written on arrays."""
         g = self.dh
         x, y = p[:, 0], p[:, 1]
         xd, yd = p_dot[:, 0], p_dot[:, 1]
