@@ -1,7 +1,7 @@
 """The loop's cost against the floor, with the cases interleaved in short chunks in one process.
 
     python benchmarks/interleaved.py [--duration 21] [--repeats 3] [--chunk 0.25]
-                                     [--cases floor python neural adaptive] [--out FILE]
+                                     [--cases floor python python_loop neural adaptive] [--out FILE]
 
 This machine's speed drifts by tens of percent over seconds (a shared virtual machine), so cases
 run one after the other see different machines. Here every case's simulator is built once, in
@@ -17,6 +17,11 @@ per-chunk ratios beside it).
             with 69 continuous states (derivatives zero) that reads the plant state and the
             weld's reaction forces and outputs the replayed actuation: what having Python in
             the loop costs before any work is done in it;
+  python_loop  the project's whole loop as `simulate` runs it (joint friction, F/T sensor,
+            reference source, full 1 kHz log) with that least Python controller in place of the
+            law: it reads the plant state, the sensor's reading and the reference, and outputs
+            the replayed actuation. What any Python controller costs in this loop before its law
+            does any work: the bound a faster law in Python can approach, not pass.
   neural, adaptive, ...  the closed loop of that controller as `simulate` runs it, full 1 kHz log.
 
 --out FILE merges the figures into FILE (JSON) under "interleaved".
@@ -62,6 +67,36 @@ def minimal_controller(replay: dict):
     return MinimalController()
 
 
+def minimal_loop_controller(replay: dict):
+    """The `python_loop` case's controller: the ports of a HybridForceController's inputs, 69
+    continuous states (derivatives zero), the replayed actuation (see the module's docstring)."""
+    from pydrake.systems.framework import LeafSystem
+
+    from scorbot_drake.hybrid import INPUTS
+
+    class MinimalLoopController(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self._inputs = [self.DeclareVectorInputPort(name, size) for name, size in INPUTS]
+            self.DeclareContinuousState(69)
+            self.DeclareVectorOutputPort("actuation", 5, self._calc, prerequisites_of_calc={self.all_input_ports_ticket()})
+            self._zeros = np.zeros(69)
+
+        def SetInitialState(self, context):
+            pass
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            derivatives.get_mutable_vector().SetFromVector(self._zeros)
+
+        def _calc(self, context, output):
+            for port in self._inputs:
+                port.Eval(context)
+            k = min(int(round(context.get_time() * 1000.0)), len(replay["u"]) - 1)
+            output.SetFromVector(replay["u"][k])
+
+    return MinimalLoopController()
+
+
 def _replay(scenario, replay: dict, python: bool):
     """The floor's diagram (benchmarks/speed.py's), or with `python` the minimal Python controller
     in place of the actuation's replay; (simulator, its start context)."""
@@ -100,6 +135,9 @@ def build_cases(cases, duration: float) -> dict:
     for case in cases:
         if case in ("floor", "python"):
             sims[case] = _replay(scenario, replay, python=case == "python")
+        elif case == "python_loop":
+            station, context, simulator = prepare(scenario, minimal_loop_controller(replay))
+            sims[case] = (simulator, context.Clone())
         else:
             station, context, simulator = prepare(scenario, case)
             sims[case] = (simulator, context.Clone())
@@ -127,7 +165,7 @@ def main(argv=None) -> int:
     p.add_argument("--duration", type=float, default=21.0)
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--chunk", type=float, default=0.25)
-    p.add_argument("--cases", nargs="+", default=["floor", "python", "neural", "adaptive"])
+    p.add_argument("--cases", nargs="+", default=["floor", "python", "python_loop", "neural", "adaptive"])
     p.add_argument("--out", default=None)
     args = p.parse_args(argv)
     if args.duration <= 0 or args.repeats < 1 or args.chunk <= 0 or args.cases[0] != "floor":
@@ -151,9 +189,9 @@ def main(argv=None) -> int:
                    "chunk_ratio_median": statistics.median(chunk_ratios[c]),
                    "real_time_factor": 1e3 / statistics.median(us[c])} for c in args.cases}
     print(f"\npaper task, {args.duration:g} s, chunks of {args.chunk:g} s interleaved, median of {args.repeats}:")
-    print(f"{'case':10s} {'us/step':>8s} {'/ floor':>8s} {'chunks':>7s} {'x real time':>11s}")
+    print(f"{'case':12s} {'us/step':>8s} {'/ floor':>8s} {'chunks':>7s} {'x real time':>11s}")
     for c, f in figures.items():
-        print(f"{c:10s} {f['us_per_step']:8.1f} {f['ratio_to_floor']:8.2f} {f['chunk_ratio_median']:7.2f} "
+        print(f"{c:12s} {f['us_per_step']:8.1f} {f['ratio_to_floor']:8.2f} {f['chunk_ratio_median']:7.2f} "
               f"{f['real_time_factor']:11.2f}")
     for case, limit in (("neural", 2.0), ("adaptive", 2.5)):
         if case in figures:

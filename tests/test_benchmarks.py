@@ -97,17 +97,18 @@ def test_ablation_and_build_up_short_runs(tmp_path):
 
 def test_interleaved_short_run(tmp_path):
     """The cases side by side: each ratio is its own total over the floor's, in one process, and
-    the minimal Python controller and the closed loops cost more than the floor."""
+    the minimal Python controller (alone and in the project's loop) and the closed loop cost
+    more than the floor."""
     out = tmp_path / "interleaved.json"
     r = subprocess.run(
         [sys.executable, str(REPO / "benchmarks" / "interleaved.py"), "--duration", "0.3", "--chunk", "0.1",
-         "--repeats", "1", "--cases", "floor", "python", "neural", "--out", str(out)],
+         "--repeats", "1", "--cases", "floor", "python", "python_loop", "neural", "--out", str(out)],
         cwd=REPO, capture_output=True, text=True, timeout=600,
     )
     assert r.returncode == 0, r.stderr[-2000:]
     cases = json.loads(out.read_text())["interleaved"]["paper"]["cases"]
-    assert set(cases) == {"floor", "python", "neural"}
+    assert set(cases) == {"floor", "python", "python_loop", "neural"}
     assert cases["floor"]["ratio_to_floor"] == 1.0
-    for name in ("python", "neural"):
+    for name in ("python", "python_loop", "neural"):
         assert cases[name]["ratio_to_floor"] > 1.0 and cases[name]["us_per_step"] > 0, (name, cases[name])
     assert "target: neural ratio_to_floor" in r.stdout
