@@ -138,6 +138,13 @@ class FigureEight(Curve):
                 np.array([au * c1, 2.0 * av * c2]),
                 np.array([-au * s1, -4.0 * av * s2]))
 
+    def at_many(self, psi):
+        au, av = self.amplitude
+        psi = np.asarray(psi, float)
+        s1, c1, s2, c2 = np.sin(psi), np.cos(psi), np.sin(2.0 * psi), np.cos(2.0 * psi)
+        return (self.center + np.column_stack([au * s1, av * s2]), np.column_stack([au * c1, 2.0 * av * c2]),
+                np.column_stack([-au * s1, -4.0 * av * s2]))
+
 
 class Oscillation(Curve):
     """Back and forth on a segment: c = o + A sin(psi) e, e = d / |d|; length 4 A.
@@ -158,6 +165,11 @@ class Oscillation(Curve):
     def at(self, psi):
         a, e = self.amplitude, self.direction
         return self.center + a * math.sin(psi) * e, a * math.cos(psi) * e, -a * math.sin(psi) * e
+
+    def at_many(self, psi):
+        a, e = self.amplitude, self.direction
+        s, c = np.sin(np.asarray(psi, float))[:, None], np.cos(np.asarray(psi, float))[:, None]
+        return self.center + a * s * e, a * c * e, -a * s * e
 
 
 # --- Polyline: pieces parametrised by arc length ------------------------------------------------
@@ -433,6 +445,23 @@ class Polyline(Curve):
         v = self.length / TWO_PI
         return g, v * g1, v * v * g2
 
+    def at_many(self, psi):
+        """The straight pieces at once; each blend one phase at a time (its arc length inverted
+        by Newton)."""
+        s = self.length * (np.asarray(psi, float) % TWO_PI) / TWO_PI
+        piece = np.clip(np.searchsorted(self._starts, s, side="right") - 1, 0, len(self._pieces) - 1)
+        g, g1, g2 = (np.empty((len(s), 2)) for _ in range(3))
+        for k, pc in enumerate(self._pieces):
+            rows = np.flatnonzero(piece == k)
+            ds = s[rows] - self._starts[k]
+            if pc.kind == "line":
+                g[rows], g1[rows], g2[rows] = pc.p + ds[:, None] * pc.e, pc.e, 0.0
+            else:
+                for i, d in zip(rows, ds):
+                    g[i], g1[i], g2[i] = pc.eval(d)
+        v = self.length / TWO_PI
+        return g, v * g1, v * v * g2
+
 
 # --- force profiles -----------------------------------------------------------------------------
 
@@ -517,6 +546,13 @@ class Steps(ForceProfile):
             dlam += jump * ds / T
         return lam, dlam
 
+    def at_many(self, t):
+        t = np.asarray(t, float)
+        lam = np.zeros(len(t))
+        for jump, ti in zip(self._jumps, self.times):
+            lam += jump * smoothstep((t - ti) / self.ramp_time)[0]
+        return lam
+
 
 class Sinusoid(ForceProfile):
     """lambda_d = s(t / T) (m + A sin(2 pi f t)), 0 <= A < m so the force never reaches 0.
@@ -540,3 +576,8 @@ class Sinusoid(ForceProfile):
         w = TWO_PI * self.frequency
         base = self.mean + self.amplitude * math.sin(w * t)
         return s * base, ds / self.ramp_time * base + s * self.amplitude * w * math.cos(w * t)
+
+    def at_many(self, t):
+        t = np.asarray(t, float)
+        s = smoothstep(t / self.ramp_time)[0]
+        return np.where(t <= 0.0, 0.0, s * (self.mean + self.amplitude * np.sin(TWO_PI * self.frequency * t)))

@@ -149,29 +149,43 @@ def timed_task(task: TaskConfig, curve: paths.Curve) -> TaskConfig:
 
 def tool_pitch_rates(a, a_dot, a_ddot, q1, q1_dot, q1_ddot):
     """(gamma, gamma_dot, gamma_ddot, out_of_plane) of the tool axis a(t) (3, unit) seen in the
-    pitch plane at base angle q1(t): with e_r = (cos q1, sin q1, 0), e_p = (-sin q1, cos q1, 0),
-    z = a.e_r + i a_z, gamma = arg z, gamma_dot = Im(z'/z), gamma_ddot = Im(z''/z - (z'/z)^2);
-    out_of_plane = a.e_p (the sine of the angle by which a leaves the plane)."""
-    c, s = math.cos(q1), math.sin(q1)
-    e_r, e_p = np.array([c, s, 0.0]), np.array([-s, c, 0.0])
-    a, a_dot, a_ddot = (np.asarray(x, float) for x in (a, a_dot, a_ddot))
-    ar = a @ e_r
-    ar_dot = a_dot @ e_r + q1_dot * (a @ e_p)
-    ar_ddot = a_ddot @ e_r + 2 * q1_dot * (a_dot @ e_p) + q1_ddot * (a @ e_p) - q1_dot**2 * ar
-    z = complex(ar, a[2])
-    w1 = complex(ar_dot, a_dot[2]) / z
-    w2 = complex(ar_ddot, a_ddot[2]) / z
-    return math.atan2(a[2], ar), w1.imag, (w2 - w1 * w1).imag, float(a @ e_p)
+    pitch plane at base angle q1(t): one row of `tool_pitch_rates_many`."""
+    rows = [np.asarray(x, float).reshape(1, 3) for x in (a, a_dot, a_ddot)]
+    return tuple(float(x[0]) for x in tool_pitch_rates_many(*rows, *(np.array([float(x)]) for x in (q1, q1_dot, q1_ddot))))
+
+
+def tool_pitch_rates_many(a, a_dot, a_ddot, q1, q1_dot, q1_ddot):
+    """(gamma, gamma_dot, gamma_ddot, out_of_plane), each (k,), of the tool axes a (k x 3, unit)
+    with their rates, seen in the pitch plane at base angles q1 (k) with theirs: with
+    e_r = (cos q1, sin q1, 0), e_p = (-sin q1, cos q1, 0), z = a.e_r + i a_z, gamma = arg z,
+    gamma_dot = Im(z'/z), gamma_ddot = Im(z''/z - (z'/z)^2); out_of_plane = a.e_p (the sine of
+    the angle by which a leaves the plane)."""
+    c, s = np.cos(q1), np.sin(q1)
+
+    def along(v):  # (v.e_r, v.e_p)
+        return v[:, 0] * c + v[:, 1] * s, -v[:, 0] * s + v[:, 1] * c
+
+    ar, ap = along(a)
+    ad_r, ad_p = along(a_dot)
+    add_r, _ = along(a_ddot)
+    ar_dot = ad_r + q1_dot * ap
+    ar_ddot = add_r + 2 * q1_dot * ad_p + q1_ddot * ap - q1_dot**2 * ar
+    z = ar + 1j * a[:, 2]
+    w1 = (ar_dot + 1j * a_dot[:, 2]) / z
+    w2 = (ar_ddot + 1j * a_ddot[:, 2]) / z
+    return np.arctan2(a[:, 2], ar), w1.imag, (w2 - w1 * w1).imag, ap
 
 
 def base_angle_rates(p, p_dot, p_ddot):
-    """(q1, q1_dot, q1_ddot) of q1 = atan2(y, x) along p(t)."""
+    """(q1, q1_dot, q1_ddot) of q1 = atan2(y, x) along p(t) (p a 3-vector, or k x 3 with the
+    results k each)."""
+    p, p_dot, p_ddot = (np.asarray(v, float).T for v in (p, p_dot, p_ddot))
     x, y = p[0], p[1]
     xd, yd = p_dot[0], p_dot[1]
     r2 = x * x + y * y
     w = (x * yd - y * xd) / r2
     w_dot = (x * p_ddot[1] - y * p_ddot[0]) / r2 - 2.0 * (x * xd + y * yd) * w / r2
-    return math.atan2(y, x), w, w_dot
+    return np.arctan2(y, x), w, w_dot
 
 
 # --- the desired trajectory ----------------------------------------------------------------------
@@ -238,9 +252,8 @@ class TaskReference:
         self._stacked_every: dict[float, dict[str, np.ndarray]] = {}
         plane = self.kinematics._plane_normal
         self._down_on_a_level_plane = plane is not None and plane[2] == 1.0
-        """D on a level plane (the paper's table): the tool pointing down has the closed form
-        `tool_down_motion`, a third of the general task map's cost (the reference is sampled at
-        every plant step of the task, twice: validated, then tabled)."""
+        """D on a level plane (the paper's table): the tool "normal" points down, its pitch
+        -pi/2 (`tool_down_motion`)."""
 
     @staticmethod
     def timed(scenario: Scenario) -> TaskConfig:
@@ -306,43 +319,61 @@ class TaskReference:
         return self._stacked_every[dt]
 
     def _stacked(self, times) -> dict[str, np.ndarray]:
-        """The samples at times as arrays: at once where the task has the closed-form tool-down
-        motion (`_tool_down_samples`), else one `at` per time."""
-        out = self._tool_down_samples(times)
+        """The samples at times as arrays: all at once (`_samples_at_once`), or one `at` per time
+        where the arrays cannot take them."""
+        out = self._samples_at_once(times)
         if out is None:
             samples = [self.at(t) for t in times]
             out = stack_samples(samples)
             out["out_of_plane"] = np.array([x.out_of_plane for x in samples])
         return out
 
-    def _tool_down_samples(self, times) -> dict[str, np.ndarray] | None:
-        """`at` over all times at once, for D on a level plane with the tool "normal" (pointing
-        down: the paper's table); None for any other task. A time whose point `at` would refuse
-        (on the base's axis, out of reach) is handed to `at`, which raises with its message."""
-        if not (self._down_on_a_level_plane and self.task.tool == "normal"):
-            return None
+    def _samples_at_once(self, times) -> dict[str, np.ndarray] | None:
+        """`at` over all times at once, on arrays: the path, its map onto the surface, the
+        normal's rates, the pitch and the roll, then the closed-form task motion
+        (`TaskIK.task_motion_many`; on a level plane with the tool "normal", the tool-down one).
+        A time whose point `at` would refuse (off the chart, on the base's axis, out of reach) is
+        handed to `at`, which raises with its message; None if `at` takes every time (a point at
+        the reach's very edge, rounding), and the samples are then taken one by one."""
         t = np.asarray(times, float)
+        n = len(t)
         psi, psi_dot, psi_ddot = path_angle(t, self.task)
         c, dc, ddc = self.curve.at_many(psi)
         uv_dot = dc * psi_dot[:, None]
         uv_ddot = ddc * psi_dot[:, None] ** 2 + dc * psi_ddot[:, None]
-        dp = np.column_stack([self.surface.e_u, self.surface.e_v])  # the plane's chart: p = o + [e_u e_v] uv
-        p, p_dot, p_ddot = self.surface.o + c @ dp.T, uv_dot @ dp.T, uv_ddot @ dp.T
-        D = p + self.rho * self.surface.n
         q5 = self.roll(psi, psi_dot, psi_ddot)
-        motion = self.kinematics.task.tool_down_motion_many(D[:, :2], p_dot[:, :2], p_ddot[:, :2], *q5)
-        bad = np.hypot(D[:, 0], D[:, 1]) < 1e-6
-        if motion is None or bad.any():  # the first time `at` refuses names it
-            for k in np.flatnonzero(bad) if bad.any() else range(len(t)):
+        motion, bad = None, np.zeros(n, bool)
+        surface_motion = self.surface.motion_many(c, uv_dot, uv_ddot)
+        if surface_motion is not None:
+            p, p_dot, p_ddot = surface_motion
+            tool_down = self.task.tool == "normal" and self._down_on_a_level_plane
+            if tool_down:  # the normal constant, D on the plane offset by rho (the paper's table)
+                D = (p + self.rho * self.surface.n, p_dot, p_ddot)
+            else:
+                nrm = self.surface.normal_rates_many(p, p_dot, p_ddot)
+                D = tuple(x + self.rho * dn for x, dn in zip((p, p_dot, p_ddot), nrm))
+            bad = np.hypot(D[0][:, 0], D[0][:, 1]) < 1e-6
+            if not bad.any():
+                if tool_down:
+                    gamma, out_of_plane = np.full(n, -math.pi / 2), np.zeros(n)
+                    motion = self.kinematics.task.tool_down_motion_many(D[0][:, :2], D[1][:, :2], D[2][:, :2], *q5)
+                else:
+                    if self.task.tool == "normal":
+                        *pitch, out_of_plane = tool_pitch_rates_many(*(-x for x in nrm), *base_angle_rates(*D))
+                    else:
+                        pitch, out_of_plane = (np.full(n, math.radians(self.task.tool_pitch)), np.zeros(n),
+                                               np.zeros(n)), np.zeros(n)
+                    gamma = pitch[0]
+                    motion = self.kinematics.task.task_motion_many(*D, tuple(pitch), q5)
+        if motion is None:  # the first time `at` refuses names it
+            for k in np.flatnonzero(bad) if bad.any() else range(n):
                 self.at(t[k])
-            if motion is None:  # `at` took every time (a point at the reach's very edge): one by one
-                return None
+            return None  # `at` took every time (a point at the reach's very edge): one by one
         q, qdot, qddot = motion
-        n = len(t)
         return {"t": t, "psi": psi, "p_d": c, "q_d": q, "qdot_d": qdot, "qddot_d": qddot,
                 "theta1d": q[:, THETA1_INDEX], "theta1d_dot": qdot[:, THETA1_INDEX],
-                "theta1d_ddot": qddot[:, THETA1_INDEX], "lambda_d": self.force_profile.at_many(t), "p_D_d": D,
-                "gamma_d": np.full(n, -math.pi / 2), "out_of_plane": np.zeros(n)}
+                "theta1d_ddot": qddot[:, THETA1_INDEX], "lambda_d": self.force_profile.at_many(t), "p_D_d": D[0],
+                "gamma_d": gamma, "out_of_plane": out_of_plane}
 
     def sample_times(self, dt: float | None = None) -> np.ndarray:
         """0, dt, 2 dt, ... up to the first grid time >= the duration (dt: the plant step)."""

@@ -90,6 +90,20 @@ class Surface:
         p_ddot = dp @ np.asarray(uv_ddot, float) + np.einsum("ijk,j,k->i", ddp, uv_dot, uv_dot)
         return p, p_dot, p_ddot
 
+    def motion_many(self, uv, uv_dot, uv_ddot):
+        """`motion` at k samples at once (uv and its rates k x 2; three k x 3 arrays), or None
+        where a sample is off the chart (`motion` names it). By default one call per sample."""
+        try:
+            rows = [self.motion(*row) for row in zip(uv, uv_dot, uv_ddot)]
+        except ValueError:
+            return None
+        return tuple(np.array([r[i] for r in rows]).reshape(len(rows), 3) for i in range(3))
+
+    def normal_rates_many(self, p, p_dot, p_ddot):
+        """`normal_rates` at k samples at once (each k x 3). By default one call per sample."""
+        rows = [self.normal_rates(*row) for row in zip(p, p_dot, p_ddot)]
+        return tuple(np.array([r[i] for r in rows]).reshape(len(rows), 3) for i in range(3))
+
 
 class Plane(Surface):
     """phi = n . (p - o): a half space below the plane through o with outward normal n."""
@@ -134,6 +148,13 @@ class Plane(Surface):
         """The chart is affine: p = o + [e_u e_v] uv, and its rates the tangents' (no curvature)."""
         return self.o + self._dp @ np.asarray(uv, float), self._dp @ np.asarray(uv_dot, float), \
             self._dp @ np.asarray(uv_ddot, float)
+
+    def motion_many(self, uv, uv_dot, uv_ddot):
+        return self.o + uv @ self._dp.T, uv_dot @ self._dp.T, uv_ddot @ self._dp.T
+
+    def normal_rates_many(self, p, p_dot, p_ddot):
+        k = len(p)
+        return np.tile(self.n, (k, 1)), np.zeros((k, 3)), np.zeros((k, 3))
 
     def uv_of(self, p) -> np.ndarray:
         d = np.asarray(p, float) - self.o
@@ -193,6 +214,23 @@ class Sphere(Surface):
         r = np.linalg.norm(d)
         return d / r, np.asarray(p_dot, float) / r, np.asarray(p_ddot, float) / r
 
+    def motion_many(self, uv, uv_dot, uv_ddot):
+        """p = c + (u, v, w), w = sqrt(R^2 - u^2 - v^2): w' = -(u u' + v v') / w and
+        w'' = -(u'^2 + v'^2 + u u'' + v v'' + w'^2) / w."""
+        u, v = uv[:, 0], uv[:, 1]
+        w2 = self.R**2 - u * u - v * v
+        if not np.all(w2 > 0):
+            return None
+        w = np.sqrt(w2)
+        ud, vd, udd, vdd = uv_dot[:, 0], uv_dot[:, 1], uv_ddot[:, 0], uv_ddot[:, 1]
+        wd = -(u * ud + v * vd) / w
+        wdd = -(ud * ud + vd * vd + u * udd + v * vdd + wd * wd) / w
+        return self.c + np.column_stack([u, v, w]), np.column_stack([ud, vd, wd]), np.column_stack([udd, vdd, wdd])
+
+    def normal_rates_many(self, p, p_dot, p_ddot):
+        r = np.linalg.norm(p - self.c, axis=1)[:, None]
+        return (p - self.c) / r, p_dot / r, p_ddot / r
+
     def shape_and_pose(self):
         return DrakeSphere(self.R), RigidTransform(self.c)
 
@@ -247,6 +285,22 @@ class Cylinder(Surface):
         d = self.P @ (np.asarray(p, float) - self.c)
         r = np.linalg.norm(d)
         return d / r, self.P @ np.asarray(p_dot, float) / r, self.P @ np.asarray(p_ddot, float) / r
+
+    def motion_many(self, uv, uv_dot, uv_ddot):
+        """p = c + u a + R radial(v / R): p' = u' a + v' tangent, p'' = u'' a + v'' tangent -
+        v'^2 radial / R."""
+        ang = uv[:, 1] / self.R
+        ca, sa = np.cos(ang)[:, None], np.sin(ang)[:, None]
+        radial = ca * self.e_up + sa * self.e_s
+        tangent = -sa * self.e_up + ca * self.e_s
+        ud, vd = uv_dot[:, :1], uv_dot[:, 1:]
+        p = self.c + uv[:, :1] * self.a + self.R * radial
+        return p, ud * self.a + vd * tangent, uv_ddot[:, :1] * self.a + uv_ddot[:, 1:] * tangent - vd**2 * radial / self.R
+
+    def normal_rates_many(self, p, p_dot, p_ddot):
+        d = (p - self.c) @ self.P  # P is symmetric
+        r = np.linalg.norm(d, axis=1)[:, None]
+        return d / r, p_dot @ self.P / r, p_ddot @ self.P / r
 
     def shape_and_pose(self):
         return DrakeCylinder(self.R, self.length), RigidTransform(_frame(self.a, self.e_up), self.c)

@@ -4,8 +4,9 @@ From the DH lengths (SPEC section 1) read from the arm plant at q = 0, so that t
 from the URDF: the task's IK D at a point p, the tool's axis in the arm's pitch plane at the
 pitch gamma = q2 + q3 + q4 (the axis is cos(gamma) e_r + sin(gamma) e_z, e_r the horizontal
 direction of D from the base axis; -pi/2 points it down), elbow up (q3 < 0), roll q5; and its
-exact time derivatives through the Jacobian of that task map (`task_motion`), with the paper's
-tool-down case on the table in closed form (`tool_down_motion`). What the reference
+exact time derivatives, in closed form for many samples at once (`task_motion_many`; the paper's
+tool-down case on the table is `tool_down_motion_many`), held by the tests to the same through
+the Jacobian of the task map (`task_motion_by_jacobian`). What the reference
 (scorbot_drake/reference.py) turns a path into joints with.
 """
 
@@ -89,11 +90,22 @@ class TaskIK:
 
     def task_motion(self, p, p_dot, p_ddot, gamma, q5):
         """(q, qdot, qddot) of the task map F(q) = (p_D, q2 + q3 + q4, q5) at the desired
-        p, gamma, q5 with their rates (each a triple (value, rate, second rate); p's entries 3-vectors).
+        p, gamma, q5 with their rates (each a triple (value, rate, second rate); p's entries
+        3-vectors): one row of `task_motion_many`; a point out of reach raises, named by `task_ik`."""
+        rows = [np.asarray(v, float).reshape(1, 3) for v in (p, p_dot, p_ddot)]
+        motion = self.task_motion_many(*rows, tuple(np.array([float(v)]) for v in gamma),
+                                       tuple(np.array([float(v)]) for v in q5))
+        if motion is None:
+            self.task_ik(rows[0][0], float(gamma[0]), float(q5[0]))  # raises ValueError, naming the point
+            x, y, z = rows[0][0]
+            raise ValueError(f"point (x, y, z) = ({x:.4f}, {y:.4f}, {z:.4f}) m is at the edge of the arm's reach")
+        return tuple(a[0] for a in motion)
 
-        F is held at its desired values along the path, so J_F qdot = (p_dot, gamma_dot, q5_dot)
-        and J_F qddot = (p_ddot - Jdot_D qdot, gamma_ddot, q5_ddot), J_F = [J_D; 0 1 1 1 0; 0 0 0 0 1].
-        """
+    def task_motion_by_jacobian(self, p, p_dot, p_ddot, gamma, q5):
+        """`task_motion` through the kinematics' Jacobian instead of the closed form: F is held
+        at its desired values along the path, so J_F qdot = (p_dot, gamma_dot, q5_dot) and
+        J_F qddot = (p_ddot - Jdot_D qdot, gamma_ddot, q5_ddot), J_F = [J_D; 0 1 1 1 0; 0 0 0 0 1].
+        What the tests hold the closed form to."""
         q = self.task_ik(p, gamma[0], q5[0])
         e = self._kin.evaluate(q)
         J_F = np.zeros((5, 5))
@@ -116,49 +128,69 @@ class TaskIK:
         return tuple(a[0] for a in motion)
 
     def tool_down_motion_many(self, p, p_dot, p_ddot, q5, q5_dot, q5_ddot):
-        """(q, qdot, qddot), each k x 5, of the tool-down task at the tip points p (k x 2: x, y
-        on the table) with their rates p_dot, p_ddot and the roll's (k each), in closed form from
-        the DH geometry; None if a point is out of reach (`task_ik` names it). `tool_down_rates`
-        is the same from the kinematics' Jacobians, and a test holds the two together.
+        """`task_motion_many` of the tool-down task at the tip points p (k x 2: x, y on the
+        table) with their rates p_dot, p_ddot (k x 2) and the roll's (k each): D on the table's
+        plane, the pitch held at -pi/2 (the wrist d5 above the tip). None if a point is out of
+        reach. `tool_down_rates` is the same from the kinematics' Jacobians, and a test holds the
+        two together."""
+        k = p.shape[0]
+        zero = np.zeros((k, 1))
+        on_table = np.column_stack([p, np.full(k, self._kin.table_z)])
+        down = (np.full(k, -math.pi / 2), np.zeros(k), np.zeros(k))
+        return self.task_motion_many(on_table, np.hstack([p_dot, zero]), np.hstack([p_ddot, zero]), down,
+                                     (q5, q5_dot, q5_ddot))
 
-        q is `task_ik` at gamma = -pi/2 (the wrist d5 above the tip). With x = r cos q1,
-        y = r sin q1 and the planar pair u = r - a1 = a2 c2 + a3 c23, w = a2 s2 + a3 s23 held
-        constant:
+    def task_motion_many(self, p, p_dot, p_ddot, gamma, q5):
+        """(q, qdot, qddot), each k x 5, of the task map at the points p (k x 3) of D with their
+        rates p_dot, p_ddot (k x 3), the pitch gamma and the roll q5 (each a triple of k arrays:
+        value, rate, second rate), in closed form from the DH geometry; None if a point is out of
+        reach (`task_ik` names it). `task_motion_by_jacobian` is the same through the Jacobian,
+        and a test holds the two together.
+
+        q is `task_ik`. With x = r cos q1, y = r sin q1 and the wrist's planar pair
+        u = r - d5 cos(gamma) - a1 = a2 c2 + a3 c23, w = z - d5 sin(gamma) - d1 = a2 s2 + a3 s23:
             q1dot = (x ydot - y xdot) / r^2,  rdot = (x xdot + y ydot) / r,
-            J23 (q2dot, q3dot) = (rdot, 0),  J23 (q2ddot, q3ddot) = (rddot, 0) + (a2 c2 q2dot^2 +
-            a3 c23 q23dot^2, a2 s2 q2dot^2 + a3 s23 q23dot^2),  q4 = -pi/2 - q2 - q3.
+            udot = rdot + d5 sin(gamma) gammadot,  wdot = zdot - d5 cos(gamma) gammadot,
+            J23 (q2dot, q3dot) = (udot, wdot),  J23 (q2ddot, q3ddot) = (uddot, wddot) + (a2 c2 q2dot^2 +
+            a3 c23 q23dot^2, a2 s2 q2dot^2 + a3 s23 q23dot^2),  q4 = gamma - q2 - q3.
         """
         g = self.dh
-        x, y = p[:, 0], p[:, 1]
-        xd, yd = p_dot[:, 0], p_dot[:, 1]
-        xdd, ydd = p_ddot[:, 0], p_ddot[:, 1]
+        x, y, z = p[:, 0], p[:, 1], p[:, 2]
+        xd, yd, zd = p_dot[:, 0], p_dot[:, 1], p_dot[:, 2]
+        xdd, ydd, zdd = p_ddot[:, 0], p_ddot[:, 1], p_ddot[:, 2]
+        ga, ga_d, ga_dd = gamma
+        cg, sg = np.cos(ga), np.sin(ga)
         r = np.hypot(x, y)
-        u = r - g.d5 * math.cos(-math.pi / 2) - g.a1  # the wrist d5 above the tip
-        w = self._kin.table_z - g.d5 * math.sin(-math.pi / 2) - g.d1
+        u = r - g.d5 * cg - g.a1  # the wrist d5 back along the tool's axis
+        w = z - g.d5 * sg - g.d1
         c3 = (u * u + w * w - g.a2**2 - g.a3**2) / (2 * g.a2 * g.a3)
         if not np.all((c3 >= -1.0) & (c3 <= 1.0)):
             return None
         q3 = -np.arccos(c3)
         q2 = np.arctan2(w, u) - np.arctan2(g.a3 * np.sin(q3), g.a2 + g.a3 * np.cos(q3))
-        q = np.column_stack([np.arctan2(y, x), q2, q3, -math.pi / 2 - q2 - q3, q5])
+        q = np.column_stack([np.arctan2(y, x), q2, q3, ga - q2 - q3, q5[0]])
         r2 = x * x + y * y
         r = np.sqrt(r2)
         q1d = (x * yd - y * xd) / r2
         rd = (x * xd + y * yd) / r
         q1dd = (x * ydd - y * xdd - 2.0 * r * rd * q1d) / r2
         rdd = (xd * xd + yd * yd + x * xdd + y * ydd - rd * rd) / r
+        ud = rd + g.d5 * sg * ga_d
+        wd = zd - g.d5 * cg * ga_d
+        udd = rdd + g.d5 * (cg * ga_d**2 + sg * ga_dd)
+        wdd = zdd + g.d5 * (sg * ga_d**2 - cg * ga_dd)
         s2, c2 = np.sin(q2), np.cos(q2)
         s23, c23 = np.sin(q2 + q3), np.cos(q2 + q3)
         j11, j12 = -g.a2 * s2 - g.a3 * s23, -g.a3 * s23
         j21, j22 = g.a2 * c2 + g.a3 * c23, g.a3 * c23
         det = j11 * j22 - j12 * j21
-        q2d, q3d = j22 * rd / det, -j21 * rd / det
+        q2d, q3d = (j22 * ud - j12 * wd) / det, (-j21 * ud + j11 * wd) / det
         q23d = q2d + q3d
-        b1 = rdd + g.a2 * c2 * q2d**2 + g.a3 * c23 * q23d**2
-        b2 = g.a2 * s2 * q2d**2 + g.a3 * s23 * q23d**2
+        b1 = udd + g.a2 * c2 * q2d**2 + g.a3 * c23 * q23d**2
+        b2 = wdd + g.a2 * s2 * q2d**2 + g.a3 * s23 * q23d**2
         q2dd, q3dd = (j22 * b1 - j12 * b2) / det, (-j21 * b1 + j11 * b2) / det
-        qdot = np.column_stack([q1d, q2d, q3d, -q23d, q5_dot])
-        qddot = np.column_stack([q1dd, q2dd, q3dd, -(q2dd + q3dd), q5_ddot])
+        qdot = np.column_stack([q1d, q2d, q3d, ga_d - q23d, q5[1]])
+        qddot = np.column_stack([q1dd, q2dd, q3dd, ga_dd - (q2dd + q3dd), q5[2]])
         return q, qdot, qddot
 
     def tool_down_rates(self, q, p_dot, p_ddot, q5_dot: float, q5_ddot: float):
@@ -166,7 +198,7 @@ class TaskIK:
         rates with p_dot, p_ddot the tip's (xdot, ydot), (xddot, yddot) and gamma constant)."""
         e = self._kin.evaluate(q)
         p = e.p_WD
-        _, qdot, qddot = self.task_motion(
+        _, qdot, qddot = self.task_motion_by_jacobian(
             (p[0], p[1], self._kin.table_z), (p_dot[0], p_dot[1], 0.0), (p_ddot[0], p_ddot[1], 0.0),
             (-math.pi / 2, 0.0, 0.0), (q[4], q5_dot, q5_ddot)
         )

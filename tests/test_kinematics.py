@@ -215,6 +215,36 @@ def test_closed_form_tool_down_motion_equals_drakes(kin, seed):
     assert np.max(np.abs(qddot)) > 0.1  # a real motion, not zeros on both sides
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_closed_form_task_motion_equals_the_jacobians(kin, seed):
+    """The general task map's closed form (D anywhere in reach, the pitch and the roll moving)
+    against the same through the kinematics' J_D and its bias acceleration, at random points,
+    pitches and rates; and `task_motion` is one row of `task_motion_many`."""
+    rng = np.random.default_rng(100 + seed)
+    p = np.array([rng.uniform(0.2, 0.33), rng.uniform(-0.15, 0.15), rng.uniform(0.0, 0.15)])
+    p_dot, p_ddot = rng.normal(0, 0.2, 3), rng.normal(0, 1.0, 3)
+    gamma = (rng.uniform(-2.0, -1.0), rng.normal(0, 0.5), rng.normal(0, 2.0))
+    q5 = tuple(rng.normal(0, 1.0, 3))
+    q, qdot, qddot = kin.task.task_motion(p, p_dot, p_ddot, gamma, q5)
+    assert_allclose(q, kin.task_ik(p, gamma[0], q5[0]), rtol=0, atol=1e-14)
+    q_j, qdot_j, qddot_j = kin.task.task_motion_by_jacobian(p, p_dot, p_ddot, gamma, q5)
+    assert_allclose(qdot, qdot_j, rtol=0, atol=1e-12)
+    assert_allclose(qddot, qddot_j, rtol=0, atol=1e-10)
+    assert abs(qdot[3] - (gamma[1] - qdot[1] - qdot[2])) < 1e-14 and np.max(np.abs(qddot)) > 0.1
+    many = kin.task.task_motion_many(p[None], p_dot[None], p_ddot[None], tuple(np.array([g]) for g in gamma),
+                                     tuple(np.array([v]) for v in q5))
+    for a, b in zip(many, (q, qdot, qddot)):
+        assert_allclose(a[0], b, rtol=0, atol=0)
+
+
+def test_task_motion_refuses_a_point_out_of_reach_by_name(kin):
+    with pytest.raises(ValueError, match=r"point \(x, y, z\) = \(0\.9000.*out of reach"):
+        kin.task.task_motion((0.9, 0.0, 0.1), np.zeros(3), np.zeros(3), (-1.5, 0.0, 0.0), (0.0, 0.0, 0.0))
+    assert kin.task.task_motion_many(np.array([[0.3, 0.0, 0.1], [0.9, 0.0, 0.1]]), np.zeros((2, 3)), np.zeros((2, 3)),
+                                     (np.full(2, -1.5), np.zeros(2), np.zeros(2)),
+                                     (np.zeros(2), np.zeros(2), np.zeros(2))) is None
+
+
 # --- the closed form against Drake -----------------------------------------------------------------
 
 

@@ -102,6 +102,18 @@ def test_derivatives_match_finite_differences(name):
 
 
 @pytest.mark.parametrize("name", list(CURVES))
+def test_at_many_equals_at(name):
+    """The arrays the reference is sampled with: every curve's `at_many` is its `at` at each phase
+    (the polyline's blends and straight pieces, the junctions, negative phases and later laps)."""
+    curve = CURVES[name]
+    psi = np.array(sample_phases(curve) + [-7.3, -1e-9, TWO_PI - 1e-9, 10.0, 40.0] + junctions(curve))
+    many = curve.at_many(psi)
+    for i, rows in enumerate(zip(*(curve.at(float(x)) for x in psi))):
+        assert many[i].shape == (len(psi), 2)
+        np.testing.assert_allclose(many[i], np.array(rows), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("name", list(CURVES))
 def test_periodic(name):
     curve = CURVES[name]
     for p in [-7.3, -1e-9, 0.0, 0.5, 3.0, TWO_PI - 1e-9, 10.0, *junctions(curve)]:
@@ -412,6 +424,14 @@ def test_sinusoid():
         check_c1_at(p, t)
     ts = np.linspace(0.5, 5.0, 2001)
     assert min(p.at(t)[0] for t in ts) == pytest.approx(8.0, rel=1e-4)  # never below mean - amplitude
+
+
+def test_force_profiles_at_many_equal_at():
+    t = np.concatenate([np.linspace(-1.0, 25.0, 2001), [0.0, 1.0, 5.0, 6.0]])
+    for f in (RampHold(20.0, 1.0), Steps([10.0, 20.0, 15.0], [0.0, 5.0, 10.0], 1.0),
+              Sinusoid(20.0, 5.0, 0.5, 1.0)):
+        np.testing.assert_allclose(f.at_many(t), [f.at(float(x))[0] for x in t], rtol=0, atol=1e-13)
+        assert f.at_many(np.array([-0.5]))[0] == 0.0 and np.ptp(f.at_many(t)) > 5.0
 
 
 def test_force_refusals():

@@ -308,22 +308,21 @@ def test_plot_reference_from_samples_and_refuses_incomplete_data(samples, tmp_pa
         plot_reference({"t": samples["t"]}, tmp_path / "bad.png")
 
 
-@pytest.mark.parametrize("name", ["paper", "table_figure8", "table_square"])
+@pytest.mark.parametrize("name", ["paper", "table_figure8", "table_square", "incline", "pipe", "ball"])
 def test_samples_at_once_equal_the_samples_one_by_one(name):
-    """The tool-down tasks on the table are sampled all at once (validation and the source's
-    table); every key equals `at` at every time to rounding."""
+    """Every task is sampled all at once (validation and the source's table): on the table, on
+    the incline, round the pipe, over the ball (ball tip, fixed pitch); every key equals `at`
+    at every time to rounding."""
     from scorbot_drake.reference import SAMPLE_KEYS, stack_samples
 
     ref = TaskReference(load_scenario(name))
     times = ref.sample_times(0.01)
-    at_once = ref._tool_down_samples(times)
+    at_once = ref._samples_at_once(times)
     assert at_once is not None
-    one_by_one = stack_samples([ref.at(t) for t in times])
+    samples = [ref.at(t) for t in times]
+    one_by_one = stack_samples(samples)
     for key in SAMPLE_KEYS:
         assert_allclose(at_once[key], one_by_one[key], rtol=0, atol=1e-13, err_msg=key)
-    assert_allclose(at_once["out_of_plane"], 0.0, atol=0)
+    assert_allclose(at_once["out_of_plane"], [s.out_of_plane for s in samples], rtol=0, atol=1e-14)
     assert ref.stacked_every(0.01)["q_d"].shape == (len(times), 5)
-
-
-def test_samples_at_once_only_where_the_closed_form_holds():
-    assert TaskReference(load_scenario("incline"))._tool_down_samples([0.0, 0.5]) is None
+    assert np.ptp(at_once["q_d"], axis=0).max() > 0.1  # a real motion

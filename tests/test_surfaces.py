@@ -97,6 +97,28 @@ def test_normal_rates_along_a_motion_equal_differences_of_the_gradient(name):
     assert_allclose(n_ddot, (n_at(t + d) - 2 * n + n_at(t - d)) / d**2, atol=2e-4)
 
 
+@pytest.mark.parametrize("name", SURFACES)
+def test_motion_and_normal_rates_at_many_equal_one_by_one(name):
+    """What the reference samples a task with: each surface's motion_many and normal_rates_many
+    equal motion and normal_rates at every sample; a sphere's chart off its upper half gives None
+    (the reference then names the sample through `motion`)."""
+    surface = SURFACES[name]
+    rng = np.random.default_rng(3)
+    uv, uv_dot, uv_ddot = rng.uniform(-0.05, 0.05, (40, 2)), rng.normal(0, 0.1, (40, 2)), rng.normal(0, 1, (40, 2))
+    many = surface.motion_many(uv, uv_dot, uv_ddot)
+    rows = [surface.motion(*r) for r in zip(uv, uv_dot, uv_ddot)]
+    for i in range(3):
+        assert_allclose(many[i], np.array([r[i] for r in rows]), rtol=0, atol=1e-15)
+    normals = surface.normal_rates_many(*many)
+    rows = [surface.normal_rates(*r) for r in zip(*many)]
+    for i in range(3):
+        assert_allclose(normals[i], np.array([r[i] for r in rows]), rtol=0, atol=1e-14)
+    if name == "sphere":
+        assert surface.motion_many(np.array([[0.0, 0.0], [0.2, 0.0]]), np.zeros((2, 2)), np.zeros((2, 2))) is None
+        with pytest.raises(ValueError, match="off the sphere's upper half"):
+            surface.motion((0.2, 0.0), (0.0, 0.0), (0.0, 0.0))
+
+
 @pytest.mark.parametrize("name", ["incline", "sphere", "cylinder"])
 def test_offset_is_phi_minus_rho(name):
     surface = SURFACES[name]
