@@ -161,15 +161,15 @@ def _ldot_times_plane(p_WD, J_W, L, J_h, g, theta1dot, w):
 
 
 @njit(cache=True)
-def _plane_h_and_dh_dq2(qs, axes, points, R_M, p_M, n, o):
-    """(h, dh/dq2) at each row of qs on the plane through o with normal n."""
+def _points_and_dq2_columns(qs, axes, points, R_M, p_M):
+    """p_WD and its derivative by q2 (the translational rows of J_W's q2 column) at each row of qs."""
     k = qs.shape[0]
-    h, dh = np.empty(k), np.empty(k)
+    P, dP = np.empty((k, 3)), np.empty((k, 3))
     for i in range(k):
         _, p_WD, J_W = forward(qs[i], axes, points, R_M, p_M)
-        h[i] = n[0] * (p_WD[0] - o[0]) + n[1] * (p_WD[1] - o[1]) + n[2] * (p_WD[2] - o[2])
-        dh[i] = n[0] * J_W[3, THETA2_INDEX] + n[1] * J_W[4, THETA2_INDEX] + n[2] * J_W[5, THETA2_INDEX]
-    return h, dh
+        P[i] = p_WD
+        dP[i] = J_W[3:, THETA2_INDEX]
+    return P, dP
 
 
 def theta1_of(q) -> np.ndarray:
@@ -298,13 +298,12 @@ class ConstraintKinematics:
         return self.surface.phi(p_WD), float(self._normal(p_WD) @ J_W[3:, THETA2_INDEX])
 
     def h_and_dh_dq2_at(self, qs) -> tuple[np.ndarray, np.ndarray]:
-        """h and dh/dq2 at each row of qs (k x 5): on a plane in one compiled call, else by row."""
+        """h and dh/dq2 = grad phi . d p_D / d q2 at each row of qs (k x 5), all at once (what
+        the reference's validation checks every sample with)."""
         qs = np.ascontiguousarray(np.asarray(qs, float).reshape(-1, 5))
-        if self._plane_normal is not None:
-            c = self._chain
-            return _plane_h_and_dh_dq2(qs, c.axes, c.points, c.R_M, c.p_M, self._plane_normal, self._plane_origin)
-        pairs = [self._h_and_dh_dq2(q) for q in qs]
-        return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+        c = self._chain
+        P, dP = _points_and_dq2_columns(qs, c.axes, c.points, c.R_M, c.p_M)
+        return self.surface.phi_many(P), np.einsum("ij,ij->i", self.surface.gradient_many(P), dP)
 
     def h(self, q) -> float:
         """h(q) = phi(p_D(q)) [m]: z_D - z_table on the table."""

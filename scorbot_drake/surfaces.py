@@ -66,6 +66,14 @@ class Surface:
     def hessian(self, p) -> np.ndarray:
         raise NotImplementedError
 
+    def phi_many(self, P) -> np.ndarray:
+        """phi at each row of P (k x 3). By default one call per row."""
+        return np.array([self.phi(p) for p in P])
+
+    def gradient_many(self, P) -> np.ndarray:
+        """grad phi at each row of P (k x 3). By default one call per row."""
+        return np.array([self.gradient(p) for p in P]).reshape(len(P), 3)
+
     def offset(self, rho: float) -> "Surface":
         """The surface at distance rho outside this one (where a ball tip's centre runs)."""
         raise NotImplementedError
@@ -137,6 +145,12 @@ class Plane(Surface):
     def hessian(self, p) -> np.ndarray:
         return np.zeros((3, 3))
 
+    def phi_many(self, P) -> np.ndarray:
+        return (P - self.o) @ self.n
+
+    def gradient_many(self, P) -> np.ndarray:
+        return np.tile(self.n, (len(P), 1))
+
     def offset(self, rho: float) -> "Plane":
         return Plane(self.o + rho * self.n, self.n, self.e_u, self.size, self.thickness, self.center_uv)
 
@@ -192,6 +206,13 @@ class Sphere(Surface):
         r = np.linalg.norm(d)
         g = d / r
         return (np.eye(3) - np.outer(g, g)) / r
+
+    def phi_many(self, P) -> np.ndarray:
+        return np.linalg.norm(P - self.c, axis=1) - self.R
+
+    def gradient_many(self, P) -> np.ndarray:
+        d = P - self.c
+        return d / np.linalg.norm(d, axis=1)[:, None]
 
     def offset(self, rho: float) -> "Sphere":
         return Sphere(self.c, self.R + rho)
@@ -266,6 +287,13 @@ class Cylinder(Surface):
         r = np.linalg.norm(d)
         g = d / r
         return (self.P - np.outer(g, g)) / r
+
+    def phi_many(self, P) -> np.ndarray:
+        return np.linalg.norm((P - self.c) @ self.P, axis=1) - self.R
+
+    def gradient_many(self, P) -> np.ndarray:
+        d = (P - self.c) @ self.P  # P is symmetric
+        return d / np.linalg.norm(d, axis=1)[:, None]
 
     def offset(self, rho: float) -> "Cylinder":
         return Cylinder(self.c, self.a, self.R + rho, self.length)

@@ -173,6 +173,23 @@ def surface_q(kin, uv=(0.01, 0.02), q5=0.3):
 
 
 @pytest.mark.parametrize("name", SURFACES)
+def test_h_and_dh_dq2_at_many_q_equal_each_q_and_J_h(plant, name):
+    """The validation's batch (h, dh/dq2 at every sample at once) against h and J_h's q2 entry
+    at each q, on and off the surface; and phi_many, gradient_many against phi, gradient."""
+    surface = SURFACES[name]
+    kin = ConstraintKinematics(plant, surface)
+    rng = np.random.default_rng(5)
+    qs = surface_q(kin) + 0.05 * rng.standard_normal((30, 5))
+    h, dh_dq2 = kin.h_and_dh_dq2_at(qs)
+    assert_allclose(h, [kin.h(q) for q in qs], rtol=0, atol=1e-15)
+    assert_allclose(dh_dq2, [kin.J_h(q)[0, 1] for q in qs], rtol=0, atol=1e-14)
+    assert np.ptp(h) > 1e-3  # the points are spread off the surface, not all on it
+    P = np.array([kin.evaluate(q).p_WD for q in qs])
+    assert_allclose(surface.phi_many(P), [surface.phi(p) for p in P], rtol=0, atol=1e-15)
+    assert_allclose(surface.gradient_many(P), [surface.gradient(p) for p in P], rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("name", SURFACES)
 @pytest.mark.parametrize("rho", [0.0, 0.01])
 def test_J_h_L_and_Ldot_on_each_surface(plant, name, rho):
     surface = SURFACES[name].offset(rho) if rho else SURFACES[name]
