@@ -46,12 +46,13 @@ figures: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
-# The ratios to the floor and their targets (floor, a minimal Python controller, neural, adaptive,
-# side by side in 0.25 s chunks over the whole task, median of 3), the speed benchmark (floor,
-# station, neural (full and decimated log), adaptive, the CLI from process start to exit, each in
-# its own process: memory, log size, the CLI's real-time factor), then the ablation of the neural and the adaptive loop (each piece taken
-# out in turn) and the neural loop built up from the floor piece by piece, all into
-# benchmarks/results.json; about 17 minutes.
+# The ratios to the floor and their targets (floor, a minimal Python controller alone and in the
+# project's loop, neural, adaptive, side by side in 0.25 s chunks over the whole task, median of
+# 3), the speed benchmark (floor, station, neural (full and decimated log), adaptive, the CLI from
+# process start to exit, each in its own process: memory, log size, the CLI's real-time factor),
+# then the ablation of the neural and the adaptive loop (each piece taken out in turn) and the
+# neural loop built up from the floor piece by piece (both side by side in chunks too), all into
+# benchmarks/results.json; about 25 minutes.
 bench: $(STAMP)
 	$(BIN)/python benchmarks/interleaved.py --repeats 3 --out benchmarks/results.json
 	$(BIN)/python benchmarks/speed.py --repeats 3

@@ -1,9 +1,12 @@
 """Where the closed loop's time goes: the neural loop with one piece at a time taken out.
 
-    python benchmarks/ablation.py [--duration 21] [--repeats 3] [--controller neural] [--out FILE]
+    python benchmarks/ablation.py [--duration 21] [--repeats 3] [--chunk 0.25] [--controller neural]
+                                  [--cases ...] [--out FILE]
 
-Records one closed-loop run of the paper task, then runs, interleaved in one process (so that a
-noisy machine weighs on all cases alike, ratios taken within a repetition):
+Records one closed-loop run of the paper task, then builds every case below in one process and
+advances them through the task together, `chunk` simulated seconds each in turn
+(benchmarks/interleaved.py's scheme), so that a slow second of this noisy machine falls on all
+cases alike; each figure is a median over the repetitions of the whole task:
 
   floor          the plant, table and contact driven by C++ sources replaying the run's actuation
                  and joint friction (no Python in the loop);
@@ -122,14 +125,9 @@ def build(scenario, controller_name: str, log: dict, out: set[str]):
     return builder.Build(), world, controller
 
 
-def run(scenario, controller_name: str, log: dict, out: set[str], duration: float) -> float:
-    """Microseconds per plant step of one case."""
-    return time_steps(scenario, *build(scenario, controller_name, log, out), duration)
-
-
-def time_steps(scenario, diagram, world, controller, duration: float) -> float:
-    """Microseconds per plant step of diagram over the task's first `duration` seconds, from the
-    scenario's start (the arm at q(0); the controller, if any, at its initial state)."""
+def simulator_of(scenario, diagram, world, controller):
+    """(a Simulator of diagram, its start context): the arm at q(0), the controller, if any, at
+    its initial state."""
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
     from scorbot_drake.reference import initial_state
@@ -137,14 +135,10 @@ def time_steps(scenario, diagram, world, controller, duration: float) -> float:
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
     context = simulator.get_mutable_context()
-    q0, v0 = initial_state(scenario)
-    world.plant.SetPositions(world.plant.GetMyMutableContextFromRoot(context), q0)
+    world.plant.SetPositions(world.plant.GetMyMutableContextFromRoot(context), initial_state(scenario)[0])
     if controller is not None:
         controller.SetInitialState(controller.GetMyMutableContextFromRoot(context))
-    simulator.Initialize()
-    start = time.perf_counter()
-    simulator.AdvanceTo(duration)
-    return 1e6 * (time.perf_counter() - start) / round(duration / scenario.plant.time_step)
+    return simulator, context.Clone()
 
 
 CASES = {
@@ -164,22 +158,29 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--duration", type=float, default=21.0)
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--chunk", type=float, default=0.25)
     p.add_argument("--controller", default="neural")
     p.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
     p.add_argument("--out", default=None)
     args = p.parse_args(argv)
-    if args.duration <= 0 or args.repeats < 1:
-        p.error("--duration must be > 0 and --repeats >= 1")
+    if args.duration <= 0 or args.repeats < 1 or args.chunk <= 0:
+        p.error("--duration and --chunk must be > 0 and --repeats >= 1")
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import interleaved
+
     from scorbot_drake import load_scenario
 
     scenario = load_scenario("paper")
     log = record(scenario, args.controller, args.duration)
     cases = ["floor", "full"] + [c for c in args.cases if c not in ("floor", "full")]
+    sims = {c: simulator_of(scenario, *build(scenario, args.controller, log, CASES[c])) for c in cases}
+    interleaved.run(sims, min(args.duration, 0.1), 0.1)  # the compiled kernels loaded
+    steps = round(args.duration / scenario.plant.time_step)
     us = {c: [] for c in cases}
-    run(scenario, args.controller, log, CASES["full"], min(args.duration, 0.5))  # load the compiled kernels
     for r in range(args.repeats):
+        walls = interleaved.run(sims, args.duration, args.chunk)
         for c in cases:
-            us[c].append(run(scenario, args.controller, log, CASES[c], args.duration))
+            us[c].append(1e6 * sum(walls[c]) / steps)
         print(f"  repeat {r + 1}/{args.repeats}: " + ", ".join(f"{c} {us[c][-1]:.0f}" for c in cases), flush=True)
     full = statistics.median(us["full"])
     rows = {}
@@ -190,14 +191,15 @@ def main(argv=None) -> int:
             "saving_us_per_step": statistics.median(f - a for a, f in zip(us[c], us["full"])),
             "runs_us_per_step": us[c],
         }
-    print(f"\n{args.controller}, paper task, {args.duration:g} s, 1 ms plant step, median of {args.repeats}:")
-    print(f"{'case':20s} {'us/step':>8s} {'/ floor':>8s} {'saving':>8s}")
+    print(f"\n{args.controller}, paper task, {args.duration:g} s, 1 ms plant step, chunks of {args.chunk:g} s "
+          f"interleaved, median of {args.repeats}:")
+    print(f"{'case':22s} {'us/step':>8s} {'/ floor':>8s} {'saving':>8s}")
     for c, row in rows.items():
-        print(f"{c:20s} {row['us_per_step']:8.1f} {row['ratio_to_floor']:8.2f} {row['saving_us_per_step']:8.1f}")
+        print(f"{c:22s} {row['us_per_step']:8.1f} {row['ratio_to_floor']:8.2f} {row['saving_us_per_step']:8.1f}")
     print(f"(full: {full:.0f} us a step; the floor: {rows['floor']['us_per_step']:.0f})")
     if args.out:
         merge_into(args.out, "ablation", args.controller,
-                   {"duration": args.duration, "repeats": args.repeats, "cases": rows})
+                   {"duration": args.duration, "repeats": args.repeats, "chunk": args.chunk, "cases": rows})
     return 0
 
 

@@ -1,6 +1,7 @@
 """Where the closed loop's time goes, piece by piece: the loop built up from the floor.
 
-    python benchmarks/build_up.py [--duration 10] [--repeats 5] [--controller neural] [--out FILE]
+    python benchmarks/build_up.py [--duration 10] [--repeats 5] [--chunk 0.25] [--controller neural]
+                                  [--out FILE]
 
 The ablation (benchmarks/ablation.py) takes pieces out of the loop and puts replay sources in
 their place, which cost about as much as a piece. Here each stage adds one piece to the one
@@ -15,8 +16,10 @@ before, so the increments add up, within every repetition, to the whole loop les
               in place of the replayed actuation (its diagnostics not logged)
   +log        the full 1 kHz log as `simulate` records it: the closed loop itself
 
-The stages run interleaved, in one process, `repeats` times; each increment is the median over
-the repetitions of the difference between two neighbouring stages in the same repetition.
+All stages are built in one process and advance through the task together, `chunk` simulated
+seconds each in turn (benchmarks/interleaved.py's scheme), `repeats` times; each increment is the
+median over the repetitions of the difference between two neighbouring stages in the same
+repetition.
 --out FILE merges the figures into FILE (JSON) under "build_up".
 """
 
@@ -91,33 +94,31 @@ def build(scenario, controller_name: str, log: dict, stage: str):
     return builder.Build(), world, controller
 
 
-def run(scenario, controller_name: str, log: dict, stage: str, duration: float) -> float:
-    """Microseconds per plant step of one stage."""
-    import ablation
-
-    return ablation.time_steps(scenario, *build(scenario, controller_name, log, stage), duration)
-
-
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--duration", type=float, default=10.0)
     p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--chunk", type=float, default=0.25)
     p.add_argument("--controller", default="neural")
     p.add_argument("--out", default=None)
     args = p.parse_args(argv)
-    if args.duration <= 0 or args.repeats < 1:
-        p.error("--duration must be > 0 and --repeats >= 1")
+    if args.duration <= 0 or args.repeats < 1 or args.chunk <= 0:
+        p.error("--duration and --chunk must be > 0 and --repeats >= 1")
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import ablation
+    import interleaved
     from scorbot_drake import load_scenario
 
     scenario = load_scenario("paper")
     log = ablation.record(scenario, args.controller, args.duration)
-    run(scenario, args.controller, log, STAGES[-1], min(args.duration, 0.5))  # load the compiled kernels
+    sims = {s: ablation.simulator_of(scenario, *build(scenario, args.controller, log, s)) for s in STAGES}
+    interleaved.run(sims, min(args.duration, 0.1), 0.1)  # the compiled kernels loaded
+    steps = round(args.duration / scenario.plant.time_step)
     us = {s: [] for s in STAGES}
     for r in range(args.repeats):
+        walls = interleaved.run(sims, args.duration, args.chunk)
         for s in STAGES:
-            us[s].append(run(scenario, args.controller, log, s, args.duration))
+            us[s].append(1e6 * sum(walls[s]) / steps)
         print(f"  repeat {r + 1}/{args.repeats}: " + ", ".join(f"{s} {us[s][-1]:.0f}" for s in STAGES), flush=True)
     rows = {}
     for i, s in enumerate(STAGES):
@@ -126,13 +127,14 @@ def main(argv=None) -> int:
                    "increment_us_per_step": statistics.median(a - b for a, b in zip(us[s], prev)),
                    "ratio_to_floor": statistics.median(a / f for a, f in zip(us[s], us["floor"])),
                    "runs_us_per_step": us[s]}
-    print(f"\n{args.controller}, paper task, {args.duration:g} s, 1 ms plant step, median of {args.repeats}:")
+    print(f"\n{args.controller}, paper task, {args.duration:g} s, 1 ms plant step, chunks of {args.chunk:g} s "
+          f"interleaved, median of {args.repeats}:")
     print(f"{'stage':12s} {'us/step':>8s} {'increment':>10s} {'/ floor':>8s}")
     for s, row in rows.items():
         print(f"{s:12s} {row['us_per_step']:8.1f} {row['increment_us_per_step']:10.1f} {row['ratio_to_floor']:8.2f}")
     if args.out:
         ablation.merge_into(args.out, "build_up", args.controller,
-                            {"duration": args.duration, "repeats": args.repeats, "stages": rows})
+                            {"duration": args.duration, "repeats": args.repeats, "chunk": args.chunk, "stages": rows})
     return 0
 
 
