@@ -13,11 +13,12 @@ cases alike; each figure is a median over the repetitions of the whole task:
   full           the closed loop as `simulate` builds it, with the full 1 kHz log;
   no_logger      the same without any logger;
   no_diagnostics  the logger without the controller's packed diagnostics output;
-  no_sensor      the F/T sensor replaced by C++ sources replaying its outputs (the plant then
-                 computes no reaction forces either: that cost goes with the sensor);
+  no_sensor      the F/T sensor replaced by C++ sources replaying its outputs, held as the
+                 sensor's are (the plant then computes no reaction forces either: that cost goes
+                 with the sensor);
   no_friction     the joint friction replaced by a C++ source replaying its torque;
-  no_reference    the reference replaced by C++ sources replaying its outputs;
-  no_port:NAME    one controller input port fed by a C++ source replaying what it read;
+  no_reference    the reference replaced by C++ sources replaying its outputs, held;
+  no_port:NAME    one controller input port fed by a C++ source replaying what it read, held;
   core           all of the above out at once: the plant, the controller, C++ sources.
 
 Each case's saving is full minus the case, in microseconds per 1 ms plant step (medians). The
@@ -49,9 +50,11 @@ def record(scenario, controller: str, duration: float) -> dict:
 
 
 def build(scenario, controller_name: str, log: dict, out: set[str]):
-    """The closed loop with the pieces named in `out` replaced (see the module's docstring)."""
+    """The closed loop with the pieces named in `out` replaced (see the module's docstring):
+    (diagram, world, controller, holds), holds the [(ZeroOrderHold, its first value)] that
+    `simulator_of` starts."""
     from pydrake.systems.framework import DiagramBuilder, PortDataType
-    from pydrake.systems.primitives import LogVectorOutput, Multiplexer, TrajectorySource
+    from pydrake.systems.primitives import LogVectorOutput, Multiplexer, TrajectorySource, ZeroOrderHold
     from pydrake.trajectories import PiecewisePolynomial
 
     from scorbot_drake.controllers import make_controller
@@ -63,10 +66,27 @@ def build(scenario, controller_name: str, log: dict, out: set[str]):
     from scorbot_drake.world import add_world, tip_frame_name
 
     t = log["t"]
+    h = scenario.plant.time_step
+    holds = []
 
     def replay(builder, values):
+        """A C++ source of the logged values, for the plant's inputs (read at its update only)."""
         values = np.asarray(values, float).reshape(len(t), -1)
         return builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(t, values.T))).get_output_port()
+
+    def held_replay(builder, values):
+        """The same, held as the pieces it replaces are, for a controller input: over the step
+        after the update at t_k the plant's state is already x_k+1, and the sensor, the
+        reference and the plant state then give what the log holds at t_k+1; a ZeroOrderHold
+        takes that at t_k (its source's value k + 1 from t_k - h / 2 on) and holds it, so that
+        the controller's signals depend on a state, not on time (a time-dependent source would
+        have them computed twice a step, once more than in the loop it stands for)."""
+        values = np.asarray(values, float).reshape(len(t), -1)
+        source = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(t - 1.5 * h, values.T)))
+        hold = builder.AddSystem(ZeroOrderHold(h, values.shape[1]))
+        builder.Connect(source.get_output_port(), hold.get_input_port())
+        holds.append((hold, values[0]))
+        return hold.get_output_port()
 
     builder = DiagramBuilder()
     world = add_world(builder, scenario)
@@ -84,19 +104,19 @@ def build(scenario, controller_name: str, log: dict, out: set[str]):
     if "floor" in out:
         builder.Connect(replay(builder, log["controller.actuation"]), plant.get_actuation_input_port(model))
         LogVectorOutput(plant.get_state_output_port(model), builder, scenario.plant.time_step)
-        return builder.Build(), world, None
+        return builder.Build(), world, None, holds
 
     reading_log = np.hstack([log[name] for name in READING.names])  # the sensor's packed reading
     reference_log = np.hstack([log[f"reference.{name}"] for name in REFERENCE.names])
     if "sensor" in out:
-        sensed = replay(builder, reading_log)
+        sensed = held_replay(builder, reading_log)
     else:
         surface = surface_from_config(scenario)
         sensor = add_force_torque_sensor(builder, plant, scenario.sensor, time_step=scenario.plant.time_step,
                                          frame_name=tip_frame_name(scenario), surface=surface)
         sensed = ports["ft_sensor.reading"] = sensor.GetOutputPort("reading")
     if "reference" in out:
-        wanted = replay(builder, reference_log)
+        wanted = held_replay(builder, reference_log)
     else:
         reference = builder.AddNamedSystem("reference", ReferenceSource(scenario, period=scenario.plant.time_step))
         wanted = ports["reference.samples"] = reference.GetOutputPort("samples")
@@ -105,7 +125,7 @@ def build(scenario, controller_name: str, log: dict, out: set[str]):
     logged = {"plant_state": log["plant_state"], "sensor_reading": reading_log, "reference": reference_log}
     for name, port in sources.items():
         if f"port:{name}" in out:
-            port = replay(builder, logged[name])
+            port = held_replay(builder, logged[name])
         builder.Connect(port, controller.GetInputPort(name))
     # As build_diagram wires it (the packed diagnostics' first slice), or without the diagnostics
     # the controller's own actuation port.
@@ -122,12 +142,12 @@ def build(scenario, controller_name: str, log: dict, out: set[str]):
         for i, p in enumerate(entries):
             builder.Connect(p, mux.get_input_port(i))
         LogVectorOutput(mux.get_output_port(), builder, scenario.plant.time_step)
-    return builder.Build(), world, controller
+    return builder.Build(), world, controller, holds
 
 
-def simulator_of(scenario, diagram, world, controller):
+def simulator_of(scenario, diagram, world, controller, holds=()):
     """(a Simulator of diagram, its start context): the arm at q(0), the controller, if any, at
-    its initial state."""
+    its initial state, each of `holds` (ZeroOrderHold, value) at its value."""
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
     from scorbot_drake.reference import initial_state
@@ -138,6 +158,8 @@ def simulator_of(scenario, diagram, world, controller):
     world.plant.SetPositions(world.plant.GetMyMutableContextFromRoot(context), initial_state(scenario)[0])
     if controller is not None:
         controller.SetInitialState(controller.GetMyMutableContextFromRoot(context))
+    for hold, value in holds:
+        hold.SetVectorState(hold.GetMyMutableContextFromRoot(context), value)
     return simulator, context.Clone()
 
 

@@ -151,7 +151,8 @@ def tool_pitch_rates(a, a_dot, a_ddot, q1, q1_dot, q1_ddot):
     """(gamma, gamma_dot, gamma_ddot, out_of_plane) of the tool axis a(t) (3, unit) seen in the
     pitch plane at base angle q1(t): one row of `tool_pitch_rates_many`."""
     rows = [np.asarray(x, float).reshape(1, 3) for x in (a, a_dot, a_ddot)]
-    return tuple(float(x[0]) for x in tool_pitch_rates_many(*rows, *(np.array([float(x)]) for x in (q1, q1_dot, q1_ddot))))
+    angles = (np.array([float(x)]) for x in (q1, q1_dot, q1_ddot))
+    return tuple(float(x[0]) for x in tool_pitch_rates_many(*rows, *angles))
 
 
 def tool_pitch_rates_many(a, a_dot, a_ddot, q1, q1_dot, q1_ddot):

@@ -112,3 +112,28 @@ def test_interleaved_short_run(tmp_path):
     for name in ("python", "python_loop", "neural"):
         assert cases[name]["ratio_to_floor"] > 1.0 and cases[name]["us_per_step"] > 0, (name, cases[name])
     assert "target: neural ratio_to_floor" in r.stdout
+
+
+def test_ablation_replays_stand_in_exactly_for_what_they_replace():
+    """Each piece the ablation takes out is replaced by a C++ replay of what it gave, the
+    controller's inputs held as in the loop (sampled at the plant step, the next sample over each
+    step): the closed loop then runs the same trajectory to the last bit. A replay shifted by a
+    step, or read at the context's time, would not (nor cost what the piece cost)."""
+    import numpy as np
+
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    import ablation
+
+    from scorbot_drake import load_scenario
+
+    s = load_scenario("paper")
+    log = ablation.record(s, "neural", 0.3)
+    q_end = log["plant_state"][-1][:5]
+    for case in ("no_sensor", "no_reference", "no_port:plant_state", "no_port:sensor_reading", "core"):
+        diagram, world, controller, holds = ablation.build(s, "neural", log, ablation.CASES[case])
+        simulator, start = ablation.simulator_of(s, diagram, world, controller, holds)
+        simulator.get_mutable_context().SetTimeStateAndParametersFrom(start)
+        simulator.AdvanceTo(0.3)
+        q = world.plant.GetPositions(world.plant.GetMyContextFromRoot(simulator.get_context()), world.model)
+        assert np.array_equal(q, q_end), (case, q - q_end)
+        assert np.ptp(log["controller.actuation"], axis=0).max() > 0.5  # a real run: the torques vary
