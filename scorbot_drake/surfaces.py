@@ -24,6 +24,9 @@ the plant's compliant hydroelastic geometry (`shape_and_pose`).
 
 On its surface every normal n = grad phi is affine in p (constant, (p - c)/R, P (p - c)/R), which
 the reference uses for the tool's orientation and its rates (`normal_rates`).
+
+`phi_many`, `gradient_many`, `motion_many` and `normal_rates_many` are the same at k samples at
+once (rows of arrays): what the reference samples a whole task with, and validates it by.
 """
 
 from __future__ import annotations
