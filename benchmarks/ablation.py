@@ -196,14 +196,7 @@ def main(argv=None) -> int:
     log = record(scenario, args.controller, args.duration)
     cases = ["floor", "full"] + [c for c in args.cases if c not in ("floor", "full")]
     sims = {c: simulator_of(scenario, *build(scenario, args.controller, log, CASES[c])) for c in cases}
-    interleaved.run(sims, min(args.duration, 0.1), 0.1)  # the compiled kernels loaded
-    steps = round(args.duration / scenario.plant.time_step)
-    us = {c: [] for c in cases}
-    for r in range(args.repeats):
-        walls = interleaved.run(sims, args.duration, args.chunk)
-        for c in cases:
-            us[c].append(1e6 * sum(walls[c]) / steps)
-        print(f"  repeat {r + 1}/{args.repeats}: " + ", ".join(f"{c} {us[c][-1]:.0f}" for c in cases), flush=True)
+    us, _ = interleaved.passes(sims, args.duration, args.chunk, args.repeats, scenario.plant.time_step)
     full = statistics.median(us["full"])
     rows = {}
     for c in cases:

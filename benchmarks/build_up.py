@@ -112,14 +112,7 @@ def main(argv=None) -> int:
     scenario = load_scenario("paper")
     log = ablation.record(scenario, args.controller, args.duration)
     sims = {s: ablation.simulator_of(scenario, *build(scenario, args.controller, log, s)) for s in STAGES}
-    interleaved.run(sims, min(args.duration, 0.1), 0.1)  # the compiled kernels loaded
-    steps = round(args.duration / scenario.plant.time_step)
-    us = {s: [] for s in STAGES}
-    for r in range(args.repeats):
-        walls = interleaved.run(sims, args.duration, args.chunk)
-        for s in STAGES:
-            us[s].append(1e6 * sum(walls[s]) / steps)
-        print(f"  repeat {r + 1}/{args.repeats}: " + ", ".join(f"{s} {us[s][-1]:.0f}" for s in STAGES), flush=True)
+    us, _ = interleaved.passes(sims, args.duration, args.chunk, args.repeats, scenario.plant.time_step)
     rows = {}
     for i, s in enumerate(STAGES):
         prev = us[STAGES[i - 1]] if i else [0.0] * args.repeats

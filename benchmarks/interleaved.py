@@ -39,50 +39,31 @@ from pathlib import Path
 import numpy as np
 
 
-def minimal_controller(replay: dict):
-    """The `python` case's controller (see the module's docstring)."""
+def minimal_controller(replay: dict, in_the_loop: bool = False):
+    """The least a Python controller does: 69 continuous states (derivatives zero), the replayed
+    actuation out. Its inputs: the plant state and the weld's reaction forces (the `python`
+    case; `weld_index` is set once wired), or with in_the_loop the three ports of a
+    HybridForceController (the `python_loop` case; see the module's docstring)."""
     from pydrake.common.value import AbstractValue
     from pydrake.multibody.math import SpatialForce
     from pydrake.systems.framework import LeafSystem
 
+    from scorbot_drake.hybrid import INPUTS
+
     class MinimalController(LeafSystem):
         def __init__(self):
             super().__init__()
-            self._state = self.DeclareVectorInputPort("plant_state", 10)
-            self._reaction = self.DeclareAbstractInputPort("reaction_forces", AbstractValue.Make([SpatialForce()]))
+            if in_the_loop:
+                self._inputs = [self.DeclareVectorInputPort(name, size) for name, size in INPUTS]
+            else:
+                self._inputs = [self.DeclareVectorInputPort("plant_state", 10)]
+                self._reaction = self.DeclareAbstractInputPort("reaction_forces", AbstractValue.Make([SpatialForce()]))
             self.DeclareContinuousState(69)
             self.DeclareVectorOutputPort("actuation", 5, self._calc, prerequisites_of_calc={self.all_input_ports_ticket()})
             self._zeros = np.zeros(69)
-            self.weld_index = None  # the sensor weld's joint index in the plant, set once wired
+            self.weld_index = None  # the sensor weld's joint index in the plant (the `python` case)
 
-        def DoCalcTimeDerivatives(self, context, derivatives):
-            derivatives.get_mutable_vector().SetFromVector(self._zeros)
-
-        def _calc(self, context, output):
-            self._state.Eval(context)
-            self._reaction.Eval(context)[self.weld_index]
-            k = min(int(round(context.get_time() * 1000.0)), len(replay["u"]) - 1)
-            output.SetFromVector(replay["u"][k])
-
-    return MinimalController()
-
-
-def minimal_loop_controller(replay: dict):
-    """The `python_loop` case's controller: the ports of a HybridForceController's inputs, 69
-    continuous states (derivatives zero), the replayed actuation (see the module's docstring)."""
-    from pydrake.systems.framework import LeafSystem
-
-    from scorbot_drake.hybrid import INPUTS
-
-    class MinimalLoopController(LeafSystem):
-        def __init__(self):
-            super().__init__()
-            self._inputs = [self.DeclareVectorInputPort(name, size) for name, size in INPUTS]
-            self.DeclareContinuousState(69)
-            self.DeclareVectorOutputPort("actuation", 5, self._calc, prerequisites_of_calc={self.all_input_ports_ticket()})
-            self._zeros = np.zeros(69)
-
-        def SetInitialState(self, context):
+        def SetInitialState(self, context):  # what `prepare` calls on a controller
             pass
 
         def DoCalcTimeDerivatives(self, context, derivatives):
@@ -91,10 +72,12 @@ def minimal_loop_controller(replay: dict):
         def _calc(self, context, output):
             for port in self._inputs:
                 port.Eval(context)
+            if not in_the_loop:
+                self._reaction.Eval(context)[self.weld_index]
             k = min(int(round(context.get_time() * 1000.0)), len(replay["u"]) - 1)
             output.SetFromVector(replay["u"][k])
 
-    return MinimalLoopController()
+    return MinimalController()
 
 
 def _replay(scenario, replay: dict, python: bool):
@@ -136,7 +119,7 @@ def build_cases(cases, duration: float) -> dict:
         if case in ("floor", "python"):
             sims[case] = _replay(scenario, replay, python=case == "python")
         elif case == "python_loop":
-            station, context, simulator = prepare(scenario, minimal_loop_controller(replay))
+            station, context, simulator = prepare(scenario, minimal_controller(replay, in_the_loop=True))
             sims[case] = (simulator, context.Clone())
         else:
             station, context, simulator = prepare(scenario, case)
@@ -160,6 +143,23 @@ def run(sims: dict, duration: float, chunk: float) -> dict:
     return walls
 
 
+def passes(sims: dict, duration: float, chunk: float, repeats: int, time_step: float = 0.001):
+    """A short pass to load the compiled kernels, then `repeats` passes through the task, each
+    printed: (case -> microseconds per plant step of each pass, the passes' walls (`run`))."""
+    run(sims, min(0.1, duration), 0.1)
+    steps = round(duration / time_step)
+    us, all_walls = {case: [] for case in sims}, []
+    first = next(iter(sims))
+    for r in range(repeats):
+        walls = run(sims, duration, chunk)
+        all_walls.append(walls)
+        for case in sims:
+            us[case].append(1e6 * sum(walls[case]) / steps)
+        print(f"  repeat {r + 1}/{repeats}: " + ", ".join(
+            f"{c} {us[c][-1]:.0f} us/step ({sum(walls[c]) / sum(walls[first]):.2f}x)" for c in sims), flush=True)
+    return us, all_walls
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--duration", type=float, default=21.0)
@@ -171,20 +171,10 @@ def main(argv=None) -> int:
     if args.duration <= 0 or args.repeats < 1 or args.chunk <= 0 or args.cases[0] != "floor":
         p.error("--duration and --chunk must be > 0, --repeats >= 1, and the first case the floor")
     sims = build_cases(args.cases, args.duration)
-    run(sims, min(0.1, args.duration), 0.1)  # the compiled kernels loaded
-    steps = round(args.duration / 0.001)
-    ratios = {c: [] for c in args.cases}
-    chunk_ratios = {c: [] for c in args.cases}
-    us = {c: [] for c in args.cases}
-    for r in range(args.repeats):
-        walls = run(sims, args.duration, args.chunk)
-        floor = walls["floor"]
-        for c in args.cases:
-            us[c].append(1e6 * sum(walls[c]) / steps)
-            ratios[c].append(sum(walls[c]) / sum(floor))
-            chunk_ratios[c].append(statistics.median(w / f for w, f in zip(walls[c], floor)))
-        print(f"  repeat {r + 1}/{args.repeats}: " + ", ".join(
-            f"{c} {us[c][-1]:.0f} us/step ({ratios[c][-1]:.2f}x)" for c in args.cases), flush=True)
+    us, all_walls = passes(sims, args.duration, args.chunk, args.repeats)
+    ratios = {c: [sum(w[c]) / sum(w["floor"]) for w in all_walls] for c in args.cases}
+    chunk_ratios = {c: [statistics.median(a / f for a, f in zip(w[c], w["floor"])) for w in all_walls]
+                    for c in args.cases}
     figures = {c: {"us_per_step": statistics.median(us[c]), "ratio_to_floor": statistics.median(ratios[c]),
                    "chunk_ratio_median": statistics.median(chunk_ratios[c]),
                    "real_time_factor": 1e3 / statistics.median(us[c])} for c in args.cases}

@@ -118,14 +118,12 @@ class TaskIK:
         return q, qdot, qddot
 
     def tool_down_motion(self, p, p_dot, p_ddot, q5: float, q5_dot: float, q5_ddot: float):
-        """(q, qdot, qddot) of the tool-down task at the tip point p = (x, y) on the table: one
-        row of `tool_down_motion_many`; a point out of reach raises, named by `task_ik`."""
-        rows = [np.array([[float(v[0]), float(v[1])]]) for v in (p, p_dot, p_ddot)]
-        motion = self.tool_down_motion_many(*rows, *(np.array([float(v)]) for v in (q5, q5_dot, q5_ddot)))
-        if motion is None:
-            self.tool_down_ik(float(p[0]), float(p[1]), q5)  # raises ValueError, naming the point
-            raise ValueError(f"point (x, y) = ({float(p[0]):.4f}, {float(p[1]):.4f}) m is at the edge of the arm's reach")
-        return tuple(a[0] for a in motion)
+        """(q, qdot, qddot) of the tool-down task at the tip point p = (x, y) on the table:
+        `task_motion` on the table's plane with the pitch held at -pi/2 (`tool_down_motion_many`
+        is the same at many points)."""
+        z = self._kin.table_z
+        return self.task_motion((p[0], p[1], z), (p_dot[0], p_dot[1], 0.0), (p_ddot[0], p_ddot[1], 0.0),
+                                (-math.pi / 2, 0.0, 0.0), (q5, q5_dot, q5_ddot))
 
     def tool_down_motion_many(self, p, p_dot, p_ddot, q5, q5_dot, q5_ddot):
         """`task_motion_many` of the tool-down task at the tip points p (k x 2: x, y on the
