@@ -52,7 +52,7 @@ test: $(STAMP)
 # process start to exit, each in its own process: memory, log size, the CLI's real-time factor),
 # then the ablation of the neural and the adaptive loop (each piece taken out in turn) and the
 # neural loop built up from the floor piece by piece (both side by side in chunks too), all into
-# benchmarks/results.json; about 25 minutes.
+# benchmarks/results.json; about 12 minutes.
 bench: $(STAMP)
 	$(BIN)/python benchmarks/interleaved.py --repeats 3 --out benchmarks/results.json
 	$(BIN)/python benchmarks/speed.py --repeats 3
