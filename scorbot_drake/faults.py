@@ -16,6 +16,8 @@ lambda_d and the table sees lambda_d plus the weight's share.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.math import SpatialForce
@@ -23,8 +25,46 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 from pydrake.systems.framework import LeafSystem
 
-from .scenario import FaultsConfig
-from .world import FLANGE_BODY, TOOL_BODY, TOOL_TIP_FRAME
+from .arm import FLANGE_BODY, TOOL_BODY, TOOL_TIP_FRAME
+from .checks import config, between, check_finite, finite, nonneg, positive, require
+
+
+@config
+class FaultsConfig:
+    """Faults of the world the closed loop must ride through (all off by default)."""
+
+    push_force: float = 0.0
+    """An upward force on the wrist [N], before the F/T sensor (a loss of contact when it beats
+    the pressing) ..."""
+    push_start: float = 0.0
+    """... from this time [s] ..."""
+    push_duration: float = 0.0
+    """... for this long [s]."""
+    payload_mass: float = 0.0
+    """A point mass [kg] added to the tool at its tip D (beyond the F/T sensor, which was tared
+    without it) ..."""
+    payload_time: float = 0.0
+    """... at this time [s] of the run."""
+    bump_height: float = 0.0
+    """A bump on the table [m] (0: none): a ramp rising by this much ..."""
+    bump_x: float = 0.37
+    """... from x = bump_x [m] (across the whole table in y) ..."""
+    bump_length: float = 0.02
+    """... over this length along x [m], then a drop back to the table."""
+    mu_change: float = 0.0
+    """A new friction coefficient of the table and tip (0: none) ..."""
+    mu_change_time: float = 0.0
+    """... from this time [s] of the run."""
+    def check(self, key: str = "faults") -> None:
+        for name in ("push_force", "push_start", "push_duration", "payload_mass", "payload_time", "mu_change_time"):
+            nonneg(getattr(self, name), f"{key}.{name}")
+        between(self.bump_height, f"{key}.bump_height", 0, 0.02, "m")
+        check_finite(self.bump_x, f"{key}.bump_x")
+        positive(self.bump_length, f"{key}.bump_length")
+        require(finite(self.mu_change) and 0 <= self.mu_change <= 2, f"{key}.mu_change", "0 (none) or mu <= 2",
+                self.mu_change)
+
+
 
 
 class ToolPush(LeafSystem):

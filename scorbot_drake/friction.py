@@ -15,12 +15,64 @@ a diagram whose other systems have continuous state: it refuses the derivative c
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 from pydrake.symbolic import MakeVectorVariable, Variable, sin, tanh
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, SymbolicVectorSystem
 
-from .scenario import NUM_JOINTS, DisturbanceConfig, JointFrictionConfig
+from .arm import NUM_JOINTS
+from .checks import config, check_finite, nonneg, positive, require, vector
+
+
+@config
+class JointFrictionConfig:
+    """Plant joint friction tau_f = b qdot + F_c tanh(qdot / v_s) (SPEC section 1)."""
+
+    viscous: list[float] = field(default_factory=lambda: [0.6, 0.8, 0.6, 0.15, 0.1])
+    """b [N m s/rad], per joint."""
+    coulomb: list[float] = field(default_factory=lambda: [0.4, 0.6, 0.4, 0.12, 0.08])
+    """F_c [N m], per joint."""
+    stribeck_velocity: float = 0.01
+    """v_s [rad/s], the tanh smoothing velocity."""
+    def check(self, key: str = "joint_friction") -> None:
+        vector(self.viscous, f"{key}.viscous", NUM_JOINTS, nonneg)
+        vector(self.coulomb, f"{key}.coulomb", NUM_JOINTS, nonneg)
+        positive(self.stribeck_velocity, f"{key}.stribeck_velocity")
+
+
+
+@config
+class Sinusoid:
+    """One term amplitude sin(2 pi frequency t + phase) of the disturbance on one joint."""
+
+    joint: int = 0
+    """Joint index, 0 to 4."""
+    amplitude: float = 0.0
+    """[N m]"""
+    frequency: float = 1.0
+    """[Hz]"""
+    phase: float = 0.0
+    """[rad]"""
+    def check(self, key: str) -> None:
+        require(self.joint in range(NUM_JOINTS), f"{key}.joint", f"an integer 0 to {NUM_JOINTS - 1}", self.joint)
+        check_finite(self.amplitude, f"{key}.amplitude")
+        nonneg(self.frequency, f"{key}.frequency")
+        check_finite(self.phase, f"{key}.phase")
+
+
+
+@config
+class DisturbanceConfig:
+    """The bounded disturbance tau_d(t): a sum of sinusoids, none by default."""
+
+    sinusoids: list[Sinusoid] = field(default_factory=list)
+    def check(self, key: str = "disturbance") -> None:
+        for i, d in enumerate(self.sinusoids):
+            d.check(f"{key}.sinusoids[{i}]")
+
+
 
 
 class JointFriction(Diagram):

@@ -19,11 +19,37 @@ The weights remain continuous state, integrated at the plant step on the held in
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from .scenario import NUM_JOINTS, HardwareConfig
+from .arm import NUM_JOINTS
+from .checks import config, nonneg, require, vector
+
+
+@config
+class HardwareConfig:
+    """The controller as it would run on the arm (scorbot_drake/hardware.py); off by default."""
+
+    control_period: float = 0.0
+    """T [s]: sample the controller's inputs and hold its torque every T (a multiple of the plant
+    step, 0.001 to 0.1); 0 is off (the controller sees the plant at every plant step)."""
+    counts_per_degree: list[float] = field(default_factory=lambda: [141.89, 113.51, 113.51, 27.90, 27.90])
+    """Encoder resolution of each joint (SPEC section 1); 0 for a joint: no quantisation."""
+    velocity_cutoff: float = 0.0
+    """First-order low-pass of the encoder velocity estimate [Hz]; 0 is off."""
+    def check(self, key: str = "hardware", time_step: float = 0.001) -> None:
+        nonneg(self.control_period, f"{key}.control_period")
+        if self.control_period > 0:
+            ratio = self.control_period / time_step
+            require(0.001 - 1e-12 <= self.control_period <= 0.1 and abs(ratio - round(ratio)) < 1e-9,
+                    f"{key}.control_period", f"0, or a multiple of the plant step {time_step} s from 0.001 to 0.1 s",
+                    self.control_period)
+        vector(self.counts_per_degree, f"{key}.counts_per_degree", NUM_JOINTS, nonneg)
+        nonneg(self.velocity_cutoff, f"{key}.velocity_cutoff")
+
+
 
 
 def count_sizes(config: HardwareConfig) -> np.ndarray:

@@ -50,7 +50,7 @@ from .kinematics import THETA1_INDEX, ConstraintEval, ConstraintKinematics
 from .layout import Layout
 from .profiling import CallStats
 from .reference import REFERENCE
-from .scenario import NUM_JOINTS, ControllerConfig
+from .arm import NUM_JOINTS
 from .sensors import READING
 
 THETA1 = np.array(THETA1_INDEX)
@@ -316,7 +316,7 @@ class HybridForceController(LeafSystem):
     def __init__(
         self,
         kinematics: ConstraintKinematics,
-        config: ControllerConfig,
+        config,
         compensator: Compensator,
         effort_limits: np.ndarray,
         profile: bool = False,

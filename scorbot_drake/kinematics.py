@@ -41,12 +41,11 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
+from .arm import THETA1_INDEX  # noqa: F401  (theta1's positions in q; read from here too)
 from .screw import ScrewChain, express_in, forward, point_bias_accelerations
 from .surfaces import Plane, Surface, surface_from_config
 from .world import JOINT_NAMES, TOOL_TIP_FRAME, tip_frame_name
 
-THETA1_INDEX = [0, 2, 3, 4]
-"""Positions of theta1 = (q1, q3, q4, q5) in q."""
 THETA2_INDEX = 1
 """Position of theta2 = q2, the dependent shoulder joint."""
 _THETA1 = tuple(THETA1_INDEX)  # a constant of the compiled kernels (this file's: their cache follows it)

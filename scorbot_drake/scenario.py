@@ -20,92 +20,20 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_data, yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 
+from .arm import NUM_JOINTS  # noqa: F401  (read from here too)
+from .checks import ScenarioError, finite as _finite, nonneg as _nonneg, positive as _positive, require as _require
+from .checks import vector as _vector
+from .faults import FaultsConfig
+from .friction import DisturbanceConfig, JointFrictionConfig, Sinusoid  # noqa: F401
+from .hardware import HardwareConfig
 from .resources import MODEL_URL, data_root, model_dir, resolve, scenario_dir
+from .sensors import SensorConfig
+from .world import RobotConfig, TableConfig
 
 REPO_ROOT = data_root()
 """The folder holding models/ and scenarios/ (the repository, or the installed package)."""
 SCENARIO_DIR = scenario_dir()
 MODEL_DIR = model_dir()
-
-NUM_JOINTS = 5
-
-
-class ScenarioError(ValueError):
-    """A scenario that cannot be run, with the key and the allowed range in the message, always
-    one line (a YAML parser's several lines are joined)."""
-
-    def __init__(self, message=""):
-        super().__init__(" ".join(str(message).split()))
-
-
-@dataclass
-class RobotConfig:
-    """The arm (SPEC section 1)."""
-
-    urdf: str = MODEL_URL
-    """The model: a package://scorbot_drake/... URL (the package's own), a path relative to the
-    package's data folder (models/scorbot.urdf, as older files say), or any other file path."""
-
-    initial_q: list[float] = field(default_factory=lambda: [0.0, -0.0646, -0.9669, -0.5393, 0.0])
-    """Joint angles at t = 0 when no task sets them [rad] (near the circle's first point)."""
-    mass_scale: float = 1.0
-    """Scales the mass and inertia of every moving link of the simulated arm (the plant truth;
-    not the tool, for which the sensor is tared); the controllers keep the URDF's nominal
-    model. For uncertainty studies."""
-
-
-@dataclass
-class JointFrictionConfig:
-    """Plant joint friction tau_f = b qdot + F_c tanh(qdot / v_s) (SPEC section 1)."""
-
-    viscous: list[float] = field(default_factory=lambda: [0.6, 0.8, 0.6, 0.15, 0.1])
-    """b [N m s/rad], per joint."""
-    coulomb: list[float] = field(default_factory=lambda: [0.4, 0.6, 0.4, 0.12, 0.08])
-    """F_c [N m], per joint."""
-    stribeck_velocity: float = 0.01
-    """v_s [rad/s], the tanh smoothing velocity."""
-
-
-@dataclass
-class Sinusoid:
-    """One term amplitude sin(2 pi frequency t + phase) of the disturbance on one joint."""
-
-    joint: int = 0
-    """Joint index, 0 to 4."""
-    amplitude: float = 0.0
-    """[N m]"""
-    frequency: float = 1.0
-    """[Hz]"""
-    phase: float = 0.0
-    """[rad]"""
-
-
-@dataclass
-class DisturbanceConfig:
-    """The bounded disturbance tau_d(t): a sum of sinusoids, none by default."""
-
-    sinusoids: list[Sinusoid] = field(default_factory=list)
-
-
-@dataclass
-class TableConfig:
-    """The compliant hydroelastic table, its top at z = top_z (SPEC section 2)."""
-
-    top_z: float = 0.0
-    """Height of the table top in the world frame [m]."""
-    center_xy: list[float] = field(default_factory=lambda: [0.3, 0.0])
-    size_xy: list[float] = field(default_factory=lambda: [0.8, 0.8])
-    thickness: float = 0.05
-    """[m]. The pressure gradient of a compliant box is E / (thickness / 2)."""
-    hydroelastic_modulus: float = 1.0e7
-    """E [Pa]."""
-    mu: float = 0.2
-    """Coulomb friction, static and dynamic. Set on both table and tip, so the pair has mu."""
-    hunt_crossley_dissipation: float = 10.0
-    """[s/m], used by the TAMSI and lagged approximations."""
-    relaxation_time: float = 0.0
-    """[s], used by SAP and similar only. Drake counts 0.1 s for a geometry that sets none."""
-
 
 @dataclass
 class SurfaceConfig:
@@ -166,25 +94,6 @@ class TipConfig:
     """E [Pa] of a compliant ball."""
     resolution_hint: float = 0.002
     """[m], the ball's mesh resolution."""
-
-
-@dataclass
-class SensorConfig:
-    """The force/torque sensor at the weld between roll flange and tool (SPEC section 2)."""
-
-    force_noise_std: float = 0.0
-    """Gaussian noise on each force component [N]; 0 is off."""
-    torque_noise_std: float = 0.0
-    """Gaussian noise on each moment component [N m]; 0 is off."""
-    cutoff_frequency: float = 0.0
-    """First-order low-pass cut-off [Hz]; 0 is off."""
-    seed: int = 0
-    dropout_start: float = 0.0
-    """A sensor fault (issue of robustness): from this time [s] ..."""
-    dropout_duration: float = 0.0
-    """... for this long [s] (0: no fault) the sensor ..."""
-    dropout_mode: str = "nan"
-    """... reads NaN ("nan", as a driver that lost the sensor) or its last value ("freeze")."""
 
 
 @dataclass
@@ -362,47 +271,6 @@ class ControllerConfig:
 
 
 @dataclass
-class HardwareConfig:
-    """The controller as it would run on the arm (scorbot_drake/hardware.py); off by default."""
-
-    control_period: float = 0.0
-    """T [s]: sample the controller's inputs and hold its torque every T (a multiple of the plant
-    step, 0.001 to 0.1); 0 is off (the controller sees the plant at every plant step)."""
-    counts_per_degree: list[float] = field(default_factory=lambda: [141.89, 113.51, 113.51, 27.90, 27.90])
-    """Encoder resolution of each joint (SPEC section 1); 0 for a joint: no quantisation."""
-    velocity_cutoff: float = 0.0
-    """First-order low-pass of the encoder velocity estimate [Hz]; 0 is off."""
-
-
-@dataclass
-class FaultsConfig:
-    """Faults of the world the closed loop must ride through (all off by default)."""
-
-    push_force: float = 0.0
-    """An upward force on the wrist [N], before the F/T sensor (a loss of contact when it beats
-    the pressing) ..."""
-    push_start: float = 0.0
-    """... from this time [s] ..."""
-    push_duration: float = 0.0
-    """... for this long [s]."""
-    payload_mass: float = 0.0
-    """A point mass [kg] added to the tool at its tip D (beyond the F/T sensor, which was tared
-    without it) ..."""
-    payload_time: float = 0.0
-    """... at this time [s] of the run."""
-    bump_height: float = 0.0
-    """A bump on the table [m] (0: none): a ramp rising by this much ..."""
-    bump_x: float = 0.37
-    """... from x = bump_x [m] (across the whole table in y) ..."""
-    bump_length: float = 0.02
-    """... over this length along x [m], then a drop back to the table."""
-    mu_change: float = 0.0
-    """A new friction coefficient of the table and tip (0: none) ..."""
-    mu_change_time: float = 0.0
-    """... from this time [s] of the run."""
-
-
-@dataclass
 class ChecksConfig:
     """What ends a run that goes wrong, with status "failed" (scorbot_drake/checkpoint.py)."""
 
@@ -530,30 +398,14 @@ def _check_keys(data, schema, where: str) -> None:
         _check_type(value, hints[key], path)
 
 
-def _require(cond: bool, key: str, allowed: str, value) -> None:
-    if not cond:
-        raise ScenarioError(f"{key} = {value!r} is out of range: allowed {allowed}")
 
 
-def _finite(x) -> bool:
-    return isinstance(x, (int, float)) and math.isfinite(x)
 
 
-def _positive(value, key):
-    _require(_finite(value) and value > 0, key, "a finite number > 0", value)
 
 
-def _nonneg(value, key):
-    _require(_finite(value) and value >= 0, key, "a finite number >= 0", value)
 
 
-def _vector(value, key, n, check=None):
-    _require(len(value) == n, key, f"a list of {n} numbers", value)
-    for i, v in enumerate(value):
-        if check is None:
-            _require(_finite(v), f"{key}[{i}]", "a finite number", v)
-        else:
-            check(v, f"{key}[{i}]")
 
 
 SURFACE_KINDS = ("table", "plane", "sphere", "cylinder")
@@ -659,62 +511,15 @@ def validate(s: Scenario) -> Scenario:
     )
     _positive(s.simulator.max_step_size, "simulator.max_step_size")
     _vector(s.gravity, "gravity", 3)
-    _vector(s.robot.initial_q, "robot.initial_q", NUM_JOINTS)
-    _require(s.urdf_path().is_file(), "robot.urdf", "a path to an existing URDF file", s.robot.urdf)
-
-    f = s.joint_friction
-    _vector(f.viscous, "joint_friction.viscous", NUM_JOINTS, _nonneg)
-    _vector(f.coulomb, "joint_friction.coulomb", NUM_JOINTS, _nonneg)
-    _positive(f.stribeck_velocity, "joint_friction.stribeck_velocity")
-
-    for i, d in enumerate(s.disturbance.sinusoids):
-        key = f"disturbance.sinusoids[{i}]"
-        _require(d.joint in range(NUM_JOINTS), f"{key}.joint", "an integer 0 to 4", d.joint)
-        _require(_finite(d.amplitude), f"{key}.amplitude", "a finite number", d.amplitude)
-        _nonneg(d.frequency, f"{key}.frequency")
-        _require(_finite(d.phase), f"{key}.phase", "a finite number", d.phase)
-
-    t = s.table
-    _require(_finite(t.top_z), "table.top_z", "a finite number", t.top_z)
-    _vector(t.center_xy, "table.center_xy", 2)
-    _vector(t.size_xy, "table.size_xy", 2, _positive)
-    _positive(t.thickness, "table.thickness")
-    _positive(t.hydroelastic_modulus, "table.hydroelastic_modulus")
-    _require(_finite(t.mu) and 0 <= t.mu <= 2, "table.mu", "0 <= mu <= 2", t.mu)
-    _nonneg(t.hunt_crossley_dissipation, "table.hunt_crossley_dissipation")
-    _nonneg(t.relaxation_time, "table.relaxation_time")
+    s.robot.check("robot")
+    s.joint_friction.check("joint_friction")
+    s.disturbance.check("disturbance")
+    s.table.check("table")
     _nonneg(s.tip.hunt_crossley_dissipation, "tip.hunt_crossley_dissipation")
     _nonneg(s.tip.relaxation_time, "tip.relaxation_time")
-
-    se = s.sensor
-    _nonneg(se.force_noise_std, "sensor.force_noise_std")
-    _nonneg(se.torque_noise_std, "sensor.torque_noise_std")
-    _nonneg(se.cutoff_frequency, "sensor.cutoff_frequency")
-    _nonneg(se.dropout_start, "sensor.dropout_start")
-    _nonneg(se.dropout_duration, "sensor.dropout_duration")
-    _require(se.dropout_mode in ("nan", "freeze"), "sensor.dropout_mode", "'nan' or 'freeze'", se.dropout_mode)
-    _require(_finite(s.robot.mass_scale) and 0.1 <= s.robot.mass_scale <= 10, "robot.mass_scale", "0.1 to 10",
-             s.robot.mass_scale)
-    hw = s.hardware
-    _nonneg(hw.control_period, "hardware.control_period")
-    if hw.control_period > 0:
-        ratio = hw.control_period / s.plant.time_step
-        _require(0.001 - 1e-12 <= hw.control_period <= 0.1 and abs(ratio - round(ratio)) < 1e-9, "hardware.control_period",
-                 f"0, or a multiple of the plant step {s.plant.time_step} s from 0.001 to 0.1 s", hw.control_period)
-    _vector(hw.counts_per_degree, "hardware.counts_per_degree", NUM_JOINTS, _nonneg)
-    _nonneg(hw.velocity_cutoff, "hardware.velocity_cutoff")
-    f = s.faults
-    _nonneg(f.push_force, "faults.push_force")
-    _nonneg(f.push_start, "faults.push_start")
-    _nonneg(f.push_duration, "faults.push_duration")
-    _nonneg(f.payload_mass, "faults.payload_mass")
-    _nonneg(f.payload_time, "faults.payload_time")
-    _require(_finite(f.bump_height) and 0 <= f.bump_height <= 0.02, "faults.bump_height", "0 to 0.02 m", f.bump_height)
-    _require(_finite(f.bump_x), "faults.bump_x", "a finite number", f.bump_x)
-    _positive(f.bump_length, "faults.bump_length")
-    _require(_finite(f.mu_change) and 0 <= f.mu_change <= 2, "faults.mu_change", "0 (none) or mu <= 2", f.mu_change)
-    _nonneg(f.mu_change_time, "faults.mu_change_time")
-
+    s.sensor.check("sensor")
+    s.hardware.check("hardware", s.plant.time_step)
+    s.faults.check("faults")
     _validate_surface(s)
     _validate_task(s.task)
     c = s.controller

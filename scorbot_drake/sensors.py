@@ -29,6 +29,8 @@ through. All are off by default.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
 from pydrake.common.value import AbstractValue
@@ -36,11 +38,36 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.math import SpatialForce
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from .arm import JOINT_NAMES, SENSOR_JOINT, TOOL_TIP_FRAME
+from .checks import config, nonneg, require
 from .layout import Layout
-from .scenario import SensorConfig
 from .screw import ScrewChain, pose
 from .surfaces import Plane
-from .world import JOINT_NAMES, SENSOR_JOINT, TOOL_TIP_FRAME
+
+
+@config
+class SensorConfig:
+    """The force/torque sensor at the weld between roll flange and tool (SPEC section 2)."""
+
+    force_noise_std: float = 0.0
+    """Gaussian noise on each force component [N]; 0 is off."""
+    torque_noise_std: float = 0.0
+    """Gaussian noise on each moment component [N m]; 0 is off."""
+    cutoff_frequency: float = 0.0
+    """First-order low-pass cut-off [Hz]; 0 is off."""
+    seed: int = 0
+    dropout_start: float = 0.0
+    """A sensor fault (issue of robustness): from this time [s] ..."""
+    dropout_duration: float = 0.0
+    """... for this long [s] (0: no fault) the sensor ..."""
+    dropout_mode: str = "nan"
+    """... reads NaN ("nan", as a driver that lost the sensor) or its last value ("freeze")."""
+    def check(self, key: str = "sensor") -> None:
+        for name in ("force_noise_std", "torque_noise_std", "cutoff_frequency", "dropout_start", "dropout_duration"):
+            nonneg(getattr(self, name), f"{key}.{name}")
+        require(self.dropout_mode in ("nan", "freeze"), f"{key}.dropout_mode", "'nan' or 'freeze'", self.dropout_mode)
+
+
 
 
 READING = Layout(("lambda", 1), ("F_E", 6), ("wrench_D_W", 6))

@@ -28,8 +28,7 @@ face was, and point D is its centre (frame `tool_ball_center`); the pad keeps it
 from __future__ import annotations
 
 import math
-
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import (
@@ -49,20 +48,64 @@ from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, Multibod
 from pydrake.multibody.tree import FixedOffsetFrame
 from pydrake.systems.framework import DiagramBuilder
 
-from .resources import add_package
-from .scenario import Scenario
+from .arm import (  # noqa: F401  (the names, also read from here)
+    BALL_CENTER_FRAME, BASE_BODY, FLANGE_BODY, JOINT_NAMES, MODEL_NAME, NUM_JOINTS, SENSOR_JOINT, SURFACE_GEOMETRY,
+    TABLE_GEOMETRY, TIP_GEOMETRY, TOOL_BODY, TOOL_TIP_FRAME,
+)
+from .checks import config, between, check_finite, finite, nonneg, positive, require, vector
+from .resources import MODEL_URL, add_package, resolve
 
-MODEL_NAME = "scorbot"
-BASE_BODY = "base_link"
-TOOL_BODY = "tool"
-FLANGE_BODY = "roll_flange"
-TOOL_TIP_FRAME = "tool_tip"
-BALL_CENTER_FRAME = "tool_ball_center"
-SURFACE_GEOMETRY = "task_surface"
-SENSOR_JOINT = "ft_sensor_weld"
-TIP_GEOMETRY = "tip_pad"
-TABLE_GEOMETRY = "table"
-JOINT_NAMES = ["base", "shoulder", "elbow", "wrist_pitch", "wrist_roll"]
+
+@config
+class RobotConfig:
+    """The arm (SPEC section 1)."""
+
+    urdf: str = MODEL_URL
+    """The model: a package://scorbot_drake/... URL (the package's own), a path relative to the
+    package's data folder (models/scorbot.urdf, as older files say), or any other file path."""
+
+    initial_q: list[float] = field(default_factory=lambda: [0.0, -0.0646, -0.9669, -0.5393, 0.0])
+    """Joint angles at t = 0 when no task sets them [rad] (near the circle's first point)."""
+    mass_scale: float = 1.0
+    """Scales the mass and inertia of every moving link of the simulated arm (the plant truth;
+    not the tool, for which the sensor is tared); the controllers keep the URDF's nominal
+    model. For uncertainty studies."""
+    def check(self, key: str = "robot") -> None:
+        vector(self.initial_q, f"{key}.initial_q", NUM_JOINTS)
+        require(resolve(self.urdf).is_file(), f"{key}.urdf", "a path to an existing URDF file", self.urdf)
+        between(self.mass_scale, f"{key}.mass_scale", 0.1, 10)
+
+
+
+@config
+class TableConfig:
+    """The compliant hydroelastic table, its top at z = top_z (SPEC section 2)."""
+
+    top_z: float = 0.0
+    """Height of the table top in the world frame [m]."""
+    center_xy: list[float] = field(default_factory=lambda: [0.3, 0.0])
+    size_xy: list[float] = field(default_factory=lambda: [0.8, 0.8])
+    thickness: float = 0.05
+    """[m]. The pressure gradient of a compliant box is E / (thickness / 2)."""
+    hydroelastic_modulus: float = 1.0e7
+    """E [Pa]."""
+    mu: float = 0.2
+    """Coulomb friction, static and dynamic. Set on both table and tip, so the pair has mu."""
+    hunt_crossley_dissipation: float = 10.0
+    """[s/m], used by the TAMSI and lagged approximations."""
+    relaxation_time: float = 0.0
+    """[s], used by SAP and similar only. Drake counts 0.1 s for a geometry that sets none."""
+    def check(self, key: str = "table") -> None:
+        check_finite(self.top_z, f"{key}.top_z")
+        vector(self.center_xy, f"{key}.center_xy", 2)
+        vector(self.size_xy, f"{key}.size_xy", 2, positive)
+        positive(self.thickness, f"{key}.thickness")
+        positive(self.hydroelastic_modulus, f"{key}.hydroelastic_modulus")
+        require(finite(self.mu) and 0 <= self.mu <= 2, f"{key}.mu", "0 <= mu <= 2", self.mu)
+        nonneg(self.hunt_crossley_dissipation, f"{key}.hunt_crossley_dissipation")
+        nonneg(self.relaxation_time, f"{key}.relaxation_time")
+
+
 
 
 @dataclass
