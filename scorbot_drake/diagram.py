@@ -25,7 +25,7 @@ from .hybrid import LEGACY_INPUTS
 from .reference import REFERENCE, ReferenceSource, TaskReference, initial_state
 from .scenario import Scenario
 from .sensors import READING, ForceTorqueSensor, SensorConditioning, add_force_torque_sensor
-from .surfaces import surface_from_config
+from .surfaces import point_D_surface
 from .world import World, add_world, tip_frame_name
 
 
@@ -59,9 +59,7 @@ def add_station(builder: DiagramBuilder, scenario: Scenario):
     friction = builder.AddNamedSystem("joint_friction", JointFriction(scenario.joint_friction, scenario.disturbance))
     builder.Connect(plant.get_state_output_port(world.model), friction.get_input_port())
     builder.Connect(friction.GetOutputPort("generalized_force"), plant.get_applied_generalized_force_input_port())
-    surface = surface_from_config(scenario)
-    if scenario.tip.shape == "ball":
-        surface = surface.offset(scenario.tip.radius)
+    surface = point_D_surface(scenario)
     sensor = add_force_torque_sensor(builder, plant, scenario.sensor, time_step=scenario.plant.time_step,
                                      frame_name=tip_frame_name(scenario), surface=surface)
     if scenario.faults.push_force > 0 and scenario.faults.push_duration > 0:

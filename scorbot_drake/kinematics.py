@@ -43,7 +43,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from .arm import THETA1_INDEX  # noqa: F401  (theta1's positions in q; read from here too)
 from .screw import ScrewChain, express_in, forward, point_bias_accelerations
-from .surfaces import Plane, Surface, surface_from_config
+from .surfaces import Plane, Surface, point_D_surface
 from .world import JOINT_NAMES, TOOL_TIP_FRAME, tip_frame_name
 
 THETA2_INDEX = 1
@@ -223,9 +223,7 @@ class ConstraintKinematics:
         its point D (the pad's face centre or the ball's centre)."""
         from .world import make_arm_plant
 
-        surface = surface_from_config(scenario)
-        if scenario.tip.shape == "ball":
-            surface = surface.offset(scenario.tip.radius)
+        surface = point_D_surface(scenario)
         return cls(make_arm_plant(scenario), surface, tip_frame_name(scenario))
 
     @property

@@ -355,3 +355,11 @@ def surface_from_config(scenario) -> Surface:
     if s.kind == "cylinder":
         return Cylinder(s.point, s.axis, s.radius, s.length)
     raise ValueError(f"surface.kind = {s.kind!r} is out of range: allowed 'table', 'plane', 'sphere', 'cylinder'")
+
+
+def point_D_surface(scenario) -> Surface:
+    """The surface that point D runs on: the task's contact surface offset by the tip's rho (a
+    ball tip's radius: its centre is D; 0 for the flat pad, whose face centre is D)."""
+    surface = surface_from_config(scenario)
+    rho = scenario.tip.radius if scenario.tip.shape == "ball" else 0.0
+    return surface.offset(rho) if rho else surface
