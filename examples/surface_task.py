@@ -4,13 +4,15 @@ steps from 8 to 12 N; then its figures of merit and the drawing of the tip's pat
 
     python examples/surface_task.py [--duration SECONDS] [--out DIR]
 
-The same task as a file is `scenarios/ball.yaml` with `task.path: circle` and the force keys
-below; every key is in scorbot_drake/scenario.py.
+The same task as a file is `scenarios/ball.yaml` with
+`task: {path: !Circle {center: [0, 0], radius: 0.03}, force_profile: !Steps {levels: [8, 12],
+times: [0, 5]}}`; docs/scenario.md lists every key.
 """
 
 import argparse
 
 import scorbot_drake
+from scorbot_drake.paths import Circle, Steps
 from scorbot_drake.plots import load_run, plot_path
 
 
@@ -22,9 +24,9 @@ def main():
 
     scenario = scorbot_drake.load_scenario("ball")  # the ball on the table, a ball tip, stiff gains
     task = scenario.task
-    task.path, task.center_xy, task.radius = "circle", [0.0, 0.0], 0.03  # (u, v) seen from above
+    task.path = Circle(center=[0.0, 0.0], radius=0.03)  # (u, v) seen from above
     task.lap_period, task.laps = 10.0, 1.0
-    task.force_profile, task.force_levels, task.force_times = "steps", [8.0, 12.0], [0.0, 5.0]
+    task.force_profile = Steps(levels=[8.0, 12.0], times=[0.0, 5.0])
     scenario.name = "ball_circle"
 
     metrics = scorbot_drake.simulate(scenario, controller="neural", out_dir=args.out, duration=args.duration)

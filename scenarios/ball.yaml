@@ -7,21 +7,19 @@
 name: ball
 base: tuned
 
-surface:
-  kind: sphere
-  point: [0.35, 0.0, 0.08]        # the centre
+surface: !Sphere
+  center: [0.35, 0.0, 0.08]
   radius: 0.08
   resolution_hint: 0.004
   hydroelastic_modulus: 5.0e+7    # stiffer than the table: the ball tip's small contact sinks less
 
-tip:
-  shape: ball
+tip: !Ball
   radius: 0.01
 
 task:
-  path: figure_eight
-  center_xy: [0.0, 0.0]           # (u, v): horizontal offsets from the centre
-  amplitude: [0.03, 0.02]
+  path: !FigureEight
+    center: [0.0, 0.0]            # (u, v): horizontal offsets from the centre
+    amplitude: [0.03, 0.02]
   lap_period: 12.0
   laps: 2.0
   tool: fixed_pitch

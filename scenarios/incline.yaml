@@ -6,18 +6,17 @@
 name: incline
 base: tuned
 
-surface:
-  kind: plane
+surface: !Plane
   point: [0.35, 0.0, 0.03]        # the origin of (u, v) on the plane
   normal: [-0.2588190451, 0.0, 0.9659258263]   # (-sin 15 deg, 0, cos 15 deg)
   size: [0.3, 0.3]
   thickness: 0.05
 
 task:
-  path: oscillation
-  center_xy: [0.0, 0.0]           # (u, v): u runs up the fall line, away from the arm
-  direction: [1.0, 0.0]
-  amplitude: [0.05, 0.0]
+  path: !Oscillation
+    center: [0.0, 0.0]            # (u, v): u runs up the fall line, away from the arm
+    direction: [1.0, 0.0]
+    amplitude: 0.05
   lap_period: 10.0
   laps: 2.0
   tool: normal

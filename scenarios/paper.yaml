@@ -45,7 +45,7 @@ table:
   hunt_crossley_dissipation: 10.0
   relaxation_time: 0.0
 
-tip:
+tip: !Pad
   hunt_crossley_dissipation: 10.0
   relaxation_time: 0.0
 
@@ -58,14 +58,16 @@ sensor:
 # The reference task (SPEC section 6): two counter-clockwise laps of a circle on the table,
 # starting at (0.40, 0.0), with a quintic path-speed ramp, a roll sinusoid and a force ramp.
 task:
-  center_xy: [0.35, 0.0]
-  radius: 0.05
+  path: !Circle
+    center: [0.35, 0.0]
+    radius: 0.05
+  force_profile: !RampHold
+    force: 10.0           # lambda_d [N]
+    ramp_time: 1.0        # [s]
   laps: 2.0
   lap_period: 10.0        # 2 pi / omega [s]
   ramp_time: 1.0          # [s]
   roll_amplitude: 0.5     # q5d = 0.5 sin(psi) [rad]
-  force: 10.0             # lambda_d [N]
-  force_ramp_time: 1.0    # [s]
 
 # The hybrid law (P-17) and the neural compensator (P-18, P-19, P-23): the paper's gains.
 controller:

@@ -6,8 +6,7 @@
 name: pipe
 base: tuned
 
-surface:
-  kind: cylinder
+surface: !Cylinder
   point: [0.33, 0.0, 0.06]        # on the axis; u = 0 here
   axis: [0.0, 1.0, 0.0]
   radius: 0.06
@@ -15,10 +14,10 @@ surface:
   resolution_hint: 0.005
 
 task:
-  path: oscillation
-  center_xy: [0.0, 0.0]           # (u, v): v is the arc length from the top, towards +x
-  direction: [0.0, 1.0]
-  amplitude: [0.02618, 0.0]       # 0.06 m x 25 deg
+  path: !Oscillation
+    center: [0.0, 0.0]            # (u, v): v is the arc length from the top, towards +x
+    direction: [0.0, 1.0]
+    amplitude: 0.02618            # 0.06 m x 25 deg
   lap_period: 10.0
   laps: 2.0
   tool: normal

@@ -4,8 +4,8 @@ name: table_figure8
 base: tuned
 
 task:
-  path: figure_eight
-  center_xy: [0.35, 0.0]
-  amplitude: [0.05, 0.03]
+  path: !FigureEight
+    center: [0.35, 0.0]
+    amplitude: [0.05, 0.03]
   lap_period: 12.0
   laps: 2.0

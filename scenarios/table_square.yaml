@@ -5,9 +5,9 @@ name: table_square
 base: tuned
 
 task:
-  path: polyline
-  waypoints: [[0.31, -0.04], [0.39, -0.04], [0.39, 0.04], [0.31, 0.04]]
-  blend_radius: 0.01
-  speed: 0.03
+  path: !Polyline
+    waypoints: [[0.31, -0.04], [0.39, -0.04], [0.39, 0.04], [0.31, 0.04]]
+    blend_radius: 0.01
+    speed: 0.03
   laps: 2.0
   ramp_time: 1.0

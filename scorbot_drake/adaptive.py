@@ -67,9 +67,24 @@ from pydrake.multibody.tree import (
 
 from .hybrid import THETA1, Compensator, ControlSignals, HybridForceController
 from .kinematics import ConstraintKinematics
-from .scenario import NUM_JOINTS, AdaptiveConfig, ControllerConfig
+from .arm import NUM_JOINTS
+from .checks import config, check_finite, nonneg
 from .regressor_kernel import ChainRegressor, christoffel_regressor
 from .world import FLANGE_BODY, JOINT_NAMES, TOOL_BODY
+
+@config
+class AdaptiveConfig:
+    """The model-based comparison: f_hat = Y(q, qdot, qr_dot, qr_ddot) a_hat (SPEC section 5)."""
+
+    Gamma: float = 1.0
+    """Adaptation gain, Gamma = Gamma I: a_hat_dot = Gamma Y^T L s. 0 switches adaptation off."""
+    initial_fraction: float = 0.5
+    """a_hat(0) = initial_fraction times the true parameters."""
+    def check(self, key: str = "controller.adaptive") -> None:
+        nonneg(self.Gamma, f"{key}.Gamma")
+        check_finite(self.initial_fraction, f"{key}.initial_fraction")
+
+
 
 LINK_BODIES = ("turret", "upper_arm", "forearm", "wrist_pitch_link", FLANGE_BODY)
 """The moving links whose inertial parameters are estimated; the last carries the roll group."""

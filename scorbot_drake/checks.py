@@ -72,3 +72,66 @@ def config(cls):
     for f in dataclasses.fields(cls):
         f.type = hints[f.name]
     return cls
+
+
+# --- a YAML mapping against a schema, before Drake's loader: errors that name the dotted key ----
+
+_TYPE_NAMES = {float: "a number", int: "an integer", bool: "true or false", str: "a string"}
+
+
+def _is_schema(t) -> bool:
+    """A Python dataclass, or one of Drake's bound config structs (they carry __fields__)."""
+    return isinstance(t, type) and (dataclasses.is_dataclass(t) or hasattr(t, "__fields__"))
+
+
+def _fields(schema) -> dict:
+    if dataclasses.is_dataclass(schema):
+        return {f.name: f.type for f in dataclasses.fields(schema)}
+    return {f.name: f.type for f in schema.__fields__}
+
+
+def _union_member(value, members, path: str):
+    """The member of a Union that a YAML value's !Tag names (none: the first)."""
+    names = {m.__name__: m for m in members}
+    tag = value.get("_tag") if isinstance(value, dict) else None
+    if tag is None:
+        return members[0]
+    if tag[1:] not in names:
+        raise ScenarioError(f"{path}: unknown tag {tag}: allowed {', '.join('!' + n for n in names)}")
+    return names[tag[1:]]
+
+
+def check_yaml(value, t, path: str) -> None:
+    """Refuses keys unknown to the schema t and values of the wrong type, naming the dotted key
+    and what is allowed (Drake's loader names neither)."""
+    def refuse(allowed):
+        raise ScenarioError(f"{path} = {value!r} is of the wrong type: allowed {allowed}")
+
+    if typing.get_origin(t) is typing.Union:
+        members = [m for m in typing.get_args(t) if m is not type(None)]
+        if not isinstance(value, dict):
+            refuse(f"a mapping, tagged with one of {', '.join('!' + m.__name__ for m in members)}")
+        check_yaml(value, _union_member(value, members, path), path)
+    elif _is_schema(t):
+        if not isinstance(value, dict):
+            refuse(f"a mapping of the keys of {t.__name__}")
+        hints = _fields(t)
+        for key, v in value.items():
+            if str(key).startswith("_"):  # "_tag" of a !Tag, or a private anchor
+                continue
+            sub = f"{path}.{key}" if path else str(key)
+            if key not in hints:
+                raise ScenarioError(f"unknown key '{sub}': allowed keys here are {list(hints)}")
+            check_yaml(v, hints[key], sub)
+    elif typing.get_origin(t) is list:
+        if not isinstance(value, list):
+            refuse("a list")
+        (item,) = typing.get_args(t)
+        for i, v in enumerate(value):
+            check_yaml(v, item, f"{path}[{i}]")
+    elif t is float and (isinstance(value, bool) or not isinstance(value, (int, float))):
+        refuse("a number")
+    elif t is int and (isinstance(value, bool) or not isinstance(value, int)):
+        refuse("an integer")
+    elif t in (bool, str) and not isinstance(value, t):
+        refuse(_TYPE_NAMES[t])

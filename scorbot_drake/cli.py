@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 
 from .scenario import ScenarioError, load_scenario
@@ -263,8 +264,13 @@ def make_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    print(f"scorbot-drake: warning: {' '.join(str(message).split())}", file=file or sys.stderr)
+
+
 def main(argv=None) -> int:
     args = make_parser().parse_args(argv)
+    warnings.showwarning = _one_line_warning  # a scenario's old form, say: one line, not a traceback's three
     try:
         return args.func(args)
     except ScenarioError as e:

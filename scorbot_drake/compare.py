@@ -2,7 +2,7 @@
 
 `compare(scenario, out_dir)` runs the controllers (by default the neural one, for `seeds` draws
 of its random input weights D, the adaptive model-based controller (SPEC section 5, dry friction
-not modelled) and the hybrid PD baseline; any of controllers.CONTROLLER_NAMES, those with random
+not modelled) and the hybrid PD baseline; any of registry.CONTROLLERS, those with random
 parts once per seed) on the same scenario, with the same gains where they share them, each in
 its own process (as many at once as `workers`, by default the machine's cores). It writes
 
@@ -26,12 +26,13 @@ import multiprocessing
 import os
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .controllers import CONTROLLER_NAMES, check_controller_spec
+from . import plugins
+from .registry import CONTROLLERS, check_controller_spec
 from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario, scenario_from_text
 from .simulate import check_out_dir
 
@@ -55,6 +56,8 @@ class Job:
     scenario_text: str
     out_dir: str
     duration: float | None
+    plugin_files: list[str] = field(default_factory=plugins.files)
+    """The files of the components registered outside the package (plugins.py), loaded first."""
 
 
 def run_job(job: Job) -> dict:
@@ -62,6 +65,7 @@ def run_job(job: Job) -> dict:
     from .simulate import simulate
 
     try:
+        plugins.load_files(job.plugin_files)
         scenario = scenario_from_text(job.scenario_text)
         m = simulate(scenario, controller=job.controller, out_dir=job.out_dir, duration=job.duration)
     except KeyboardInterrupt:
@@ -72,10 +76,8 @@ def run_job(job: Job) -> dict:
     return m
 
 
-SEEDED_CONTROLLERS = ("neural", "neural_force", "two_layer")
-"""The controllers with random parts (the networks' D, two_layer's V(0)), run once per seed."""
-SEED_SECTION = {"neural": "neural", "neural_force": "neural", "two_layer": "two_layer"}
-"""The controller section whose `seed` a seeded controller's runs step."""
+SEEDED_CONTROLLERS = tuple(e.name for e in CONTROLLERS.values() if e.seed_section)
+"""The built-in controllers with random parts (the networks' D, two_layer's V(0)), run once per seed."""
 
 
 def make_jobs(scenario: Scenario, out_dir: Path, controllers, seeds: int, duration) -> list[Job]:
@@ -84,15 +86,16 @@ def make_jobs(scenario: Scenario, out_dir: Path, controllers, seeds: int, durati
     the others once."""
     jobs = []
     for name in controllers:
-        if name in SEEDED_CONTROLLERS:
+        seed_section = CONTROLLERS[name].seed_section if name in CONTROLLERS else None
+        if seed_section:
             for k in range(seeds):
                 s = copy.deepcopy(scenario)
-                section = getattr(s.controller, SEED_SECTION[name])
-                section.seed = getattr(scenario.controller, SEED_SECTION[name]).seed + k
+                section = getattr(s.controller, seed_section)
+                section.seed = getattr(scenario.controller, seed_section).seed + k
                 label = f"{name}_seed{section.seed}"
                 jobs.append(Job(label, name, section.seed, dump_scenario(s), str(out_dir / "runs" / label), duration))
         else:
-            label = name if name in CONTROLLER_NAMES else _label_of(name)
+            label = name if name in CONTROLLERS else _label_of(name)
             jobs.append(Job(label, name, None, dump_scenario(scenario), str(out_dir / "runs" / label), duration))
     return jobs
 
@@ -177,7 +180,7 @@ def compare(
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     if not controllers:
-        raise ScenarioError(f"controllers = []: give one or more of {', '.join(CONTROLLER_NAMES)}")
+        raise ScenarioError(f"controllers = []: give one or more of {', '.join(CONTROLLERS)}")
     for c in controllers:
         check_controller_spec(c)
     controllers = [_absolute(c) for c in controllers]  # a FILE.py of one's own, found from any process
@@ -226,7 +229,7 @@ def compare(
     }
     for name in dict.fromkeys(j.controller for j in jobs):
         runs = [_compact(results[j.label]) for j in jobs if j.controller == name]
-        key = name if name in CONTROLLER_NAMES else _label_of(name)
+        key = name if name in CONTROLLERS else _label_of(name)
         result["controllers"][key] = {"summary": summarise(runs), "runs": runs}
     (out_dir / "compare.json").write_text(json.dumps(result, indent=2, allow_nan=True) + "\n")
     (out_dir / "compare.md").write_text(table_markdown(result))

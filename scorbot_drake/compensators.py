@@ -91,12 +91,78 @@ from __future__ import annotations
 
 import math
 
+from dataclasses import field
+
 import numpy as np
 
 from .hybrid import Compensator, ControlSignals, HybridForceController
 from .kinematics import ConstraintKinematics
 from .neural import ED, ONE, PAPER_INPUTS, TD, E, _adaptation, _segment_dot
-from .scenario import NUM_JOINTS, ControllerConfig, RBFConfig, Scenario, TwoLayerConfig
+from .arm import NUM_JOINTS
+from .checks import config, integer, nonneg, positive, require
+
+
+@config
+class RBFConfig:
+    """The rbf controller (scorbot_drake/compensators.py): one Gaussian radial-basis network per
+    joint, f_hat_j = W_j^T phi_j(x_j), on the paper's inputs x_j (neural.PAPER_INPUTS), with
+    fixed centres spread over the box the task's reference spans and W_j adapted by (P-23)."""
+
+    centres: list[int] = field(default_factory=lambda: [40, 40, 40, 40, 12])
+    """Gaussian units per joint network (1 to 1000 each), placed by the R_d low-discrepancy
+    sequence in the input box."""
+    bias: bool = True
+    """A constant unit (phi = 1) in each network besides the Gaussians."""
+    width_scale: float = 2.0
+    """Each network's common width w_j = width_scale times the mean distance from a centre to its
+    nearest neighbour, in the box's normalised coordinates."""
+    e_range: float = 0.02
+    """The box of the position errors e: [-e_range, e_range] [rad]."""
+    edot_range: float = 0.1
+    """The box of the rate errors edot: [-edot_range, edot_range] [rad/s]."""
+    margin: float = 0.1
+    """The reference's range of each input widened by this fraction of it on either side."""
+    F_W: float = 10.0
+    """Adaptation gain F_W of (P-23) on the RBF weights. 0 switches adaptation off."""
+    k_W: float = 0.1
+    """The e-modification gain k_W of (P-23)."""
+    def check(self, key: str = "controller.rbf") -> None:
+        require(len(self.centres) == NUM_JOINTS, f"{key}.centres", f"a list of {NUM_JOINTS} integers", self.centres)
+        for i, h in enumerate(self.centres):
+            integer(h, f"{key}.centres[{i}]", 1, 1000)
+        for name in ("width_scale", "e_range", "edot_range"):
+            positive(getattr(self, name), f"{key}.{name}")
+        for name in ("margin", "F_W", "k_W"):
+            nonneg(getattr(self, name), f"{key}.{name}")
+
+
+
+@config
+class TwoLayerConfig:
+    """The two_layer controller (scorbot_drake/compensators.py): one network for all joints,
+    f_hat = W^T sigma(V^T xbar), both layers tuned by the law of Lewis, Yesildirek and Liu
+    (IEEE Trans. Neural Networks 7(2), 1996) with L s in place of their r."""
+
+    hidden: int = 20
+    """Hidden sigmoid neurons (1 to 1000); the output layer has them and a constant 1."""
+    seed: int = 0
+    """The seed of V(0) (`compare --seeds N` runs seed, seed + 1, ...)."""
+    V_init: float = 1.0
+    """V(0) uniform in [-V_init, V_init]; W(0) = 0."""
+    F: float = 10.0
+    """Output-layer gain F = F I. 0 switches its adaptation off."""
+    G: float = 1.0
+    """Hidden-layer gain G = G I. 0 switches its adaptation off (V stays V(0))."""
+    kappa: float = 0.1
+    """The e-modification gain kappa of both layers."""
+    def check(self, key: str = "controller.two_layer") -> None:
+        integer(self.hidden, f"{key}.hidden", 1, 1000)
+        integer(self.seed, f"{key}.seed", 0)
+        positive(self.V_init, f"{key}.V_init")
+        for name in ("F", "G", "kappa"):
+            nonneg(getattr(self, name), f"{key}.{name}")
+
+
 
 RBF_INPUTS = [[i for i in ix if i != ONE] for ix in PAPER_INPUTS]
 """The entries of x (0..19) each joint's RBF network reads: the paper's, less the constant 1."""

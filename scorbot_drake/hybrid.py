@@ -9,6 +9,10 @@
 `HybridForceController` is a LeafSystem that evaluates this law around a *compensator* that
 supplies f_hat and owns a continuous state with its time derivative: the neural networks
 (scorbot_drake/neural.py), a regressor with its parameter estimate, or nothing (hybrid PD).
+The law itself is compiled (`_law_signals`, `_law_step`); scorbot_drake/law.py writes it out in
+plain numpy to be read, and tests/test_law.py pins the kernels to it. Beside the controller:
+`_InputGuard` (inputs that are not finite, the sensor-fault hold), `_integral_term` (the force
+integral's clamp) and the declarations of the step's outputs.
 
 Inputs, three ports, each packed by one layout that everything else reads too:
     plant_state     [q; qdot] (10)
@@ -101,8 +105,23 @@ SIGNALS = Layout(
 SIGNALS_SIZE = SIGNALS.size
 X = slice(SIGNALS.start("e"), SIGNALS["theta1d_ddot"].stop)
 """x = [e, edot, theta1d, theta1d_dot, theta1d_ddot] (P-16) within SIGNALS."""
-_E, _ED, _TD, _TDD, _TDDD, _S, _R, _RR, _LS, _NORM, _ERR, _FORCE, _UPD, _NU, _UK = (
-    SIGNALS.start(name) for name in SIGNALS.names)
+# Where each signal lies in SIGNALS (module constants: compiled into the kernels).
+_E = SIGNALS.start("e")
+_ED = SIGNALS.start("edot")
+_TD = SIGNALS.start("theta1d")
+_TDD = SIGNALS.start("theta1d_dot")
+_TDDD = SIGNALS.start("theta1d_ddot")
+_S = SIGNALS.start("s")
+_R = SIGNALS.start("theta1r_dot")
+_RR = SIGNALS.start("theta1r_ddot")
+_LS = SIGNALS.start("L_s")
+_NORM = SIGNALS.start("L_s_norm")
+_ERR = SIGNALS.start("lambda_err")
+_FORCE = SIGNALS.start("force")
+_UPD = SIGNALS.start("u_PD")
+_NU = SIGNALS.start("nu")
+_UK = SIGNALS.start("u_known")
+_N_E = SIGNALS.size_of("e")  # the theta1 entries
 # Where the law reads its inputs, from their layouts (an argument of the kernel, not a constant
 # compiled into it, so that the kernel's cache can never hold an old layout).
 _INPUT_OFFSETS = np.array([REFERENCE.start("theta1d"), REFERENCE.start("theta1d_dot"), REFERENCE.start("theta1d_ddot"),
@@ -110,7 +129,7 @@ _INPUT_OFFSETS = np.array([REFERENCE.start("theta1d"), REFERENCE.start("theta1d_
 _SENSED_LAYOUT = READING.subset("lambda", "F_E")  # what the law reads of the sensor, where it lies:
 _SENSED = slice(READING.start("lambda"), READING.start("lambda") + _SENSED_LAYOUT.size)
 _F_E = READING["F_E"]
-_LAMBDA_D = int(_INPUT_OFFSETS[3])
+_LAMBDA_D = REFERENCE.start("lambda_d")
 _EMPTY = np.zeros(0)
 
 
@@ -228,13 +247,13 @@ for _name in ("e", "edot", "theta1d", "theta1d_dot", "theta1d_ddot", "s", "theta
 
 
 class Compensator:
-    """f_hat and its adaptation. Subclasses set num_states and implement evaluate(); those whose
-    work splits into a part of the signals alone and a part of the state put the first in
-    features(), computed once per sample and handed on as sig.features. The controller asks for
-    f_hat (output()) and for the state's derivative (derivative()) apart, at different states
-    (after and before the integrator's step); both default to evaluate(), and a compensator may
-    override them to compute only what is asked. `state` is a read-only view of the context's
-    continuous state, valid during the call: copy it to keep it."""
+    """f_hat and its adaptation. Subclasses set num_states and implement output() (f_hat) and
+    derivative() (the state's time derivative), or evaluate() (both at once); the other side is
+    derived. The controller asks for f_hat and for the derivative apart, at different states
+    (after and before the integrator's step), so output() and derivative() are what it calls.
+    Those whose work splits into a part of the signals alone and a part of the state put the
+    first in features(), computed once per sample and handed on as sig.features. `state` is a
+    read-only view of the context's continuous state, valid during the call: copy it to keep it."""
 
     num_states: int = 0
     needs_Ldot: bool = False
@@ -243,20 +262,36 @@ class Compensator:
         return np.zeros(self.num_states)
 
     def features(self, sig: ControlSignals, kinematics: ConstraintKinematics):
-        """The state-independent part of evaluate() (default: none)."""
+        """The state-independent part of output() and derivative() (default: none)."""
         return None
 
     def evaluate(self, state: np.ndarray, sig: ControlSignals, kinematics: ConstraintKinematics):
-        """Returns (f_hat (5), state_dot (num_states))."""
-        raise NotImplementedError
+        """Returns (f_hat (5), state_dot (num_states)): output() and derivative()."""
+        if not (_overrides(self, "output") and _overrides(self, "derivative")):
+            self._not_implemented()
+        return self.output(state, sig, kinematics), self.derivative(state, sig, kinematics)
 
     def output(self, state: np.ndarray, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
-        """f_hat (5)."""
+        """f_hat (5); by default evaluate()'s."""
+        if not _overrides(self, "evaluate"):
+            self._not_implemented()
         return self.evaluate(state, sig, kinematics)[0]
 
     def derivative(self, state: np.ndarray, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
-        """The time derivative of the state (num_states)."""
+        """The time derivative of the state (num_states); by default evaluate()'s."""
+        if not _overrides(self, "evaluate"):
+            self._not_implemented()
         return self.evaluate(state, sig, kinematics)[1]
+
+    def _not_implemented(self):
+        raise NotImplementedError(f"{type(self).__name__} is a Compensator: implement output(state, sig, kinematics) "
+                                  f"(f_hat) and derivative(state, sig, kinematics) (the state's time derivative), "
+                                  f"or evaluate(state, sig, kinematics) returning both")
+
+
+def _overrides(compensator: Compensator, name: str) -> bool:
+    """Whether the compensator's class implements the method `name` of Compensator itself."""
+    return getattr(type(compensator), name) is not getattr(Compensator, name)
 
 
 class NoCompensator(Compensator):
@@ -266,8 +301,19 @@ class NoCompensator(Compensator):
         return np.zeros(NUM_JOINTS), np.zeros(0)
 
 
-_U, _DE, _DS, _DLS, _DNORM, _FHAT, _DUPD, _UF, _DNU, _DERR, _SAT, _FAULT = (
-    DIAGNOSTICS.start(name) for name in DIAGNOSTICS.names)
+# Where each signal lies in DIAGNOSTICS (module constants: compiled into _law_step).
+_U = DIAGNOSTICS.start("actuation")
+_DE = DIAGNOSTICS.start("e")
+_DS = DIAGNOSTICS.start("s")
+_DLS = DIAGNOSTICS.start("L_s")
+_DNORM = DIAGNOSTICS.start("L_s_norm")
+_FHAT = DIAGNOSTICS.start("f_hat")
+_DUPD = DIAGNOSTICS.start("u_PD")
+_UF = DIAGNOSTICS.start("u_F")
+_DNU = DIAGNOSTICS.start("nu")
+_DERR = DIAGNOSTICS.start("lambda_err")
+_SAT = DIAGNOSTICS.start("saturated")
+_FAULT = DIAGNOSTICS.start("sensor_fault")
 
 
 @njit(cache=True)
@@ -275,7 +321,7 @@ def _law_step(p, f_hat, J_h, integral, effort_limits, saturate, sensor_fault, ou
     """One evaluation of (P-17) into out (DIAGNOSTICS), from the signals p (SIGNALS), f_hat and
     K_I int lambda_err (0 without the integral): u = f_hat + u_known - J_h^T integral, clamped
     at the effort limits if `saturate`; u_F = J_h^T (lambda_d + K_F lambda_err + integral)."""
-    n, n1 = f_hat.shape[0], _ED - _E  # joints, theta1 entries
+    n, n1 = f_hat.shape[0], _N_E  # joints, theta1 entries
     force = p[_FORCE] + integral
     for i in range(n1):
         out[_DE + i], out[_DS + i] = p[_E + i], p[_S + i]
@@ -293,6 +339,101 @@ def _law_step(p, f_hat, J_h, integral, effort_limits, saturate, sensor_fault, ou
         out[_UF + r] = J_h[r] * force
     out[_DNORM], out[_DERR] = p[_NORM], p[_ERR]
     out[_FAULT] = 1.0 if sensor_fault else 0.0
+
+
+def _integral_term(K_I: float, K_I_limit: float, integral_state: float, lambda_err: float,
+                   sensor_fault: bool) -> tuple[float, bool]:
+    """(K_I int lambda_err, clamped at +-K_I_limit; whether the integral runs at this sample).
+    Anti-windup: while the term is clamped it stops growing; nothing runs on a stale reading."""
+    integral = K_I * integral_state
+    integrate = not sensor_fault
+    if K_I_limit > 0 and abs(integral) >= K_I_limit:
+        integral = math.copysign(K_I_limit, integral)
+        integrate = integrate and (lambda_err * integral < 0)
+    return integral, integrate
+
+
+class _InputGuard:
+    """What the law does with an input that is not finite: raise a RuntimeError naming the port,
+    the signal and the time; or, for the sensor with sensor_fault "hold", use the last finite
+    reading, a discrete state of `system` kept at every step (`tickets`: what it adds to the
+    prerequisites of the signals)."""
+
+    def __init__(self, system: LeafSystem, sensor_reading, policy: str):
+        if policy not in ("stop", "hold"):
+            raise ValueError(f"sensor_fault = {policy!r}: allowed 'stop' or 'hold'")
+        self.policy = policy
+        self._sensor_reading = sensor_reading
+        self.held_index = None
+        self.tickets = set()
+        if policy == "hold":  # the last finite sensor reading, kept at every step
+            self.held_index = system.DeclareDiscreteState(READING.size)
+            system.DeclarePerStepDiscreteUpdateEvent(self.hold_reading)
+            self.tickets.add(system.discrete_state_ticket(self.held_index))
+
+    def hold_reading(self, context, discrete_state):
+        reading = self._sensor_reading.Eval(context)
+        if np.isfinite(reading[_SENSED]).all():
+            discrete_state.get_mutable_vector(self.held_index).SetFromVector(reading)
+
+    def not_finite(self, context, bad: int, x, reading, reference):
+        """An input the law reads is not finite (`bad`, from _first_not_finite): with the sensor
+        at fault and sensor_fault "hold", (the last finite reading, True); else raises, naming
+        the port and the signal."""
+        fault = False
+        if bad == 2 and self.policy == "hold":
+            reading = context.get_discrete_state(self.held_index).value()
+            fault = True
+            bad = _first_not_finite(x, reading, reference, _SENSED.start, _SENSED.stop)
+        if bad:
+            port, layout, value = (("plant_state", None, x), ("sensor_reading", _SENSED_LAYOUT, reading[_SENSED]),
+                                   ("reference", REFERENCE, reference))[bad - 1]
+            self.raise_not_finite(context, port, layout, value)
+        return reading, fault
+
+    @staticmethod
+    def raise_not_finite(context, port, layout, value):
+        """Names the port, and within it the first signal of `layout` that is not finite."""
+        parts = layout.split(value) if layout is not None else {port: value}
+        bad = [name for name, v in parts.items() if not np.isfinite(v).all()]
+        name = bad[0] if bad else port
+        where = f"'{port}'" if name == port else f"'{port}' ({name})"
+        raise RuntimeError(f"controller input {where} is not finite at t = {context.get_time():.4f} s: "
+                           f"{np.array2string(np.asarray(parts.get(name, value)), precision=4)}")
+
+
+def _declare_step_outputs(system: LeafSystem, calc_step, timed, tickets) -> object:
+    """The control step (P-17) is the packed `diagnostics` output itself (every signal of
+    DIAGNOSTICS, one kernel, `calc_step`): an output port is a cache entry of its own, and the
+    actuation and the named signals, declared first in DIAGNOSTICS' order, are slices of it.
+    Returns the `diagnostics` port."""
+    diagnostics = []  # the packed port, declared last: the slices read it when they are evaluated
+
+    def slice_of_step(name, entries):
+        def calc(context, output: BasicVector):
+            output.SetFromVector(diagnostics[0].Eval(context)[entries])
+
+        if name == "actuation":
+            calc = timed(name, calc)
+        return system.DeclareVectorOutputPort(name=name, size=entries.stop - entries.start, calc=calc,
+                                              prerequisites_of_calc=tickets)
+
+    for name, _ in DIAGNOSTICS:
+        slice_of_step(name, DIAGNOSTICS[name])
+    diagnostics.append(system.DeclareVectorOutputPort(name="diagnostics", size=DIAGNOSTICS.size,
+                                                      calc=timed("step", calc_step), prerequisites_of_calc=tickets))
+    return diagnostics[0]
+
+
+def _declare_compensator_state(system: LeafSystem, num_compensator_states: int, num_states: int, calc) -> None:
+    """The `compensator_state` output: the continuous state itself when it is all the
+    compensator's (read by Drake, no callback); else `calc`, its first num_compensator_states."""
+    if num_states and num_states == num_compensator_states:
+        system.DeclareStateOutputPort("compensator_state", ContinuousStateIndex(0))
+    else:
+        ticket = system.xc_ticket() if num_states else system.nothing_ticket()
+        system.DeclareVectorOutputPort(name="compensator_state", size=num_compensator_states, calc=calc,
+                                       prerequisites_of_calc={ticket})
 
 
 class HybridForceController(LeafSystem):
@@ -343,53 +484,21 @@ class HybridForceController(LeafSystem):
         self._reference = self.DeclareVectorInputPort(name="reference", size=INPUTS.size_of("reference"))
         if n:  # the default context starts the compensator where the scenario says (e.g. a_hat(0))
             self.DeclareContinuousState(BasicVector(self.initial_state()))
+        self._inputs = _InputGuard(self, self._sensor_reading, config.sensor_fault)
+        self.sensor_fault_policy = self._inputs.policy
+        self._held_index = self._inputs.held_index
         signal_tickets = {p.ticket() for p in (self._plant_state, self._sensor_reading, self._reference)}
-        self.sensor_fault_policy = config.sensor_fault
-        if self.sensor_fault_policy not in ("stop", "hold"):
-            raise ValueError(f"sensor_fault = {config.sensor_fault!r}: allowed 'stop' or 'hold'")
-        if self.sensor_fault_policy == "hold":
-            # The last finite sensor reading, kept at every step.
-            self._held_index = self.DeclareDiscreteState(READING.size)
-            self.DeclarePerStepDiscreteUpdateEvent(self._HoldReading)
-            signal_tickets.add(self.discrete_state_ticket(self._held_index))
         self._signals = self.DeclareCacheEntry(
             description="signals of the law (P-11..P-14, P-24) and the compensator's features",
             value_producer=ValueProducer(allocate=AbstractValue.Make(object()).Clone,
                                          calc=self._timed("signals", self._CalcSignals)),
-            prerequisites_of_calc=signal_tickets,
+            prerequisites_of_calc=signal_tickets | self._inputs.tickets,
         )
-        tickets = {self._signals.ticket()}
-        if n:
-            tickets.add(self.xc_ticket())
+        tickets = {self._signals.ticket()} | ({self.xc_ticket()} if n else set())
         if self.profile:  # timed into `stats`; otherwise DoCalcTimeDerivatives does the work itself
             self.DoCalcTimeDerivatives = self._timed("derivatives", self._CalcDerivatives)
-
-        # The control step (P-17) is the packed `diagnostics` output itself (every signal of
-        # DIAGNOSTICS, one kernel): an output port is a cache entry of its own, and the
-        # actuation and the named signals are slices of it.
-        def slice_of_step(name, entries):
-            def calc(context, output: BasicVector):
-                output.SetFromVector(self._diagnostics.Eval(context)[entries])
-
-            if name == "actuation":
-                calc = self._timed(name, calc)
-            return self.DeclareVectorOutputPort(name=name, size=entries.stop - entries.start, calc=calc,
-                                                prerequisites_of_calc=tickets)
-
-        for name, _ in DIAGNOSTICS:
-            slice_of_step(name, DIAGNOSTICS[name])
-        self._diagnostics = self.DeclareVectorOutputPort(name="diagnostics", size=DIAGNOSTICS.size,
-                                                         calc=self._timed("step", self._CalcStep),
-                                                         prerequisites_of_calc=tickets)
-        if n and not self._has_integral:  # the state is the compensator's: read by Drake, no callback
-            self.DeclareStateOutputPort("compensator_state", ContinuousStateIndex(0))
-        else:
-            self.DeclareVectorOutputPort(
-                name="compensator_state",
-                size=self._nc,
-                calc=self._CalcCompensatorState,
-                prerequisites_of_calc={self.xc_ticket()} if n else {self.nothing_ticket()},
-            )
+        self._diagnostics = _declare_step_outputs(self, self._CalcStep, self._timed, tickets)
+        _declare_compensator_state(self, self._nc, n, self._CalcCompensatorState)
 
     # -- state --------------------------------------------------------------------------------
     @property
@@ -407,37 +516,16 @@ class HybridForceController(LeafSystem):
     def _CalcCompensatorState(self, context, output: BasicVector):
         output.SetFromVector(self._split_state(context)[0])
 
+    def _split_state(self, context) -> tuple[np.ndarray, float]:
+        """(the compensator's state, int lambda_err or 0): a read-only view of the context's."""
+        if not self._num_states:
+            return _EMPTY, 0.0
+        state = context.get_continuous_state_vector().value()
+        if self._has_integral:
+            return state[: self._nc], float(state[-1])
+        return state, 0.0
+
     # -- the law ------------------------------------------------------------------------------
-    def _HoldReading(self, context, discrete_state):
-        reading = self._sensor_reading.Eval(context)
-        if np.isfinite(reading[_SENSED]).all():
-            discrete_state.get_mutable_vector(self._held_index).SetFromVector(reading)
-
-    def _not_finite(self, context, bad: int, x, reading, reference):
-        """An input the law reads is not finite (`bad`, from _first_not_finite): with the sensor
-        at fault and sensor_fault "hold", (the last finite reading, True); else raises, naming
-        the port and the signal."""
-        fault = False
-        if bad == 2 and self.sensor_fault_policy == "hold":
-            reading = context.get_discrete_state(self._held_index).value()
-            fault = True
-            bad = _first_not_finite(x, reading, reference, _SENSED.start, _SENSED.stop)
-        if bad:
-            port, layout, value = (("plant_state", None, x), ("sensor_reading", _SENSED_LAYOUT, reading[_SENSED]),
-                                   ("reference", REFERENCE, reference))[bad - 1]
-            self._raise_not_finite(context, port, layout, value)
-        return reading, fault
-
-    @staticmethod
-    def _raise_not_finite(context, port, layout, value):
-        """Names the port, and within it the first signal of `layout` that is not finite."""
-        parts = layout.split(value) if layout is not None else {port: value}
-        bad = [name for name, v in parts.items() if not np.isfinite(v).all()]
-        name = bad[0] if bad else port
-        where = f"'{port}'" if name == port else f"'{port}' ({name})"
-        raise RuntimeError(f"controller input {where} is not finite at t = {context.get_time():.4f} s: "
-                           f"{np.array2string(np.asarray(parts.get(name, value)), precision=4)}")
-
     def signals(self, context) -> ControlSignals:
         """The inputs-only signals of the law at this sample (P-11..P-14, P-24)."""
         x = self._plant_state.Eval(context)
@@ -446,7 +534,7 @@ class HybridForceController(LeafSystem):
         fault = False
         bad = _first_not_finite(x, reading, reference, _SENSED.start, _SENSED.stop)
         if bad:  # the hold, or the error
-            reading, fault = self._not_finite(context, bad, x, reading, reference)
+            reading, fault = self._inputs.not_finite(context, bad, x, reading, reference)
         kin = self.kinematics.evaluate(x[:NUM_JOINTS])
         return ControlSignals.compute(context.get_time(), x, reading, reference, kin, self.Lambda, self.K_D, self.K_F,
                                       fault)
@@ -457,30 +545,11 @@ class HybridForceController(LeafSystem):
         sig.packed.setflags(write=False)  # shared by the step, the derivatives, the compensator
         abstract_value.set_value(sig)
 
-    def _split_state(self, context) -> tuple[np.ndarray, float]:
-        """(the compensator's state, int lambda_err or 0): a read-only view of the context's."""
-        if not self._num_states:
-            return _EMPTY, 0.0
-        state = context.get_continuous_state_vector().value()
-        if self._has_integral:
-            return state[: self._nc], float(state[-1])
-        return state, 0.0
-
-    def _integral_term(self, integral_state: float, sig: ControlSignals) -> tuple[float, bool]:
-        """(K_I int lambda_err, clamped at +-K_I_limit; whether the integral runs at this sample).
-        Anti-windup: while the term is clamped it stops growing; nothing runs on a stale reading."""
-        integral = self.K_I * integral_state
-        integrate = not sig.sensor_fault
-        if self.K_I_limit > 0 and abs(integral) >= self.K_I_limit:
-            integral = math.copysign(self.K_I_limit, integral)
-            integrate = integrate and (sig.lambda_err * integral < 0)
-        return integral, integrate
-
     def _CalcStep(self, context, output: BasicVector):
         sig = self._signals.Eval(context)
         comp_state, integral_state = self._split_state(context)
         f_hat = self.compensator.output(comp_state, sig, self.kinematics)
-        integral = self._integral_term(integral_state, sig)[0] if self._has_integral else 0.0
+        integral = self._integral(integral_state, sig)[0] if self._has_integral else 0.0
         _law_step(sig.packed, np.asarray(f_hat, float), sig.kin.J_h[0], integral, self.effort_limits, self.saturate,
                   sig.sensor_fault, output.get_mutable_value())
 
@@ -499,11 +568,13 @@ class HybridForceController(LeafSystem):
         else:
             comp_dot = self.compensator.derivative(comp_state, sig, self.kinematics)
         if self._has_integral:
-            integrate = self._integral_term(integral_state, sig)[1]
+            integrate = self._integral(integral_state, sig)[1]
             comp_dot = np.append(comp_dot, sig.lambda_err if integrate else 0.0)
         derivatives.SetFromVector(comp_dot)
+
+    def _integral(self, integral_state: float, sig: ControlSignals) -> tuple[float, bool]:
+        return _integral_term(self.K_I, self.K_I_limit, integral_state, sig.lambda_err, sig.sensor_fault)
 
     def _timed(self, name: str, fn):
         """fn, timed into `stats` under `name` when profiling; fn itself otherwise."""
         return self.stats.timed(name, fn) if self.profile else fn
-

@@ -43,7 +43,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from .arm import THETA1_INDEX  # noqa: F401  (theta1's positions in q; read from here too)
 from .screw import ScrewChain, express_in, forward, point_bias_accelerations
-from .surfaces import Plane, Surface, point_D_surface
+from .surfaces import PlaneSurface, Surface, point_D_surface
 from .world import JOINT_NAMES, TOOL_TIP_FRAME, tip_frame_name
 
 THETA2_INDEX = 1
@@ -196,7 +196,7 @@ class ConstraintKinematics:
         if plant.num_positions() != 5 or plant.num_velocities() != 5:
             raise ValueError(f"expected the 5-joint arm plant, got {plant.num_positions()} positions")
         if not isinstance(surface, Surface):
-            surface = Plane((0.0, 0.0, float(surface)), (0.0, 0.0, 1.0))
+            surface = PlaneSurface((0.0, 0.0, float(surface)), (0.0, 0.0, 1.0))
         self.surface = surface
         self._plant = plant
         self._context = plant.CreateDefaultContext()
@@ -204,8 +204,8 @@ class ConstraintKinematics:
         self.frame_name = frame_name
         self._world = plant.world_frame()
         self._origin = np.zeros(3)
-        self._plane_normal = surface.n.copy() if isinstance(surface, Plane) else None
-        self._plane_origin = surface.o.copy() if isinstance(surface, Plane) else None
+        self._plane_normal = surface.n.copy() if isinstance(surface, PlaneSurface) else None
+        self._plane_origin = surface.o.copy() if isinstance(surface, PlaneSurface) else None
         if self._plane_normal is not None:
             self._plane_normal.flags.writeable = False  # it is every evaluation's g
         self._chain = ScrewChain.from_plant(plant, JOINT_NAMES, self._frame_D)

@@ -39,12 +39,53 @@ from __future__ import annotations
 
 import math
 
+from dataclasses import field
+
 import numpy as np
 from numba import njit
 
 from .hybrid import SIGNALS, X, Compensator, ControlSignals, HybridForceController
 from .kinematics import THETA1_INDEX, ConstraintKinematics
-from .scenario import NUM_JOINTS, ControllerConfig, NeuralConfig
+from .arm import NUM_JOINTS
+from .checks import config, integer, nonneg, one_of, require
+
+
+@config
+class NeuralConfig:
+    """The per-joint networks f_hat_j = W_j^T sigma(D_j^T x_j) (P-18, P-19)."""
+
+    inputs: str = "paper"
+    """Input selection: "paper" (11, 10, 10, 12, 4 inputs with the constant 1; see
+    scorbot_drake/neural.py for the reasoning) or "full" (each network takes all of x and 1)."""
+    hidden: list[int] = field(default_factory=lambda: [15, 15, 15, 15, 9])
+    """Hidden neurons per joint network."""
+    seed: int = 0
+    """Seed of the fixed random input weights D_j, uniform in [-1, 1]."""
+    F_W: float = 4.0
+    """Adaptation gain, F_W = F_W I (P-23). 0 switches adaptation off."""
+    k_W: float = 0.1
+    """The sigma-modification gain k_W of (P-23)."""
+    def check(self, key: str = "controller.neural") -> None:
+        one_of(self.inputs, f"{key}.inputs", ("paper", "full"))
+        require(len(self.hidden) == NUM_JOINTS, f"{key}.hidden", f"a list of {NUM_JOINTS} integers", self.hidden)
+        for i, h in enumerate(self.hidden):
+            integer(h, f"{key}.hidden[{i}]", 1)
+        nonneg(self.F_W, f"{key}.F_W")
+        nonneg(self.k_W, f"{key}.k_W")
+
+
+
+@config
+class NeuralForceConfig:
+    """The neural_force controller: the paper's networks (controller.neural) adapted by
+    r = L s - k_lambda J_h^T lambda_err instead of L s (scorbot_drake/neural.py)."""
+
+    k_lambda: float = 5.0
+    """The force error's weight in the adaptation [(rad/s) / (N m)]; 0 is the paper's law."""
+    def check(self, key: str = "controller.neural_force") -> None:
+        nonneg(self.k_lambda, f"{key}.k_lambda")
+
+
 
 # Offsets of the blocks of x in SIGNALS, the constant 1 after x, and the place of each theta1
 # joint (q1, q3, q4, q5) within a block.

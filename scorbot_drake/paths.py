@@ -6,28 +6,31 @@ caller with the time law psi(t) has
 
     uv_dot = c'(psi) psi_dot,   uv_ddot = c''(psi) psi_dot^2 + c'(psi) psi_ddot.
 
-- `Circle(center, radius, start_angle)`: c = o + r (cos(psi + a0), sin(psi + a0)),
+- `CircleCurve(center, radius, start_angle)`: c = o + r (cos(psi + a0), sin(psi + a0)),
   counter-clockwise; length 2 pi r.
-- `FigureEight(center, amplitude)`: the 1:2 Lissajous c = o + (A_u sin psi, A_v sin 2 psi), through
+- `FigureEightCurve(center, amplitude)`: the 1:2 Lissajous c = o + (A_u sin psi, A_v sin 2 psi), through
   the centre at psi = 0 and pi; length by the periodic trapezoidal rule (spectral, to 1e-14).
-- `Oscillation(center, direction, amplitude)`: c = o + A sin(psi) d / |d|; length 4 A.
-- `Polyline(waypoints, blend_radius)`: a closed polygon with G2-rounded corners, at constant speed
+- `OscillationCurve(center, direction, amplitude)`: c = o + A sin(psi) d / |d|; length 4 A.
+- `PolylineCurve(waypoints, blend_radius)`: a closed polygon with G2-rounded corners, at constant speed
   |c'| = length / (2 pi) (see the class).
 
 A force profile gives lambda_d(t) [N] and its rate, 0 before t = 0, from the quintic smoothstep
 s(u) = 10u^3 - 15u^4 + 6u^5 on u clipped to [0, 1] (s' = s'' = 0 at both ends, so C2):
 
-- `RampHold(F, T)`: lambda_d = F s(t / T).
-- `Steps(levels, times, T)`: lambda_d = F_0 s(t / T) + sum_{i >= 1} (F_i - F_{i-1}) s((t - t_i) / T).
-- `Sinusoid(mean, amplitude, f, T)`: lambda_d = s(t / T) (mean + amplitude sin(2 pi f t)).
+- `RampHoldProfile(F, T)`: lambda_d = F s(t / T).
+- `StepsProfile(levels, times, T)`: lambda_d = F_0 s(t / T) + sum_{i >= 1} (F_i - F_{i-1}) s((t - t_i) / T).
+- `SinusoidProfile(mean, amplitude, f, T)`: lambda_d = s(t / T) (mean + amplitude sin(2 pi f t)).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import field
 from math import comb
 
 import numpy as np
+
+from .checks import ScenarioError, config
 
 TWO_PI = 2.0 * math.pi
 
@@ -90,7 +93,7 @@ def _periodic_length(speed, tol: float = 1e-14) -> float:
     return total
 
 
-class Circle(Curve):
+class CircleCurve(Curve):
     """c = o + r (cos(psi + a0), sin(psi + a0)), counter-clockwise; c(0) = o + r (cos a0, sin a0).
 
     c' = r (-sin, cos), c'' = -r (cos, sin); length 2 pi r.
@@ -115,7 +118,7 @@ class Circle(Curve):
         return self.center + r * cs, r * np.column_stack([-cs[:, 1], cs[:, 0]]), -r * cs
 
 
-class FigureEight(Curve):
+class FigureEightCurve(Curve):
     """The 1:2 Lissajous c = o + (A_u sin psi, A_v sin 2 psi), crossing itself at the centre.
 
     c' = (A_u cos psi, 2 A_v cos 2 psi), c'' = -(A_u sin psi, 4 A_v sin 2 psi); |c'| never
@@ -146,7 +149,7 @@ class FigureEight(Curve):
                 np.column_stack([-au * s1, -4.0 * av * s2]))
 
 
-class Oscillation(Curve):
+class OscillationCurve(Curve):
     """Back and forth on a segment: c = o + A sin(psi) e, e = d / |d|; length 4 A.
 
     c' = A cos(psi) e, c'' = -A sin(psi) e (the speed is 0 at the two ends, psi = pi/2, 3 pi/2).
@@ -345,7 +348,7 @@ class _Blend:
         return q, T, (q2 - (q2 @ T) * T) / sp**2
 
 
-class Polyline(Curve):
+class PolylineCurve(Curve):
     """A closed polygon P_0 .. P_{n-1} (P_{n-1} joins P_0), corners rounded G2, at constant speed.
 
     Segment i runs P_i -> P_{i+1} (unit e_i, length L_i); corner i, at P_i, turns by
@@ -495,7 +498,7 @@ class ForceProfile:
         return np.array([self.at(float(x))[0] for x in np.asarray(t, float)])
 
 
-class RampHold(ForceProfile):
+class RampHoldProfile(ForceProfile):
     """lambda_d = F s(t / T): a quintic ramp 0 -> F over [0, T], then F; rate F s'(t / T) / T."""
 
     def __init__(self, force: float, ramp_time: float):
@@ -510,7 +513,7 @@ class RampHold(ForceProfile):
         return self.force * smoothstep(np.asarray(t, float) / self.ramp_time)[0]
 
 
-class Steps(ForceProfile):
+class StepsProfile(ForceProfile):
     """lambda_d = F_0 s(t / T) + sum_{i >= 1} (F_i - F_{i-1}) s((t - t_i) / T), t_0 = 0.
 
     A quintic ramp 0 -> F_0 over [0, T], then at each t_i a ramp F_{i-1} -> F_i over [t_i, t_i + T];
@@ -554,7 +557,7 @@ class Steps(ForceProfile):
         return lam
 
 
-class Sinusoid(ForceProfile):
+class SinusoidProfile(ForceProfile):
     """lambda_d = s(t / T) (m + A sin(2 pi f t)), 0 <= A < m so the force never reaches 0.
 
     Rate s'(t / T) / T (m + A sin) + s(t / T) 2 pi f A cos(2 pi f t).
@@ -581,3 +584,138 @@ class Sinusoid(ForceProfile):
         t = np.asarray(t, float)
         s = smoothstep(t / self.ramp_time)[0]
         return np.where(t <= 0.0, 0.0, s * (self.mean + self.amplitude * np.sin(TWO_PI * self.frequency * t)))
+
+
+# --- the configs: `task.path: !Circle {...}`, `task.force_profile: !Steps {...}` in a scenario -----
+
+
+def _built(key: str, config_object, make):
+    """make(), with a refusal of its arguments named by the scenario key and the YAML tag."""
+    try:
+        return make()
+    except ValueError as e:
+        raise ScenarioError(f"{key} !{type(config_object).__name__}: {e}") from None
+
+
+@config
+class Circle:
+    """The paper's path: a circle of `radius` about `center`, counter-clockwise from angle 0."""
+
+    center: list[float] = field(default_factory=lambda: [0.35, 0.0])
+    """(u, v) [m]: (x, y) on the table."""
+    radius: float = 0.05
+    """[m]"""
+
+    def build(self, key: str = "task.path") -> Curve:
+        return _built(key, self, lambda: CircleCurve(self.center, self.radius))
+
+    def lap_period(self, lap_period: float, curve: Curve) -> float:
+        return lap_period
+
+
+@config
+class FigureEight:
+    """A 1:2 Lissajous through `center`, of `amplitude` (A_u, A_v)."""
+
+    center: list[float] = field(default_factory=lambda: [0.35, 0.0])
+    """(u, v) [m]"""
+    amplitude: list[float] = field(default_factory=lambda: [0.04, 0.03])
+    """(A_u, A_v) [m]"""
+
+    def build(self, key: str = "task.path") -> Curve:
+        return _built(key, self, lambda: FigureEightCurve(self.center, self.amplitude))
+
+    def lap_period(self, lap_period: float, curve: Curve) -> float:
+        return lap_period
+
+
+@config
+class Oscillation:
+    """Back and forth along `direction` through `center`, `amplitude` either side."""
+
+    center: list[float] = field(default_factory=lambda: [0.35, 0.0])
+    """(u, v) [m]"""
+    direction: list[float] = field(default_factory=lambda: [1.0, 0.0])
+    """(d_u, d_v), need not be unit."""
+    amplitude: float = 0.04
+    """[m]"""
+
+    def build(self, key: str = "task.path") -> Curve:
+        return _built(key, self, lambda: OscillationCurve(self.center, self.direction, self.amplitude))
+
+    def lap_period(self, lap_period: float, curve: Curve) -> float:
+        return lap_period
+
+
+@config
+class Polyline:
+    """A closed polygon through `waypoints` with G2-rounded corners, at constant speed."""
+
+    waypoints: list[list[float]] = field(default_factory=list)
+    """The corners (u, v) [m], at least 3; the path closes back to the first."""
+    blend_radius: float = 0.01
+    """The size of each corner's rounding [m]."""
+    speed: float = 0.0
+    """The path speed [m/s] after the ramp: lap_period = length / speed (0: keep task.lap_period)."""
+
+    def build(self, key: str = "task.path") -> Curve:
+        if self.speed < 0 or not math.isfinite(self.speed):
+            raise ScenarioError(f"{key}.speed = {self.speed!r} is out of range: allowed a finite number >= 0")
+        return _built(key, self, lambda: PolylineCurve(self.waypoints, self.blend_radius))
+
+    def lap_period(self, lap_period: float, curve: Curve) -> float:
+        return curve.length / self.speed if self.speed > 0 else lap_period
+
+
+@config
+class RampHold:
+    """The paper's force: a quintic ramp from 0 to `force` over `ramp_time`, then held."""
+
+    force: float = 10.0
+    """lambda_d after the ramp [N]."""
+    ramp_time: float = 1.0
+    """[s]"""
+
+    def build(self, key: str = "task.force_profile") -> ForceProfile:
+        return _built(key, self, lambda: RampHoldProfile(self.force, self.ramp_time))
+
+
+@config
+class Steps:
+    """Force `levels` [N], each reached by a quintic ramp over `ramp_time` starting at its time."""
+
+    levels: list[float] = field(default_factory=lambda: [10.0])
+    """[N]"""
+    times: list[float] = field(default_factory=lambda: [0.0])
+    """When each level's ramp starts [s]; the first is 0."""
+    ramp_time: float = 1.0
+    """[s]"""
+
+    def build(self, key: str = "task.force_profile") -> ForceProfile:
+        return _built(key, self, lambda: StepsProfile(self.levels, self.times, self.ramp_time))
+
+
+@config
+class Sinusoid:
+    """`mean` + `amplitude` sin(2 pi `frequency` t), ramped in over `ramp_time`."""
+
+    mean: float = 10.0
+    """[N]"""
+    amplitude: float = 0.0
+    """[N], below the mean (the tool would lift off)."""
+    frequency: float = 0.5
+    """[Hz]"""
+    ramp_time: float = 1.0
+    """[s]"""
+
+    def build(self, key: str = "task.force_profile") -> ForceProfile:
+        return _built(key, self, lambda: SinusoidProfile(self.mean, self.amplitude, self.frequency, self.ramp_time))
+
+
+PATHS = [Circle, FigureEight, Oscillation, Polyline]
+"""The paths a scenario may name by YAML tag; the first is the default. A path of one's own: a
+config class with build(key) -> Curve and lap_period(lap_period, curve), added by
+`scenario.register_path`."""
+FORCE_PROFILES = [RampHold, Steps, Sinusoid]
+"""The force profiles by YAML tag; the first is the default. One's own: a config class with a
+`ramp_time` and build(key) -> ForceProfile, added by `scenario.register_force_profile`."""

@@ -35,27 +35,26 @@ def _load(data_or_npz_path) -> dict[str, np.ndarray]:
 
 def _surface_grid(scenario, p_path: np.ndarray, margin: float = 0.03):
     """(X, Y, Z) of a patch of the task's surface around the path points p_path (n x 3)."""
-    from .surfaces import Cylinder, Plane, Sphere, surface_from_config
+    from .surfaces import surface_from_config
 
     surface = surface_from_config(scenario)
-    if isinstance(surface, Plane):
-        uv = np.array([surface.uv_of(p) for p in p_path])
-        lo, hi = uv.min(axis=0) - margin, uv.max(axis=0) + margin
-        U, V = np.meshgrid(np.linspace(lo[0], hi[0], 12), np.linspace(lo[1], hi[1], 12))
-        P = surface.o + U[..., None] * surface.e_u + V[..., None] * surface.e_v
-    elif isinstance(surface, Sphere):
-        th, ph = np.meshgrid(np.linspace(0, np.pi / 2, 16), np.linspace(0, 2 * np.pi, 33))
-        P = surface.c + surface.R * np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], axis=-1)
-    elif isinstance(surface, Cylinder):
-        u = np.array([(p - surface.c) @ surface.a for p in p_path])
-        ang = np.array([np.arctan2((p - surface.c) @ surface.e_s, (p - surface.c) @ surface.e_up) for p in p_path])
-        U, A = np.meshgrid(np.linspace(u.min() - margin, u.max() + margin, 10),
-                           np.linspace(ang.min() - 0.6, ang.max() + 0.6, 24))
-        radial = np.cos(A)[..., None] * surface.e_up + np.sin(A)[..., None] * surface.e_s
-        P = surface.c + U[..., None] * surface.a + surface.R * radial
-    else:
-        raise ValueError(f"no drawing for surface {surface.kind!r}")
+    P = surface.patch(p_path, margin)
     return P[..., 0], P[..., 1], P[..., 2], surface
+
+
+def surface_kind(scenario) -> str:
+    """What the task's surface is called in titles ("table", "sphere", ...)."""
+    from .surfaces import surface_from_config
+
+    return surface_from_config(scenario).kind
+
+
+def color_of(name: str):
+    """A controller's plot colour (registry.CONTROLLERS), None for one not registered."""
+    from .registry import CONTROLLERS
+
+    entry = CONTROLLERS.get(name)
+    return entry.color if entry else None
 
 
 def draw_surface_path(ax, scenario, p_D_d: np.ndarray, p_D: np.ndarray | None = None) -> None:
@@ -64,7 +63,7 @@ def draw_surface_path(ax, scenario, p_D_d: np.ndarray, p_D: np.ndarray | None = 
     from .surfaces import surface_from_config
 
     surf = surface_from_config(scenario)
-    rho = scenario.tip.radius if scenario.tip.shape == "ball" else 0.0
+    rho = scenario.tip.rho
 
     def feet(points):
         return np.array([p - rho * surf.gradient(p) for p in points]) if rho else points
@@ -101,11 +100,12 @@ def plot_reference(data_or_npz_path, png_path, scenario=None) -> Path:
     fig = Figure(figsize=(16, 4.8), layout="constrained")
     FigureCanvasAgg(fig)
     grid = fig.add_gridspec(1, 3, width_ratios=[1.3, 1.2, 1.5])
-    in_3d = scenario is not None and scenario.surface.kind != "table" and "p_D_d" in d
+    kind = surface_kind(scenario) if scenario is not None else "table"
+    in_3d = kind != "table" and "p_D_d" in d
     if in_3d:
         ax_path = fig.add_subplot(grid[0], projection="3d")
         draw_surface_path(ax_path, scenario, d["p_D_d"])
-        ax_path.set_title(f"(a) desired path on the {scenario.surface.kind}")
+        ax_path.set_title(f"(a) desired path on the {kind}")
     else:
         ax_path = fig.add_subplot(grid[0])
         ax_path.plot(p[:, 0], p[:, 1], lw=1.5)
@@ -153,7 +153,7 @@ def plot_path(scenario, log, png_path) -> Path:
     ax = fig.add_subplot(projection="3d")
     draw_surface_path(ax, scenario, p_D_d, p_D)
     err = 1e3 * np.linalg.norm(p_D - p_D_d, axis=1)
-    ax.set_title(f"{scenario.name}: the tip's path on the {scenario.surface.kind} "
+    ax.set_title(f"{scenario.name}: the tip's path on the {surface_kind(scenario)} "
                  f"(tip error RMS {np.sqrt(np.mean(err**2)):.2f} mm, max {err.max():.2f} mm)", fontsize="medium")
     png_path = Path(png_path)
     fig.savefig(png_path, dpi=110)
@@ -287,8 +287,6 @@ def _logged_scenario(log):
     return scenario_from_text(str(text))
 
 
-COMPARE_COLORS = {"neural": "tab:blue", "adaptive": "tab:orange", "pd": "tab:green", "neural_force": "tab:red",
-                  "rbf": "tab:purple", "two_layer": "tab:brown"}
 COMPARE_ORDER = {"neural": 3, "neural_force": 2.8, "adaptive": 2, "pd": 1}  # the paper's controller on top
 
 
@@ -303,7 +301,7 @@ def plot_compare(logs: dict, png_path) -> Path:
         name = str(log.get("meta.controller", label))
         first = name not in seen
         seen.add(name)
-        style = {"color": COMPARE_COLORS.get(name), "lw": 1.0 if first else 0.5, "alpha": 1.0 if first else 0.4,
+        style = {"color": color_of(name), "lw": 1.0 if first else 0.5, "alpha": 1.0 if first else 0.4,
                  "zorder": COMPARE_ORDER.get(name, 2.5)}
         if name == "pd":
             style["alpha"] = 0.5

@@ -43,109 +43,15 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from . import paths
-from .paths import clip01, smoothstep
-from .kinematics import MIN_DH_DQ2, THETA1_INDEX, ConstraintKinematics
+from .arm import JOINT_NAMES, THETA1_INDEX
+from .checks import ScenarioError
+from .kinematics import MIN_DH_DQ2, ConstraintKinematics
 from .layout import Layout
-from .scenario import Scenario, ScenarioError, TaskConfig
-from .surfaces import Plane, Sphere, Cylinder, surface_from_config
-from .world import JOINT_NAMES
-
-# --- timing laws ---------------------------------------------------------------------------------
-
-
-def _smoothstep_integral(u: float) -> float:
-    """int_0^u s = 2.5u^4 - 3u^5 + u^6 on u clipped to [0, 1] (1/2 at u = 1), s = `smoothstep`."""
-    u = clip01(u)
-    return u**4 * (2.5 + u * (-3.0 + u))
-
-
-def check_task_timing(task: TaskConfig) -> None:
-    """The rise and fall of sigma must not overlap: laps * lap_period >= ramp_time."""
-    if task.laps * task.lap_period < task.ramp_time:
-        raise ScenarioError(
-            f"task.laps * task.lap_period = {task.laps * task.lap_period} s is shorter than "
-            f"task.ramp_time = {task.ramp_time} s: the speed ramps would overlap"
-        )
-
-
-def reference_duration(task: TaskConfig) -> float:
-    """T = laps * lap_period + ramp_time [s]: psi(T) = omega (T - ramp_time) = 2 pi laps."""
-    return task.laps * task.lap_period + task.ramp_time
-
-
-def path_speed_profile(t: float, task: TaskConfig) -> tuple[float, float, float]:
-    """sigma(t) and its first two time derivatives (0 before 0 and after T)."""
-    T, Tr = reference_duration(task), task.ramp_time
-    s1, d1, dd1 = smoothstep(t / Tr)
-    s2, d2, dd2 = smoothstep((t - T + Tr) / Tr)
-    return s1 - s2, (d1 - d2) / Tr, (dd1 - dd2) / Tr**2
-
-
-def path_angle(t: float, task: TaskConfig) -> tuple[float, float, float]:
-    """psi(t), psi_dot = omega sigma, psi_ddot = omega sigma_dot; psi in [0, 2 pi laps]."""
-    T, Tr = reference_duration(task), task.ramp_time
-    w = 2.0 * math.pi / task.lap_period
-    sigma, sigma_dot, _ = path_speed_profile(t, task)
-    t0 = np.maximum(t, 0.0)
-    integral = (
-        Tr * _smoothstep_integral(t0 / Tr)
-        + np.maximum(t0 - Tr, 0.0)
-        - Tr * _smoothstep_integral((t0 - T + Tr) / Tr)
-        - np.maximum(t0 - T, 0.0)
-    )
-    return w * integral, w * sigma, w * sigma_dot
-
-
-def desired_force(t: float, task: TaskConfig) -> float:
-    """lambda_d(t) of the task's force profile (the paper's: the quintic ramp from 0 to
-    task.force over [0, force_ramp_time], then constant)."""
-    return make_force_profile(task).at(t)[0]
-
-
-_PATH_KEYS = {"circle": "task.center_xy, task.radius", "figure_eight": "task.center_xy, task.amplitude",
-              "oscillation": "task.center_xy, task.direction, task.amplitude",
-              "polyline": "task.waypoints, task.blend_radius"}
-_FORCE_KEYS = {"ramp_hold": "task.force, task.force_ramp_time",
-               "steps": "task.force_levels, task.force_times, task.force_ramp_time",
-               "sinusoid": "task.force, task.force_amplitude, task.force_frequency, task.force_ramp_time"}
-
-
-def make_curve(task: TaskConfig) -> paths.Curve:
-    """The task's path c(psi) in the surface's (u, v) (task.path)."""
-    try:
-        if task.path == "circle":
-            return paths.Circle(task.center_xy, task.radius)
-        if task.path == "figure_eight":
-            return paths.FigureEight(task.center_xy, task.amplitude)
-        if task.path == "oscillation":
-            return paths.Oscillation(task.center_xy, task.direction, task.amplitude[0])
-        if task.path == "polyline":
-            return paths.Polyline(task.waypoints, task.blend_radius)
-    except ValueError as e:
-        raise ScenarioError(f"{_PATH_KEYS[task.path]} (task.path '{task.path}'): {e}") from None
-    raise ScenarioError(f"task.path = {task.path!r} is out of range: allowed circle, figure_eight, oscillation, polyline")
-
-
-def make_force_profile(task: TaskConfig) -> paths.ForceProfile:
-    """lambda_d(t) of task.force_profile."""
-    try:
-        if task.force_profile == "steps":
-            return paths.Steps(task.force_levels, task.force_times, task.force_ramp_time)
-        if task.force_profile == "sinusoid":
-            return paths.Sinusoid(task.force, task.force_amplitude, task.force_frequency, task.force_ramp_time)
-        return paths.RampHold(task.force, task.force_ramp_time)
-    except ValueError as e:
-        raise ScenarioError(f"{_FORCE_KEYS.get(task.force_profile, 'task.force_profile')} (task.force_profile "
-                            f"'{task.force_profile}'): {e}") from None
-
-
-def timed_task(task: TaskConfig, curve: paths.Curve) -> TaskConfig:
-    """task with lap_period = length / speed for a polyline that sets a speed."""
-    if task.path == "polyline" and task.speed > 0:
-        return dataclasses.replace(task, lap_period=curve.length / task.speed)
-    return task
-
+from .surfaces import surface_from_config
+from .task import (  # noqa: F401  (the timing laws, also read from here)
+    TaskConfig, check_task_timing, desired_force, make_curve, make_force_profile, path_angle, path_speed_profile,
+    reference_duration, timed_task,
+)
 
 def tool_pitch_rates(a, a_dot, a_ddot, q1, q1_dot, q1_ddot):
     """(gamma, gamma_dot, gamma_ddot, out_of_plane) of the tool axis a(t) (3, unit) seen in the
@@ -238,7 +144,7 @@ class TaskReference:
     """The desired path, tool pitch, roll, joints and force of the scenario's task as functions
     of time."""
 
-    def __init__(self, scenario: Scenario, kinematics: ConstraintKinematics | None = None):
+    def __init__(self, scenario, kinematics: ConstraintKinematics | None = None):
         self.scenario = scenario
         self.curve = make_curve(scenario.task)
         self.task = timed_task(scenario.task, self.curve)
@@ -248,7 +154,7 @@ class TaskReference:
         self.kinematics = kinematics or ConstraintKinematics.from_scenario(scenario)
         self.surface = surface_from_config(scenario)
         """The contact surface the path is written on (D runs on it, or rho off it for a ball)."""
-        self.rho = scenario.tip.radius if scenario.tip.shape == "ball" else 0.0
+        self.rho = scenario.tip.rho
         self._samples_every: dict[float, list[ReferenceSample]] = {}
         self._stacked_every: dict[float, dict[str, np.ndarray]] = {}
         plane = self.kinematics._plane_normal
@@ -257,7 +163,7 @@ class TaskReference:
         -pi/2 (`tool_down_motion`)."""
 
     @staticmethod
-    def timed(scenario: Scenario) -> TaskConfig:
+    def timed(scenario) -> TaskConfig:
         """scenario.task with its effective lap_period (a polyline's length / speed)."""
         return timed_task(scenario.task, make_curve(scenario.task))
 
@@ -289,7 +195,7 @@ class TaskReference:
         D = (p + self.rho * n, p_dot + self.rho * n_dot, p_ddot + self.rho * n_ddot)
         if math.hypot(D[0][0], D[0][1]) < 1e-6:
             raise ScenarioError(f"reference at t = {t:.3f} s: point D ({D[0][0]:.4f}, {D[0][1]:.4f}, {D[0][2]:.4f}) m "
-                                "is on the base's axis, where the base angle is undefined; move the path (task.center_xy)")
+                                "is on the base's axis, where the base angle is undefined; move the path (task.path)")
         q1 = base_angle_rates(*D)
         if self.task.tool == "normal" and self._down_on_a_level_plane:
             gamma, out_of_plane = (-math.pi / 2, 0.0, 0.0), 0.0  # what tool_pitch_rates gives there
@@ -409,41 +315,19 @@ def stack_samples(samples: list[ReferenceSample]) -> dict[str, np.ndarray]:
 # --- validation ----------------------------------------------------------------------------------
 
 
-def _where(s: ReferenceSample, scenario: Scenario) -> str:
-    if scenario.surface.kind == "table":
+def _where(s: ReferenceSample, surface) -> str:
+    if surface.kind == "table":
         return f"reference at t = {s.t:.3f} s, tip point (x, y) = ({s.p_d[0]:.4f}, {s.p_d[1]:.4f}) m"
     p = s.p_D_d
     return (f"reference at t = {s.t:.3f} s, path point (u, v) = ({s.p_d[0]:.4f}, {s.p_d[1]:.4f}) m on the "
-            f"{scenario.surface.kind}, D at (x, y, z) = ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m")
+            f"{surface.kind}, D at (x, y, z) = ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m")
 
 
-def _check_on_body(s: ReferenceSample, scenario: Scenario, where: str) -> None:
-    """The path point must lie on the part of the surface the plant's solid has."""
-    if scenario.surface.kind == "table":
-        tb = scenario.table
-        half = np.asarray(tb.size_xy) / 2
-        lo, hi = np.asarray(tb.center_xy) - half, np.asarray(tb.center_xy) + half
-        if np.any(s.p_d < lo) or np.any(s.p_d > hi):
-            raise ScenarioError(
-                f"{where}: the point lies off the table top x in [{lo[0]:.3f}, {hi[0]:.3f}], "
-                f"y in [{lo[1]:.3f}, {hi[1]:.3f}] m (table.center_xy, table.size_xy)"
-            )
-        return
-    f = scenario.surface
-    if f.kind == "plane":
-        half = np.asarray(f.size) / 2
-        lo, hi = np.asarray(f.center_uv) - half, np.asarray(f.center_uv) + half
-        if np.any(s.p_d < lo) or np.any(s.p_d > hi):
-            raise ScenarioError(f"{where}: the point lies off the plane's body u in [{lo[0]:.3f}, {hi[0]:.3f}], "
-                                f"v in [{lo[1]:.3f}, {hi[1]:.3f}] m (surface.center_uv, surface.size)")
-    elif f.kind == "cylinder" and abs(s.p_d[0]) > f.length / 2:
-        raise ScenarioError(f"{where}: the point lies beyond the cylinder's end, |u| <= {f.length / 2:.3f} m "
-                            "(surface.length)")
-
-
-def _check_sample(s: ReferenceSample, scenario: Scenario, kin: ConstraintKinematics, lower, upper, vmax) -> None:
-    where = _where(s, scenario)
-    _check_on_body(s, scenario, where)
+def _check_sample(s: ReferenceSample, ref: TaskReference, lower, upper, vmax) -> None:
+    scenario, kin = ref.scenario, ref.kinematics
+    where = _where(s, ref.surface)
+    if ref.surface.off_body_many(np.asarray(s.p_d, float).reshape(1, 2))[0]:
+        raise ScenarioError(f"{where}: {ref.surface.off_body_reason()}")
     for name in ("q_d", "qdot_d", "qddot_d"):
         if not np.all(np.isfinite(getattr(s, name))):
             raise ScenarioError(f"{where}: the desired joints are not finite ({name}): the task is singular there")
@@ -478,13 +362,13 @@ def _check_sample(s: ReferenceSample, scenario: Scenario, kin: ConstraintKinemat
             raise ScenarioError(
                 f"{where}: joint '{name}' speed {v:.4f} rad/s ({math.degrees(v):.1f} deg/s) exceeds its "
                 f"datasheet speed {vmax[i]:.4f} rad/s ({math.degrees(vmax[i]):.0f} deg/s, the URDF "
-                f"velocity limit); the path is too fast (task.path = {k.path}, task.lap_period = {k.lap_period} s, "
-                f"task.speed = {k.speed} m/s, task.radius = {k.radius} m, task.roll_amplitude = {k.roll_amplitude} rad)"
+                f"velocity limit); the path is too fast (task.path = {k.path}, task.lap_period = "
+                f"{ref.task.lap_period} s, task.roll_amplitude = {k.roll_amplitude} rad)"
             )
 
 
 def validate_reference(
-    scenario: Scenario, dt: float | None = None, reference: TaskReference | None = None
+    scenario, dt: float | None = None, reference: TaskReference | None = None
 ) -> dict[str, np.ndarray]:
     """Samples the reference every dt (default the plant step) over its whole duration and
     refuses it (ScenarioError, a ValueError) at the first time whose point is out of reach or
@@ -498,25 +382,15 @@ def validate_reference(
     stacked = ref.stacked_every(dt)  # kept: the source's table is the same samples
     # Every check at once over the samples; the first sample that may fail is then checked
     # alone, which names the time, the point and the limit.
-    for k in np.flatnonzero(_suspect_samples(stacked, scenario, kin, lower, upper, vmax)):
-        _check_sample(ref.at(stacked["t"][k]), scenario, kin, lower, upper, vmax)
+    for k in np.flatnonzero(_suspect_samples(stacked, ref, lower, upper, vmax)):
+        _check_sample(ref.at(stacked["t"][k]), ref, lower, upper, vmax)
     return {key: stacked[key] for key in SAMPLE_KEYS}
 
 
-def _suspect_samples(stacked, scenario: Scenario, kin: ConstraintKinematics, lower, upper, vmax) -> np.ndarray:
+def _suspect_samples(stacked, ref: TaskReference, lower, upper, vmax) -> np.ndarray:
     """A flag per sample: True where `_check_sample` may refuse it (never False where it would)."""
-    bad = np.zeros(len(stacked["t"]), bool)
-    p = stacked["p_d"]
-    if scenario.surface.kind == "table":
-        tb = scenario.table
-        half = np.asarray(tb.size_xy) / 2
-        bad |= np.any((p < np.asarray(tb.center_xy) - half) | (p > np.asarray(tb.center_xy) + half), axis=1)
-    elif scenario.surface.kind == "plane":
-        f = scenario.surface
-        half = np.asarray(f.size) / 2
-        bad |= np.any((p < np.asarray(f.center_uv) - half) | (p > np.asarray(f.center_uv) + half), axis=1)
-    elif scenario.surface.kind == "cylinder":
-        bad |= np.abs(p[:, 0]) > scenario.surface.length / 2
+    scenario, kin = ref.scenario, ref.kinematics
+    bad = ref.surface.off_body_many(stacked["p_d"]).copy()
     for name in ("q_d", "qdot_d", "qddot_d"):
         bad |= ~np.all(np.isfinite(stacked[name]), axis=1)
     sin_tol = math.sin(math.radians(min(90.0, scenario.task.pitch_plane_tolerance)))
@@ -530,14 +404,14 @@ def _suspect_samples(stacked, scenario: Scenario, kin: ConstraintKinematics, low
     return bad
 
 
-def initial_state(scenario: Scenario, reference: TaskReference | None = None) -> tuple[np.ndarray, np.ndarray]:
+def initial_state(scenario, reference: TaskReference | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(q0, v0): at rest at the path's first point, the tool at its pitch, the tip just touching
     the surface (h = 0)."""
     q0 = (reference or TaskReference(scenario)).at(0.0).q_d
     return q0, np.zeros_like(q0)
 
 
-def write_reference(scenario: Scenario, path) -> Path:
+def write_reference(scenario, path) -> Path:
     """Validates the reference and writes it, sampled at the plant step, to an .npz with the
     arrays of SAMPLE_KEYS (t, psi, p_d, q_d, qdot_d, qddot_d, theta1d, theta1d_dot, theta1d_ddot,
     lambda_d, p_D_d, gamma_d)."""
@@ -591,7 +465,7 @@ class ReferenceSource(LeafSystem):
     state output port, and the whole source costs one small update per plant step.
     """
 
-    def __init__(self, scenario: Scenario, reference: TaskReference | None = None, period: float = 0.0, lead: int = 1):
+    def __init__(self, scenario, reference: TaskReference | None = None, period: float = 0.0, lead: int = 1):
         super().__init__()
         self._reference = reference or TaskReference(scenario)
         self.period = float(period)

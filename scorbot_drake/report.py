@@ -106,7 +106,7 @@ def replay_html(scenario, log: dict, fps: float = 25.0) -> str:
     q = log["plant_state"][:, :5]
     p_D, p_D_d, normals = tip_points(log, scenario, with_normals=True)
     surface = surface_from_config(scenario)
-    rho = scenario.tip.radius if scenario.tip.shape == "ball" else 0.0
+    rho = scenario.tip.rho
     desired_contact = p_D_d - rho * normals
     target = desired_contact.mean(axis=0) if len(desired_contact) else np.array([0.3, 0.0, 0.0])
     view = np.array([0.25, -0.6, 0.4])

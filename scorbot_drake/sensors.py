@@ -42,7 +42,7 @@ from .arm import JOINT_NAMES, SENSOR_JOINT, TOOL_TIP_FRAME
 from .checks import config, nonneg, require
 from .layout import Layout
 from .screw import ScrewChain, pose
-from .surfaces import Plane
+from .surfaces import PlaneSurface
 
 
 @config
@@ -73,6 +73,13 @@ class SensorConfig:
 READING = Layout(("lambda", 1), ("F_E", 6), ("wrench_D_W", 6))
 """The signals of the packed `reading` (13): what the controller's `sensor_reading` port reads."""
 READING_SIZE = READING.size
+# Where _pack_reading writes each signal (module constants: compiled into the kernel). F_E and
+# wrench_D_W are [moment; force], the force 3 entries after the moment.
+_LAMBDA = READING.start("lambda")
+_F_E = READING.start("F_E")
+_F_E_FORCE = _F_E + 3
+_WRENCH = READING.start("wrench_D_W")
+_WRENCH_FORCE = _WRENCH + 3
 
 
 @njit(cache=True)
@@ -115,13 +122,13 @@ def _pack_reading(w, R_WD, n_W, out):
     for k in range(3):
         n_D[k] = R_WD[0, k] * n_W[0] + R_WD[1, k] * n_W[1] + R_WD[2, k] * n_W[2]
     lam = n_D[0] * w[3] + n_D[1] * w[4] + n_D[2] * w[5]
-    out[0] = lam
+    out[_LAMBDA] = lam
     for k in range(6):
-        out[1 + k] = w[k]
+        out[_F_E + k] = w[k]
     for k in range(3):
-        out[4 + k] -= lam * n_D[k]
-        out[7 + k] = R_WD[k, 0] * w[0] + R_WD[k, 1] * w[1] + R_WD[k, 2] * w[2]
-        out[10 + k] = R_WD[k, 0] * w[3] + R_WD[k, 1] * w[4] + R_WD[k, 2] * w[5]
+        out[_F_E_FORCE + k] -= lam * n_D[k]
+        out[_WRENCH + k] = R_WD[k, 0] * w[0] + R_WD[k, 1] * w[1] + R_WD[k, 2] * w[2]
+        out[_WRENCH_FORCE + k] = R_WD[k, 0] * w[3] + R_WD[k, 1] * w[4] + R_WD[k, 2] * w[5]
 
 
 MEASUREMENT = Layout(("w_D", 6), ("R_WD", 9), ("n_W", 3))
@@ -171,7 +178,7 @@ class ForceTorqueSensor(LeafSystem):
                              "SensorConditioning after it: use sensors.add_force_torque_sensor")
         # The surface normal that defines lambda: constant for a plane (world z by default).
         self._surface = surface
-        self._n_const = surface.n.copy() if isinstance(surface, Plane) else (None if surface else np.array([0.0, 0.0, 1.0]))
+        self._n_const = surface.n.copy() if isinstance(surface, PlaneSurface) else (None if surface else np.array([0.0, 0.0, 1.0]))
         joint = plant.GetJointByName(SENSOR_JOINT)
         self._joint_index = int(joint.index())
         tool = joint.child_body()

@@ -12,13 +12,13 @@ Each surface also has coordinates (u, v) [m] in which the task's paths are writt
 (`point(uv)` gives p with its first and second derivatives), and a Drake shape with its pose for
 the plant's compliant hydroelastic geometry (`shape_and_pose`).
 
-- `Plane(point, normal, axis_u)`: phi = n . (p - o). (u, v) along e_u (the projection of axis_u
+- `PlaneSurface(point, normal, axis_u)`: phi = n . (p - o). (u, v) along e_u (the projection of axis_u
   on the plane, by default world x, or world y for a plane normal to x) and e_v = n x e_u:
-  p = o + u e_u + v e_v. The table is Plane((0, 0, top_z), (0, 0, 1)), whose (u, v) are (x, y).
-- `Sphere(center, radius)`: phi = |p - c| - R. (u, v) are the horizontal offsets from the
+  p = o + u e_u + v e_v. The table is PlaneSurface((0, 0, top_z), (0, 0, 1)), whose (u, v) are (x, y).
+- `SphereSurface(center, radius)`: phi = |p - c| - R. (u, v) are the horizontal offsets from the
   centre of a point on the upper half (an orthographic chart from above):
   p = c + (u, v, sqrt(R^2 - u^2 - v^2)).
-- `Cylinder(point, axis, radius, length)`: phi = |P (p - c)| - R, P = I - a a^T. u is the
+- `CylinderSurface(point, axis, radius, length)`: phi = |P (p - c)| - R, P = I - a a^T. u is the
   distance along the axis a and v the arc length round it from the generator nearest world up
   (e_up = P z / |P z|), towards e_s = a x e_up: p = c + u a + R (cos(v/R) e_up + sin(v/R) e_s).
 
@@ -27,15 +27,24 @@ the reference uses for the tool's orientation and its rates (`normal_rates`).
 
 `phi_many`, `gradient_many`, `motion_many` and `normal_rates_many` are the same at k samples at
 once (rows of arrays): what the reference samples a whole task with, and validates it by.
+`off_body_many` flags path points off the world's solid, `patch` gives a grid to draw.
+
+A scenario names its surface by a config class's YAML tag: `Table` (the default), `Plane`,
+`Sphere`, `Cylinder` (`surface: !Sphere {center: [0.35, 0, 0.08], radius: 0.08}`). Each config
+checks its own keys and builds its surface; `SURFACES` lists them, and a new kind is a config
+class with `check(key)` and `build(scenario)` added there (or by `scenario.register_surface`).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import field
 
 import numpy as np
 from pydrake.geometry import Box, Cylinder as DrakeCylinder, Sphere as DrakeSphere
 from pydrake.math import RigidTransform, RotationMatrix
+
+from .checks import between, config, nonneg, nonzero_vector, positive, vector
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -59,6 +68,21 @@ class Surface:
     """A signed distance phi(p) with gradient and Hessian, surface coordinates and a shape."""
 
     kind = "surface"
+    body_name = "surface"
+    """How messages name the part of it the world's solid has."""
+
+    def off_body_many(self, uv) -> np.ndarray:
+        """A flag per path point (rows of uv, k x 2) that lies off the world's solid (default:
+        none)."""
+        return np.zeros(len(uv), bool)
+
+    def off_body_reason(self) -> str:
+        """What `off_body_many` checks, naming its keys, for the message that refuses a point."""
+        return f"the point lies off the {self.body_name}"
+
+    def patch(self, points, margin: float = 0.03) -> np.ndarray:
+        """A grid of surface points (m x n x 3) around the points (k x 3), for drawing it."""
+        raise NotImplementedError(f"no drawing for surface {self.kind!r}")
 
     def phi(self, p) -> float:
         raise NotImplementedError
@@ -116,10 +140,13 @@ class Surface:
         return tuple(np.array([r[i] for r in rows]).reshape(len(rows), 3) for i in range(3))
 
 
-class Plane(Surface):
+class PlaneSurface(Surface):
     """phi = n . (p - o): a half space below the plane through o with outward normal n."""
 
     kind = "plane"
+    body_name = "plane's body"
+    axis_names = "uv"
+    extent_keys = "surface.center_uv, surface.size"
 
     def __init__(self, point, normal=(0.0, 0.0, 1.0), axis_u=None, size=(0.8, 0.8), thickness=0.05,
                  center_uv=(0.0, 0.0)):
@@ -154,8 +181,8 @@ class Plane(Surface):
     def gradient_many(self, P) -> np.ndarray:
         return np.tile(self.n, (len(P), 1))
 
-    def offset(self, rho: float) -> "Plane":
-        return Plane(self.o + rho * self.n, self.n, self.e_u, self.size, self.thickness, self.center_uv)
+    def offset(self, rho: float) -> "PlaneSurface":
+        return PlaneSurface(self.o + rho * self.n, self.n, self.e_u, self.size, self.thickness, self.center_uv)
 
     def point(self, uv):
         u, v = float(uv[0]), float(uv[1])
@@ -173,6 +200,25 @@ class Plane(Surface):
         k = len(p)
         return np.tile(self.n, (k, 1)), np.zeros((k, 3)), np.zeros((k, 3))
 
+    def _extent(self):
+        half = self.size / 2
+        return self.center_uv - half, self.center_uv + half
+
+    def off_body_many(self, uv) -> np.ndarray:
+        lo, hi = self._extent()
+        return np.any((uv < lo) | (uv > hi), axis=1)
+
+    def off_body_reason(self) -> str:
+        (lo, hi), (a, b) = self._extent(), self.axis_names
+        return (f"the point lies off the {self.body_name} {a} in [{lo[0]:.3f}, {hi[0]:.3f}], {b} in [{lo[1]:.3f}, "
+                f"{hi[1]:.3f}] m ({self.extent_keys})")
+
+    def patch(self, points, margin: float = 0.03) -> np.ndarray:
+        uv = (np.asarray(points) - self.o) @ self._dp
+        lo, hi = uv.min(axis=0) - margin, uv.max(axis=0) + margin
+        U, V = np.meshgrid(np.linspace(lo[0], hi[0], 12), np.linspace(lo[1], hi[1], 12))
+        return self.o + U[..., None] * self.e_u + V[..., None] * self.e_v
+
     def uv_of(self, p) -> np.ndarray:
         d = np.asarray(p, float) - self.o
         return np.array([d @ self.e_u, d @ self.e_v])
@@ -186,7 +232,7 @@ class Plane(Surface):
         return Box(self.size[0], self.size[1], self.thickness), RigidTransform(R, c - 0.5 * self.thickness * self.n)
 
 
-class Sphere(Surface):
+class SphereSurface(Surface):
     """phi = |p - c| - R, contact on the outside."""
 
     kind = "sphere"
@@ -217,8 +263,8 @@ class Sphere(Surface):
         d = P - self.c
         return d / np.linalg.norm(d, axis=1)[:, None]
 
-    def offset(self, rho: float) -> "Sphere":
-        return Sphere(self.c, self.R + rho)
+    def offset(self, rho: float) -> "SphereSurface":
+        return SphereSurface(self.c, self.R + rho)
 
     def point(self, uv):
         u, v = float(uv[0]), float(uv[1])
@@ -258,11 +304,17 @@ class Sphere(Surface):
     def shape_and_pose(self):
         return DrakeSphere(self.R), RigidTransform(self.c)
 
+    def patch(self, points=None, margin: float = 0.03) -> np.ndarray:
+        """The upper half."""
+        th, ph = np.meshgrid(np.linspace(0, np.pi / 2, 16), np.linspace(0, 2 * np.pi, 33))
+        return self.c + self.R * np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], axis=-1)
 
-class Cylinder(Surface):
+
+class CylinderSurface(Surface):
     """phi = |P (p - c)| - R, P = I - a a^T: a round bar of radius R about the axis through c."""
 
     kind = "cylinder"
+    body_name = "cylinder"
 
     def __init__(self, point, axis, radius: float, length: float = 0.4):
         self.c = np.asarray(point, float).reshape(3)
@@ -298,8 +350,8 @@ class Cylinder(Surface):
         d = (P - self.c) @ self.P  # P is symmetric
         return d / np.linalg.norm(d, axis=1)[:, None]
 
-    def offset(self, rho: float) -> "Cylinder":
-        return Cylinder(self.c, self.a, self.R + rho, self.length)
+    def offset(self, rho: float) -> "CylinderSurface":
+        return CylinderSurface(self.c, self.a, self.R + rho, self.length)
 
     def point(self, uv):
         u, v = float(uv[0]), float(uv[1])
@@ -336,30 +388,156 @@ class Cylinder(Surface):
     def shape_and_pose(self):
         return DrakeCylinder(self.R, self.length), RigidTransform(_frame(self.a, self.e_up), self.c)
 
+    def off_body_many(self, uv) -> np.ndarray:
+        return np.abs(uv[:, 0]) > self.length / 2
 
-def table_plane(table) -> Plane:
+    def off_body_reason(self) -> str:
+        return f"the point lies beyond the cylinder's end, |u| <= {self.length / 2:.3f} m (surface.length)"
+
+    def patch(self, points, margin: float = 0.03) -> np.ndarray:
+        d = np.asarray(points) - self.c
+        u, ang = d @ self.a, np.arctan2(d @ self.e_s, d @ self.e_up)
+        U, A = np.meshgrid(np.linspace(u.min() - margin, u.max() + margin, 10),
+                           np.linspace(ang.min() - 0.6, ang.max() + 0.6, 24))
+        radial = np.cos(A)[..., None] * self.e_up + np.sin(A)[..., None] * self.e_s
+        return self.c + U[..., None] * self.a + self.R * radial
+
+
+def table_plane(table) -> PlaneSurface:
     """The table top (scenario.table) as a plane: (u, v) = (x, y)."""
-    return Plane((0.0, 0.0, table.top_z), (0.0, 0.0, 1.0), (1.0, 0.0, 0.0), table.size_xy, table.thickness,
-                 table.center_xy)
+    plane = PlaneSurface((0.0, 0.0, table.top_z), (0.0, 0.0, 1.0), (1.0, 0.0, 0.0), table.size_xy, table.thickness,
+                         table.center_xy)
+    plane.kind, plane.body_name, plane.axis_names, plane.extent_keys = (
+        "table", "table top", "xy", "table.center_xy, table.size_xy")
+    return plane
+
+
+# --- the surfaces' configs: `surface: !Sphere {...}` in a scenario ------------------------------
+
+
+@config
+class Table:
+    """The task runs on the table's top (the default); `table:` gives its height, extent and
+    material."""
+
+    def check(self, key: str = "surface") -> None:
+        pass
+
+    def build(self, scenario) -> Surface:
+        return table_plane(scenario.table)
+
+
+@config
+class Body:
+    """The compliant hydroelastic solid that a surface other than the table adds to the world."""
+
+    hydroelastic_modulus: float = 1.0e7
+    """E [Pa]."""
+    resolution_hint: float = 0.005
+    """[m], the tetrahedral mesh's edge length (a box needs none)."""
+    mu: float = 0.2
+    """Coulomb friction, static and dynamic; the tip takes the same (the pair has mu)."""
+    hunt_crossley_dissipation: float = 10.0
+    """[s/m]"""
+    relaxation_time: float = 0.0
+    """[s], SAP only."""
+
+    def check(self, key: str = "surface") -> None:
+        positive(self.hydroelastic_modulus, f"{key}.hydroelastic_modulus")
+        positive(self.resolution_hint, f"{key}.resolution_hint")
+        between(self.mu, f"{key}.mu", 0, 2)
+        nonneg(self.hunt_crossley_dissipation, f"{key}.hunt_crossley_dissipation")
+        nonneg(self.relaxation_time, f"{key}.relaxation_time")
+
+
+@config
+class Plane(Body):
+    """A plane through `point` with outward `normal` (an incline, a wall, a table at any height),
+    its solid a box of `size` centred at `center_uv`, `thickness` below it."""
+
+    point: list[float] = field(default_factory=lambda: [0.35, 0.0, 0.0])
+    """A point on it, the origin of its (u, v) [m]."""
+    normal: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.0])
+    """The outward normal (need not be unit)."""
+    axis_u: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    """The direction of u, projected on the plane (zeros: world x, or y for a plane normal to x)."""
+    size: list[float] = field(default_factory=lambda: [0.3, 0.3])
+    """The body's extent along u and v [m] ..."""
+    center_uv: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    """... centred at this (u, v) [m] ..."""
+    thickness: float = 0.05
+    """... and its thickness below the plane [m]."""
+
+    def check(self, key: str = "surface") -> None:
+        super().check(key)
+        vector(self.point, f"{key}.point", 3)
+        nonzero_vector(self.normal, f"{key}.normal")
+        vector(self.axis_u, f"{key}.axis_u", 3)
+        vector(self.size, f"{key}.size", 2, positive)
+        vector(self.center_uv, f"{key}.center_uv", 2)
+        positive(self.thickness, f"{key}.thickness")
+
+    def build(self, scenario=None) -> PlaneSurface:
+        return PlaneSurface(self.point, self.normal, self.axis_u if any(self.axis_u) else None, self.size,
+                            self.thickness, self.center_uv)
+
+
+@config
+class Sphere(Body):
+    """A sphere of `radius` about `center`, contact on the outside."""
+
+    center: list[float] = field(default_factory=lambda: [0.35, 0.0, 0.08])
+    """[m]"""
+    radius: float = 0.08
+    """[m]"""
+
+    def check(self, key: str = "surface") -> None:
+        super().check(key)
+        vector(self.center, f"{key}.center", 3)
+        positive(self.radius, f"{key}.radius")
+
+    def build(self, scenario=None) -> SphereSurface:
+        return SphereSurface(self.center, self.radius)
+
+
+@config
+class Cylinder(Body):
+    """A round bar of `radius` about the axis through `point` along `axis`, `length` long."""
+
+    point: list[float] = field(default_factory=lambda: [0.33, 0.0, 0.06])
+    """A point on the axis, the origin of u [m]."""
+    axis: list[float] = field(default_factory=lambda: [0.0, 1.0, 0.0])
+    """The axis direction."""
+    radius: float = 0.06
+    """[m]"""
+    length: float = 0.3
+    """The body's length along its axis [m]."""
+
+    def check(self, key: str = "surface") -> None:
+        super().check(key)
+        vector(self.point, f"{key}.point", 3)
+        nonzero_vector(self.axis, f"{key}.axis")
+        positive(self.radius, f"{key}.radius")
+        positive(self.length, f"{key}.length")
+
+    def build(self, scenario=None) -> CylinderSurface:
+        return CylinderSurface(self.point, self.axis, self.radius, self.length)
+
+
+SURFACES = [Table, Plane, Sphere, Cylinder]
+"""The surfaces a scenario may name, by their YAML tag (`surface: !Sphere {...}`); the first is
+the default. A surface of one's own: a config class with check(key) and build(scenario) (a
+subclass of Body to add a solid), registered with `register_surface` before the scenario loads."""
 
 
 def surface_from_config(scenario) -> Surface:
-    """The task's contact surface (scenario.surface; kind "table" is the table's top plane)."""
-    s = scenario.surface
-    if s.kind == "table":
-        return table_plane(scenario.table)
-    if s.kind == "plane":
-        return Plane(s.point, s.normal, s.axis_u if any(s.axis_u) else None, s.size, s.thickness, s.center_uv)
-    if s.kind == "sphere":
-        return Sphere(s.point, s.radius)
-    if s.kind == "cylinder":
-        return Cylinder(s.point, s.axis, s.radius, s.length)
-    raise ValueError(f"surface.kind = {s.kind!r} is out of range: allowed 'table', 'plane', 'sphere', 'cylinder'")
+    """The task's contact surface (scenario.surface, built by its config)."""
+    return scenario.surface.build(scenario)
 
 
 def point_D_surface(scenario) -> Surface:
     """The surface that point D runs on: the task's contact surface offset by the tip's rho (a
     ball tip's radius: its centre is D; 0 for the flat pad, whose face centre is D)."""
     surface = surface_from_config(scenario)
-    rho = scenario.tip.radius if scenario.tip.shape == "ball" else 0.0
+    rho = scenario.tip.rho
     return surface.offset(rho) if rho else surface

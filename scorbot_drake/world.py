@@ -108,6 +108,64 @@ class TableConfig:
 
 
 
+@config
+class Pad:
+    """The URDF's rigid 20 x 20 mm flat pad, point D its face's centre: for a tool held normal to
+    the surface (`tip: !Pad {}`, the default)."""
+
+    hunt_crossley_dissipation: float = 10.0
+    """[s/m]"""
+    relaxation_time: float = 0.0
+    """[s], SAP only."""
+
+    shape = "pad"
+    rho = 0.0
+    """How far point D lies off the surface it touches [m]."""
+    frame_name = TOOL_TIP_FRAME
+    """The frame whose origin is point D."""
+
+    def check(self, key: str = "tip") -> None:
+        nonneg(self.hunt_crossley_dissipation, f"{key}.hunt_crossley_dissipation")
+        nonneg(self.relaxation_time, f"{key}.relaxation_time")
+
+
+@config
+class Ball:
+    """A sphere of `radius` in the pad's place, its lowest point where the pad's face was and point
+    D its centre: for a tool held at a fixed pitch (`tip: !Ball {radius: 0.01}`)."""
+
+    radius: float = 0.01
+    """[m]"""
+    compliant: bool = False
+    """Compliant hydroelastic (of hydroelastic_modulus) instead of rigid."""
+    hydroelastic_modulus: float = 1.0e7
+    """E [Pa] of a compliant ball."""
+    resolution_hint: float = 0.002
+    """[m], the ball's mesh resolution."""
+    hunt_crossley_dissipation: float = 10.0
+    """[s/m]"""
+    relaxation_time: float = 0.0
+    """[s], SAP only."""
+
+    shape = "ball"
+    frame_name = BALL_CENTER_FRAME
+
+    @property
+    def rho(self) -> float:
+        return self.radius
+
+    def check(self, key: str = "tip") -> None:
+        between(self.radius, f"{key}.radius", 0.001, 0.05, "m")
+        positive(self.hydroelastic_modulus, f"{key}.hydroelastic_modulus")
+        positive(self.resolution_hint, f"{key}.resolution_hint")
+        nonneg(self.hunt_crossley_dissipation, f"{key}.hunt_crossley_dissipation")
+        nonneg(self.relaxation_time, f"{key}.relaxation_time")
+
+
+TIPS = [Pad, Ball]
+"""The tips a scenario may name by YAML tag; the first is the default."""
+
+
 @dataclass
 class World:
     """Handles to what `add_world` put in the plant."""
@@ -139,23 +197,23 @@ def table_properties(scenario: Scenario) -> ProximityProperties:
 
 
 def contact_mu(scenario: Scenario) -> float:
-    """mu of the task's contact: the table's, or the task surface's."""
-    return scenario.table.mu if scenario.surface.kind == "table" else scenario.surface.mu
+    """mu of the task's contact: the task surface's solid's, or the table's."""
+    return getattr(scenario.surface, "mu", scenario.table.mu)
 
 
 def tip_frame_name(scenario: Scenario) -> str:
     """The frame whose origin is point D: the pad's face centre, or a ball tip's centre."""
-    return BALL_CENTER_FRAME if scenario.tip.shape == "ball" else TOOL_TIP_FRAME
+    return scenario.tip.frame_name
 
 
 def tip_properties(scenario: Scenario) -> ProximityProperties:
     tip = scenario.tip
     mu = contact_mu(scenario)
-    if tip.shape == "ball" and tip.compliant:
+    if isinstance(tip, Ball) and tip.compliant:
         return compliant_properties(tip.resolution_hint, tip.hydroelastic_modulus, mu, tip.hunt_crossley_dissipation,
                                     tip.relaxation_time)
     props = ProximityProperties()
-    if tip.shape == "ball":
+    if isinstance(tip, Ball):
         AddRigidHydroelasticProperties(tip.resolution_hint, props)
     else:
         AddRigidHydroelasticProperties(properties=props)
@@ -172,11 +230,11 @@ def surface_properties(scenario: Scenario) -> ProximityProperties:
 def add_surface(plant: MultibodyPlant, scenario: Scenario):
     """Registers the task's surface (unless it is the table itself) as a compliant body on the
     world; returns its GeometryId, or None."""
-    from .surfaces import surface_from_config
+    from .surfaces import Body
 
-    if scenario.surface.kind == "table":
+    if not isinstance(scenario.surface, Body):
         return None
-    shape, X_WS = surface_from_config(scenario).shape_and_pose()
+    shape, X_WS = scenario.surface.build(scenario).shape_and_pose()
     gid = plant.RegisterCollisionGeometry(plant.world_body(), X_WS, shape, SURFACE_GEOMETRY, surface_properties(scenario))
     plant.RegisterVisualGeometry(plant.world_body(), X_WS, shape, SURFACE_GEOMETRY + "_visual", np.array([0.35, 0.5, 0.6, 1.0]))
     return gid
@@ -214,9 +272,9 @@ def add_arm(plant: MultibodyPlant, scenario: Scenario):
     ball tip, adds the frame of its centre (point D) on the tool."""
     parser = Parser(plant)
     add_package(parser.package_map())  # the URDF's mesh is package://scorbot_drake/models/...
-    (model,) = parser.AddModels(str(scenario.urdf_path()))
+    (model,) = parser.AddModels(str(resolve(scenario.robot.urdf)))
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_BODY, model))
-    if scenario.tip.shape == "ball":
+    if isinstance(scenario.tip, Ball):
         tip = plant.GetFrameByName(TOOL_TIP_FRAME, model)
         plant.AddFrame(FixedOffsetFrame(BALL_CENTER_FRAME, tip, RigidTransform([0.0, 0.0, -scenario.tip.radius])))
     return model
@@ -227,7 +285,7 @@ def set_tip_properties(plant: MultibodyPlant, scene_graph: SceneGraph, scenario:
     ball tip takes the pad's proximity role and a sphere centred on point D is registered."""
     tool = plant.GetBodyByName(TOOL_BODY)
     props = tip_properties(scenario)
-    if scenario.tip.shape == "ball":
+    if isinstance(scenario.tip, Ball):
         for gid in plant.GetCollisionGeometriesForBody(tool):
             scene_graph.RemoveRole(plant.get_source_id(), gid, Role.kProximity)
         X_TB = plant.GetFrameByName(BALL_CENTER_FRAME).GetFixedPoseInBodyFrame()

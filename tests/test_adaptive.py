@@ -11,7 +11,8 @@ Pinned here:
 - Y is linear in the parameters: Y a equals the inverse dynamics of a plant holding a, for
   physical a1, a2 and a1 + 2 a2;
 - the controller alone: state a_hat (55), a_hat(0) = initial_fraction a_true, outputs and time
-  derivatives equal f_hat = Y a_hat + M_r qr_ddot, u of (P-17) and Gamma Y^T L s from their parts;
+  derivatives equal f_hat = Y a_hat + M_r qr_ddot, u of (P-17) (scorbot_drake/law.py) and
+  Gamma Y^T L s from their parts;
 - closed loop without dry friction: the true parameters track better than 0.2 of them.
 """
 
@@ -24,6 +25,7 @@ from numpy.testing import assert_allclose
 from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import MultibodyForces, SpatialInertia
 
+from scorbot_drake import law
 from scorbot_drake.adaptive import (
     LINK_BODIES,
     NUM_LINK_PARAMETERS,
@@ -262,28 +264,19 @@ def fix_inputs(ctrl, ctx, rng, q, lam=7.0, lam_d=10.0):
 
 
 def by_hand(s, kin, reg, values, a_hat):
-    """The law from its parts; Ldot from the full 10-call `Ldot`, not `Ldot_times`."""
+    """The law (scorbot_drake/law.py) around f_hat = Y a_hat + M_r qr_ddot; Ldot from the full
+    10-call `Ldot`, not `Ldot_times`."""
     q, qdot = values["plant_state"][:5], values["plant_state"][5:]
     k = kin.evaluate(q)
-    Lam = np.array(s.controller.Lambda)
-    e = values["theta1d"] - q[THETA1]
-    edot = values["theta1d_dot"] - qdot[THETA1]
-    s_ = edot + Lam * e
-    Ls = k.L @ s_
-    t1r_dot = values["theta1d_dot"] + Lam * e
-    t1r_ddot = values["theta1d_ddot"] + Lam * edot
-    qr_dot = k.L @ t1r_dot
-    qr_ddot = k.L @ t1r_ddot + kin.Ldot(q, qdot[THETA1]) @ t1r_dot
+    c = s.controller
+    sig = law.signals(q, qdot, values["theta1d"], values["theta1d_dot"], values["theta1d_ddot"], values["lambda_d"][0],
+                      values["lambda"][0], values["F_E"], k.L, k.J_h, k.J_b, np.array(c.Lambda), np.array(c.K_D), c.K_F)
+    qr_dot = k.L @ sig["theta1r_dot"]
+    qr_ddot = k.L @ sig["theta1r_ddot"] + kin.Ldot(q, qdot[THETA1]) @ sig["theta1r_dot"]
     Y = reg.compute(q, qdot, qr_dot, qr_ddot)
-    f_hat = Y @ a_hat + reg.M_r * qr_ddot
-    lam_err = values["lambda_d"][0] - values["lambda"][0]
-    u_F = k.J_h[0] * (values["lambda_d"][0] + s.controller.K_F * lam_err)
-    nu = -k.J_b.T @ values["F_E"]
-    u_PD = np.array(s.controller.K_D) * Ls
-    return dict(
-        u=f_hat + u_PD - u_F + nu, f_hat=f_hat, u_PD=u_PD, u_F=u_F, nu=nu, L_s=Ls,
-        a_dot=s.controller.adaptive.Gamma * Y.T @ Ls,
-    )
+    want = law.control(sig, Y @ a_hat + reg.M_r * qr_ddot)
+    want["a_dot"] = c.adaptive.Gamma * Y.T @ sig["L_s"]
+    return want
 
 
 def test_registered_with_the_parameters_as_state(setup):

@@ -68,7 +68,7 @@ def test_bad_input_ends_with_one_clear_line(argv, message, capsys):
     "yaml, message",
     [
         ("controller: {K_DD: [1, 1, 1, 1, 1]}\n", "controller.K_DD"),  # a misspelt key
-        ("task: {center_xy: [0.9, 0.0]}\n", "out of reach"),  # a circle off the table's reach
+        ("task: {path: !Circle {center: [0.9, 0.0]}}\n", "out of reach"),  # a circle off the table's reach
         ("table: {mu: 3.0}\n", "table.mu"),
     ],
 )
@@ -138,3 +138,11 @@ def test_interrupted_run_keeps_its_log(tmp_path):
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["status"] == "interrupted" and 0.4 < m["stopped_at"] < 21.0
     assert np.load(tmp_path / "log.npz")["t"].size > 400
+
+
+def test_a_scenario_in_the_old_flat_form_runs_with_one_warning_line(tmp_path, capsys):
+    old = tmp_path / "old.yaml"
+    old.write_text("task: {radius: 0.04}\n")
+    assert main(["reference", "--scenario", str(old), "--out", str(tmp_path / "ref.npz")]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "warning" in err[0] and "task.path: !Circle {radius: 0.04}" in err[0], err

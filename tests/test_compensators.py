@@ -14,6 +14,7 @@ import pytest
 from conftest import distinct_gains, fix_controller_inputs
 from numpy.testing import assert_allclose
 
+from scorbot_drake import law
 from scorbot_drake.compare import SEEDED_CONTROLLERS, make_jobs
 from scorbot_drake.compensators import RBFCompensator, TwoLayerCompensator, reference_ranges
 from scorbot_drake.controllers import CONTROLLER_NAMES, make_controller
@@ -57,17 +58,15 @@ def fix_inputs(ctrl, ctx, rng, q, lam=7.0, lam_d=10.0):
 
 
 def law_by_hand(s, kin, values, f_hat):
-    """The rest of (P-17) from its parts, and x and L s."""
+    """The rest of (P-17) by the law (scorbot_drake/law.py), and x and L s."""
     q, qdot = values["plant_state"][:5], values["plant_state"][5:]
     k = kin.evaluate(q)
-    e = values["theta1d"] - q[THETA1]
-    edot = values["theta1d_dot"] - qdot[THETA1]
-    Ls = k.L @ (edot + np.array(s.controller.Lambda) * e)
-    x = np.concatenate([e, edot, values["theta1d"], values["theta1d_dot"], values["theta1d_ddot"]])
-    lam_err = values["lambda_d"][0] - values["lambda"][0]
-    u_F = k.J_h[0] * (values["lambda_d"][0] + s.controller.K_F * lam_err)
-    u = f_hat + np.array(s.controller.K_D) * Ls - u_F - k.J_b.T @ values["F_E"]
-    return x, Ls, u, u_F
+    c = s.controller
+    sig = law.signals(q, qdot, values["theta1d"], values["theta1d_dot"], values["theta1d_ddot"], values["lambda_d"][0],
+                      values["lambda"][0], values["F_E"], k.L, k.J_h, k.J_b, np.array(c.Lambda), np.array(c.K_D), c.K_F)
+    x = np.concatenate([sig["e"], sig["edot"], values["theta1d"], values["theta1d_dot"], values["theta1d_ddot"]])
+    want = law.control(sig, f_hat)
+    return x, sig["L_s"], want["u"], want["u_F"]
 
 
 # --- rbf ---------------------------------------------------------------------------------------
@@ -103,8 +102,7 @@ def test_rbf_outputs_and_derivatives_equal_the_formulas(setup, seed):
     assert_allclose(ctrl.GetOutputPort("f_hat").Eval(ctx), f_hat, rtol=1e-12, atol=1e-14)
     assert_allclose(ctrl.GetOutputPort("actuation").Eval(ctx), u, rtol=1e-12, atol=1e-14)
     assert_allclose(ctrl.GetOutputPort("u_F").Eval(ctx), u_F, rtol=1e-12, atol=1e-14)
-    Ws = comp.split(W)
-    W_dot = np.concatenate([3.0 * phis[j] * Ls[j] - 0.2 * 3.0 * np.linalg.norm(Ls) * Ws[j] for j in range(5)])
+    W_dot = law.weights_dot(comp.split(W), phis, Ls, 3.0, 0.2)  # (P-23) with phi for sigma
     assert_allclose(ctrl.EvalTimeDerivatives(ctx).CopyToVector(), W_dot, rtol=1e-12, atol=1e-14)
     assert all(0 < p.min() and p.max() <= 1 for p in phis)
 
@@ -120,7 +118,8 @@ def test_rbf_centres_widths_and_box_follow_the_rule(setup):
     assert np.all(parts >= lo - 1e-3) and np.all(parts <= hi + 1e-3)
     assert np.all(parts.max(0) - parts.min(0) > 0.9 * (hi - lo))
     comp = RBFCompensator(cfg, lo, hi)
-    assert_allclose(comp.lo[:4], -cfg.e_range) and assert_allclose(comp.hi[4:8], cfg.edot_range)
+    assert_allclose(comp.lo[:4], -cfg.e_range)
+    assert_allclose(comp.hi[4:8], cfg.edot_range)
     m = cfg.margin * (hi - lo)
     assert_allclose(comp.lo[8:], lo - m) and assert_allclose(comp.hi[8:], hi + m)
     for j, (c, w) in enumerate(zip(comp.centres, comp.widths)):

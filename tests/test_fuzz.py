@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 
 import pytest
-import yaml
+from pydrake.common.yaml import yaml_dump, yaml_load_data
 
 from scorbot_drake.checkpoint import check_loop_stability
 from scorbot_drake.reference import validate_reference
@@ -42,6 +42,8 @@ def _paths(tree, prefix=()):
     out = []
     if isinstance(tree, dict):
         for k, v in tree.items():
+            if k == "_tag":  # a section's kind (!Sphere): the tag itself is not mutated
+                continue
             out.append((prefix + (k,), v))
             out += _paths(v, prefix + (k,))
     elif isinstance(tree, list):
@@ -66,7 +68,7 @@ def _parent(tree, path):
 def _full_tree(name: str) -> dict:
     """The scenario file's keys, its base's merged below them (so that the mutants reach every
     section, not only the keys the file sets)."""
-    tree = yaml.safe_load((scenario_dir() / f"{name}.yaml").read_text()) or {}
+    tree = yaml_load_data((scenario_dir() / f"{name}.yaml").read_text()) or {}
     base = tree.pop("base", None)
     if base:
         merged = _full_tree(base)
@@ -113,7 +115,7 @@ def mutate(rng: random.Random, kind: str, tree: dict, tmp: Path, i: int) -> Path
         p, v = rng.choice(lists)
         _set(tree, p, v[:-1] if rng.random() < 0.5 else v + [v[-1]])
     if kind == "broken_yaml":
-        text = yaml.safe_dump(tree, sort_keys=False)
+        text = yaml_dump(tree)
         cut = rng.randrange(1, len(text))
         text = rng.choice([text[:cut] + "{", text[:cut] + "\n  - : [", text.replace(":", "", 1),
                            text[:cut] + "\t\"unclosed", "[" + text])
@@ -124,10 +126,10 @@ def mutate(rng: random.Random, kind: str, tree: dict, tmp: Path, i: int) -> Path
             tree["base"] = str(path)  # itself
         else:
             tree["base"] = str(other)
-            other.write_text(yaml.safe_dump({"base": str(path), "name": "other"}))
-        path.write_text(yaml.safe_dump(tree, sort_keys=False))
+            other.write_text(yaml_dump({"base": str(path), "name": "other"}))
+        path.write_text(yaml_dump(tree))
     else:
-        path.write_text(yaml.safe_dump(tree, sort_keys=False))
+        path.write_text(yaml_dump(tree))
     return path
 
 

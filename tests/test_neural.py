@@ -1,5 +1,6 @@
 """NeuralHybridController alone: fixed inputs on a context, outputs and time derivatives checked
-against the paper's formulas computed here from their parts (P-17, P-19, P-23, P-24).
+against the paper's formulas (P-17, P-19, P-23, P-24) of scorbot_drake/law.py, computed from
+their parts one network at a time (tests/test_law.py pins the kernels to the same law).
 
 Gains are set apart from the paper's (and from each other) so that a swapped gain or sign shows.
 """
@@ -12,16 +13,13 @@ import pytest
 from conftest import distinct_gains, fix_controller_inputs
 from numpy.testing import assert_allclose
 
+from scorbot_drake import law
 from scorbot_drake.controllers import make_controller
 from scorbot_drake.kinematics import ConstraintKinematics
 from scorbot_drake.neural import NeuralCompensator
 from scorbot_drake.reference import initial_state
 
 THETA1 = [0, 2, 3, 4]
-
-
-def sigmoid(z):
-    return 1 / (1 + np.exp(-z))
 
 
 @pytest.fixture(scope="module")
@@ -62,28 +60,17 @@ def fix_inputs(ctrl, ctx, rng, q, qdot=None, e=None, edot=None, lam=7.0, lam_d=1
 
 
 def by_hand(s, kin, comp: NeuralCompensator, values, W):
-    """The law from its parts, one network at a time."""
-    q = values["plant_state"][:5]
-    qdot = values["plant_state"][5:]
+    """The law (scorbot_drake/law.py), one network at a time."""
+    q, qdot = values["plant_state"][:5], values["plant_state"][5:]
     k = kin.evaluate(q)
-    Lam = np.array(s.controller.Lambda)
-    e = values["theta1d"] - q[THETA1]
-    edot = values["theta1d_dot"] - qdot[THETA1]
-    s_ = edot + Lam * e
-    Ls = k.L @ s_
-    x = np.concatenate([e, edot, values["theta1d"], values["theta1d_dot"], values["theta1d_ddot"], [1.0]])
-    Ws = comp.split(W)
-    f_hat = np.array([Ws[j] @ sigmoid(comp.D[j].T @ x[comp.inputs[j]]) for j in range(5)])
-    lam_err = values["lambda_d"][0] - values["lambda"][0]
-    u_F = k.J_h[0] * (values["lambda_d"][0] + s.controller.K_F * lam_err)
-    nu = -k.J_b.T @ values["F_E"]
-    u_PD = np.array(s.controller.K_D) * Ls
-    u = f_hat + u_PD - u_F + nu
-    F_W, k_W = s.controller.neural.F_W, s.controller.neural.k_W
-    W_dot = np.concatenate(
-        [F_W * sigmoid(comp.D[j].T @ x[comp.inputs[j]]) * Ls[j] - k_W * F_W * np.linalg.norm(Ls) * Ws[j] for j in range(5)]
-    )
-    return dict(u=u, f_hat=f_hat, u_PD=u_PD, u_F=u_F, nu=nu, L_s=Ls, s=s_, e=e, lambda_err=lam_err, W_dot=W_dot)
+    c = s.controller
+    sig = law.signals(q, qdot, values["theta1d"], values["theta1d_dot"], values["theta1d_ddot"], values["lambda_d"][0],
+                      values["lambda"][0], values["F_E"], k.L, k.J_h, k.J_b, np.array(c.Lambda), np.array(c.K_D), c.K_F)
+    x = np.concatenate([sig["e"], sig["edot"], values["theta1d"], values["theta1d_dot"], values["theta1d_ddot"]])
+    f_hat, sigma = law.networks(comp.split(W), comp.D, comp.inputs, x)
+    want = law.control(sig, f_hat)
+    want["W_dot"] = law.weights_dot(comp.split(W), sigma, sig["L_s"], c.neural.F_W, c.neural.k_W)
+    return want
 
 
 def test_state_is_the_weights_with_the_paper_sizes(setup):

@@ -2,14 +2,14 @@
 
 Pinned: every curve's c' and c'' equal central finite differences of c and c' (h = 1e-5, to 1e-6
 of their scale; the differences' own error is ~1e-9 of it), also at psi = 0 and round every blend's
-ends; c, c', c'' repeat after 2 pi; the starting points and directions. Polyline: c, c', c''
+ends; c, c', c'' repeat after 2 pi; the starting points and directions. PolylineCurve: c, c', c''
 continuous across each blend end (a line + circular arc would jump c'' by (L / 2 pi)^2 / r); the
 blends start and end at the fillet's tangent points P -+ r tan(turn/2) e; |c'| = L / (2 pi), and the
 Richardson-extrapolated chord speed equals it to 1e-8 (so s really is arc length); the chord length
 of the whole curve equals `length` to 1e-9; a unit square's length tends to 4 as r -> 0 and lies
 between 4 - 8r + 4 sqrt(2) r and 4; convex polygons keep the curve inside; curvature is 0 on the
 straight pieces and has the turn's sign on the blends; max_curvature is the sampled maximum and
-1.13-1.18 / r; the refusals. Closed-form lengths of Circle and Oscillation, FigureEight's against a
+1.13-1.18 / r; the refusals. Closed-form lengths of CircleCurve and OscillationCurve, FigureEightCurve's against a
 chord sum. Force profiles: values at known times, rates against finite differences, C1 at the ramp
 ends, the refusals.
 """
@@ -20,14 +20,14 @@ import numpy as np
 import pytest
 
 from scorbot_drake.paths import (
-    Circle,
-    FigureEight,
+    CircleCurve,
+    FigureEightCurve,
     ForceProfile,
-    Oscillation,
-    Polyline,
-    RampHold,
-    Sinusoid,
-    Steps,
+    OscillationCurve,
+    PolylineCurve,
+    RampHoldProfile,
+    SinusoidProfile,
+    StepsProfile,
 )
 
 TWO_PI = 2.0 * math.pi
@@ -42,19 +42,19 @@ SQUARE_WITH_MIDPOINT = [(0.0, 0.0), (0.1, 0.0), (0.2, 0.0), (0.2, 0.2), (0.0, 0.
 
 def curves():
     return {
-        "circle": Circle((0.1, -0.2), 0.05, start_angle=0.7),
-        "figure_eight": FigureEight((0.3, 0.1), (0.08, 0.04)),
-        "oscillation": Oscillation((0.2, 0.0), (3.0, 4.0), 0.02),
-        "square": Polyline(SQUARE, 0.1),
-        "pentagon": Polyline(PENTAGON, 0.02),
-        "triangle_cw": Polyline(TRIANGLE_CW, 0.01),
-        "l_shape": Polyline(L_SHAPE, 0.03),
-        "square_with_midpoint": Polyline(SQUARE_WITH_MIDPOINT, 0.04),
+        "circle": CircleCurve((0.1, -0.2), 0.05, start_angle=0.7),
+        "figure_eight": FigureEightCurve((0.3, 0.1), (0.08, 0.04)),
+        "oscillation": OscillationCurve((0.2, 0.0), (3.0, 4.0), 0.02),
+        "square": PolylineCurve(SQUARE, 0.1),
+        "pentagon": PolylineCurve(PENTAGON, 0.02),
+        "triangle_cw": PolylineCurve(TRIANGLE_CW, 0.01),
+        "l_shape": PolylineCurve(L_SHAPE, 0.03),
+        "square_with_midpoint": PolylineCurve(SQUARE_WITH_MIDPOINT, 0.04),
     }
 
 
 CURVES = curves()
-POLYLINES = {k: v for k, v in CURVES.items() if isinstance(v, Polyline)}
+POLYLINES = {k: v for k, v in CURVES.items() if isinstance(v, PolylineCurve)}
 
 
 def cross(a, b):
@@ -126,12 +126,12 @@ def test_periodic(name):
 
 
 def test_starting_points_and_directions():
-    c, d1, d2 = Circle((0.1, -0.2), 0.05, start_angle=0.7).at(0.0)
+    c, d1, d2 = CircleCurve((0.1, -0.2), 0.05, start_angle=0.7).at(0.0)
     np.testing.assert_allclose(c, [0.1 + 0.05 * math.cos(0.7), -0.2 + 0.05 * math.sin(0.7)], atol=1e-15)
     np.testing.assert_allclose(d1, [-0.05 * math.sin(0.7), 0.05 * math.cos(0.7)], atol=1e-15)  # ccw
-    np.testing.assert_allclose(Circle((0, 0), 1.0).at(math.pi / 2)[0], [0, 1], atol=1e-15)
+    np.testing.assert_allclose(CircleCurve((0, 0), 1.0).at(math.pi / 2)[0], [0, 1], atol=1e-15)
 
-    eight = FigureEight((0.3, 0.1), (0.08, 0.04))
+    eight = FigureEightCurve((0.3, 0.1), (0.08, 0.04))
     c0, d0, _ = eight.at(0.0)
     cpi, dpi, _ = eight.at(math.pi)
     np.testing.assert_allclose(c0, [0.3, 0.1], atol=1e-15)
@@ -140,7 +140,7 @@ def test_starting_points_and_directions():
     assert abs(cross(d0, dpi)) > 1e-3  # two different directions at the crossing
     np.testing.assert_allclose(eight.at(math.pi / 4)[0], [0.3 + 0.08 * math.sqrt(0.5), 0.14], atol=1e-15)
 
-    osc = Oscillation((0.2, 0.0), (3.0, 4.0), 0.02)
+    osc = OscillationCurve((0.2, 0.0), (3.0, 4.0), 0.02)
     np.testing.assert_allclose(osc.at(0.0)[0], [0.2, 0.0], atol=1e-15)
     np.testing.assert_allclose(osc.at(math.pi / 2)[0], [0.2 + 0.012, 0.016], atol=1e-15)
     np.testing.assert_allclose(osc.at(math.pi / 2)[1], [0, 0], atol=1e-15)  # turns round at rest
@@ -227,9 +227,9 @@ def test_polyline_chord_length_equals_length():
 
 
 def test_unit_square_length():
-    assert abs(Polyline(SQUARE, 1e-7).length - 4.0) < 1e-6
+    assert abs(PolylineCurve(SQUARE, 1e-7).length - 4.0) < 1e-6
     for r in (0.05, 0.1, 0.3, 0.5):
-        length = Polyline(SQUARE, r).length
+        length = PolylineCurve(SQUARE, r).length
         # each blend is a convex curve in the triangle A P B: longer than |AB|, shorter than 2r
         assert 4.0 - 8 * r + 4 * math.sqrt(2) * r < length < 4.0
         # and a little longer than with circular fillets, 4 - 8r + 2 pi r
@@ -276,7 +276,7 @@ def test_polyline_max_curvature(name):
 
 def test_polyline_sharp_turn_peak_curvature():
     r = 0.002  # a corner turning by 170 deg: d = r tan(85 deg) = 11.4 r
-    curve = Polyline([(0.0, 0.0), (0.1, 0.0), (0.0, 0.1 * math.tan(math.radians(10.0)))], r)
+    curve = PolylineCurve([(0.0, 0.0), (0.1, 0.0), (0.0, 0.1 * math.tan(math.radians(10.0)))], r)
     assert math.degrees(abs(curve.turns[1])) == pytest.approx(170.0)
     assert 1.12 / r <= curve.max_curvature <= 1.19 / r
     _, a, b = next(x for x in curve.blend_phases if x[0] == 1)
@@ -285,24 +285,24 @@ def test_polyline_sharp_turn_peak_curvature():
 
 def test_polyline_refusals():
     with pytest.raises(ValueError, match="at least 3"):
-        Polyline([(0, 0), (1, 0)], 0.1)
+        PolylineCurve([(0, 0), (1, 0)], 0.1)
     with pytest.raises(ValueError, match="waypoints 1 and 2 coincide"):
-        Polyline([(0, 0), (1, 0), (1, 0), (0, 1)], 0.1)
+        PolylineCurve([(0, 0), (1, 0), (1, 0), (0, 1)], 0.1)
     with pytest.raises(ValueError, match="waypoints 3 and 0 coincide"):
-        Polyline([(0, 0), (1, 0), (0, 1), (0, 0)], 0.1)
+        PolylineCurve([(0, 0), (1, 0), (0, 1), (0, 0)], 0.1)
     with pytest.raises(ValueError, match=r"corner 1 at \[1\.0, 0\.0\] turns by 179\.943 deg"):
-        Polyline([(0, 0), (1, 0), (0, 1e-3)], 1e-6)
+        PolylineCurve([(0, 0), (1, 0), (0, 1e-3)], 1e-6)
     with pytest.raises(ValueError, match=r"corners 0 and 1 overlap on segment 0 .*length 1 m.*0\.6 \+ 0\.6"):
-        Polyline(SQUARE, 0.6)
-    Polyline(SQUARE, 0.5)  # the blends may touch
+        PolylineCurve(SQUARE, 0.6)
+    PolylineCurve(SQUARE, 0.5)  # the blends may touch
     with pytest.raises(ValueError, match="blend_radius"):
-        Polyline(SQUARE, 0.0)
+        PolylineCurve(SQUARE, 0.0)
     with pytest.raises(ValueError, match="blend_radius"):
-        Polyline(SQUARE, float("nan"))
+        PolylineCurve(SQUARE, float("nan"))
     with pytest.raises(ValueError, match="waypoints"):
-        Polyline([(0, 0), (1, float("inf")), (0, 1)], 0.1)
+        PolylineCurve([(0, 0), (1, float("inf")), (0, 1)], 0.1)
     with pytest.raises(ValueError, match="waypoints"):
-        Polyline([(0, 0, 0), (1, 0, 0), (0, 1, 0)], 0.1)
+        PolylineCurve([(0, 0, 0), (1, 0, 0), (0, 1, 0)], 0.1)
 
 
 # --- other curves --------------------------------------------------------------------------------
@@ -314,8 +314,8 @@ def chord_length(curve, n):
 
 
 def test_closed_form_lengths():
-    assert Circle((0, 0), 0.05).length == pytest.approx(TWO_PI * 0.05, rel=1e-15)
-    assert Oscillation((0, 0), (1, 1), 0.03).length == pytest.approx(0.12, rel=1e-15)
+    assert CircleCurve((0, 0), 0.05).length == pytest.approx(TWO_PI * 0.05, rel=1e-15)
+    assert OscillationCurve((0, 0), (1, 1), 0.03).length == pytest.approx(0.12, rel=1e-15)
     osc = CURVES["oscillation"]
     assert chord_length(osc, 400) == pytest.approx(osc.length, rel=1e-12)  # n/4 whole: hits the ends
     circ = CURVES["circle"]
@@ -330,19 +330,19 @@ def test_closed_form_lengths():
 def test_curve_refusals():
     for bad in (0.0, -1.0, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="radius"):
-            Circle((0, 0), bad)
+            CircleCurve((0, 0), bad)
     with pytest.raises(ValueError, match="center"):
-        Circle((0, float("nan")), 1.0)
+        CircleCurve((0, float("nan")), 1.0)
     with pytest.raises(ValueError, match="start_angle"):
-        Circle((0, 0), 1.0, start_angle=float("inf"))
+        CircleCurve((0, 0), 1.0, start_angle=float("inf"))
     with pytest.raises(ValueError, match="amplitude"):
-        FigureEight((0, 0), (0.0, 0.1))
+        FigureEightCurve((0, 0), (0.0, 0.1))
     with pytest.raises(ValueError, match="amplitude"):
-        FigureEight((0, 0), (0.1,))
+        FigureEightCurve((0, 0), (0.1,))
     with pytest.raises(ValueError, match="direction"):
-        Oscillation((0, 0), (0, 0), 0.1)
+        OscillationCurve((0, 0), (0, 0), 0.1)
     with pytest.raises(ValueError, match="amplitude"):
-        Oscillation((0, 0), (1, 0), -0.1)
+        OscillationCurve((0, 0), (1, 0), -0.1)
 
 
 # --- force profiles ------------------------------------------------------------------------------
@@ -364,7 +364,7 @@ def check_c1_at(profile, t, delta=1e-10):
 
 
 def test_ramp_hold():
-    p = RampHold(12.0, 0.8)
+    p = RampHoldProfile(12.0, 0.8)
     assert isinstance(p, ForceProfile)
     assert p.at(-1.0) == (0.0, 0.0)
     assert p.at(0.0) == (0.0, 0.0)
@@ -378,7 +378,7 @@ def test_ramp_hold():
 
 
 def test_steps():
-    p = Steps([2.0, 5.0, 3.0], [0.0, 1.0, 2.5], 0.4)
+    p = StepsProfile([2.0, 5.0, 3.0], [0.0, 1.0, 2.5], 0.4)
     assert p.at(-0.1) == (0.0, 0.0)
     assert p.at(0.2) == pytest.approx((1.0, 2.0 * 1.875 / 0.4), rel=1e-14)
     assert p.at(0.7) == pytest.approx((2.0, 0.0), abs=1e-14)  # hold
@@ -389,29 +389,29 @@ def test_steps():
     check_rates(p, [0.1, 0.3, 1.05, 1.2, 1.37, 2.6, 2.8], 1e-7)
     for t in (0.0, 0.4, 1.0, 1.4, 2.5, 2.9):
         check_c1_at(p, t)
-    touching = Steps([1.0, 2.0], [0.0, 0.4], 0.4)  # ramps may touch
+    touching = StepsProfile([1.0, 2.0], [0.0, 0.4], 0.4)  # ramps may touch
     assert touching.at(0.4) == pytest.approx((1.0, 0.0), abs=1e-14)
 
 
 def test_steps_refusals():
     with pytest.raises(ValueError, match="times must increase"):
-        Steps([1.0, 2.0, 3.0], [0.0, 2.0, 1.0], 0.1)
+        StepsProfile([1.0, 2.0, 3.0], [0.0, 2.0, 1.0], 0.1)
     with pytest.raises(ValueError, match="overlap"):
-        Steps([1.0, 2.0], [0.0, 0.3], 0.4)
+        StepsProfile([1.0, 2.0], [0.0, 0.3], 0.4)
     with pytest.raises(ValueError, match="overlap"):
-        Steps([1.0, 2.0, 3.0], [0.0, 1.0, 1.2], 0.4)
+        StepsProfile([1.0, 2.0, 3.0], [0.0, 1.0, 1.2], 0.4)
     with pytest.raises(ValueError, match="equal lengths"):
-        Steps([1.0, 2.0], [0.0], 0.4)
+        StepsProfile([1.0, 2.0], [0.0], 0.4)
     with pytest.raises(ValueError, match=r"times\[0\]"):
-        Steps([1.0, 2.0], [0.5, 2.0], 0.4)
+        StepsProfile([1.0, 2.0], [0.5, 2.0], 0.4)
     with pytest.raises(ValueError, match=r"levels\[1\]"):
-        Steps([1.0, -2.0], [0.0, 2.0], 0.4)
+        StepsProfile([1.0, -2.0], [0.0, 2.0], 0.4)
     with pytest.raises(ValueError, match="ramp_time"):
-        Steps([1.0], [0.0], 0.0)
+        StepsProfile([1.0], [0.0], 0.0)
 
 
 def test_sinusoid():
-    p = Sinusoid(10.0, 2.0, 1.5, 0.5)
+    p = SinusoidProfile(10.0, 2.0, 1.5, 0.5)
     w = TWO_PI * 1.5
     assert p.at(-0.2) == (0.0, 0.0)
     assert p.at(0.0) == (0.0, 0.0)
@@ -428,24 +428,24 @@ def test_sinusoid():
 
 def test_force_profiles_at_many_equal_at():
     t = np.concatenate([np.linspace(-1.0, 25.0, 2001), [0.0, 1.0, 5.0, 6.0]])
-    for f in (RampHold(20.0, 1.0), Steps([10.0, 20.0, 15.0], [0.0, 5.0, 10.0], 1.0),
-              Sinusoid(20.0, 5.0, 0.5, 1.0)):
+    for f in (RampHoldProfile(20.0, 1.0), StepsProfile([10.0, 20.0, 15.0], [0.0, 5.0, 10.0], 1.0),
+              SinusoidProfile(20.0, 5.0, 0.5, 1.0)):
         np.testing.assert_allclose(f.at_many(t), [f.at(float(x))[0] for x in t], rtol=0, atol=1e-13)
         assert f.at_many(np.array([-0.5]))[0] == 0.0 and np.ptp(f.at_many(t)) > 5.0
 
 
 def test_force_refusals():
     with pytest.raises(ValueError, match="amplitude"):
-        Sinusoid(5.0, 5.0, 1.0, 0.5)
+        SinusoidProfile(5.0, 5.0, 1.0, 0.5)
     with pytest.raises(ValueError, match="amplitude"):
-        Sinusoid(5.0, 6.0, 1.0, 0.5)
+        SinusoidProfile(5.0, 6.0, 1.0, 0.5)
     with pytest.raises(ValueError, match="amplitude"):
-        Sinusoid(5.0, -1.0, 1.0, 0.5)
+        SinusoidProfile(5.0, -1.0, 1.0, 0.5)
     with pytest.raises(ValueError, match="frequency"):
-        Sinusoid(5.0, 1.0, 0.0, 0.5)
+        SinusoidProfile(5.0, 1.0, 0.0, 0.5)
     with pytest.raises(ValueError, match="mean"):
-        Sinusoid(float("nan"), 1.0, 1.0, 0.5)
+        SinusoidProfile(float("nan"), 1.0, 1.0, 0.5)
     with pytest.raises(ValueError, match="force"):
-        RampHold(float("inf"), 1.0)
+        RampHoldProfile(float("inf"), 1.0)
     with pytest.raises(ValueError, match="ramp_time"):
-        RampHold(5.0, -1.0)
+        RampHoldProfile(5.0, -1.0)

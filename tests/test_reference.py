@@ -18,6 +18,7 @@ import pytest
 from numpy.testing import assert_allclose
 from pydrake.systems.framework import DiagramBuilder
 
+from scorbot_drake.paths import Circle
 from scorbot_drake.plots import plot_reference
 from scorbot_drake.reference import (
     SAMPLE_KEYS,
@@ -228,7 +229,7 @@ def test_sampled_reference_holds_the_next_plant_step_over_each_step(paper, ref):
 
 
 def test_validation_refuses_an_off_reach_circle(paper):
-    s = with_task(paper, center_xy=[0.7, 0.0])
+    s = with_task(paper, path=Circle(center=[0.7, 0.0]))
     with pytest.raises(ScenarioError, match=r"t = 0\.000 s.*\(0\.7500, 0\.0000, 0\.0000\).*out of reach.*0\.4420 m"):
         validate_reference(s, dt=0.01)
 
@@ -251,7 +252,7 @@ def test_validation_refuses_a_joint_beyond_its_range(paper):
 
 
 def test_validation_refuses_a_path_off_the_table(paper):
-    s = with_task(paper, center_xy=[-0.3, 0.0])
+    s = with_task(paper, path=Circle(center=[-0.3, 0.0]))
     with pytest.raises(ScenarioError, match=r"t = 0\.000 s.*\(-0\.2500, 0\.0000\).*off the table"):
         validate_reference(s, dt=0.01)
 

@@ -2,7 +2,12 @@
 
 import pytest
 
-from scorbot_drake.scenario import Scenario, ScenarioError, available_scenarios, load_scenario
+import warnings
+
+from scorbot_drake.paths import Circle, FigureEight, Steps
+from scorbot_drake.scenario import Scenario, ScenarioError, available_scenarios, dump_scenario, load_scenario
+from scorbot_drake.surfaces import Sphere, Table
+from scorbot_drake.world import Ball, Pad
 
 
 def write(tmp_path, text):
@@ -20,8 +25,9 @@ def test_paper_preset_holds_the_spec_numbers(paper):
     assert paper.joint_friction.coulomb == [0.4, 0.6, 0.4, 0.12, 0.08]
     assert paper.joint_friction.stribeck_velocity == 0.01
     t = paper.task
-    assert (t.center_xy, t.radius, t.laps, t.lap_period, t.ramp_time) == ([0.35, 0.0], 0.05, 2.0, 10.0, 1.0)
-    assert (t.roll_amplitude, t.force, t.force_ramp_time) == (0.5, 10.0, 1.0)
+    assert (t.path.center, t.path.radius, t.laps, t.lap_period, t.ramp_time) == ([0.35, 0.0], 0.05, 2.0, 10.0, 1.0)
+    assert (t.roll_amplitude, t.force_profile.force, t.force_profile.ramp_time) == (0.5, 10.0, 1.0)
+    assert isinstance(paper.surface, Table) and isinstance(paper.tip, Pad) and isinstance(t.path, Circle)
     assert "paper" in available_scenarios()
 
 
@@ -57,20 +63,21 @@ def test_wrong_type_is_refused(tmp_path):
         ("joint_friction: {viscous: [0.6, 0.8, -0.6, 0.15, 0.1]}", r"joint_friction.viscous\[2\]", ">= 0"),
         ("joint_friction: {coulomb: [0.4, 0.6]}", "joint_friction.coulomb", "5 numbers"),
         ("disturbance: {sinusoids: [{joint: 7}]}", r"disturbance.sinusoids\[0\].joint", "0 to 4"),
-        ("task: {radius: 0}", "task.radius", "> 0"),
+        ("task: {path: !Circle {radius: 0}}", "task.path !Circle: radius", "> 0"),
         ("plant: {discrete_contact_approximation: magic}", "plant.discrete_contact_approximation", "lagged"),
         ("robot: {urdf: nowhere/arm.urdf}", "robot.urdf", "existing URDF"),
-        ("surface: {kind: cone}", "surface.kind", "sphere"),
-        ("surface: {kind: sphere, radius: -0.1}", "surface.radius", "> 0"),
-        ("surface: {normal: [0, 0, 0]}", "surface.normal", "non-zero"),
-        ("tip: {shape: needle}", "tip.shape", "ball"),
-        ("tip: {shape: ball, radius: 0.2}", "tip.radius", "0.001 to 0.05 m"),
-        ("task: {path: spiral}", "task.path", "polyline"),
-        ("task: {path: polyline, waypoints: [[0.3, 0], [0.4, 0]]}", "task.waypoints", "at least 3"),
+        ("surface: !Sphere {radius: -0.1}", "surface.radius", "> 0"),
+        ("surface: !Plane {normal: [0, 0, 0]}", "surface.normal", "non-zero"),
+        ("surface: !Cylinder {mu: 3}", "surface.mu", "0 to 2"),
+        ("tip: !Ball {radius: 0.2}", "tip.radius", "0.001 to 0.05 m"),
+        ("task: {path: !Polyline {waypoints: [[0.3, 0], [0.4, 0], [0.4, 0.1]], speed: -1}}", "task.path.speed",
+         ">= 0"),
         ("task: {tool: sideways}", "task.tool", "fixed_pitch"),
-        ("task: {force_profile: steps, force_levels: [5, 10], force_times: [0]}", "task.force_levels", "as many"),
-        ("task: {force_profile: sinusoid, force: 10, force_amplitude: 12}", "task.force_amplitude", "below"),
-        ("task: {force: 0}", "task.force", "> 0"),
+        ("task: {force_profile: !Sinusoid {mean: 10, amplitude: 12}}", "task.force_profile !Sinusoid: amplitude",
+         "< mean"),
+        ("task: {force_profile: !RampHold {force: 0}}", "task.force_profile !RampHold: force", "> 0"),
+        ("controller: {rbf: {centres: [40, 40, 40, 40, 0]}}", r"controller.rbf.centres\[4\]", "1 to 1000"),
+        ("controller: {K_D: [1, 1, 1, 1, 0]}", r"controller.K_D\[4\]", "> 0"),
     ],
 )
 def test_out_of_range_is_refused_naming_key_and_range(tmp_path, text, key, allowed):
@@ -81,10 +88,13 @@ def test_out_of_range_is_refused_naming_key_and_range(tmp_path, text, key, allow
 @pytest.mark.parametrize(
     "text, keys, allowed",
     [
-        ("task: {path: polyline, waypoints: [[0.3, 0], [0.31, 0], [0.31, 0.01]], blend_radius: 0.02}",
-         "task.waypoints, task.blend_radius", "overlap"),
-        ("task: {force_profile: steps, force_levels: [5, 10], force_times: [0, 0.5]}",
-         "task.force_levels, task.force_times, task.force_ramp_time", "ramps would overlap"),
+        ("task: {path: !Polyline {waypoints: [[0.3, 0], [0.31, 0], [0.31, 0.01]], blend_radius: 0.02}}",
+         "task.path !Polyline", "overlap"),
+        ("task: {force_profile: !Steps {levels: [5, 10], times: [0, 0.5]}}", "task.force_profile !Steps",
+         "ramps would overlap"),
+        ("task: {path: !Polyline {waypoints: [[0.3, 0], [0.4, 0]]}}", "task.path !Polyline: waypoints", "allowed at least 3"),
+        ("task: {force_profile: !Steps {levels: [5, 10], times: [0]}}", "task.force_profile !Steps: levels", "allowed equal lengths"),
+
     ],
 )
 def test_a_path_or_force_profile_that_cannot_be_built_names_its_keys(tmp_path, text, keys, allowed):
@@ -127,3 +137,58 @@ def test_base_errors_name_the_file_and_the_base(tmp_path):
     c.write_text("base: tunned\n")
     with pytest.raises(ScenarioError, match=r"c\.yaml: base 'tunned'.*not found"):
         load_scenario(c)
+
+
+def test_a_tag_picks_the_kind_and_only_its_keys_are_allowed(tmp_path):
+    s = load_scenario(write(tmp_path, "surface: !Sphere {center: [0.35, 0, 0.08], radius: 0.09}\n"
+                                      "tip: !Ball {radius: 0.012}\n"
+                                      "task: {path: !FigureEight {center: [0, 0], amplitude: [0.03, 0.02]}, "
+                                      "force_profile: !Steps {levels: [8, 12], times: [0, 5]}, tool: fixed_pitch}\n"))
+    assert isinstance(s.surface, Sphere) and s.surface.radius == 0.09 and s.surface.mu == 0.2
+    assert isinstance(s.tip, Ball) and s.tip.rho == 0.012
+    assert isinstance(s.task.path, FigureEight) and isinstance(s.task.force_profile, Steps)
+    with pytest.raises(ScenarioError, match=r"unknown key 'surface\.normal'.*'center', 'radius'"):
+        load_scenario(write(tmp_path, "surface: !Sphere {normal: [0, 0, 1]}\n"))
+    with pytest.raises(ScenarioError, match=r"surface: unknown tag !Cone: allowed !Table, !Plane, !Sphere, !Cylinder"):
+        load_scenario(write(tmp_path, "surface: !Cone {radius: 0.1}\n"))
+    with pytest.raises(ScenarioError, match=r"unknown key 'task\.path\.radius'.*'amplitude'"):
+        load_scenario(write(tmp_path, "task: {path: !FigureEight {radius: 0.1}}\n"))
+
+
+def test_a_base_of_the_same_kind_is_merged_into_and_of_another_kind_replaced(tmp_path):
+    pipe = load_scenario("pipe")
+    s = load_scenario(write(tmp_path, "base: pipe\nsurface: !Cylinder {radius: 0.07}\n"
+                                      "task: {path: !Oscillation {amplitude: 0.02}}\n"))
+    assert s.surface.radius == 0.07 and s.surface.point == pipe.surface.point and s.surface.length == 0.3
+    assert s.task.path.amplitude == 0.02 and s.task.path.direction == pipe.task.path.direction
+    t = load_scenario(write(tmp_path, "base: pipe\ntask: {path: !Circle {radius: 0.01}}\n"))
+    assert isinstance(t.task.path, Circle) and t.task.path.center == Circle().center
+
+
+def test_the_flat_form_of_earlier_versions_is_read_with_a_warning_naming_the_new_form(tmp_path):
+    old = ("surface: {kind: sphere, point: [0.35, 0.0, 0.08], radius: 0.08, normal: [0, 0, 1]}\n"
+           "tip: {shape: ball, radius: 0.01}\n"
+           "task: {path: figure_eight, center_xy: [0.0, 0.0], amplitude: [0.03, 0.02], force: 12.0,"
+           " force_ramp_time: 0.5, tool: fixed_pitch}\n")
+    new = ("surface: !Sphere {center: [0.35, 0.0, 0.08], radius: 0.08}\ntip: !Ball {radius: 0.01}\n"
+           "task: {path: !FigureEight {center: [0.0, 0.0], amplitude: [0.03, 0.02]},"
+           " force_profile: !RampHold {force: 12.0, ramp_time: 0.5}, tool: fixed_pitch}\n")
+    with pytest.warns(FutureWarning, match=r"flat form.*surface: !Sphere \{center: \[0\.35.*task\.path: !FigureEight"):
+        a = load_scenario(write(tmp_path, old))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        b = load_scenario(write(tmp_path, new))
+    assert dump_scenario(a) == dump_scenario(b)
+    with pytest.raises(ScenarioError, match=r"task.path = 'spiral' is out of range.*'polyline'"):
+        load_scenario(write(tmp_path, "task: {path: spiral}\n"))
+    with pytest.raises(ScenarioError, match=r"surface.kind = 'cone' is out of range.*'sphere'"):
+        load_scenario(write(tmp_path, "surface: {kind: cone}\n"))
+    with pytest.raises(ScenarioError, match=r"tip.shape = 'needle' is out of range.*'ball'"):
+        load_scenario(write(tmp_path, "tip: {shape: needle}\n"))
+
+
+def test_every_shipped_scenario_is_in_the_tagged_form():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for name in available_scenarios():
+            load_scenario(name)

@@ -16,6 +16,7 @@ import math
 import numpy as np
 import pytest
 
+from scorbot_drake.paths import Oscillation, Sinusoid, Steps
 from scorbot_drake.kinematics import ConstraintKinematics
 from scorbot_drake.reference import TaskReference, tool_pitch_rates, validate_reference
 from scorbot_drake.scenario import ScenarioError, load_scenario
@@ -78,9 +79,9 @@ def test_a_normal_out_of_the_pitch_plane_is_refused_naming_the_angle():
 def test_a_constraint_singular_for_the_shoulder_is_refused():
     """A sphere centred on the shoulder's axis: turning the shoulder keeps D on it, dh/dq2 = 0."""
     s = load_scenario("ball")
-    s.surface.point = [0.016, 0.0, 0.349]
+    s.surface.center = [0.016, 0.0, 0.349]
     s.surface.radius = 0.3
-    s.task.center_xy = [0.25, 0.0]
+    s.task.path.center = [0.25, 0.0]
     with pytest.raises(ScenarioError, match=r"singular for the dependent shoulder joint: \|dh/dq2\| = 0\.0000 m"):
         validate_reference(s, dt=0.05)
 
@@ -118,12 +119,14 @@ def test_plant_contact_force_at_rest_lies_along_grad_phi(name, uv_fraction):
     context = diagram.CreateDefaultContext()
     kin = ConstraintKinematics.from_scenario(s)
     surface = surface_from_config(s)
-    amp = np.asarray(s.task.amplitude[:1] * 2 if s.task.path == "oscillation" else s.task.amplitude)
-    direction = np.asarray(s.task.direction if s.task.path == "oscillation" else [1.0, 0.0])
-    uv = np.asarray(s.task.center_xy) + uv_fraction * amp * direction / np.linalg.norm(direction)
+    path = s.task.path
+    oscillation = isinstance(path, Oscillation)
+    amp = np.full(2, path.amplitude) if oscillation else np.asarray(path.amplitude)
+    direction = np.asarray(path.direction if oscillation else [1.0, 0.0])
+    uv = np.asarray(path.center) + uv_fraction * amp * direction / np.linalg.norm(direction)
     p = surface.point(uv)[0]
     n = surface.gradient(p)
-    rho = s.tip.radius if s.tip.shape == "ball" else 0.0
+    rho = s.tip.rho
     depth = 1e-3 if rho else 3e-4
     D = p + (rho - depth) * n
     if s.task.tool == "normal":
@@ -159,8 +162,8 @@ def test_surface_scenario_closed_loop_tracks_force_and_path(name):
 @pytest.mark.parametrize(
     "profile",
     [
-        {"force_profile": "steps", "force_levels": [6.0, 12.0], "force_times": [0.0, 1.5], "force_ramp_time": 0.5},
-        {"force_profile": "sinusoid", "force": 10.0, "force_amplitude": 2.0, "force_frequency": 1.0},
+        Steps(levels=[6.0, 12.0], times=[0.0, 1.5], ramp_time=0.5),
+        Sinusoid(mean=10.0, amplitude=2.0, frequency=1.0),
     ],
     ids=["steps", "sinusoid"],
 )
@@ -168,8 +171,7 @@ def test_force_profiles_are_tracked_on_the_table(profile, tmp_path):
     from scorbot_drake.plots import load_run
 
     s = load_scenario("tuned")
-    for key, value in profile.items():
-        setattr(s.task, key, value)
+    s.task.force_profile = profile
     m = simulate(s, controller="neural", duration=3.5, out_dir=tmp_path)
     assert m["status"] == "completed"
     assert m["rms_lambda_err_after_ramps"] <= 0.3
@@ -177,7 +179,7 @@ def test_force_profiles_are_tracked_on_the_table(profile, tmp_path):
     log = load_run(tmp_path)
     t, lambda_d, lam = log["t"], log["reference.lambda_d"].ravel(), log["lambda"].ravel()
     late = t > 2.5
-    if profile["force_profile"] == "steps":
+    if isinstance(profile, Steps):
         assert np.allclose(lambda_d[late], 12.0) and abs(lam[late].mean() - 12.0) < 0.1
     else:  # the sinusoid's swing is asked for and made
         assert np.ptp(lambda_d[late]) == pytest.approx(4.0, rel=0.01)

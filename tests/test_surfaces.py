@@ -18,15 +18,15 @@ from numpy.testing import assert_allclose
 from scorbot_drake.kinematics import ConstraintKinematics, q_of, theta1_of
 from scorbot_drake.reference import tool_pitch_rates, base_angle_rates
 from scorbot_drake.scenario import load_scenario
-from scorbot_drake.surfaces import Cylinder, Plane, Sphere
+from scorbot_drake.surfaces import CylinderSurface, PlaneSurface, SphereSurface
 from scorbot_drake.world import make_arm_plant
 
 TILT = math.radians(15.0)
 SURFACES = {
-    "incline": Plane((0.33, 0.0, 0.04), (math.sin(TILT), 0.0, math.cos(TILT))),
-    "sphere": Sphere((0.35, 0.0, 0.1), 0.1),
-    "cylinder": Cylinder((0.35, 0.0, 0.08), (0.0, 1.0, 0.0), 0.08),
-    "wall": Plane((0.45, 0.0, 0.1), (-1.0, 0.0, 0.0)),
+    "incline": PlaneSurface((0.33, 0.0, 0.04), (math.sin(TILT), 0.0, math.cos(TILT))),
+    "sphere": SphereSurface((0.35, 0.0, 0.1), 0.1),
+    "cylinder": CylinderSurface((0.35, 0.0, 0.08), (0.0, 1.0, 0.0), 0.08),
+    "wall": PlaneSurface((0.45, 0.0, 0.1), (-1.0, 0.0, 0.0)),
 }
 OFF_POINTS = [np.array([0.42, 0.05, 0.23]), np.array([0.30, -0.07, 0.12]), np.array([0.5, 0.1, 0.0])]
 
