@@ -8,7 +8,7 @@ their place, which cost about as much as a piece. Here each stage adds one piece
 before, so the increments add up, within every repetition, to the whole loop less the floor:
 
   floor       the plant, table and contact driven by C++ sources replaying a closed-loop run's
-              actuation and joint friction; the plant state logged (benchmarks/ablation.py)
+              actuation and joint friction; the plant state logged (benchmarks/_harness.py)
   +friction   the joint friction (Drake's SymbolicVectorSystem) in place of its replay
   +sensor     the F/T sensor, its reading logged with the plant state (so it is read every step)
   +reference  the reference source (its update every step; nothing reads it yet)
@@ -17,9 +17,10 @@ before, so the increments add up, within every repetition, to the whole loop les
   +log        the full 1 kHz log as `simulate` records it: the closed loop itself
 
 All stages are built in one process and advance through the task together, `chunk` simulated
-seconds each in turn (benchmarks/interleaved.py's scheme), `repeats` times; each increment is the
+seconds each in turn (benchmarks/_harness.py's passes), `repeats` times; each increment is the
 median over the repetitions of the difference between two neighbouring stages in the same
-repetition.
+repetition. Each stage is the station builder's (scorbot_drake.diagram) with the later pieces
+switched off (StationParts) and the replays in their place.
 --out FILE merges the figures into FILE (JSON) under "build_up".
 """
 
@@ -28,70 +29,34 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
-from pathlib import Path
 
-import numpy as np
+import _harness
 
 STAGES = ("floor", "+friction", "+sensor", "+reference", "+controller", "+log")
 
 
 def build(scenario, controller_name: str, log: dict, stage: str):
-    """The diagram of a stage (every piece of the stages before it included)."""
+    """The diagram of a stage (every piece of the stages before it included): the station
+    builder's (scorbot_drake.diagram.add_station) with the later pieces left out, a replay of
+    log feeding what they fed. (diagram, world, controller)."""
     from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import LogVectorOutput, Multiplexer, TrajectorySource
-    from pydrake.trajectories import PiecewisePolynomial
 
-    import ablation
-    from scorbot_drake.controllers import make_controller
-    from scorbot_drake.diagram import actuation_port
-    from scorbot_drake.friction import JointFriction
+    from scorbot_drake.diagram import StationParts, add_station
     from scorbot_drake.reference import ReferenceSource
-    from scorbot_drake.sensors import add_force_torque_sensor
-    from scorbot_drake.surfaces import surface_from_config
-    from scorbot_drake.world import add_world, tip_frame_name
 
     level = STAGES.index(stage)
-    if level == len(STAGES) - 1:  # the closed loop as simulate builds it
-        return ablation.build(scenario, controller_name, log, set())
-
-    def replay(builder, values):
-        values = np.asarray(values, float).reshape(len(log["t"]), -1)
-        source = TrajectorySource(PiecewisePolynomial.ZeroOrderHold(log["t"], values.T))
-        return builder.AddSystem(source).get_output_port()
-
+    if level == 0:
+        diagram, world = _harness.replay_diagram(scenario, _harness.replay_of(log))
+        return diagram, world, None
     builder = DiagramBuilder()
-    world = add_world(builder, scenario)
-    plant, model = world.plant, world.model
-    if level >= 1:
-        friction = builder.AddNamedSystem("joint_friction", JointFriction(scenario.joint_friction, scenario.disturbance))
-        builder.Connect(plant.get_state_output_port(model), friction.get_input_port())
-        builder.Connect(friction.GetOutputPort("generalized_force"), plant.get_applied_generalized_force_input_port())
-    else:
-        builder.Connect(replay(builder, -log["joint_friction"]), plant.get_applied_generalized_force_input_port())
-    logged = [plant.get_state_output_port(model)]
-    if level >= 2:
-        sensor = add_force_torque_sensor(builder, plant, scenario.sensor, time_step=scenario.plant.time_step,
-                                         frame_name=tip_frame_name(scenario), surface=surface_from_config(scenario))
-        logged.append(sensor.GetOutputPort("reading"))
-    if level >= 3:
-        reference = builder.AddNamedSystem("reference", ReferenceSource(scenario, period=scenario.plant.time_step))
-    controller = None
-    if level >= 4:
-        controller = builder.AddNamedSystem("controller", make_controller(scenario, controller_name))
-        builder.Connect(plant.get_state_output_port(model), controller.GetInputPort("plant_state"))
-        builder.Connect(sensor.GetOutputPort("reading"), controller.GetInputPort("sensor_reading"))
-        builder.Connect(reference.GetOutputPort("samples"), controller.GetInputPort("reference"))
-        builder.Connect(actuation_port(builder, controller), plant.get_actuation_input_port(model))
-    else:
-        builder.Connect(replay(builder, log["controller.actuation"]), plant.get_actuation_input_port(model))
-    if len(logged) == 1:
-        LogVectorOutput(logged[0], builder, scenario.plant.time_step)
-    else:
-        mux = builder.AddSystem(Multiplexer([p.size() for p in logged]))
-        for i, port in enumerate(logged):
-            builder.Connect(port, mux.get_input_port(i))
-        LogVectorOutput(mux.get_output_port(), builder, scenario.plant.time_step)
-    return builder.Build(), world, controller
+    controller = controller_name if level >= 4 else None
+    logged = True if level == 5 else ("plant_state",) if level == 1 else ("plant_state", "ft_sensor.reading")
+    station = add_station(builder, scenario, controller, log=logged, parts=StationParts(sensor=level >= 2))
+    if level == 3:  # a reference source that nothing reads yet: its update every step
+        builder.AddNamedSystem("reference", ReferenceSource(scenario, period=scenario.plant.time_step))
+    if level < 4:
+        builder.Connect(_harness.replay(builder, log["t"], log["controller.actuation"]), station.inputs["actuation"])
+    return builder.Build(), station.world, station.controller
 
 
 def main(argv=None) -> int:
@@ -104,15 +69,12 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if args.duration <= 0 or args.repeats < 1 or args.chunk <= 0:
         p.error("--duration and --chunk must be > 0 and --repeats >= 1")
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import ablation
-    import interleaved
     from scorbot_drake import load_scenario
 
     scenario = load_scenario("paper")
-    log = ablation.record(scenario, args.controller, args.duration)
-    sims = {s: ablation.simulator_of(scenario, *build(scenario, args.controller, log, s)) for s in STAGES}
-    us, _ = interleaved.passes(sims, args.duration, args.chunk, args.repeats, scenario.plant.time_step)
+    log = _harness.record(scenario, args.controller, args.duration)
+    sims = {s: _harness.simulator_of(scenario, *build(scenario, args.controller, log, s)) for s in STAGES}
+    us, _ = _harness.passes(sims, args.duration, args.chunk, args.repeats, scenario.plant.time_step)
     rows = {}
     for i, s in enumerate(STAGES):
         prev = us[STAGES[i - 1]] if i else [0.0] * args.repeats
@@ -126,7 +88,7 @@ def main(argv=None) -> int:
     for s, row in rows.items():
         print(f"{s:12s} {row['us_per_step']:8.1f} {row['increment_us_per_step']:10.1f} {row['ratio_to_floor']:8.2f}")
     if args.out:
-        ablation.merge_into(args.out, "build_up", args.controller,
+        _harness.merge_into(args.out, "build_up", args.controller,
                             {"duration": args.duration, "repeats": args.repeats, "chunk": args.chunk, "stages": rows})
     return 0
 

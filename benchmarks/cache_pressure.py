@@ -15,17 +15,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import speed  # noqa: E402  (the floor's diagram and the replay recording)
+import _harness  # the floor's diagram and the run it replays
 
 
 def run(replay: dict, megabytes: float, duration: float) -> dict:
@@ -53,7 +50,7 @@ def run(replay: dict, megabytes: float, duration: float) -> dict:
             self.data.sum()
             self.seconds += time.perf_counter() - t0
 
-    floor, world = speed._replay_diagram(scenario, replay, with_station=False)
+    floor, world = _harness.replay_diagram(scenario, replay, with_station=False)
     builder = DiagramBuilder()
     builder.AddSystem(floor)
     reader = builder.AddSystem(ReadMemory())
@@ -80,11 +77,9 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if args.duration <= 0 or args.repeats < 1 or min(args.megabytes) < 0:
         p.error("--duration must be > 0, --repeats >= 1 and --megabytes >= 0")
-    with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "replay.npz")
-        speed.record_replay(args.duration, path)
-        with np.load(path) as f:
-            replay = {k: f[k] for k in f.files}
+    from scorbot_drake import load_scenario
+
+    replay = _harness.replay_of(_harness.record(load_scenario("paper"), "neural", args.duration))
     runs = {m: [run(replay, m, args.duration) for _ in range(args.repeats)] for m in args.megabytes}
     rows = []
     print(f"the floor, {args.duration:g} s, plus M MB read at every plant step (median of {args.repeats}):")

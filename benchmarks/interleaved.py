@@ -12,7 +12,7 @@ that repetition, and the figure is the median over the repetitions (with the med
 per-chunk ratios beside it).
 
   floor     the plant, table and contact driven by C++ sources replaying a neural run's
-            actuation and joint friction (benchmarks/speed.py's floor);
+            actuation and joint friction (benchmarks/_harness.py's floor, as speed.py's);
   python    the floor with the actuation from the least a Python controller does: a LeafSystem
             with 69 continuous states (derivatives zero) that reads the plant state and the
             weld's reaction forces and outputs the replayed actuation: what having Python in
@@ -32,11 +32,11 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
-import tempfile
-import time
-from pathlib import Path
 
 import numpy as np
+
+import _harness
+from _harness import passes, run  # noqa: F401  (read from here too)
 
 
 def minimal_controller(replay: dict, in_the_loop: bool = False):
@@ -81,39 +81,24 @@ def minimal_controller(replay: dict, in_the_loop: bool = False):
 
 
 def _replay(scenario, replay: dict, python: bool):
-    """The floor's diagram (benchmarks/speed.py's), or with `python` the minimal Python controller
-    in place of the actuation's replay; (simulator, its start context)."""
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-
-    import speed
-    from scorbot_drake.reference import initial_state
+    """The floor's diagram (benchmarks/_harness.py's), or with `python` the minimal Python
+    controller in place of the actuation's replay; (simulator, its start context)."""
     from scorbot_drake.world import SENSOR_JOINT
 
     controller = minimal_controller(replay) if python else None
-    diagram, world = speed._replay_diagram(scenario, replay, with_station=False, controller=controller)
+    diagram, world = _harness.replay_diagram(scenario, replay, with_station=False, controller=controller)
     if controller is not None:
         controller.weld_index = int(world.plant.GetJointByName(SENSOR_JOINT).index())
-    simulator = Simulator(diagram)
-    ApplySimulatorConfig(scenario.simulator, simulator)
-    context = simulator.get_mutable_context()
-    world.plant.SetPositions(world.plant.GetMyMutableContextFromRoot(context), initial_state(scenario)[0])
-    return simulator, context.Clone()
+    return _harness.simulator_of(scenario, diagram, world)
 
 
 def build_cases(cases, duration: float) -> dict:
-    """case name -> (simulator, steps per simulated second); the floor replays a neural run."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import speed
-
+    """case name -> (simulator, its start context); the floor replays a neural run."""
     from scorbot_drake import load_scenario
     from scorbot_drake.simulate import prepare
 
     scenario = load_scenario("paper")
-    with tempfile.TemporaryDirectory() as tmp:
-        path = str(Path(tmp) / "replay.npz")
-        speed.record_replay(duration, path)
-        with np.load(path) as f:
-            replay = {k: f[k] for k in f.files}
+    replay = _harness.replay_of(_harness.record(scenario, "neural", duration))
     sims = {}
     for case in cases:
         if case in ("floor", "python"):
@@ -125,39 +110,6 @@ def build_cases(cases, duration: float) -> dict:
             station, context, simulator = prepare(scenario, case)
             sims[case] = (simulator, context.Clone())
     return sims
-
-
-def run(sims: dict, duration: float, chunk: float) -> dict:
-    """One pass through the task: case -> list of wall times of its chunks."""
-    for simulator, start in sims.values():
-        simulator.get_mutable_context().SetTimeStateAndParametersFrom(start)
-        simulator.Initialize()
-    walls = {case: [] for case in sims}
-    t = 0.0
-    while t < duration - 1e-9:
-        t = min(t + chunk, duration)
-        for case, (simulator, _) in sims.items():
-            t0 = time.perf_counter()
-            simulator.AdvanceTo(t)
-            walls[case].append(time.perf_counter() - t0)
-    return walls
-
-
-def passes(sims: dict, duration: float, chunk: float, repeats: int, time_step: float = 0.001):
-    """A short pass to load the compiled kernels, then `repeats` passes through the task, each
-    printed: (case -> microseconds per plant step of each pass, the passes' walls (`run`))."""
-    run(sims, min(0.1, duration), 0.1)
-    steps = round(duration / time_step)
-    us, all_walls = {case: [] for case in sims}, []
-    first = next(iter(sims))
-    for r in range(repeats):
-        walls = run(sims, duration, chunk)
-        all_walls.append(walls)
-        for case in sims:
-            us[case].append(1e6 * sum(walls[case]) / steps)
-        print(f"  repeat {r + 1}/{repeats}: " + ", ".join(
-            f"{c} {us[c][-1]:.0f} us/step ({sum(walls[c]) / sum(walls[first]):.2f}x)" for c in sims), flush=True)
-    return us, all_walls
 
 
 def main(argv=None) -> int:
@@ -188,9 +140,7 @@ def main(argv=None) -> int:
             v = figures[case]["ratio_to_floor"]
             print(f"  target: {case} ratio_to_floor {v:.2f} <= {limit} ({'met' if v <= limit else 'not met'})")
     if args.out:
-        import ablation
-
-        ablation.merge_into(args.out, "interleaved", "paper", {"chunk": args.chunk, "duration": args.duration,
+        _harness.merge_into(args.out, "interleaved", "paper", {"chunk": args.chunk, "duration": args.duration,
                                                                "repeats": args.repeats, "cases": figures})
     return 0
 

@@ -48,6 +48,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import _harness
+
 CASES = ("floor", "station", "neural", "neural_log10ms", "adaptive", "cli")
 
 
@@ -56,50 +58,12 @@ def _peak_rss_mb() -> float:
 
 
 def record_replay(duration: float, path: str) -> None:
-    """A neural run's actuation and joint friction, saved for the replay cases."""
+    """A neural run's actuation and joint friction (and q), saved for the replay cases."""
     import numpy as np
 
     from scorbot_drake import load_scenario
-    from scorbot_drake.simulate import collect_log, prepare
 
-    station, context, simulator = prepare(load_scenario("paper"), "neural")
-    simulator.Initialize()
-    simulator.AdvanceTo(duration)
-    log = collect_log(station, context)
-    np.savez(path, t=log["t"], u=log["controller.actuation"], friction=log["joint_friction"], q=log["plant_state"][:, :5])
-
-
-def _replay_diagram(scenario, replay, with_station: bool, controller=None):
-    """The plant driven by the logged torques: C++ sources only, or through the Python station;
-    with `controller` (a LeafSystem with inputs `plant_state`, `reaction_forces`) its actuation
-    in place of the replayed one."""
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
-    from pydrake.trajectories import PiecewisePolynomial
-
-    from scorbot_drake.diagram import add_station
-    from scorbot_drake.world import add_world
-
-    def zoh(values):
-        return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(replay["t"], values.T))
-
-    builder = DiagramBuilder()
-    if with_station:
-        world, friction, sensor = add_station(builder, scenario)
-        LogVectorOutput(sensor.GetOutputPort("lambda"), builder, scenario.plant.time_step)
-    else:
-        world = add_world(builder, scenario)
-        tau = builder.AddSystem(zoh(-replay["friction"]))  # the plant gets -tau_f
-        builder.Connect(tau.get_output_port(), world.plant.get_applied_generalized_force_input_port())
-    if controller is None:
-        u = builder.AddSystem(zoh(replay["u"]))
-    else:
-        u = builder.AddSystem(controller)
-        builder.Connect(world.plant.get_state_output_port(world.model), u.GetInputPort("plant_state"))
-        builder.Connect(world.plant.get_reaction_forces_output_port(), u.GetInputPort("reaction_forces"))
-    builder.Connect(u.get_output_port(), world.plant.get_actuation_input_port(world.model))
-    LogVectorOutput(world.plant.get_state_output_port(world.model), builder, scenario.plant.time_step)
-    return builder.Build(), world
+    np.savez(path, **_harness.replay_of(_harness.record(load_scenario("paper"), "neural", duration)))
 
 
 def run_cli(duration: float) -> dict:
@@ -133,7 +97,7 @@ def run_case(case: str, duration: float, replay_path: str, log_dir: str | None) 
     if case in ("floor", "station"):
         with np.load(replay_path) as f:
             replay = {k: f[k] for k in f.files}
-        diagram, world = _replay_diagram(scenario, replay, with_station=case == "station")
+        diagram, world = _harness.replay_diagram(scenario, replay, with_station=case == "station")
         simulator = Simulator(diagram)
         ApplySimulatorConfig(scenario.simulator, simulator)
         context = simulator.get_mutable_context()

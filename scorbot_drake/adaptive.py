@@ -5,48 +5,35 @@
     f_hat = Y a_hat + M_r qr_ddot,   a_hat_dot = Gamma Y^T L s,   a_hat(0) = initial_fraction a_true
 
 Ldot is taken along the measured motion, theta1dot = qdot[theta1] (`ConstraintKinematics.Ldot_times`).
+(Derivation and the layout's rationale: docs/adaptive.md.)
 
-Parameters a (55), in this order:
+Parameters a (55), in this order (`parameter_names()`):
 
 - 5 links x 10: turret, upper_arm, forearm, wrist_pitch_link, and the roll group. For each, in
   the body's own frame B and about its origin Bo:
   [m, m cx, m cy, m cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (c = p_BoBcm, I = I_BBo, the inertia
-  tensor's entries, Ixy = -sum m x y). Drake stores a body's inertia in exactly this form
-  (mass, p_BoBcm, unit inertia G_BBo = I_BBo / m), so every parameter vector maps to one
-  SpatialInertia without shifting.
-- The roll group is the roll flange with the tool welded to it (the F/T sensor weld): one rigid
-  body for the dynamics, whose joint torques see only the sum of the two spatial inertias. Ten
-  separate tool parameters could not be identified apart from the flange's, so the group is
-  lumped into the flange's frame: a_true there is M_flange + (M_tool shifted to the flange's
-  origin and re-expressed in its frame), and the regressor's plant carries the group on the
-  flange and a zero inertia on the tool.
+  tensor's entries, Ixy = -sum m x y): one SpatialInertia per link, without shifting.
+- The roll group is the roll flange with the tool welded to it (the F/T sensor weld), lumped
+  into the flange's frame: a_true there is M_flange + (M_tool shifted to the flange's origin and
+  re-expressed in its frame), and the regressor's plant carries the group on the flange and a
+  zero inertia on the tool.
 - 5 viscous coefficients b (N m s/rad), the columns diag(qr_dot).
 
 Known, not adapted: the reflected rotor inertia M_r = diag(gear_ratio^2 rotor_inertia) of each
-joint (0.81, 0.52, 0.52, 0.032, 0.032 kg m^2), a datasheet value of motor and gearbox, unlike the
-link inertias, which are estimates. f_hat adds M_r qr_ddot to Y a_hat, so with a_hat = a_true
-the model equals Drake's inverse dynamics of the arm with its reflected inertia plus B qr_dot.
-Not modelled at all, deliberately: the joints' dry friction (SPEC section 5, the paper's test of
-modelling errors) and the disturbance. No projection or leakage in the adaptive law (the
-paper's gives none): under unmodelled friction a_hat may drift, and a mass may go negative.
+joint (the URDF's actuators). With a_hat = a_true the model equals Drake's inverse dynamics of
+the arm with its reflected inertia plus B qr_dot. Not modelled: the joints' dry friction (SPEC
+section 5) and the disturbance. No projection or leakage in the adaptive law (the paper's gives
+none).
 
-How Y is computed, exactly: the inverse dynamics is linear in the spatial inertias, and the
-Christoffel term comes from the quadratic bias c(v) = C(q, v) v by polarisation. With
-v1 = (qdot + qr_dot) / 2 and v2 = (qdot - qr_dot) / 2, c(v1) - c(v2) = C(q, qdot) qr_dot for the
-C that is symmetric in its two velocity arguments, i.e. the Christoffel form (Mdot - 2C skew;
-tests/test_adaptive.py checks both), and
+Y by polarisation, C the Christoffel form (symmetric in its two velocity arguments), with
+v1 = (qdot + qr_dot) / 2 and v2 = (qdot - qr_dot) / 2:
 
     ID(q, v1, qr_ddot; gravity) - ID(q, v2, 0) = M qr_ddot + C(q, qdot) qr_dot + G(q).
 
-`Regressor.links` evaluates the two regressors of ID by a compiled Newton-Euler recursion over
-the plant's own joint axes and body frames (scorbot_drake/regressor_kernel.py); the reflected
-inertia has no parameter in it, so it stays out of Y. `Regressor.links_autodiff` is the same Y
-from Drake alone: an AutoDiffXd copy of the arm plant holds each body's SpatialInertia as
-AutoDiff parameters seeded with the identity, and Y's link columns are the derivatives of two
-CalcInverseDynamics calls (gravity entering the first as the plant's UniformGravityField). The
-tests hold the two to each other and to Drake's float inverse dynamics.
-
-What each call costs: `python benchmarks/call_costs.py`.
+`Regressor.links` evaluates it by a compiled Newton-Euler regressor over the plant's own joint
+axes and body frames (scorbot_drake/regressor_kernel.py); `Regressor.links_autodiff` is the same
+Y from Drake's CalcInverseDynamics on an AutoDiffXd copy of the arm plant, the reference the
+tests hold the compiled one to.
 """
 
 from __future__ import annotations

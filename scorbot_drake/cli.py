@@ -16,6 +16,8 @@ Commands:
   press   the arm held by a constant (statics) torque presses on the table; prints the
           measured force beside the commanded one.
   slide   the tip on the contact rig, pressed at 10 N and slid; prints T/N beside mu.
+  controllers  the controllers by name (registry.py), each with what its f_hat is.
+  keys    every scenario key with its type, default and meaning (docs/scenario.md).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from .registry import CONTROLLERS
 from .scenario import ScenarioError, load_scenario
 
 
@@ -202,12 +205,12 @@ def summary(m: dict) -> str:
     return "\n".join(lines)
 
 
-def make_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="scorbot-drake", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = p.add_subparsers(dest="command", required=True)
+def _add_runs(sub) -> None:
+    """simulate and compare."""
     s = sub.add_parser("simulate", help="run the closed loop on the task")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
-    s.add_argument("--controller", default="neural", help="neural, neural_force, rbf, two_layer, adaptive, pd or FILE.py:FUNCTION")
+    s.add_argument("--controller", default="neural", help=f"{', '.join(CONTROLLERS)} (see `scorbot-drake "
+                   "controllers`) or FILE.py:FUNCTION for one's own")
     s.add_argument("--out", default=None, help="output folder for log.npz and metrics.json")
     s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -216,13 +219,18 @@ def make_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("compare", help="the controllers side by side on the same task")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
     s.add_argument("--out", default="out/compare", help="output folder (default out/compare)")
-    s.add_argument("--controllers", nargs="+", default=["neural", "adaptive", "pd"], help="which (default all three)")
+    s.add_argument("--controllers", nargs="+", default=["neural", "adaptive", "pd"],
+                   help=f"any of {', '.join(CONTROLLERS)} or FILE.py:FUNCTION (default: neural adaptive pd)")
     s.add_argument("--seeds", type=int, default=1, help="neural runs, one per seed of D (default 1)")
     s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
     s.add_argument("--workers", type=int, default=None, help="processes at once (default: the cores)")
     s.add_argument("--quiet", action="store_true", help="no line per finished run")
     s.add_argument("--no-report", action="store_true", help="do not write OUT/report.html")
     s.set_defaults(func=_cmd_compare)
+
+
+def _add_studies(sub) -> None:
+    """report and sweep."""
     s = sub.add_parser("report", help="DIR/report.html: one offline page with a run's (or a comparison's) "
                        "figures, metrics and 3D replay")
     s.add_argument("dir", help="the --out folder of simulate or compare")
@@ -241,6 +249,10 @@ def make_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0, help="seed of the draws")
     s.add_argument("--quiet", action="store_true")
     s.set_defaults(func=_cmd_sweep)
+
+
+def _add_tools(sub) -> None:
+    """plot, reference, press, slide, controllers, keys."""
     s = sub.add_parser("plot", help="Figs. 4 to 6 of a run")
     s.add_argument("run_dir", help="the --out folder of a simulate run")
     s.add_argument("--joint", type=int, default=2, help="joint of Figs. 4 and 6, 1 to 5 (default 2)")
@@ -261,7 +273,34 @@ def make_parser() -> argparse.ArgumentParser:
     s.add_argument("--force", type=float, default=10.0)
     s.add_argument("--speeds", type=float, nargs="+", default=[0.03, 0.1])
     s.set_defaults(func=_cmd_slide)
+    s = sub.add_parser("controllers", help="the controllers by name, each with what its f_hat is")
+    s.set_defaults(func=_cmd_controllers)
+    s = sub.add_parser("keys", help="every scenario key with its type, default and meaning (docs/scenario.md)")
+    s.set_defaults(func=_cmd_keys)
+
+
+def make_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="scorbot-drake", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="command", required=True)
+    _add_runs(sub)
+    _add_studies(sub)
+    _add_tools(sub)
     return p
+
+
+def _cmd_controllers(args) -> int:
+    for e in CONTROLLERS.values():
+        section = f" (controller.{e.section})" if e.section else ""
+        print(f"  {e.name:<14} {e.summary}{section}")
+    print("  FILE.py:FUNCTION  one's own: FUNCTION(scenario, kinematics) returns the LeafSystem")
+    return 0
+
+
+def _cmd_keys(args) -> int:
+    from .keys import reference_markdown
+
+    print(reference_markdown(), end="")
+    return 0
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):

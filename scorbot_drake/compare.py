@@ -179,6 +179,23 @@ def compare(
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
+    controllers, workers = _checked_arguments(controllers, seeds, duration, workers)
+    from .reference import validate_reference
+
+    validate_reference(scenario)  # refuse a bad task once, before any process starts
+    out_dir = Path(out_dir)
+    check_out_dir(out_dir)
+    jobs = make_jobs(scenario, out_dir, list(dict.fromkeys(controllers)), seeds, duration)
+    results, interrupted = _run_jobs(jobs, workers, progress)
+    result = _result(scenario, jobs, results, seeds, duration)
+    _write_files(result, out_dir, plot)
+    if interrupted:
+        raise KeyboardInterrupt
+    return result
+
+
+def _checked_arguments(controllers, seeds, duration, workers) -> tuple[list[str], int]:
+    """The controllers (a FILE.py of one's own made absolute) and workers, each checked."""
     if not controllers:
         raise ScenarioError(f"controllers = []: give one or more of {', '.join(CONTROLLERS)}")
     for c in controllers:
@@ -191,12 +208,11 @@ def compare(
     workers = workers or os.cpu_count() or 1
     if workers < 1:
         raise ScenarioError(f"workers = {workers!r} is out of range: allowed an integer >= 1")
-    from .reference import TaskReference, reference_duration, validate_reference
+    return controllers, workers
 
-    validate_reference(scenario)  # refuse a bad task once, before any process starts
-    out_dir = Path(out_dir)
-    check_out_dir(out_dir)
-    jobs = make_jobs(scenario, out_dir, list(dict.fromkeys(controllers)), seeds, duration)
+
+def _run_jobs(jobs: list[Job], workers: int, progress) -> tuple[dict[str, dict], bool]:
+    """Each job's metrics by label, run in processes, and whether Ctrl-C cut the runs short."""
     results: dict[str, dict] = {}
     interrupted = False
     pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn"))
@@ -204,11 +220,7 @@ def compare(
         futures = {pool.submit(run_job, job): job for job in jobs}
         for fut in as_completed(futures):
             job = futures[fut]
-            try:
-                m = fut.result()
-            except Exception as e:  # the worker process died
-                m = {"status": "failed", "stopped_at": float("nan"), "reason": f"worker: {type(e).__name__}: {e}",
-                     "label": job.label, "controller": job.controller, "seed": job.seed}
+            m = _outcome(fut, job)
             results[job.label] = m
             if progress:
                 progress(m)
@@ -220,6 +232,22 @@ def compare(
         results.setdefault(job.label, {"status": "interrupted", "stopped_at": float("nan"),
                                        "reason": "interrupted before it finished", "label": job.label,
                                        "controller": job.controller, "seed": job.seed})
+    return results, interrupted
+
+
+def _outcome(fut, job: Job) -> dict:
+    """A finished job's metrics, or a failed run when its worker process died."""
+    try:
+        return fut.result()
+    except Exception as e:  # the worker process died
+        return {"status": "failed", "stopped_at": float("nan"), "reason": f"worker: {type(e).__name__}: {e}",
+                "label": job.label, "controller": job.controller, "seed": job.seed}
+
+
+def _result(scenario: Scenario, jobs: list[Job], results: dict[str, dict], seeds: int, duration) -> dict:
+    """What compare.json holds: per controller, its runs' figures and their summary."""
+    from .reference import TaskReference, reference_duration
+
     result = {
         "scenario": scenario.name,
         "duration": reference_duration(TaskReference.timed(scenario)) if duration is None else float(duration),
@@ -231,6 +259,11 @@ def compare(
         runs = [_compact(results[j.label]) for j in jobs if j.controller == name]
         key = name if name in CONTROLLERS else _label_of(name)
         result["controllers"][key] = {"summary": summarise(runs), "runs": runs}
+    return result
+
+
+def _write_files(result: dict, out_dir: Path, plot: bool) -> None:
+    """Writes compare.json, compare.md and (with plot) compare.png of the runs that left a log."""
     (out_dir / "compare.json").write_text(json.dumps(result, indent=2, allow_nan=True) + "\n")
     (out_dir / "compare.md").write_text(table_markdown(result))
     if plot:
@@ -240,9 +273,6 @@ def compare(
                 if r.get("out_dir") and (Path(r["out_dir"]) / "log.npz").exists()}
         if logs:
             plot_compare(logs, out_dir / "compare.png")
-    if interrupted:
-        raise KeyboardInterrupt
-    return result
 
 
 def _compact(m: dict) -> dict:

@@ -1,5 +1,7 @@
 """Two more compensators of the one hybrid law (P-17): Gaussian RBF networks, and a two-layer
-network with both layers tuned. Each is a `hybrid.Compensator`, with its controller class.
+network with both layers tuned. Each is a `hybrid.Compensator`, with its controller class and its
+config (RBFConfig, TwoLayerConfig) in this module (derivation and measurements:
+docs/compensators.md).
 
 Notation: x = [e, edot, theta1d, theta1d_dot, theta1d_ddot] (20, sig.x; theta1 = (q1, q3, q4,
 q5)), r = L s (5, the reduced-coordinate error the law (P-17) feeds back; Lewis et al.'s r),
@@ -21,34 +23,22 @@ The centres and widths are fixed, computed once when the controller is built:
    theta1d, theta1d_dot, theta1d_ddot in [min - m (max - min), max + m (max - min)], min and max
    over the task's reference sampled every 0.01 s from 0 to its end (`reference_ranges`:
    TaskReference(scenario).sample), m = `margin`. An entry whose box is narrower than 1e-9
-   (a reference part that never moves, e.g. a roll of amplitude 0) is left out of the distance
-   (it would add the same factor to every unit's output).
+   (a reference part that never moves, e.g. a roll of amplitude 0) is left out of the distance.
 2. Normalised coordinates u_i = (x_i - lo_i) / (hi_i - lo_i), the box mapped onto [0, 1]^d_j.
 3. Centres: the first N_j points (n = 1..N_j) of the R_d low-discrepancy sequence in d_j =
    dim(x_j) dimensions, c_n = frac(1/2 + n alpha), alpha_i = g^-i (i = 1..d_j), g the positive
    root of g^(d_j + 1) = g + 1 (M. Roberts' generalised golden ratio; in one dimension the
-   golden-ratio sequence). Deterministic (no seed), evenly spread in any dimension, unlike the
-   first points of a Halton sequence whose high-prime axes are correlated.
+   golden-ratio sequence). Deterministic (no seed).
 4. Width: one per network, w_j = width_scale times the mean over its centres of the distance to
    the nearest other centre (in u). A network of one centre takes w_j = width_scale.
-
-Remark: the reference parts of x trace a closed curve in a box of up to 9 dimensions, so most of
-the box is never visited and a unit far from the curve barely learns (phi ~ 0 there): that is
-the price of centres fixed without looking at the trajectory's shape. Measured on the paper
-preset (whole task, F_W 10): width_scale 1 (w about 0.8; a unit's phi along the reference varies
-by a factor of about 3) gave eps_s 0.085 rad/s, worse than the paper's networks (0.063);
-width_scale 2 (phi within a factor of about 1.3) gave 0.0089. The wide units are nearly
-constant over the task, so much of what this network does is an adaptive per-joint offset with
-a large effective gain (F_W times the sum of phi^2): two constant units per joint alone, at
-F_W 100, gave 0.0097.
 
 two_layer: one network for all five joints (Lewis, Yesildirek and Liu 1996)
 ---------------------------------------------------------------------------
 
 F. L. Lewis, A. Yesildirek, K. Liu, "Multilayer neural-net robot controller with guaranteed
 tracking performance", IEEE Trans. Neural Networks 7(2), 388-399, 1996: their tuning law with
-the sigma' terms and the e-modification (the "augmented backprop" form, as we know it; written
-here from the equations, no code taken):
+the sigma' terms and the e-modification (the "augmented backprop" form), written here from the
+paper's equations:
 
     f_hat = W^T sigma_hat,   sigma_hat = [1; sigma(z)],   z = V^T xbar,   xbar = [x_sel; 1]
     W_dot =  F sigma_hat r^T - F sigma_hat' V^T xbar r^T - kappa F ||r|| W
@@ -57,34 +47,15 @@ here from the equations, no code taken):
 sigma the logistic sigmoid, sigma_hat' = d sigma_hat / dz the (N2 + 1) x N2 Jacobian at z: a
 zero first row (the constant unit), then diag(sigma(z) (1 - sigma(z))). So, entry by entry,
 sigma_hat' V^T xbar = [0; sigma (1 - sigma) z] and sigma_hat'^T W r = sigma (1 - sigma) * (W_1: r)
-(W_1: the rows of W after the constant's). Signs: in their paper e = q_d - q, r = edot + Lambda
-e, the torque tau = f_hat + K_v r - v, and the tuning terms above carry these signs (the first
-is the Hebbian/backprop term F sigma_hat r^T, the second its Taylor correction -F sigma_hat'
-V^T xbar r^T, the last the e-modification); here e = theta1d - theta1, u = f_hat + K_D L s
-(P-17) and r = L s, the same signs. F = F I, G = G I, kappa the scenario's.
-Their robustifying term v = -K_Z (||Z_hat||_F + Z_M) r is left out: the paper's law (P-17) has
-none, and the comparison is of the compensators alone.
+(W_1: the rows of W after the constant's). Signs: theirs (e = q_d - q, r = edot + Lambda e,
+tau = f_hat + K_v r - v) are ours (e = theta1d - theta1, u = f_hat + K_D L s (P-17), r = L s).
+F = F I, G = G I, kappa the config's. Their robustifying term v = -K_Z (||Z_hat||_F + Z_M) r is
+left out: the paper's law (P-17) has none.
 
 Sizes: xbar has x_sel (19 entries: the union of neural.PAPER_INPUTS, i.e. all of x but theta1d
-of the base q1, on which f does not depend by the symmetry about the vertical axis) and a 1;
-V is 20 x N2, W is (N2 + 1) x 5. One network for all joints, as in Lewis et al.: f is one
-vector function of the same x, its joints share the structure (the same trigonometric
-functions of q3, q4 and products of rates), and a shared hidden layer tuned by all five errors
-learns those features once (five networks would split the data five ways and multiply V).
-State: W row-major ((N2 + 1) x 5) then V row-major (20 x N2), stacked. W(0) = 0, V(0) uniform
-in [-V_init, V_init], seeded with controller.two_layer.seed.
-
-Measured on the paper preset (whole task, F 10): the hidden layer's tuning makes no difference
-there: G = 0 (V held at V(0)), 1, 5, 30 and 100 all gave eps_s 0.0266 to 0.0274 rad/s, though
-at G = 100 V moves by as much as its own norm. sigma_hat'^T W r is small (W ~ 1, r ~ 0.05), and
-what helps is the output layer's gain and size (F 4 / 10 / 20: eps_s 0.054 / 0.027 / 0.015;
-40 hidden at F 10: 0.016).
-
-Plain numpy: compiled versions of the two hot parts saved under 4% of a closed-loop step
-(what each costs: benchmarks/call_costs.py).
-
-Gains (defaults, found on the paper preset over the whole task; scenario.RBFConfig,
-TwoLayerConfig): rbf width_scale 2, F_W 10; two_layer 20 hidden, F 10, G 1, kappa 0.1.
+of the base q1) and a 1; V is 20 x N2, W is (N2 + 1) x 5: one network for all joints, as in
+Lewis et al. State: W row-major ((N2 + 1) x 5) then V row-major (20 x N2), stacked. W(0) = 0,
+V(0) uniform in [-V_init, V_init], seeded with controller.two_layer.seed.
 """
 
 from __future__ import annotations

@@ -6,11 +6,8 @@
 not know any of it; the adaptive one models only the viscous part b qdot.
 
 The law is written once as symbolic expressions and evaluated by Drake's SymbolicVectorSystem,
-in C++: the plant's friction costs no Python callback per step (the station's share of a
-closed-loop step, see benchmarks/speed.py). Its one continuous state is the energy the joint
-friction has dissipated, E_f = int tau_f . qdot dt (J, never decreasing): a figure of its own,
-and the reason the law has a state at all (Drake's SymbolicVectorSystem cannot sit stateless in
-a diagram whose other systems have continuous state: it refuses the derivative call).
+in C++ (no Python callback per step). Its one continuous state is the energy the joint friction
+has dissipated, E_f = int tau_f . qdot dt (J, never decreasing). (Why both: docs/performance.md.)
 """
 
 from __future__ import annotations

@@ -1,19 +1,22 @@
 """The controller as it would run on the arm: sampled, on encoder counts, one sample late.
 
-With `hardware.control_period` T > 0 (a multiple of the plant step, 1 ms to 10 ms: 1 kHz down
-to 100 Hz), the diagram puts between the plant and the controller what a real controller has:
+With `hardware.control_period` T > 0 (a multiple of the plant step, 1 ms to 100 ms: 1 kHz down
+to 10 Hz), the station builder (diagram.py) puts between the plant and the controller what a
+real controller has:
 
 - `EncoderSampler`: at each sample t_k, the joint angles quantised to the encoders' counts
   (SPEC section 1: 141.89 counts per degree at the base, 113.51 at the shoulder and elbow,
   27.90 at the wrist) and the velocities by the backward difference of two quantised samples,
   optionally low-passed (first order, `velocity_cutoff`); held until the next sample;
-- a zero-order hold (Drake's) on the sensor's reading (lambda, F_E), sampled at t_k (the F/T sensor's own noise and
-  low-pass are `sensor.*` of the scenario);
+- a zero-order hold (Drake's) on the sensor's reading (lambda, F_E), sampled at t_k (the F/T
+  sensor's own noise and low-pass are `sensor.*` of the scenario);
 - a zero-order hold on u: the torque computed from the samples of t_k is applied from t_k+1 on
   (one sample of computation delay); over the first sample the arm gets no torque;
 - the reference sampled at t_k as well (ReferenceSource with lead 0).
 
-The weights remain continuous state, integrated at the plant step on the held inputs.
+The compensator's state (e.g. the weights) remains continuous state, integrated at the plant
+step on the held inputs. This module holds the systems and the pure functions; it imports
+nothing of the builder.
 """
 
 from __future__ import annotations
@@ -93,31 +96,4 @@ def control_period(scenario) -> float:
     return float(scenario.hardware.control_period)
 
 
-def add_sampled_io(builder, scenario, plant, model, sensor, controller):
-    """Wires the controller through the encoders and holds; returns the systems added."""
-    from pydrake.systems.primitives import ZeroOrderHold
-
-    from .reference import initial_state
-
-    T = control_period(scenario)
-    q0, _ = initial_state(scenario)
-    encoders = builder.AddNamedSystem("encoders", EncoderSampler(scenario.hardware, q0, T))
-    builder.Connect(plant.get_state_output_port(model), encoders.get_input_port())
-    builder.Connect(encoders.get_output_port(), controller.GetInputPort("plant_state"))
-    holds = {}
-    from .diagram import actuation_port, uses_legacy_inputs
-
-    pairs = (("lambda", "lambda"), ("F_E", "F_E")) if uses_legacy_inputs(controller) else (("reading", "sensor_reading"),)
-    for name, port in pairs:
-        zoh = builder.AddNamedSystem(f"hold_{name}", ZeroOrderHold(T, sensor.GetOutputPort(name).size()))
-        builder.Connect(sensor.GetOutputPort(name), zoh.get_input_port())
-        builder.Connect(zoh.get_output_port(), controller.GetInputPort(port))
-        holds[name] = zoh
-    hold_u = builder.AddNamedSystem("hold_actuation", ZeroOrderHold(T, NUM_JOINTS))
-    builder.Connect(actuation_port(builder, controller), hold_u.get_input_port())
-    builder.Connect(hold_u.get_output_port(), plant.get_actuation_input_port(model))
-    holds["actuation"] = hold_u
-    return encoders, holds
-
-
-__all__ = ["EncoderSampler", "add_sampled_io", "control_period", "count_sizes", "quantise"]
+__all__ = ["EncoderSampler", "HardwareConfig", "control_period", "count_sizes", "quantise"]

@@ -8,7 +8,8 @@
 
 `HybridForceController` is a LeafSystem that evaluates this law around a *compensator* that
 supplies f_hat and owns a continuous state with its time derivative: the neural networks
-(scorbot_drake/neural.py), a regressor with its parameter estimate, or nothing (hybrid PD).
+(scorbot_drake/neural.py), the rbf and two-layer networks (compensators.py), a regressor with
+its parameter estimate (adaptive.py), or nothing (hybrid PD).
 The law itself is compiled (`_law_signals`, `_law_step`); scorbot_drake/law.py writes it out in
 plain numpy to be read, and tests/test_law.py pins the kernels to it. Beside the controller:
 `_InputGuard` (inputs that are not finite, the sensor-fault hold), `_integral_term` (the force
@@ -21,8 +22,8 @@ Inputs, three ports, each packed by one layout that everything else reads too:
                     theta1d_ddot, lambda_d, q_d, qdot_d, qddot_d)
 
 Conventions, where the paper is silent:
-- L, J_h and J_b are evaluated at the measured q (on the table to within the contact's sink of
-  some 60 um), not at (theta1, Omega(theta1)): it is what a controller on the real arm can do.
+- L, J_h and J_b are evaluated at the measured q (on the surface to within the contact's sink,
+  docs/world.md), not at (theta1, Omega(theta1)): it is what a controller on the real arm can do.
 - The optional force integral K_I int lambda_err (ours, off in the paper preset) is one more
   continuous state after the compensator's.
 - u is clamped at the actuators' effort limits when `saturate` is set; the `saturated` output
@@ -32,13 +33,12 @@ Conventions, where the paper is silent:
   last finite one (a discrete state kept at every step) and freezes the adaptation and the
   force integral until the sensor is back; the `sensor_fault` output flags those samples.
 
-The work of a control step is split by what it depends on, so that nothing is done twice: the
+The work of a control step is split by what it depends on (why: docs/performance.md): the
 `signals` cache entry (SIGNALS: e, s, L s, nu, u_PD, the force term, and the compensator's
 `features`, e.g. the networks' hidden outputs) depends on the input ports only; the step
 (f_hat, u and the rest of DIAGNOSTICS, the packed `diagnostics` output that the actuation
 slices) on `signals` and the continuous state; the time derivatives on `signals` and the
-state. The inputs are sampled at the plant step, so with the simulator's explicit Euler a step
-costs one of each. Nothing depends on time directly.
+state. Nothing depends on time directly.
 """
 
 from __future__ import annotations
@@ -63,9 +63,6 @@ N1 = len(THETA1_INDEX)
 
 INPUTS = Layout(("plant_state", 2 * NUM_JOINTS), ("sensor_reading", READING.size), ("reference", REFERENCE.size))
 """The input ports, by name and size."""
-LEGACY_INPUTS = {"lambda": 1, "F_E": 6, "theta1d": N1, "theta1d_dot": N1, "theta1d_ddot": N1, "lambda_d": 1}
-"""The input ports a controller of one's own may still declare in place of `sensor_reading` and
-`reference` (the names before the packed ports); build_diagram wires either."""
 
 DIAGNOSTICS = Layout(
     ("actuation", NUM_JOINTS),

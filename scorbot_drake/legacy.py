@@ -25,8 +25,22 @@ _FORCE = {"ramp_hold": ("RampHold", {"force": "force", "force_ramp_time": "ramp_
 _PATH_KEYS = {"path", "center_xy", "radius", "amplitude", "direction", "waypoints", "blend_radius", "speed"}
 _FORCE_KEYS = {"force_profile", "force", "force_ramp_time", "force_levels", "force_times", "force_amplitude",
                "force_frequency"}
-OLD_KEYS = {f"task.{k}": "task.path" for k in _PATH_KEYS} | {f"task.{k}": "task.force_profile" for k in _FORCE_KEYS}
-"""Former dotted keys of task and where they live now."""
+
+
+def new_key(key: str, scenario) -> str | None:
+    """The tagged form's dotted key for a flat key of earlier versions (`task.radius` ->
+    `task.path.radius`, `surface.point` of a sphere -> `surface.center`), for the scenario's
+    kinds; None if key is not one."""
+    section, _, name = key.partition(".")
+    if section == "task" and name in _PATH_KEYS - {"path"}:
+        renames = _PATH.get(_kind_by_tag(_PATH, _tag_of(scenario.task.path)), (None, {}))[1]
+        return f"task.path.{renames[name]}" if name in renames else None
+    if section == "task" and name in _FORCE_KEYS - {"force_profile"}:
+        renames = _FORCE.get(_kind_by_tag(_FORCE, _tag_of(scenario.task.force_profile)), (None, {}))[1]
+        return f"task.force_profile.{renames[name]}" if name in renames else None
+    if section == "surface" and name == "point" and _tag_of(scenario.surface) == "Sphere":
+        return "surface.center"
+    return None
 
 
 def _tag_of(obj) -> str:

@@ -14,23 +14,17 @@ state. All networks are evaluated at once: one product of x with the stack of th
 network's rows placed at the entries of x it reads), one sigmoid, and a segment sum.
 
 Inputs x_j are chosen from x = [e, edot, theta1d, theta1d_dot, theta1d_ddot] (theta1 =
-(q1, q3, q4, q5)) plus a constant 1, by what each joint's share of f = M L theta1r_ddot +
-V1 theta1r_dot + F + G (P-16) depends on (the "paper" preset, 11, 10, 10, 12, 4 inputs):
+(q1, q3, q4, q5)) plus a constant 1 (PAPER_INPUTS; the "paper" preset, 11, 10, 10, 12, 4 inputs;
+the reasoning, from what each joint's share of f (P-16) depends on: docs/neural.md):
 
-- base q1 (11): its inertia about the vertical axis depends on the reach, i.e. on q3, q4 (q2
-  follows them through Omega); Coriolis terms couple its rate to the pitch rates; gravity does
-  not act on it. Inputs: e1, edot1, q3d, q4d, the rates and accelerations of q1d, q3d, q4d, 1.
-- shoulder q2 (10): the dependent joint, with no error of its own; it carries most of the
-  gravity load, set by the pitch angles q3, q4, and moves with them through Omega. Inputs: e3,
-  e4, q3d, q4d, the rates of q1d, q3d, q4d (centrifugal terms of the base's rate), the
+- base q1 (11): e1, edot1, q3d, q4d, the rates and accelerations of q1d, q3d, q4d, 1.
+- shoulder q2 (10): e3, e4, q3d, q4d, the rates of q1d, q3d, q4d, the accelerations of q3d,
+  q4d, 1.
+- elbow q3 (10): e3, edot3, q3d, q4d, the rates of q1d, q3d, q4d, the accelerations of q3d,
+  q4d, 1.
+- wrist pitch q4 (12): e4, edot4, q3d, q4d, q5d, the rates of q1d, q3d, q4d, q5d, the
   accelerations of q3d, q4d, 1.
-- elbow q3 (10): the same dependence, with its own error: e3, edot3, q3d, q4d, the rates of q1d,
-  q3d, q4d, the accelerations of q3d, q4d, 1.
-- wrist pitch q4 (12): gravity of the wrist and tool set by the pitch sum, the roll group's
-  orientation q5: e4, edot4, q3d, q4d, q5d, the rates of q1d, q3d, q4d, q5d, the accelerations
-  of q3d, q4d, 1.
-- roll q5 (4): a nearly axisymmetric flange about its own axis: its inertia and friction only:
-  e5, edot5, the acceleration of q5d, 1.
+- roll q5 (4): e5, edot5, the acceleration of q5d, 1.
 
 The "full" preset gives every network all 20 entries of x and the constant 1.
 """
@@ -56,7 +50,7 @@ class NeuralConfig:
 
     inputs: str = "paper"
     """Input selection: "paper" (11, 10, 10, 12, 4 inputs with the constant 1; see
-    scorbot_drake/neural.py for the reasoning) or "full" (each network takes all of x and 1)."""
+    docs/neural.md for the reasoning) or "full" (each network takes all of x and 1)."""
     hidden: list[int] = field(default_factory=lambda: [15, 15, 15, 15, 9])
     """Hidden neurons per joint network."""
     seed: int = 0
@@ -205,20 +199,8 @@ class NeuralForceCompensator(NeuralCompensator):
 
         W_j_dot = F_W sigma_j r_j - k_W F_W ||r|| W_j,   r = L s - k_lambda J_h^T lambda_err
 
-    Why: (P-23) sees only L^T (f - f_hat), and J_h L = 0, so the part of f along J_h^T (most
-    of the arm's weight) is never learned; (P-29) then leaves lambda_err ~ -lambda_0 / (K_F + 1)
-    with lambda_0 = J_h (f - f_hat) / (J_h J_h^T), some 6 N on the paper task.
-
-    Lyapunov argument. With W* the ideal weights, f - f_hat = W~^T sigma + eps (W~ = W* - W,
-    |eps| bounded on the task), and V = 1/2 s^T Mbar s + 1/2 tr(W~^T F_W^-1 W~) (P-21), the
-    new term adds to V_dot  k_lambda lambda_err J_h W~^T sigma = k_lambda lambda_err (J_h (f -
-    f_hat) - J_h eps). In steady contact the force balance along the normal (the relation behind
-    (P-29)) is J_h (f - f_hat) = -(K_F + 1) |J_h|^2 lambda_err, so the term is
-        -k_lambda (K_F + 1) |J_h|^2 lambda_err^2 - k_lambda lambda_err J_h eps,
-    negative definite in lambda_err up to the approximation error, and with the e-modification
-    on ||r|| the closed loop is uniformly ultimately bounded with |lambda_err| of the order of
-    |J_h eps| / ((K_F + 1) |J_h|^2) instead of lambda_0 / (K_F + 1). The argument is quasi-static
-    (it takes the contact's fast dynamics as settled), as (P-29) itself is.
+    so that f_hat also takes up the part of f along J_h^T, which (P-23) cannot see (J_h L = 0);
+    k_lambda = 0 is (P-23). Why, and the Lyapunov argument: docs/neural.md.
     """
 
     def __init__(self, config: NeuralConfig, k_lambda: float):

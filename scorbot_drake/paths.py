@@ -348,6 +348,75 @@ class _Blend:
         return q, T, (q2 - (q2 @ T) * T) / sp**2
 
 
+def _polygon(waypoints) -> np.ndarray:
+    """The waypoints as an n x 2 array of finite numbers, n >= 3 (ValueError otherwise)."""
+    try:
+        P = np.asarray(waypoints, float)
+    except (TypeError, ValueError):
+        raise ValueError(f"waypoints = {waypoints!r} is out of range: allowed a list of (u, v) pairs") from None
+    if P.ndim != 2 or P.shape[1] != 2 or len(P) < 3:
+        raise ValueError(f"waypoints has shape {P.shape}: allowed at least 3 (u, v) pairs, shape (n >= 3, 2)")
+    if not np.all(np.isfinite(P)):
+        raise ValueError(f"waypoints = {P.tolist()} is out of range: allowed finite numbers")
+    return P
+
+
+def _corners(P: np.ndarray, r: float):
+    """(e, L, turns, d) of the closed polygon P with blends of radius r: the segments' unit
+    directions e_i and lengths L_i, the corners' turns theta_i and tangent distances
+    d_i = r tan(|theta_i| / 2). ValueError for coinciding waypoints, a turn of 179 deg or more,
+    or blends overlapping on a segment."""
+    n = len(P)
+    E = np.roll(P, -1, axis=0) - P
+    L = np.linalg.norm(E, axis=1)
+    for i in range(n):
+        if not L[i] > 1e-12 * L.max():
+            raise ValueError(f"waypoints {i} and {(i + 1) % n} coincide ({P[i].tolist()}): allowed distinct "
+                             "consecutive waypoints (the polygon closes itself: do not repeat the first at the end)")
+    e = E / L[:, None]
+    turns = np.array([math.atan2(e[i - 1, 0] * e[i, 1] - e[i - 1, 1] * e[i, 0], e[i - 1] @ e[i])
+                      for i in range(n)])
+    for i in range(n):
+        if abs(turns[i]) >= math.radians(_MAX_TURN_DEG):
+            raise ValueError(f"corner {i} at {P[i].tolist()} turns by {math.degrees(turns[i]):.3f} deg: "
+                             f"allowed |turn| < {_MAX_TURN_DEG} deg")
+    d = np.where(np.abs(turns) < 1e-12, 0.0, r * np.tan(np.abs(turns) / 2.0))
+    for i in range(n):
+        k = (i + 1) % n
+        if d[i] + d[k] > L[i] * (1.0 + 1e-12):
+            raise ValueError(
+                f"blend_radius = {r!r}: the blends at corners {i} and {k} overlap on segment {i} "
+                f"(waypoint {i} -> {k}, length {L[i]:.6g} m): they take d_{i} + d_{k} = {d[i]:.6g} + "
+                f"{d[k]:.6g} = {d[i] + d[k]:.6g} m; allowed d_{i} + d_{k} <= {L[i]:.6g} m "
+                f"(d = blend_radius tan(|turn| / 2); reduce blend_radius)")
+    return e, L, turns, d
+
+
+def _polyline_pieces(P: np.ndarray, e, L, turns, d) -> list:
+    """The pieces in path order: half of segment 0's straight part from its middle, then each
+    corner's blend (`_Blend`, alpha by `_best_alpha`) and the next segment's straight part, and
+    the other half of segment 0's."""
+    n = len(P)
+    straight = np.maximum(L - d - np.roll(d, -1), 0.0)
+    pieces: list = []
+
+    def line(p, ei, length):
+        if length > 0.0:
+            pieces.append(_Line(p, ei, length))
+
+    start = 0.5 * ((P[0] + d[0] * e[0]) + (P[1] - d[1] * e[0]))
+    line(start, e[0], 0.5 * straight[0])
+    for k in range(1, n + 1):
+        i = k % n
+        if d[i] > 0.0:
+            alpha = _best_alpha(abs(turns[i]))
+            pieces.append(_Blend(P[i] - d[i] * e[i - 1], e[i - 1], P[i] + d[i] * e[i], e[i], alpha * d[i], i))
+        if k < n:
+            line(P[i] + d[i] * e[i], e[i], straight[i])
+    line(P[0] + d[0] * e[0], e[0], 0.5 * straight[0])
+    return pieces
+
+
 class PolylineCurve(Curve):
     """A closed polygon P_0 .. P_{n-1} (P_{n-1} joins P_0), corners rounded G2, at constant speed.
 
@@ -380,57 +449,10 @@ class PolylineCurve(Curve):
     """
 
     def __init__(self, waypoints, blend_radius: float):
-        try:
-            P = np.asarray(waypoints, float)
-        except (TypeError, ValueError):
-            raise ValueError(f"waypoints = {waypoints!r} is out of range: allowed a list of (u, v) pairs") from None
-        if P.ndim != 2 or P.shape[1] != 2 or len(P) < 3:
-            raise ValueError(f"waypoints has shape {P.shape}: allowed at least 3 (u, v) pairs, shape (n >= 3, 2)")
-        if not np.all(np.isfinite(P)):
-            raise ValueError(f"waypoints = {P.tolist()} is out of range: allowed finite numbers")
+        P = _polygon(waypoints)
         r = _positive(blend_radius, "blend_radius")
-        n = len(P)
-        E = np.roll(P, -1, axis=0) - P
-        L = np.linalg.norm(E, axis=1)
-        for i in range(n):
-            if not L[i] > 1e-12 * L.max():
-                raise ValueError(f"waypoints {i} and {(i + 1) % n} coincide ({P[i].tolist()}): allowed distinct "
-                                 "consecutive waypoints (the polygon closes itself: do not repeat the first at the end)")
-        e = E / L[:, None]
-        turns = np.array([math.atan2(e[i - 1, 0] * e[i, 1] - e[i - 1, 1] * e[i, 0], e[i - 1] @ e[i])
-                          for i in range(n)])
-        for i in range(n):
-            if abs(turns[i]) >= math.radians(_MAX_TURN_DEG):
-                raise ValueError(f"corner {i} at {P[i].tolist()} turns by {math.degrees(turns[i]):.3f} deg: "
-                                 f"allowed |turn| < {_MAX_TURN_DEG} deg")
-        d = np.where(np.abs(turns) < 1e-12, 0.0, r * np.tan(np.abs(turns) / 2.0))
-        for i in range(n):
-            k = (i + 1) % n
-            if d[i] + d[k] > L[i] * (1.0 + 1e-12):
-                raise ValueError(
-                    f"blend_radius = {r!r}: the blends at corners {i} and {k} overlap on segment {i} "
-                    f"(waypoint {i} -> {k}, length {L[i]:.6g} m): they take d_{i} + d_{k} = {d[i]:.6g} + "
-                    f"{d[k]:.6g} = {d[i] + d[k]:.6g} m; allowed d_{i} + d_{k} <= {L[i]:.6g} m "
-                    f"(d = blend_radius tan(|turn| / 2); reduce blend_radius)")
-        straight = np.maximum(L - d - np.roll(d, -1), 0.0)
-
-        pieces: list = []
-
-        def line(p, ei, length):
-            if length > 0.0:
-                pieces.append(_Line(p, ei, length))
-
-        start = 0.5 * ((P[0] + d[0] * e[0]) + (P[1] - d[1] * e[0]))
-        line(start, e[0], 0.5 * straight[0])
-        for k in range(1, n + 1):
-            i = k % n
-            if d[i] > 0.0:
-                alpha = _best_alpha(abs(turns[i]))
-                pieces.append(_Blend(P[i] - d[i] * e[i - 1], e[i - 1], P[i] + d[i] * e[i], e[i], alpha * d[i], i))
-            if k < n:
-                line(P[i] + d[i] * e[i], e[i], straight[i])
-        line(P[0] + d[0] * e[0], e[0], 0.5 * straight[0])
-
+        e, L, turns, d = _corners(P, r)
+        pieces = _polyline_pieces(P, e, L, turns, d)
         self.waypoints, self.blend_radius, self.turns, self.tangent_distances = P, r, turns, d
         self._pieces = pieces
         lengths = np.array([p.length for p in pieces])
@@ -597,8 +619,15 @@ def _built(key: str, config_object, make):
         raise ScenarioError(f"{key} !{type(config_object).__name__}: {e}") from None
 
 
+class PathKind:
+    """What every path's config has: a lap at the task's lap_period (a path may set its own)."""
+
+    def lap_period(self, lap_period: float, curve: Curve) -> float:
+        return lap_period
+
+
 @config
-class Circle:
+class Circle(PathKind):
     """The paper's path: a circle of `radius` about `center`, counter-clockwise from angle 0."""
 
     center: list[float] = field(default_factory=lambda: [0.35, 0.0])
@@ -609,12 +638,9 @@ class Circle:
     def build(self, key: str = "task.path") -> Curve:
         return _built(key, self, lambda: CircleCurve(self.center, self.radius))
 
-    def lap_period(self, lap_period: float, curve: Curve) -> float:
-        return lap_period
-
 
 @config
-class FigureEight:
+class FigureEight(PathKind):
     """A 1:2 Lissajous through `center`, of `amplitude` (A_u, A_v)."""
 
     center: list[float] = field(default_factory=lambda: [0.35, 0.0])
@@ -625,12 +651,9 @@ class FigureEight:
     def build(self, key: str = "task.path") -> Curve:
         return _built(key, self, lambda: FigureEightCurve(self.center, self.amplitude))
 
-    def lap_period(self, lap_period: float, curve: Curve) -> float:
-        return lap_period
-
 
 @config
-class Oscillation:
+class Oscillation(PathKind):
     """Back and forth along `direction` through `center`, `amplitude` either side."""
 
     center: list[float] = field(default_factory=lambda: [0.35, 0.0])
@@ -643,12 +666,9 @@ class Oscillation:
     def build(self, key: str = "task.path") -> Curve:
         return _built(key, self, lambda: OscillationCurve(self.center, self.direction, self.amplitude))
 
-    def lap_period(self, lap_period: float, curve: Curve) -> float:
-        return lap_period
-
 
 @config
-class Polyline:
+class Polyline(PathKind):
     """A closed polygon through `waypoints` with G2-rounded corners, at constant speed."""
 
     waypoints: list[list[float]] = field(default_factory=list)

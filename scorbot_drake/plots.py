@@ -206,18 +206,32 @@ def plot_run(run_dir_or_log, out_dir=None, joint: int = 2) -> list[Path]:
     log = load_run(run_dir_or_log)
     if not 1 <= joint <= 5:
         raise ValueError(f"joint = {joint} is out of range: allowed 1 to 5")
+    out_dir = _run_out_dir(run_dir_or_log, out_dir)
+    paths = [_plot_control_signal(log, joint, out_dir), _plot_forces(log, out_dir),
+             _plot_learning(log, joint, out_dir)]
+    # The path of D on the surface, in 3D (the scenario is in the log of every run since the
+    # surfaces came; older logs lack it and get Figs. 4 to 6 alone).
+    scenario = _logged_scenario(log)
+    if scenario is not None and "reference.q_d" in log and len(log["t"]):
+        paths.append(plot_path(scenario, log, out_dir / "fig7_path.png"))
+    return paths
+
+
+def _run_out_dir(run_dir_or_log, out_dir) -> Path:
+    """Where a run's figures go, made: out_dir, or by default the run's folder."""
     if out_dir is None:
         if isinstance(run_dir_or_log, dict):
             raise ValueError("out_dir is needed when the log is given as a dict")
         out_dir = Path(run_dir_or_log) if Path(run_dir_or_log).is_dir() else Path(run_dir_or_log).parent
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    j = joint - 1
-    t = log["t"]
-    label = str(log.get("meta.controller", "controller"))
-    paths = []
+    return out_dir
 
-    # Fig. 4: the parts of the control signal of one joint.
+
+def _plot_control_signal(log, joint: int, out_dir: Path) -> Path:
+    """Fig. 4: the parts of the control signal of one joint (1-based)."""
+    j, t = joint - 1, log["t"]
+    label = str(log.get("meta.controller", "controller"))
     fig, (a, b) = _new_figure(2, (11, 6.5))
     a.plot(t, log["controller.actuation"][:, j], lw=1.2, label=f"$u_{joint}$")
     a.plot(t, log["controller.f_hat"][:, j], lw=1.2, label=rf"$\hat f_{joint}$")
@@ -227,10 +241,14 @@ def plot_run(run_dir_or_log, out_dir=None, joint: int = 2) -> list[Path]:
     b.plot(t, log["controller.nu"][:, j], lw=1.0, label=rf"$\nu_{joint} = [-J_b^T F_E]_{joint}$")
     _finish(b, "[N m]", "Fig. 4b: PD part and friction-wrench cancellation")
     b.set_xlabel("t [s]")
-    paths.append(out_dir / f"fig4_joint{joint}.png")
-    fig.savefig(paths[-1], dpi=110)
+    path = out_dir / f"fig4_joint{joint}.png"
+    fig.savefig(path, dpi=110)
+    return path
 
-    # Fig. 5: forces.
+
+def _plot_forces(log, out_dir: Path) -> Path:
+    """Fig. 5: the normal and tangential forces, and the force error."""
+    t = log["t"]
     lam = log["lambda"].ravel()
     T = np.linalg.norm(log["F_E"][:, 3:], axis=1)
     mu = float(log["meta.mu"]) if "meta.mu" in log else None
@@ -244,10 +262,14 @@ def plot_run(run_dir_or_log, out_dir=None, joint: int = 2) -> list[Path]:
     b.plot(t, log["controller.lambda_err"].ravel(), lw=1.0, label=r"$\lambda_{err} = \lambda_d - \lambda$")
     _finish(b, "[N]", "Fig. 5b: force error")
     b.set_xlabel("t [s]")
-    paths.append(out_dir / "fig5_force.png")
-    fig.savefig(paths[-1], dpi=110)
+    path = out_dir / "fig5_force.png"
+    fig.savefig(path, dpi=110)
+    return path
 
-    # Fig. 6: ||L s|| and the weights of one joint's network.
+
+def _plot_learning(log, joint: int, out_dir: Path) -> Path:
+    """Fig. 6: ||L s|| and the weights of one joint's network (or the compensator's state)."""
+    j, t = joint - 1, log["t"]
     fig, (a, b) = _new_figure(2, (11, 6.5))
     a.plot(t, log["controller.L_s_norm"].ravel(), lw=1.0, label=r"$\|L s\|$")
     _finish(a, "[rad/s]", "Fig. 6a: filtered tracking error")
@@ -266,15 +288,9 @@ def plot_run(run_dir_or_log, out_dir=None, joint: int = 2) -> list[Path]:
     else:
         b.text(0.5, 0.5, "no adapted parameters in this controller", ha="center", transform=b.transAxes)
     b.set_xlabel("t [s]")
-    paths.append(out_dir / f"fig6_learning_joint{joint}.png")
-    fig.savefig(paths[-1], dpi=110)
-
-    # The path of D on the surface, in 3D (the scenario is in the log of every run since the
-    # surfaces came; older logs lack it and get Figs. 4 to 6 alone).
-    scenario = _logged_scenario(log)
-    if scenario is not None and "reference.q_d" in log and len(t):
-        paths.append(plot_path(scenario, log, out_dir / "fig7_path.png"))
-    return paths
+    path = out_dir / f"fig6_learning_joint{joint}.png"
+    fig.savefig(path, dpi=110)
+    return path
 
 
 def _logged_scenario(log):

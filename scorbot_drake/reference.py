@@ -236,51 +236,9 @@ class TaskReference:
         return out
 
     def _samples_at_once(self, times) -> dict[str, np.ndarray] | None:
-        """`at` over all times at once, on arrays: the path, its map onto the surface, the
-        normal's rates, the pitch and the roll, then the closed-form task motion
-        (`TaskIK.task_motion_many`; on a level plane with the tool "normal", the tool-down one).
-        A time whose point `at` would refuse (off the chart, on the base's axis, out of reach) is
-        handed to `at`, which raises with its message; None if `at` takes every time (a point at
-        the reach's very edge, rounding), and the samples are then taken one by one."""
-        t = np.asarray(times, float)
-        n = len(t)
-        psi, psi_dot, psi_ddot = path_angle(t, self.task)
-        c, dc, ddc = self.curve.at_many(psi)
-        uv_dot = dc * psi_dot[:, None]
-        uv_ddot = ddc * psi_dot[:, None] ** 2 + dc * psi_ddot[:, None]
-        q5 = self.roll(psi, psi_dot, psi_ddot)
-        motion, bad = None, np.zeros(n, bool)
-        surface_motion = self.surface.motion_many(c, uv_dot, uv_ddot)
-        if surface_motion is not None:
-            p, p_dot, p_ddot = surface_motion
-            tool_down = self.task.tool == "normal" and self._down_on_a_level_plane
-            if tool_down:  # the normal constant, D on the plane offset by rho (the paper's table)
-                D = (p + self.rho * self.surface.n, p_dot, p_ddot)
-            else:
-                nrm = self.surface.normal_rates_many(p, p_dot, p_ddot)
-                D = tuple(x + self.rho * dn for x, dn in zip((p, p_dot, p_ddot), nrm))
-            bad = np.hypot(D[0][:, 0], D[0][:, 1]) < 1e-6
-            if not bad.any():
-                if tool_down:
-                    gamma, out_of_plane = np.full(n, -math.pi / 2), np.zeros(n)
-                    motion = self.kinematics.task.tool_down_motion_many(D[0][:, :2], D[1][:, :2], D[2][:, :2], *q5)
-                else:
-                    if self.task.tool == "normal":
-                        *pitch, out_of_plane = tool_pitch_rates_many(*(-x for x in nrm), *base_angle_rates(*D))
-                    else:
-                        pitch, out_of_plane = (np.full(n, math.radians(self.task.tool_pitch)), np.zeros(n),
-                                               np.zeros(n)), np.zeros(n)
-                    gamma = pitch[0]
-                    motion = self.kinematics.task.task_motion_many(*D, tuple(pitch), q5)
-        if motion is None:  # the first time `at` refuses names it
-            for k in np.flatnonzero(bad) if bad.any() else range(n):
-                self.at(t[k])
-            return None  # `at` took every time (a point at the reach's very edge): one by one
-        q, qdot, qddot = motion
-        return {"t": t, "psi": psi, "p_d": c, "q_d": q, "qdot_d": qdot, "qddot_d": qddot,
-                "theta1d": q[:, THETA1_INDEX], "theta1d_dot": qdot[:, THETA1_INDEX],
-                "theta1d_ddot": qddot[:, THETA1_INDEX], "lambda_d": self.force_profile.at_many(t), "p_D_d": D[0],
-                "gamma_d": gamma, "out_of_plane": out_of_plane}
+        """`at` over all times at once, on arrays (`samples_at_once`); None if `at` takes every
+        time, and the samples are then taken one by one."""
+        return samples_at_once(self, times)
 
     def sample_times(self, dt: float | None = None) -> np.ndarray:
         """0, dt, 2 dt, ... up to the first grid time >= the duration (dt: the plant step)."""
@@ -306,6 +264,62 @@ class TaskReference:
         if dt not in self._samples_every:
             self._samples_every[dt] = [self.at(t) for t in self.sample_times(dt)]
         return self._samples_every[dt]
+
+
+def samples_at_once(ref: TaskReference, times) -> dict[str, np.ndarray] | None:
+    """`ref.at` over all times at once, on arrays: the path, its map onto the surface, the
+    normal's rates, the pitch and the roll, then the closed-form task motion
+    (`TaskIK.task_motion_many`; on a level plane with the tool "normal", the tool-down one).
+    A time whose point `at` would refuse (off the chart, on the base's axis, out of reach) is
+    handed to `at`, which raises with its message; None if `at` takes every time (a point at
+    the reach's very edge, rounding), and the samples are then taken one by one."""
+    t = np.asarray(times, float)
+    psi, psi_dot, psi_ddot = path_angle(t, ref.task)
+    c, dc, ddc = ref.curve.at_many(psi)
+    uv_dot = dc * psi_dot[:, None]
+    uv_ddot = ddc * psi_dot[:, None] ** 2 + dc * psi_ddot[:, None]
+    q5 = ref.roll(psi, psi_dot, psi_ddot)
+    bad, D, gamma, out_of_plane, motion = _joints_many(ref, c, uv_dot, uv_ddot, q5)
+    if motion is None:  # the first time `at` refuses names it
+        for k in np.flatnonzero(bad) if bad.any() else range(len(t)):
+            ref.at(t[k])
+        return None  # `at` took every time (a point at the reach's very edge): one by one
+    q, qdot, qddot = motion
+    return {"t": t, "psi": psi, "p_d": c, "q_d": q, "qdot_d": qdot, "qddot_d": qddot,
+            "theta1d": q[:, THETA1_INDEX], "theta1d_dot": qdot[:, THETA1_INDEX],
+            "theta1d_ddot": qddot[:, THETA1_INDEX], "lambda_d": ref.force_profile.at_many(t), "p_D_d": D[0],
+            "gamma_d": gamma, "out_of_plane": out_of_plane}
+
+
+def _joints_many(ref: TaskReference, uv, uv_dot, uv_ddot, q5):
+    """(bad, D, gamma, out_of_plane, (q, qdot, qddot)) at the path points uv (k x 2) with their
+    rates and the roll q5: point D's motion, the tool's pitch and the task motion. The motion is
+    None where the arrays cannot take every point: off the surface's chart, on the base's axis
+    (flagged in bad), or out of reach."""
+    n = len(uv)
+    bad = np.zeros(n, bool)
+    surface_motion = ref.surface.motion_many(uv, uv_dot, uv_ddot)
+    if surface_motion is None:
+        return bad, None, None, None, None
+    p, p_dot, p_ddot = surface_motion
+    tool_down = ref.task.tool == "normal" and ref._down_on_a_level_plane
+    if tool_down:  # the normal constant, D on the plane offset by rho (the paper's table)
+        D = (p + ref.rho * ref.surface.n, p_dot, p_ddot)
+    else:
+        nrm = ref.surface.normal_rates_many(p, p_dot, p_ddot)
+        D = tuple(x + ref.rho * dn for x, dn in zip((p, p_dot, p_ddot), nrm))
+    bad = np.hypot(D[0][:, 0], D[0][:, 1]) < 1e-6
+    if bad.any():
+        return bad, D, None, None, None
+    task = ref.kinematics.task
+    if tool_down:
+        motion = task.tool_down_motion_many(D[0][:, :2], D[1][:, :2], D[2][:, :2], *q5)
+        return bad, D, np.full(n, -math.pi / 2), np.zeros(n), motion
+    if ref.task.tool == "normal":
+        *pitch, out_of_plane = tool_pitch_rates_many(*(-x for x in nrm), *base_angle_rates(*D))
+    else:
+        pitch, out_of_plane = (np.full(n, math.radians(ref.task.tool_pitch)), np.zeros(n), np.zeros(n)), np.zeros(n)
+    return bad, D, pitch[0], out_of_plane, task.task_motion_many(*D, tuple(pitch), q5)
 
 
 def stack_samples(samples: list[ReferenceSample]) -> dict[str, np.ndarray]:

@@ -77,18 +77,14 @@ def _sym_times(k, x, out):
         out[1], out[2] = x[2], x[1]
 
 
-@njit(cache=True)
-def add_id_regressor(S, R_link, p_link, v, vdot, a0_linear, scale, Y):
-    """Y (n x 10 n) += scale Y_id at (v, vdot) with base acceleration (0, a0_linear), the chain
-    at the q of `link_frames`: Y_id pi = M(q) vdot + c(q, v) - tau_g(q) for a0 = -g."""
-    n = S.shape[0]
-    V = np.zeros(6)  # twist of the link before, space frame
-    A = np.zeros(6)
-    A[3:] = a0_linear
-    Vb = np.empty((n, 6))  # each link's twist and its derivative, in its body frame
-    Ab = np.empty((n, 6))
-    for i in range(n):
-        # A_i = A_{i-1} + S_i' vdot_i + [V_{i-1}, S_i'] qdot_i, the bracket (w x w2, w x v2 + v x w2).
+@njit(cache=True, inline="always")
+def _link_motions(S, R_link, p_link, v, vdot, V, A, Vb, Ab):
+    """Each link's twist and its derivative in its body frame, into the rows of Vb and Ab (n x 6),
+    by the outward recursion V_i = V_{i-1} + S_i' v_i, A_i = A_{i-1} + S_i' vdot_i + [V_{i-1}, S_i'] v_i;
+    V and A (6) hold the base's (V = 0, A = (0, a_0)) on entry. Inlined (numba IR) into
+    `add_id_regressor`, whose machine code is then that of one function."""
+    for i in range(S.shape[0]):
+        # The bracket [V_{i-1}, S_i'] = (w x w2, w x v2 + v x w2).
         w, u = V[:3], V[3:]
         s_w, s_v = S[i, :3], S[i, 3:]
         A[0] += S[i, 0] * vdot[i] + (w[1] * s_w[2] - w[2] * s_w[1]) * v[i]
@@ -101,6 +97,19 @@ def add_id_regressor(S, R_link, p_link, v, vdot, a0_linear, scale, Y):
             V[k] += S[i, k] * v[i]
         _in_body(R_link[i], p_link[i], V, Vb[i])
         _in_body(R_link[i], p_link[i], A, Ab[i])
+
+
+@njit(cache=True)
+def add_id_regressor(S, R_link, p_link, v, vdot, a0_linear, scale, Y):
+    """Y (n x 10 n) += scale Y_id at (v, vdot) with base acceleration (0, a0_linear), the chain
+    at the q of `link_frames`: Y_id pi = M(q) vdot + c(q, v) - tau_g(q) for a0 = -g."""
+    n = S.shape[0]
+    V = np.zeros(6)  # twist of the link before, space frame
+    A = np.zeros(6)
+    A[3:] = a0_linear
+    Vb = np.empty((n, 6))  # each link's twist and its derivative, in its body frame
+    Ab = np.empty((n, 6))
+    _link_motions(S, R_link, p_link, v, vdot, V, A, Vb, Ab)
     Phi = np.empty((6, 10))
     Xb = np.empty(6)
     acc = np.empty(3)

@@ -74,78 +74,112 @@ def _rotation_to(direction: np.ndarray):
 
 def replay_html(scenario, log: dict, fps: float = 25.0) -> str:
     """The 3D replay of a logged run, as Meshcat's static HTML (one file, scripts inside)."""
-    from pydrake.geometry import (Cylinder, Mesh, Meshcat, MeshcatAnimation, MeshcatVisualizer, MeshcatVisualizerParams,
-                                  Rgba, Role)
-    from pydrake.math import RigidTransform
-    from pydrake.systems.framework import DiagramBuilder
-
     from .metrics import tip_points
     from .surfaces import surface_from_config
-    from .world import add_world
 
-    drake_log = logging.getLogger("drake")
-    level = drake_log.level
-    drake_log.setLevel(logging.WARNING)  # not the "listening at" line: nothing connects to it
-    try:
-        meshcat = Meshcat()
-    finally:
-        drake_log.setLevel(level)
-    builder = DiagramBuilder()
-    world = add_world(builder, scenario)
-    params = MeshcatVisualizerParams()
-    params.role = Role.kIllustration
-    params.publish_period = 1.0 / fps
-    visualizer = MeshcatVisualizer.AddToBuilder(builder, world.scene_graph, meshcat, params)
-    diagram = builder.Build()
-    context = diagram.CreateDefaultContext()
-    plant = world.plant
-    plant_context = plant.GetMyMutableContextFromRoot(context)
-    vis_context = visualizer.GetMyContextFromRoot(context)
-
-    t = log["t"]
-    q = log["plant_state"][:, :5]
+    replay = _Replay(scenario, fps)
     p_D, p_D_d, normals = tip_points(log, scenario, with_normals=True)
     surface = surface_from_config(scenario)
     rho = scenario.tip.rho
-    desired_contact = p_D_d - rho * normals
-    target = desired_contact.mean(axis=0) if len(desired_contact) else np.array([0.3, 0.0, 0.0])
-    view = np.array([0.25, -0.6, 0.4])
-    meshcat.SetCameraPose(target + view, target)
-    # The force runs along the tool's axis, inside its links: the arrow is drawn ARROW_OFFSET
-    # beside the contact point, towards the viewer, at the contact's height.
-    beside = ARROW_OFFSET * np.array([view[0], view[1], 0.0]) / np.hypot(view[0], view[1])
-    meshcat.SetProperty("/Grid", "visible", False)
-    step = max(1, len(p_D_d) // 2000)
-    meshcat.SetLine("/desired_path", np.ascontiguousarray(desired_contact[::step].T), 3.0, Rgba(0.1, 0.1, 0.1, 1.0))
+    beside = replay.draw_scene(p_D_d - rho * normals)
 
-    with tempfile.TemporaryDirectory() as tmp:
-        cone = _cone_obj(Path(tmp) / "cone.obj", radius=0.008, height=0.02)
-        red = Rgba(0.85, 0.15, 0.1, 1.0)
-        meshcat.SetObject("/contact_force/shaft", Cylinder(0.003, 1.0), red)
-        meshcat.SetObject("/contact_force/head", Mesh(str(cone)), red)
-        recording = visualizer.StartRecording(set_transforms_while_recording=False)
-        wrench = log.get("wrench_D_W")
-        frames = np.arange(0.0, t[-1] + 1e-9, 1.0 / fps) if len(t) else np.zeros(0)
-        for frame, time in enumerate(frames):
-            k = min(int(np.searchsorted(t, time)), len(t) - 1)
-            context.SetTime(float(time))
-            plant.SetPositions(plant_context, world.model, q[k])
-            visualizer.ForcedPublish(vis_context)
-            force = wrench[k, 3:] if wrench is not None else np.zeros(3)
-            length = FORCE_SCALE * float(np.linalg.norm(force))
-            foot = p_D[k] - rho * surface.gradient(p_D[k]) if rho else p_D[k]
-            visible = length > 1e-4 and np.all(np.isfinite(force))
-            R = _rotation_to(force) if visible else _rotation_to(np.array([0.0, 0.0, 1.0]))
-            recording.SetTransform(frame, "/contact_force", RigidTransform(R, foot + beside))
-            recording.SetTransform(frame, "/contact_force/shaft", RigidTransform([0.0, 0.0, max(length, 1e-4) / 2]))
-            recording.SetProperty(frame, "/contact_force/shaft", "scale", [1.0, 1.0, max(length, 1e-4)])
-            recording.SetTransform(frame, "/contact_force/head", RigidTransform([0.0, 0.0, max(length, 1e-4)]))
-            recording.SetProperty(frame, "/contact_force", "visible", bool(visible))
-        visualizer.StopRecording()
-        recording.set_loop_mode(MeshcatAnimation.LoopMode.kLoopRepeat)  # it plays on until paused
-        recording.set_repetitions(1_000_000)
-        visualizer.PublishRecording()
-        return meshcat.StaticHtml()
+    def contact_point(k):  # D, or for a ball tip the foot of D on the surface
+        return p_D[k] - rho * surface.gradient(p_D[k]) if rho else p_D[k]
+
+    return replay.record(log, contact_point, beside)
+
+
+def _quiet_meshcat():
+    """A Meshcat of its own, without its "listening at" line: nothing connects to it."""
+    from pydrake.geometry import Meshcat
+
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    drake_log.setLevel(logging.WARNING)
+    try:
+        return Meshcat()
+    finally:
+        drake_log.setLevel(level)
+
+
+class _Replay:
+    """The world drawn in a Meshcat of its own, and the recording of a logged run in it."""
+
+    def __init__(self, scenario, fps: float):
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
+        from pydrake.systems.framework import DiagramBuilder
+
+        from .world import add_world
+
+        self.meshcat = _quiet_meshcat()
+        self.fps = fps
+        builder = DiagramBuilder()
+        self.world = add_world(builder, scenario)
+        params = MeshcatVisualizerParams()
+        params.role = Role.kIllustration
+        params.publish_period = 1.0 / fps
+        self.visualizer = MeshcatVisualizer.AddToBuilder(builder, self.world.scene_graph, self.meshcat, params)
+        self.diagram = builder.Build()
+        self.context = self.diagram.CreateDefaultContext()
+        self.plant_context = self.world.plant.GetMyMutableContextFromRoot(self.context)
+        self.vis_context = self.visualizer.GetMyContextFromRoot(self.context)
+
+    def draw_scene(self, desired_contact: np.ndarray):
+        """Aims the camera at the desired contact path and draws it; the force arrow's offset."""
+        from pydrake.geometry import Rgba
+
+        target = desired_contact.mean(axis=0) if len(desired_contact) else np.array([0.3, 0.0, 0.0])
+        view = np.array([0.25, -0.6, 0.4])
+        self.meshcat.SetCameraPose(target + view, target)
+        # The force runs along the tool's axis, inside its links: the arrow is drawn ARROW_OFFSET
+        # beside the contact point, towards the viewer, at the contact's height.
+        beside = ARROW_OFFSET * np.array([view[0], view[1], 0.0]) / np.hypot(view[0], view[1])
+        self.meshcat.SetProperty("/Grid", "visible", False)
+        step = max(1, len(desired_contact) // 2000)
+        self.meshcat.SetLine("/desired_path", np.ascontiguousarray(desired_contact[::step].T), 3.0,
+                             Rgba(0.1, 0.1, 0.1, 1.0))
+        return beside
+
+    def record(self, log: dict, contact_point, beside) -> str:
+        """Records the logged arm and contact force at fps frames per second; the static HTML."""
+        from pydrake.geometry import Cylinder, Mesh, MeshcatAnimation, Rgba
+
+        t = log["t"]
+        q = log["plant_state"][:, :5]
+        with tempfile.TemporaryDirectory() as tmp:
+            cone = _cone_obj(Path(tmp) / "cone.obj", radius=0.008, height=0.02)
+            red = Rgba(0.85, 0.15, 0.1, 1.0)
+            self.meshcat.SetObject("/contact_force/shaft", Cylinder(0.003, 1.0), red)
+            self.meshcat.SetObject("/contact_force/head", Mesh(str(cone)), red)
+            recording = self.visualizer.StartRecording(set_transforms_while_recording=False)
+            wrench = log.get("wrench_D_W")
+            frames = np.arange(0.0, t[-1] + 1e-9, 1.0 / self.fps) if len(t) else np.zeros(0)
+            for frame, time in enumerate(frames):
+                k = min(int(np.searchsorted(t, time)), len(t) - 1)
+                self.context.SetTime(float(time))
+                self.world.plant.SetPositions(self.plant_context, self.world.model, q[k])
+                self.visualizer.ForcedPublish(self.vis_context)
+                force = wrench[k, 3:] if wrench is not None else np.zeros(3)
+                _record_force(recording, frame, force, contact_point(k) + beside)
+            self.visualizer.StopRecording()
+            recording.set_loop_mode(MeshcatAnimation.LoopMode.kLoopRepeat)  # it plays on until paused
+            recording.set_repetitions(1_000_000)
+            self.visualizer.PublishRecording()
+            return self.meshcat.StaticHtml()
+
+
+def _record_force(recording, frame: int, force: np.ndarray, where: np.ndarray) -> None:
+    """The contact-force arrow in one frame: FORCE_SCALE long per newton, its tail at where."""
+    from pydrake.math import RigidTransform
+
+    length = FORCE_SCALE * float(np.linalg.norm(force))
+    visible = length > 1e-4 and np.all(np.isfinite(force))
+    R = _rotation_to(force) if visible else _rotation_to(np.array([0.0, 0.0, 1.0]))
+    recording.SetTransform(frame, "/contact_force", RigidTransform(R, where))
+    recording.SetTransform(frame, "/contact_force/shaft", RigidTransform([0.0, 0.0, max(length, 1e-4) / 2]))
+    recording.SetProperty(frame, "/contact_force/shaft", "scale", [1.0, 1.0, max(length, 1e-4)])
+    recording.SetTransform(frame, "/contact_force/head", RigidTransform([0.0, 0.0, max(length, 1e-4)]))
+    recording.SetProperty(frame, "/contact_force", "visible", bool(visible))
 
 
 def _img(path: Path) -> str:

@@ -67,6 +67,7 @@ class Scenario:
     """Everything a run needs. Defaults are the paper preset."""
 
     name: str = "paper"
+    """The run's name in its files and plots (default: the file's stem)."""
     base: str = ""
     """A scenario this one starts from (a name in scenarios/ or a path): its values are the
     defaults that the keys of this file override. Empty: the defaults of this module."""
@@ -75,12 +76,15 @@ class Scenario:
     simulator: SimulatorConfig = field(default_factory=lambda: SimulatorConfig(
         integration_scheme="explicit_euler", max_step_size=0.001, use_error_control=False))
     gravity: list[float] = field(default_factory=lambda: [0.0, 0.0, -9.81])
+    """[m/s^2], world frame."""
     robot: RobotConfig = field(default_factory=RobotConfig)
     joint_friction: JointFrictionConfig = field(default_factory=JointFrictionConfig)
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
     table: TableConfig = field(default_factory=TableConfig)
     tip: typing.Union[tuple(world.TIPS)] = field(default_factory=Pad)
+    """The tool's tip (world.py): the flat pad, or a ball whose centre is point D."""
     surface: typing.Union[tuple(surfaces.SURFACES)] = field(default_factory=surfaces.Table)
+    """The task's contact surface (surfaces.py): the table's top, or a solid beside it."""
     sensor: SensorConfig = field(default_factory=SensorConfig)
     task: TaskConfig = field(default_factory=TaskConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)

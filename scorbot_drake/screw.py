@@ -12,12 +12,8 @@ before it. `ScrewChain.from_plant` reads w_i, p_i and M from the Drake plant its
 chain is the URDF's and cannot drift from it; tests/test_kinematics.py holds it to Drake's
 CalcJacobianSpatialVelocity and CalcPoseInWorld at random q to 1e-12.
 
-Why it exists: the controller needs h, J_h, L and J_b once per plant step. Drake's calls give
-them in about 15 us on a warm cache, but inside a closed loop, between two contact solves that
-evict the caches, the same calls cost 40 to 50 us (92 with the caches flushed before each
-call); this kernel (numba, explicit loops, no Python objects inside) costs 3 us warm and about
-20 us flushed, and ConstraintKinematics.evaluate as a whole 6 to 8 us warm and 16 to 22 in the
-loop (benchmarks/call_costs.py, benchmarks/loop_breakdown.py).
+Compiled (numba, explicit loops, no Python objects inside) for the controller's once-per-step
+h, J_h, L and J_b (why, and what it costs against Drake's calls: docs/performance.md).
 """
 
 from __future__ import annotations

@@ -109,104 +109,163 @@ def simulate(
     "interrupted" naming the signal; a run that goes wrong (checks.*) stops with status "failed"."""
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    t_end = reference_duration(TaskReference.timed(scenario)) if duration is None else float(duration)
-    if not t_end > 0:
-        raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
+    t_end = _run_length(scenario, duration)
     out_path = Path(out_dir) if out_dir is not None else None
     if out_path is not None:
         check_out_dir(out_path)
     name = controller if isinstance(controller, str) else type(controller).__name__
-    station, context, simulator = prepare(scenario, controller)
-    status, reason = "completed", ""
-    stream = sys.stderr
-    meta = _meta(scenario, station, name)
-    head = {"scenario": scenario.name, "controller": name, "duration": t_end}
-    checkpoints = None
-    if out_path is not None:
-        atomic_write_text(out_path / "scenario.yaml", dump_scenario(scenario))
-        checkpoints = Checkpointer(out_path, meta, head)
-    checks = RunChecks(scenario)
-    wall0 = time.perf_counter()
-    simulator.Initialize()
-    # A stop signal sets a flag that the loop reads between chunks, so that it never has to
-    # travel through Drake's C++ (where it could surface as some other error); a second one
-    # raises at once.
-    interrupt = {"requested": None}
-
-    def on_signal(signum, frame):
-        if interrupt["requested"]:
-            raise KeyboardInterrupt
-        interrupt["requested"] = STOP_SIGNALS.get(signum, f"signal {signum}")
-
-    previous = {}
-    if threading.current_thread() is threading.main_thread():
-        previous = {sig: signal.signal(sig, on_signal) for sig in STOP_SIGNALS}
-    changes = scheduled_changes(scenario, station)  # faults that change the plant mid-run
-    written = 0  # samples checked (and checkpointed) so far
-    checkpoint_wall = 0.0  # the wall time the checks and checkpoints took
-    next_checkpoint = checkpoint_period
+    run = _Run(scenario, name, *prepare(scenario, controller), t_end, out_path)
+    stream = sys.stderr if progress else None
+    run.start()
+    stop = _StopRequest()
+    stop.install()
+    changes = scheduled_changes(scenario, run.station)  # faults that change the plant mid-run
     try:
-        t = 0.0
-        while t < t_end - 1e-12:
-            if interrupt["requested"]:
-                raise KeyboardInterrupt
-            t = min(t + chunk, t_end)
-            if changes and changes[0][0] < t:
-                t = max(changes[0][0], context.get_time())
-            simulator.AdvanceTo(t)
-            while changes and changes[0][0] <= t + 1e-12:
-                changes.pop(0)[1](context)
-            if t >= next_checkpoint - 1e-12 or t >= t_end - 1e-12:
-                t_ck = time.perf_counter()
-                next_checkpoint += checkpoint_period
-                new = collect_log(station, context, start=written)
-                written += len(new["t"])
-                problem = checks.check(new)
-                if checkpoints is not None:
-                    checkpoints.write(new, context.get_time())
-                checkpoint_wall += time.perf_counter() - t_ck
-                if problem:
-                    status, reason = "failed", problem
-                    break
-            if progress:
-                _progress(context.get_time(), t_end, time.perf_counter() - wall0, stream)
-    except KeyboardInterrupt:
-        status, reason = "interrupted", f"interrupted by {interrupt['requested'] or STOP_SIGNALS[signal.SIGINT]}"
-    except Exception as e:  # a solver failure or a non-finite signal: keep what we have
-        if interrupt["requested"]:
-            status, reason = "interrupted", f"interrupted by {interrupt['requested']}"
-        else:
-            status, reason = "failed", f"{type(e).__name__}: {str(e).strip().splitlines()[0] if str(e).strip() else ''}"
+        status, reason = run.advance(changes, stop, chunk, checkpoint_period, stream)
+    except (KeyboardInterrupt, Exception) as e:  # a solver failure or a non-finite signal: keep what we have
+        status, reason = _stopped_by(e, stop.requested)
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-    wall = time.perf_counter() - wall0
+        stop.restore()
+    wall = time.perf_counter() - run.wall0
     if progress:
         stream.write("\n")
-    t_stop = context.get_time()
-    log = collect_log(station, context)
-    metrics = {
-        "scenario": scenario.name,
-        "controller": name,
-        "status": status,
-        "stopped_at": t_stop,
-        "reason": reason,
-        "duration": t_end,
-        "wall_time": wall,
-        "real_time_factor": t_stop / wall if wall > 0 else float("nan"),
-        "checkpoint_wall_time": checkpoint_wall,
-    }
-    if log.get("t") is not None and len(log["t"]):
-        metrics.update(compute_metrics(log, scenario))
-    else:
-        log["t"] = np.zeros(0)
-    log.update(meta)
-    if out_path is not None:
-        atomic_savez(out_path / "log.npz", compressed=True, **log)
-        atomic_write_text(out_path / "metrics.json", json.dumps(metrics, indent=2) + "\n")
-        checkpoints.remove()  # the whole log is in log.npz now
-        metrics["out_dir"] = str(out_path)
-    return metrics
+    return run.finish(status, reason, wall)
+
+
+def _run_length(scenario: Scenario, duration: float | None) -> float:
+    """The simulated time of the run: the task's, or `duration`; a ScenarioError unless > 0."""
+    t_end = reference_duration(TaskReference.timed(scenario)) if duration is None else float(duration)
+    if not t_end > 0:
+        raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
+    return t_end
+
+
+class _StopRequest:
+    """The stop signal (STOP_SIGNALS) that came during a run, read by the loop between chunks."""
+
+    def __init__(self):
+        self.requested = None  # what stopped the run, as STOP_SIGNALS names it
+        self._previous = {}
+
+    def install(self) -> None:
+        """Catches STOP_SIGNALS instead of their handlers (only the main thread can)."""
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {sig: signal.signal(sig, self._on_signal) for sig in STOP_SIGNALS}
+
+    def _on_signal(self, signum, frame) -> None:
+        """Sets the flag, so that the signal never travels through Drake's C++; a second raises."""
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = STOP_SIGNALS.get(signum, f"signal {signum}")
+
+    def restore(self) -> None:
+        """Gives the signals back to the handlers they had before `install`."""
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+
+
+def _stopped_by(error: BaseException, requested: str | None) -> tuple[str, str]:
+    """(status, reason) of a run that an exception ended: interrupted by a signal, or failed."""
+    if isinstance(error, KeyboardInterrupt):
+        return "interrupted", f"interrupted by {requested or STOP_SIGNALS[signal.SIGINT]}"
+    if requested:
+        return "interrupted", f"interrupted by {requested}"
+    return "failed", f"{type(error).__name__}: {str(error).strip().splitlines()[0] if str(error).strip() else ''}"
+
+
+class _Run:
+    """One run between its chunks: the station, its checks and checkpoints, the samples so far."""
+
+    def __init__(self, scenario: Scenario, name: str, station: Station, context, simulator: Simulator,
+                 t_end: float, out_path: Path | None):
+        self.scenario, self.name, self.t_end, self.out_path = scenario, name, t_end, out_path
+        self.station, self.context, self.simulator = station, context, simulator
+        self.meta = _meta(scenario, station, name)
+        self.checkpoints = None
+        if out_path is not None:
+            atomic_write_text(out_path / "scenario.yaml", dump_scenario(scenario))
+            head = {"scenario": scenario.name, "controller": name, "duration": t_end}
+            self.checkpoints = Checkpointer(out_path, self.meta, head)
+        self.checks = RunChecks(scenario)
+        self.written = 0  # samples checked (and checkpointed) so far
+        self.checkpoint_wall = 0.0  # the wall time the checks and checkpoints took
+        self.wall0 = None
+
+    def start(self) -> None:
+        """Starts the wall clock and initialises the simulator."""
+        self.wall0 = time.perf_counter()
+        self.simulator.Initialize()
+
+    def advance(self, changes: list, stop: _StopRequest, chunk: float, checkpoint_period: float,
+                stream) -> tuple[str, str]:
+        """Advances to t_end in chunks; ("failed", problem) when the checks find one, else
+        ("completed", ""). stream: where the progress bar goes, or None."""
+        next_checkpoint = checkpoint_period
+        t = 0.0
+        while t < self.t_end - 1e-12:
+            if stop.requested:
+                raise KeyboardInterrupt
+            t = self._advance_chunk(t, chunk, changes)
+            if t >= next_checkpoint - 1e-12 or t >= self.t_end - 1e-12:
+                next_checkpoint += checkpoint_period
+                problem = self._checkpoint()
+                if problem:
+                    return "failed", problem
+            if stream is not None:
+                _progress(self.context.get_time(), self.t_end, time.perf_counter() - self.wall0, stream)
+        return "completed", ""
+
+    def _advance_chunk(self, t: float, chunk: float, changes: list) -> float:
+        """Advances one chunk (or up to the next fault) and applies the faults now due; the new t."""
+        t = min(t + chunk, self.t_end)
+        if changes and changes[0][0] < t:
+            t = max(changes[0][0], self.context.get_time())
+        self.simulator.AdvanceTo(t)
+        while changes and changes[0][0] <= t + 1e-12:
+            changes.pop(0)[1](self.context)
+        return t
+
+    def _checkpoint(self):
+        """Checks the samples logged since the last checkpoint and writes them; the problem found."""
+        t_ck = time.perf_counter()
+        new = collect_log(self.station, self.context, start=self.written)
+        self.written += len(new["t"])
+        problem = self.checks.check(new)
+        if self.checkpoints is not None:
+            self.checkpoints.write(new, self.context.get_time())
+        self.checkpoint_wall += time.perf_counter() - t_ck
+        return problem
+
+    def finish(self, status: str, reason: str, wall: float) -> dict:
+        """The metrics of the whole log; with out_path, log.npz and metrics.json written."""
+        t_stop = self.context.get_time()
+        log = collect_log(self.station, self.context)
+        metrics = {
+            "scenario": self.scenario.name,
+            "controller": self.name,
+            "status": status,
+            "stopped_at": t_stop,
+            "reason": reason,
+            "duration": self.t_end,
+            "wall_time": wall,
+            "real_time_factor": t_stop / wall if wall > 0 else float("nan"),
+            "checkpoint_wall_time": self.checkpoint_wall,
+        }
+        if log.get("t") is not None and len(log["t"]):
+            metrics.update(compute_metrics(log, self.scenario))
+        else:
+            log["t"] = np.zeros(0)
+        log.update(self.meta)
+        if self.out_path is not None:
+            self._write(log, metrics)
+        return metrics
+
+    def _write(self, log: dict, metrics: dict) -> None:
+        """Writes log.npz and metrics.json, drops the checkpoints and notes out_dir in metrics."""
+        atomic_savez(self.out_path / "log.npz", compressed=True, **log)
+        atomic_write_text(self.out_path / "metrics.json", json.dumps(metrics, indent=2) + "\n")
+        self.checkpoints.remove()  # the whole log is in log.npz now
+        metrics["out_dir"] = str(self.out_path)
 
 
 def _meta(scenario: Scenario, station: Station, name: str) -> dict:

@@ -44,7 +44,7 @@ import numpy as np
 from pydrake.geometry import Box, Cylinder as DrakeCylinder, Sphere as DrakeSphere
 from pydrake.math import RigidTransform, RotationMatrix
 
-from .checks import between, config, nonneg, nonzero_vector, positive, vector
+from .checks import config, finite, nonneg, nonzero_vector, positive, require, vector
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -428,26 +428,35 @@ class Table:
 
 
 @config
-class Body:
-    """The compliant hydroelastic solid that a surface other than the table adds to the world."""
+class Material:
+    """A compliant hydroelastic solid's material: the table's, or a task surface's body's."""
 
     hydroelastic_modulus: float = 1.0e7
-    """E [Pa]."""
-    resolution_hint: float = 0.005
-    """[m], the tetrahedral mesh's edge length (a box needs none)."""
+    """E [Pa]. The pressure gradient of a compliant box is E / (thickness / 2)."""
     mu: float = 0.2
     """Coulomb friction, static and dynamic; the tip takes the same (the pair has mu)."""
     hunt_crossley_dissipation: float = 10.0
-    """[s/m]"""
+    """[s/m], used by the TAMSI and lagged approximations."""
     relaxation_time: float = 0.0
-    """[s], SAP only."""
+    """[s], used by SAP and similar only. Drake counts 0.1 s for a geometry that sets none."""
 
-    def check(self, key: str = "surface") -> None:
+    def check(self, key: str) -> None:
         positive(self.hydroelastic_modulus, f"{key}.hydroelastic_modulus")
-        positive(self.resolution_hint, f"{key}.resolution_hint")
-        between(self.mu, f"{key}.mu", 0, 2)
+        require(finite(self.mu) and 0 <= self.mu <= 2, f"{key}.mu", "0 <= mu <= 2", self.mu)
         nonneg(self.hunt_crossley_dissipation, f"{key}.hunt_crossley_dissipation")
         nonneg(self.relaxation_time, f"{key}.relaxation_time")
+
+
+@config
+class Body(Material):
+    """The compliant hydroelastic solid that a surface other than the table adds to the world."""
+
+    resolution_hint: float = 0.005
+    """[m], the tetrahedral mesh's edge length (a box needs none)."""
+
+    def check(self, key: str = "surface") -> None:
+        super().check(key)
+        positive(self.resolution_hint, f"{key}.resolution_hint")
 
 
 @config

@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import legacy
 from .compare import Job, run_job
 from .controllers import check_controller_spec
 from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario, validate
@@ -79,7 +80,9 @@ def _field(scenario: Scenario, key: str):
         names = [f.name for f in dataclasses.fields(obj)] if dataclasses.is_dataclass(obj) else []
         if part not in names:
             where = ".".join(parts[:i]) or "the scenario"
-            raise ScenarioError(f"--vary key '{key}': '{part}' is not a field of {where} (fields: {', '.join(names)})")
+            new = legacy.new_key(key, scenario)
+            now = f"; the key of earlier versions is now {new}" if new else ""
+            raise ScenarioError(f"--vary key '{key}': '{part}' is not a field of {where} (fields: {', '.join(names)}){now}")
         if i == len(parts) - 1:
             value = getattr(obj, part)
             if not isinstance(value, (int, float, list)) or isinstance(value, bool):
@@ -141,6 +144,35 @@ def sweep(
     """Runs the sweep (or what of it is missing in out_dir/rows.csv); returns the summary."""
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
+    varies = _checked_arguments(scenario, varies, samples, controllers, duration)
+    out_dir = Path(out_dir)
+    check_out_dir(out_dir)
+    from .reference import validate_reference
+
+    validate_reference(scenario)  # the base task, once, before any process starts (each run checks its own)
+    drawn = draw(scenario, varies, samples, seed)
+    keys = [v.key for v in varies]
+    table = _RowsFile(out_dir / "rows.csv", ["sample", "controller", *keys, *COLUMNS_END], progress)
+    jobs = [
+        (i, values, Job(f"sample{i}_{c}", c, None, dump_scenario(s), None, duration))
+        for i, values, s in drawn
+        for c in controllers
+        if (i, c) not in table.done
+    ]
+    table.start(jobs)
+    if jobs:
+        if address:
+            _run_on_dask(address, [job for _, _, job in jobs], table.record)
+        else:
+            _run_locally([job for _, _, job in jobs], workers, table.record)
+    summary = summarise(table.rows, keys, list(controllers), scenario.name, samples)
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    plot_summary(table.rows, list(controllers), out_dir / "summary.png")
+    return summary
+
+
+def _checked_arguments(scenario: Scenario, varies, samples, controllers, duration) -> list[Vary]:
+    """The varies parsed against the scenario, after checking them, samples, controllers, duration."""
     varies = [v if isinstance(v, Vary) else parse_vary(v, scenario) for v in varies]
     if not varies:
         raise ScenarioError("give at least one --vary KEY=LOW:HIGH")
@@ -150,67 +182,59 @@ def sweep(
         check_controller_spec(c)
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
-    out_dir = Path(out_dir)
-    check_out_dir(out_dir)
-    from .reference import validate_reference
+    return varies
 
-    validate_reference(scenario)  # the base task, once, before any process starts (each run checks its own)
-    drawn = draw(scenario, varies, samples, seed)
-    keys = [v.key for v in varies]
-    rows_path = out_dir / "rows.csv"
-    columns = ["sample", "controller", *keys, *COLUMNS_END]
-    rows = _read_rows(rows_path)
-    if rows and list(rows[0].keys()) != columns:
-        raise ScenarioError(f"{rows_path} holds another sweep (columns {list(rows[0].keys())}): use another --out")
-    # Keep each finished (sample, controller) once: a row cut short by a kill (its status
-    # missing) or written twice is dropped, and what is missing runs again.
-    kept, done = [], set()
-    for r in rows:
-        try:
-            key = (int(r["sample"]), r["controller"])
-        except (TypeError, ValueError):
-            continue
-        if r.get("status") in ("completed", "failed") and r.get("reason") is not None and key not in done:
-            done.add(key)
-            kept.append(r)
-    rows = kept
-    jobs = [
-        (i, values, Job(f"sample{i}_{c}", c, None, dump_scenario(s), None, duration))
-        for i, values, s in drawn
-        for c in controllers
-        if (i, c) not in done
-    ]
-    tmp = rows_path.with_name(rows_path.name + ".tmp")
-    with tmp.open("w", newline="") as f:  # rewrite the kept rows (atomically), then append as runs end
-        writer = csv.DictWriter(f, fieldnames=columns)
-        writer.writeheader()
-        writer.writerows(rows)
-    os.replace(tmp, rows_path)
-    by_label = {job.label: (i, values, job) for i, values, job in jobs}
 
-    def record(m: dict) -> None:
-        i, values, job = by_label[m["label"]]
+class _RowsFile:
+    """rows.csv: the finished runs kept from before, and each run's row appended as it ends."""
+
+    def __init__(self, path: Path, columns: list[str], progress=None):
+        self.path, self.columns, self.progress = path, columns, progress
+        rows = _read_rows(path)
+        if rows and list(rows[0].keys()) != columns:
+            raise ScenarioError(f"{path} holds another sweep (columns {list(rows[0].keys())}): use another --out")
+        self.rows, self.done = self._kept(rows)
+        self.by_label = {}
+
+    @staticmethod
+    def _kept(rows: list[dict]) -> tuple[list[dict], set]:
+        """Each finished (sample, controller) once: a row cut short by a kill (its status missing)
+        or written twice is dropped, and what is missing runs again."""
+        kept, done = [], set()
+        for r in rows:
+            try:
+                key = (int(r["sample"]), r["controller"])
+            except (TypeError, ValueError):
+                continue
+            if r.get("status") in ("completed", "failed") and r.get("reason") is not None and key not in done:
+                done.add(key)
+                kept.append(r)
+        return kept, done
+
+    def start(self, jobs: list[tuple[int, dict, Job]]) -> None:
+        """Rewrites the kept rows (atomically) and expects the rows of jobs, (sample, values, job)."""
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        with tmp.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=self.columns)
+            writer.writeheader()
+            writer.writerows(self.rows)
+        os.replace(tmp, self.path)
+        self.by_label = {job.label: (i, values, job) for i, values, job in jobs}
+
+    def record(self, m: dict) -> None:
+        """Appends a finished run's row, on disk before the next; an interrupted run is no row."""
+        i, values, job = self.by_label[m["label"]]
         row = {"sample": i, "controller": job.controller, **values, **{k: m.get(k, "") for k in COLUMNS_END}}
         row["reason"] = str(row["reason"]).replace("\n", " ")
         if row["status"] == "interrupted":
             return  # not kept: it runs again next time
-        with rows_path.open("a", newline="") as f:  # one whole line, on disk before the next
-            csv.DictWriter(f, fieldnames=columns).writerow(row)
+        with self.path.open("a", newline="") as f:  # one whole line, on disk before the next
+            csv.DictWriter(f, fieldnames=self.columns).writerow(row)
             f.flush()
             os.fsync(f.fileno())
-        rows.append({k: str(v) for k, v in row.items()})
-        if progress:
-            progress(row)
-
-    if jobs:
-        if address:
-            _run_on_dask(address, [job for _, _, job in jobs], record)
-        else:
-            _run_locally([job for _, _, job in jobs], workers, record)
-    summary = summarise(rows, keys, list(controllers), scenario.name, samples)
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    plot_summary(rows, list(controllers), out_dir / "summary.png")
-    return summary
+        self.rows.append({k: str(v) for k, v in row.items()})
+        if self.progress:
+            self.progress(row)
 
 
 def _lost(job: Job, e: Exception) -> dict:

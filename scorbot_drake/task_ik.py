@@ -30,17 +30,9 @@ class DHGeometry:
     a3: float  # forearm
     d5: float  # wrist axis to point D
 
-
-
-class TaskIK:
-    """The task's IK on the arm of a ConstraintKinematics (its plant, point D and surface)."""
-
-    def __init__(self, kinematics):
-        self._kin = kinematics
-        self.dh = self._read_dh_geometry()
-
-    def _read_dh_geometry(self) -> DHGeometry:
-        plant = self._kin.plant
+    @classmethod
+    def from_plant(cls, plant, frame_name: str) -> "DHGeometry":
+        """The lengths from the joint origins and frame D (frame_name) of an arm plant at q = 0."""
         ctx = plant.CreateDefaultContext()
         plant.SetPositions(ctx, np.zeros(5))
 
@@ -48,8 +40,8 @@ class TaskIK:
             return plant.GetJointByName(joint_name).frame_on_child().CalcPoseInWorld(ctx).translation()
 
         p_shoulder, p_elbow, p_wrist = (origin(n) for n in JOINT_NAMES[1:4])
-        p_D = plant.GetFrameByName(self._kin.frame_name).CalcPoseInWorld(ctx).translation()
-        return DHGeometry(
+        p_D = plant.GetFrameByName(frame_name).CalcPoseInWorld(ctx).translation()
+        return cls(
             d1=float(p_shoulder[2]),
             a1=float(p_shoulder[0]),
             a2=float(p_elbow[0] - p_shoulder[0]),
@@ -57,31 +49,87 @@ class TaskIK:
             d5=float(p_D[0] - p_wrist[0]),
         )
 
+
+def closed_form_ik(g: DHGeometry, p, gamma: float, q5: float) -> np.ndarray:
+    """`TaskIK.task_ik` from the DH geometry g: q1 = atan2(y, x); the wrist sits d5 back along
+    the tool's axis, and (q2, q3) is the planar two-link solution for it relative to the shoulder,
+    elbow up. Raises ValueError naming the point when it is out of reach."""
+    x, y, z = float(p[0]), float(p[1]), float(p[2])
+    r = math.hypot(x, y)
+    u = r - g.d5 * math.cos(gamma) - g.a1
+    w = z - g.d5 * math.sin(gamma) - g.d1
+    c3 = (u * u + w * w - g.a2**2 - g.a3**2) / (2 * g.a2 * g.a3)
+    if not -1.0 <= c3 <= 1.0:
+        dist = math.hypot(u, w)
+        raise ValueError(
+            f"point (x, y, z) = ({x:.4f}, {y:.4f}, {z:.4f}) m is out of reach with the tool at pitch "
+            f"{math.degrees(gamma):.1f} deg: the wrist would be {dist:.4f} m from the shoulder, the "
+            f"arm reaches {abs(g.a2 - g.a3):.4f} to {g.a2 + g.a3:.4f} m (tip radius {r:.4f} m)"
+        )
+    q3 = -math.acos(c3)
+    q2 = math.atan2(w, u) - math.atan2(g.a3 * math.sin(q3), g.a2 + g.a3 * math.cos(q3))
+    q4 = gamma - q2 - q3
+    return np.array([math.atan2(y, x), q2, q3, q4, float(q5)])
+
+
+def closed_form_motion_many(g: DHGeometry, p, p_dot, p_ddot, gamma, q5):
+    """`TaskIK.task_motion_many` from the DH geometry g: q by the planar two-link solution of the
+    wrist, its rates by differentiating it (docs/kinematics.md); None if a point is out of reach."""
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    xd, yd, zd = p_dot[:, 0], p_dot[:, 1], p_dot[:, 2]
+    xdd, ydd, zdd = p_ddot[:, 0], p_ddot[:, 1], p_ddot[:, 2]
+    ga, ga_d, ga_dd = gamma
+    cg, sg = np.cos(ga), np.sin(ga)
+    r = np.hypot(x, y)
+    u = r - g.d5 * cg - g.a1  # the wrist d5 back along the tool's axis
+    w = z - g.d5 * sg - g.d1
+    c3 = (u * u + w * w - g.a2**2 - g.a3**2) / (2 * g.a2 * g.a3)
+    if not np.all((c3 >= -1.0) & (c3 <= 1.0)):
+        return None
+    q3 = -np.arccos(c3)
+    q2 = np.arctan2(w, u) - np.arctan2(g.a3 * np.sin(q3), g.a2 + g.a3 * np.cos(q3))
+    q = np.column_stack([np.arctan2(y, x), q2, q3, ga - q2 - q3, q5[0]])
+    r2 = x * x + y * y
+    r = np.sqrt(r2)
+    q1d = (x * yd - y * xd) / r2
+    rd = (x * xd + y * yd) / r
+    q1dd = (x * ydd - y * xdd - 2.0 * r * rd * q1d) / r2
+    rdd = (xd * xd + yd * yd + x * xdd + y * ydd - rd * rd) / r
+    ud = rd + g.d5 * sg * ga_d
+    wd = zd - g.d5 * cg * ga_d
+    udd = rdd + g.d5 * (cg * ga_d**2 + sg * ga_dd)
+    wdd = zdd + g.d5 * (sg * ga_d**2 - cg * ga_dd)
+    s2, c2 = np.sin(q2), np.cos(q2)
+    s23, c23 = np.sin(q2 + q3), np.cos(q2 + q3)
+    j11, j12 = -g.a2 * s2 - g.a3 * s23, -g.a3 * s23
+    j21, j22 = g.a2 * c2 + g.a3 * c23, g.a3 * c23
+    det = j11 * j22 - j12 * j21
+    q2d, q3d = (j22 * ud - j12 * wd) / det, (-j21 * ud + j11 * wd) / det
+    q23d = q2d + q3d
+    b1 = udd + g.a2 * c2 * q2d**2 + g.a3 * c23 * q23d**2
+    b2 = wdd + g.a2 * s2 * q2d**2 + g.a3 * s23 * q23d**2
+    q2dd, q3dd = (j22 * b1 - j12 * b2) / det, (-j21 * b1 + j11 * b2) / det
+    qdot = np.column_stack([q1d, q2d, q3d, ga_d - q23d, q5[1]])
+    qddot = np.column_stack([q1dd, q2dd, q3dd, ga_dd - (q2dd + q3dd), q5[2]])
+    return q, qdot, qddot
+
+
+class TaskIK:
+    """The task's IK on the arm of a ConstraintKinematics (its plant, point D and surface): the
+    closed forms of its DH geometry (`closed_form_ik`, `closed_form_motion_many`), the table's
+    tool-down case, and the same through the kinematics' Jacobians."""
+
+    def __init__(self, kinematics):
+        self._kin = kinematics
+        self.dh = DHGeometry.from_plant(kinematics.plant, kinematics.frame_name)
+
     def task_ik(self, p, gamma: float, q5: float = 0.0) -> np.ndarray:
         """q with point D at p (3), the tool's axis at the pitch gamma = q2 + q3 + q4 in the
         arm's pitch plane (cos(gamma) e_r + sin(gamma) e_z; -pi/2 points down), elbow up
-        (q3 < 0) and roll q5. Closed form from the DH geometry (SPEC section 1): q1 = atan2(y, x);
-        the wrist sits d5 back along the tool's axis, and (q2, q3) is the planar two-link solution
-        for it relative to the shoulder. q1 is in (-pi, pi]: a path across the -x axis would jump
-        by 2 pi, but it lies beyond the base's +-155 deg range anyway. Raises ValueError naming the
-        point when it is out of reach."""
-        g = self.dh
-        x, y, z = float(p[0]), float(p[1]), float(p[2])
-        r = math.hypot(x, y)
-        u = r - g.d5 * math.cos(gamma) - g.a1
-        w = z - g.d5 * math.sin(gamma) - g.d1
-        c3 = (u * u + w * w - g.a2**2 - g.a3**2) / (2 * g.a2 * g.a3)
-        if not -1.0 <= c3 <= 1.0:
-            dist = math.hypot(u, w)
-            raise ValueError(
-                f"point (x, y, z) = ({x:.4f}, {y:.4f}, {z:.4f}) m is out of reach with the tool at pitch "
-                f"{math.degrees(gamma):.1f} deg: the wrist would be {dist:.4f} m from the shoulder, the "
-                f"arm reaches {abs(g.a2 - g.a3):.4f} to {g.a2 + g.a3:.4f} m (tip radius {r:.4f} m)"
-            )
-        q3 = -math.acos(c3)
-        q2 = math.atan2(w, u) - math.atan2(g.a3 * math.sin(q3), g.a2 + g.a3 * math.cos(q3))
-        q4 = gamma - q2 - q3
-        return np.array([math.atan2(y, x), q2, q3, q4, float(q5)])
+        (q3 < 0) and roll q5, in closed form (`closed_form_ik`). q1 is in (-pi, pi]: a path across
+        the -x axis would jump by 2 pi, but it lies beyond the base's +-155 deg range anyway.
+        Raises ValueError naming the point when it is out of reach."""
+        return closed_form_ik(self.dh, p, gamma, q5)
 
     def tool_down_ik(self, x: float, y: float, q5: float = 0.0) -> np.ndarray:
         """q with point D at (x, y) on the horizontal plane surface (the paper's table), the tool
@@ -141,55 +189,10 @@ class TaskIK:
     def task_motion_many(self, p, p_dot, p_ddot, gamma, q5):
         """(q, qdot, qddot), each k x 5, of the task map at the points p (k x 3) of D with their
         rates p_dot, p_ddot (k x 3), the pitch gamma and the roll q5 (each a triple of k arrays:
-        value, rate, second rate), in closed form from the DH geometry; None if a point is out of
-        reach (`task_ik` names it). `task_motion_by_jacobian` is the same through the Jacobian,
-        and a test holds the two together.
-
-        q is `task_ik`. With x = r cos q1, y = r sin q1 and the wrist's planar pair
-        u = r - d5 cos(gamma) - a1 = a2 c2 + a3 c23, w = z - d5 sin(gamma) - d1 = a2 s2 + a3 s23:
-            q1dot = (x ydot - y xdot) / r^2,  rdot = (x xdot + y ydot) / r,
-            udot = rdot + d5 sin(gamma) gammadot,  wdot = zdot - d5 cos(gamma) gammadot,
-            J23 (q2dot, q3dot) = (udot, wdot),  J23 (q2ddot, q3ddot) = (uddot, wddot) + (a2 c2 q2dot^2 +
-            a3 c23 q23dot^2, a2 s2 q2dot^2 + a3 s23 q23dot^2),  q4 = gamma - q2 - q3.
-        """
-        g = self.dh
-        x, y, z = p[:, 0], p[:, 1], p[:, 2]
-        xd, yd, zd = p_dot[:, 0], p_dot[:, 1], p_dot[:, 2]
-        xdd, ydd, zdd = p_ddot[:, 0], p_ddot[:, 1], p_ddot[:, 2]
-        ga, ga_d, ga_dd = gamma
-        cg, sg = np.cos(ga), np.sin(ga)
-        r = np.hypot(x, y)
-        u = r - g.d5 * cg - g.a1  # the wrist d5 back along the tool's axis
-        w = z - g.d5 * sg - g.d1
-        c3 = (u * u + w * w - g.a2**2 - g.a3**2) / (2 * g.a2 * g.a3)
-        if not np.all((c3 >= -1.0) & (c3 <= 1.0)):
-            return None
-        q3 = -np.arccos(c3)
-        q2 = np.arctan2(w, u) - np.arctan2(g.a3 * np.sin(q3), g.a2 + g.a3 * np.cos(q3))
-        q = np.column_stack([np.arctan2(y, x), q2, q3, ga - q2 - q3, q5[0]])
-        r2 = x * x + y * y
-        r = np.sqrt(r2)
-        q1d = (x * yd - y * xd) / r2
-        rd = (x * xd + y * yd) / r
-        q1dd = (x * ydd - y * xdd - 2.0 * r * rd * q1d) / r2
-        rdd = (xd * xd + yd * yd + x * xdd + y * ydd - rd * rd) / r
-        ud = rd + g.d5 * sg * ga_d
-        wd = zd - g.d5 * cg * ga_d
-        udd = rdd + g.d5 * (cg * ga_d**2 + sg * ga_dd)
-        wdd = zdd + g.d5 * (sg * ga_d**2 - cg * ga_dd)
-        s2, c2 = np.sin(q2), np.cos(q2)
-        s23, c23 = np.sin(q2 + q3), np.cos(q2 + q3)
-        j11, j12 = -g.a2 * s2 - g.a3 * s23, -g.a3 * s23
-        j21, j22 = g.a2 * c2 + g.a3 * c23, g.a3 * c23
-        det = j11 * j22 - j12 * j21
-        q2d, q3d = (j22 * ud - j12 * wd) / det, (-j21 * ud + j11 * wd) / det
-        q23d = q2d + q3d
-        b1 = udd + g.a2 * c2 * q2d**2 + g.a3 * c23 * q23d**2
-        b2 = wdd + g.a2 * s2 * q2d**2 + g.a3 * s23 * q23d**2
-        q2dd, q3dd = (j22 * b1 - j12 * b2) / det, (-j21 * b1 + j11 * b2) / det
-        qdot = np.column_stack([q1d, q2d, q3d, ga_d - q23d, q5[1]])
-        qddot = np.column_stack([q1dd, q2dd, q3dd, ga_dd - (q2dd + q3dd), q5[2]])
-        return q, qdot, qddot
+        value, rate, second rate), in closed form from the DH geometry (`closed_form_motion_many`);
+        None if a point is out of reach (`task_ik` names it). `task_motion_by_jacobian` is the
+        same through the Jacobian, and a test holds the two together."""
+        return closed_form_motion_many(self.dh, p, p_dot, p_ddot, gamma, q5)
 
     def tool_down_rates(self, q, p_dot, p_ddot, q5_dot: float, q5_ddot: float):
         """(qdot, qddot) of the tool-down task map at q on the table, exactly (`task_motion`'s

@@ -1,28 +1,25 @@
 """The SCORBOT-ER 4pc and its world: the arm's plant, the compliant table and the tip pad.
 
-The contact design (SPEC section 2), chosen by measurement (numbers in README and in
-tests/test_contact.py):
+The contact (SPEC section 2; the design's reasons and measurements: docs/world.md):
 
-- The table is a compliant hydroelastic box, top at z = table.top_z, E = 1e7 Pa, 50 mm thick.
+- The table is a compliant hydroelastic box, top at z = table.top_z, E = 1e7 Pa, 50 mm thick
+  (TableConfig).
 - The tip is a rigid hydroelastic 20 x 20 mm flat pad whose side walls are undercut (a 12-triangle
-  frustum, 14 x 14 mm top 3 mm above the 20 x 20 mm face). Its contact normals stay vertical, so
-  the friction the solver reports is mu exactly; spheres plow through the faceted contact at a
-  discrete step and over-report it (T/N 0.22-0.42). The undercut walls face upward by 63 deg, so
-  Drake discards them and no side-wall friction arises when the pad sinks into the table.
+  frustum, 14 x 14 mm top 3 mm above the 20 x 20 mm face): its contact normals stay vertical,
+  and its side walls take no part in the contact when the pad sinks into the table.
 - The discrete contact approximation is 'lagged' with Hunt-Crossley dissipation 10 s/m on both
-  geometries. SAP lifts a sliding contact by about (dt + tau) mu v and, with any relaxation time,
-  makes the flat pad chatter.
+  geometries.
 - mu is set on both geometries: Drake combines two friction coefficients as 2 mu1 mu2 / (mu1 + mu2),
   which is mu when both are equal.
 
-Only the pad carries collision geometry on the arm: the links cannot touch the table in the task,
-and one contact pair keeps the step cheap.
+Only the pad carries collision geometry on the arm.
 
-A task on another surface (scenario.surface, scorbot_drake/surfaces.py) adds that surface's solid
-as one more compliant hydroelastic geometry beside the table, of its own modulus, mu and
-dissipation; the tip then takes the surface's mu. A ball tip (tip.shape "ball") takes the pad's
-place on the tool: a sphere whose lowest point, with the tool pointing down, is where the pad's
-face was, and point D is its centre (frame `tool_ball_center`); the pad keeps its visual only.
+A task on another surface (`surface: !Sphere {...}`, `!Plane`, `!Cylinder`;
+scorbot_drake/surfaces.py) adds that surface's solid as one more compliant hydroelastic geometry
+beside the table, of its own modulus, mu and dissipation; the tip then takes the surface's mu. A
+ball tip (`tip: !Ball {...}`) takes the pad's place on the tool: a sphere whose lowest point, with
+the tool pointing down, is where the pad's face was, and point D is its centre (frame
+`tool_ball_center`); the pad keeps its visual only.
 """
 
 from __future__ import annotations
@@ -52,8 +49,9 @@ from .arm import (  # noqa: F401  (the names, also read from here)
     BALL_CENTER_FRAME, BASE_BODY, FLANGE_BODY, JOINT_NAMES, MODEL_NAME, NUM_JOINTS, SENSOR_JOINT, SURFACE_GEOMETRY,
     TABLE_GEOMETRY, TIP_GEOMETRY, TOOL_BODY, TOOL_TIP_FRAME,
 )
-from .checks import config, between, check_finite, finite, nonneg, positive, require, vector
+from .checks import between, check_finite, config, nonneg, positive, require, vector
 from .resources import MODEL_URL, add_package, resolve
+from .surfaces import Body, Material
 
 
 @config
@@ -78,34 +76,22 @@ class RobotConfig:
 
 
 @config
-class TableConfig:
-    """The compliant hydroelastic table, its top at z = top_z (SPEC section 2)."""
+class TableConfig(Material):
+    """The compliant hydroelastic table, its top at z = top_z (SPEC section 2), of its material."""
 
     top_z: float = 0.0
     """Height of the table top in the world frame [m]."""
     center_xy: list[float] = field(default_factory=lambda: [0.3, 0.0])
     size_xy: list[float] = field(default_factory=lambda: [0.8, 0.8])
     thickness: float = 0.05
-    """[m]. The pressure gradient of a compliant box is E / (thickness / 2)."""
-    hydroelastic_modulus: float = 1.0e7
-    """E [Pa]."""
-    mu: float = 0.2
-    """Coulomb friction, static and dynamic. Set on both table and tip, so the pair has mu."""
-    hunt_crossley_dissipation: float = 10.0
-    """[s/m], used by the TAMSI and lagged approximations."""
-    relaxation_time: float = 0.0
-    """[s], used by SAP and similar only. Drake counts 0.1 s for a geometry that sets none."""
+    """[m]"""
+
     def check(self, key: str = "table") -> None:
+        super().check(key)
         check_finite(self.top_z, f"{key}.top_z")
         vector(self.center_xy, f"{key}.center_xy", 2)
         vector(self.size_xy, f"{key}.size_xy", 2, positive)
         positive(self.thickness, f"{key}.thickness")
-        positive(self.hydroelastic_modulus, f"{key}.hydroelastic_modulus")
-        require(finite(self.mu) and 0 <= self.mu <= 2, f"{key}.mu", "0 <= mu <= 2", self.mu)
-        nonneg(self.hunt_crossley_dissipation, f"{key}.hunt_crossley_dissipation")
-        nonneg(self.relaxation_time, f"{key}.relaxation_time")
-
-
 
 
 @config
@@ -230,8 +216,6 @@ def surface_properties(scenario: Scenario) -> ProximityProperties:
 def add_surface(plant: MultibodyPlant, scenario: Scenario):
     """Registers the task's surface (unless it is the table itself) as a compliant body on the
     world; returns its GeometryId, or None."""
-    from .surfaces import Body
-
     if not isinstance(scenario.surface, Body):
         return None
     shape, X_WS = scenario.surface.build(scenario).shape_and_pose()

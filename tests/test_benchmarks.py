@@ -1,6 +1,7 @@
 """The speed benchmark runs from a fresh process and writes figures that make sense (it is
 timed on a real machine by `make bench`; here only shortened, so that it never rots)."""
 
+import ast
 import json
 import math
 import subprocess
@@ -137,3 +138,30 @@ def test_ablation_replays_stand_in_exactly_for_what_they_replace():
         q = world.plant.GetPositions(world.plant.GetMyContextFromRoot(simulator.get_context()), world.model)
         assert np.array_equal(q, q_end), (case, q - q_end)
         assert np.ptp(log["controller.actuation"], axis=0).max() > 0.5  # a real run: the torques vary
+
+
+def test_benchmarks_import_one_another_without_a_circle():
+    """The benchmarks share benchmarks/_harness.py, which imports none of them: among
+    benchmarks/*.py (imports inside functions counted) the imports form no circle."""
+    scripts = {p.stem: p for p in (REPO / "benchmarks").glob("*.py")}
+    graph = {}
+    for name, path in scripts.items():
+        tree = ast.parse(path.read_text())
+        used = {alias.name.split(".")[0] for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names}
+        used |= {node.module.split(".")[0] for node in ast.walk(tree)
+                 if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module}
+        graph[name] = (used & set(scripts)) - {name}
+    assert graph["_harness"] == set()
+    done, on_path = set(), []
+
+    def visit(name):
+        assert name not in on_path, " -> ".join(on_path[on_path.index(name):] + [name])
+        if name not in done:
+            on_path.append(name)
+            for other in sorted(graph[name]):
+                visit(other)
+            on_path.pop()
+            done.add(name)
+
+    for name in sorted(graph):
+        visit(name)

@@ -1,7 +1,9 @@
 """The hardware mode: the encoder sampler alone against closed forms, and the sampled closed loop
 (inputs held over a control period, the controller's work done once per sample)."""
 
+import ast
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,6 +11,7 @@ from numpy.testing import assert_allclose
 from pydrake.systems.analysis import Simulator
 
 from scorbot_drake import load_scenario, simulate
+from scorbot_drake import hardware
 from scorbot_drake.hardware import EncoderSampler, count_sizes, quantise
 from scorbot_drake.scenario import HardwareConfig, ScenarioError
 from scorbot_drake.controllers import make_controller
@@ -95,3 +98,12 @@ def test_hardware_loop_at_1kHz_tracks_close_to_the_ideal():
     assert hw["eps_s"] < 1.5 * ideal["eps_s"], (hw["eps_s"], ideal["eps_s"])
     assert hw["max_abs_lambda_err_after_ramp"] < 1.2 * ideal["max_abs_lambda_err_after_ramp"]
     assert hw["max_W_fro"] < 2.0
+
+
+def test_hardware_module_imports_nothing_of_the_builder():
+    """hardware.py holds the systems and the pure functions; the builder (diagram.py) wires them,
+    so the import points one way (no import inside a function either)."""
+    tree = ast.parse(Path(hardware.__file__).read_text())
+    imported = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
+    imported |= {alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names}
+    assert not {name for name in imported if name and name.split(".")[-1] in ("diagram", "simulate")}, imported

@@ -68,7 +68,7 @@ def test_wrong_type_is_refused(tmp_path):
         ("robot: {urdf: nowhere/arm.urdf}", "robot.urdf", "existing URDF"),
         ("surface: !Sphere {radius: -0.1}", "surface.radius", "> 0"),
         ("surface: !Plane {normal: [0, 0, 0]}", "surface.normal", "non-zero"),
-        ("surface: !Cylinder {mu: 3}", "surface.mu", "0 to 2"),
+        ("surface: !Cylinder {mu: 3}", "surface.mu", "0 <= mu <= 2"),
         ("tip: !Ball {radius: 0.2}", "tip.radius", "0.001 to 0.05 m"),
         ("task: {path: !Polyline {waypoints: [[0.3, 0], [0.4, 0], [0.4, 0.1]], speed: -1}}", "task.path.speed",
          ">= 0"),
@@ -188,7 +188,8 @@ def test_the_flat_form_of_earlier_versions_is_read_with_a_warning_naming_the_new
 
 
 def test_every_shipped_scenario_is_in_the_tagged_form():
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         for name in available_scenarios():
             load_scenario(name)
+    assert [str(w.message) for w in caught] == []

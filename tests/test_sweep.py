@@ -85,3 +85,15 @@ def test_sweep_on_a_local_dask_cluster(tmp_path):
 def test_no_scheduler_is_one_clear_error(tmp_path):
     with pytest.raises(ScenarioError, match="no Dask scheduler at 'tcp://127.0.0.1:1'"):
         sweep("paper", ["table.mu=0.15:0.3"], 1, tmp_path, duration=0.1, address="tcp://127.0.0.1:1")
+
+
+def test_a_varied_key_of_earlier_versions_is_refused_naming_its_new_form():
+    from scorbot_drake.sweep import apply
+
+    s = load_scenario("paper")
+    with pytest.raises(ScenarioError, match=r"'task.radius'.*now task\.path\.radius"):
+        apply(s, "task.radius", 1.0)
+    with pytest.raises(ScenarioError, match=r"now task\.force_profile\.ramp_time"):
+        apply(s, "task.force_ramp_time", 1.0)
+    apply(s, "task.path.radius", 0.04)
+    assert s.task.path.radius == 0.04

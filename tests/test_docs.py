@@ -1,0 +1,46 @@
+"""The documentation that is written from the code stays equal to it.
+
+Pinned: docs/scenario.md is what `scorbot-drake keys` prints (every key of every config class,
+tagged kinds included); every key of the shipped scenarios appears in it; the controllers' list
+names every registered controller."""
+
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_load_data
+
+from scorbot_drake.cli import main
+from scorbot_drake.keys import reference_markdown
+from scorbot_drake.registry import BUILTIN
+from scorbot_drake.resources import scenario_dir
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_the_scenario_reference_is_up_to_date():
+    assert (ROOT / "docs" / "scenario.md").read_text() == reference_markdown(), (
+        "docs/scenario.md is stale: write it anew with `scorbot-drake keys > docs/scenario.md`")
+
+
+def _keys(tree, prefix=""):
+    for k, v in tree.items():
+        if k == "_tag":
+            continue
+        yield f"{prefix}{k}"
+        if isinstance(v, dict):
+            yield from _keys(v, f"{prefix}{k}.")
+
+
+def test_every_key_of_the_shipped_scenarios_is_documented():
+    text = reference_markdown()
+    for path in sorted(scenario_dir().glob("*.yaml")):
+        for key in _keys(yaml_load_data(path.read_text()) or {}):
+            assert f"`{key}`" in text, f"{path.name}: {key} is not in docs/scenario.md"
+
+
+def test_the_cli_lists_keys_and_controllers(capsys):
+    assert main(["keys"]) == 0
+    assert capsys.readouterr().out == reference_markdown()
+    assert main(["controllers"]) == 0
+    out = capsys.readouterr().out
+    for e in BUILTIN:
+        assert e.name in out and e.summary in out
