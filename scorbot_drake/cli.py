@@ -74,15 +74,32 @@ def _cmd_simulate(args) -> int:
 
 
 def _write_report(folder) -> bool:
-    """The run's report.html (figures, metrics, 3D replay); a failure to draw it is said, not raised."""
+    """The run's report.html (figures, metrics, 3D replay); a failure to draw it is said, and
+    noted in the run's metrics.json as `"report": "failed: ..."`, not raised: the log and the
+    metrics are written before it."""
     from .report import write_report
 
     try:
         print(f"  wrote {write_report(folder)}")
         return True
     except Exception as e:  # the run's own files are written; the report is a view of them
-        print(f"scorbot-drake: could not write the report of {folder}: {type(e).__name__}: {e}", file=sys.stderr)
+        reason = f"{type(e).__name__}: {e}"
+        print(f"scorbot-drake: could not write the report of {folder}: {reason}", file=sys.stderr)
+        run = Path(folder) / "metrics.json"
+        _note_failed_step(run if run.is_file() else Path(folder) / "compare.json", "report", reason)
         return False
+
+
+def _note_failed_step(metrics_path: Path, step: str, reason: str) -> None:
+    """Adds `step: "failed: reason"` to a metrics.json (a comparison's compare.json alike)."""
+    import json
+
+    try:
+        m = json.loads(metrics_path.read_text())
+        m[step] = f"failed: {reason}"
+        metrics_path.write_text(json.dumps(m, indent=2))
+    except (OSError, ValueError):
+        pass  # no metrics to note it in: the message above is all there is
 
 
 def _cmd_report(args) -> int:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .arm import NUM_JOINTS, THETA1_INDEX
 from .kinematics import ConstraintKinematics
 from .reference import TaskReference, path_angle
 from .scenario import Scenario
@@ -39,10 +40,31 @@ def tip_points(log: dict, scenario: Scenario, with_normals: bool = False):
     return p_D, p_D_d, np.array([kin.surface.gradient(p) for p in p_D_d]).reshape(-1, 3)
 
 
+def station_errors(log: dict, scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """(||L s||, lambda_err) at each sample from the station's own signals: the plant state, the
+    reference and the sensor (e = theta1d - theta1, s = edot + Lambda e (P-11, P-12), L at the
+    logged q; lambda_err = lambda_d - lambda (P-14)). Without the hardware mode's encoders and
+    holds these are the law's own signals to the bit."""
+    kin = ConstraintKinematics.from_scenario(scenario)
+    x = log["plant_state"]
+    q, qdot = x[:, :NUM_JOINTS], x[:, NUM_JOINTS:]
+    e = log["reference.theta1d"] - q[:, THETA1_INDEX]
+    s = log["reference.theta1d_dot"] - qdot[:, THETA1_INDEX] + np.asarray(scenario.controller.Lambda, float) * e
+    L_s = np.array([kin.evaluate(np.ascontiguousarray(qk)).L @ sk for qk, sk in zip(q, s)]).reshape(-1, NUM_JOINTS)
+    return np.linalg.norm(L_s, axis=1), log["reference.lambda_d"].ravel() - log["lambda"].ravel()
+
+
+def tracking_errors(log: dict, scenario: Scenario) -> tuple[np.ndarray, np.ndarray, str]:
+    """(||L s||, lambda_err, where they come from): the controller's own (what it saw, in the
+    hardware mode the encoders' and holds' samples) when it logs them, else the station's."""
+    if "controller.L_s_norm" in log and "controller.lambda_err" in log:
+        return log["controller.L_s_norm"].ravel(), log["controller.lambda_err"].ravel(), "controller"
+    return (*station_errors(log, scenario), "station")
+
+
 def compute_metrics(log: dict, scenario: Scenario) -> dict:
     t = log["t"]
-    L_s_norm = log["controller.L_s_norm"].ravel()
-    lam_err = log["controller.lambda_err"].ravel()
+    L_s_norm, lam_err, source = tracking_errors(log, scenario)
     lam = log["lambda"].ravel()
     task = scenario.task
     after_ramp = t > task.force_ramp_time
@@ -52,6 +74,7 @@ def compute_metrics(log: dict, scenario: Scenario) -> dict:
         "max_abs_lambda_err_after_ramp": float(np.max(np.abs(lam_err[after_ramp]))) if after_ramp.any() else float("nan"),
         "mean_lambda_err_after_ramp": float(np.mean(lam_err[after_ramp])) if after_ramp.any() else float("nan"),
         "samples": int(t.size),
+        "errors_from": source,
     }
     if "controller.compensator_state" in log and log["controller.compensator_state"].shape[1]:
         W = log["controller.compensator_state"]

@@ -228,18 +228,29 @@ def _run_out_dir(run_dir_or_log, out_dir) -> Path:
     return out_dir
 
 
+def _plot_signals(ax, log, t, j, lines) -> bool:
+    """Plots those of lines (key, label, width) that the log holds; False if it holds none."""
+    held = [(key, label, lw) for key, label, lw in lines if key in log]
+    for key, label, lw in held:
+        ax.plot(t, log[key][:, j], lw=lw, label=label)
+    return bool(held)
+
+
 def _plot_control_signal(log, joint: int, out_dir: Path) -> Path:
-    """Fig. 4: the parts of the control signal of one joint (1-based)."""
+    """Fig. 4: the parts of the control signal of one joint (1-based): those the controller logs
+    (a controller of one's own may give its actuation alone)."""
     j, t = joint - 1, log["t"]
     label = str(log.get("meta.controller", "controller"))
     fig, (a, b) = _new_figure(2, (11, 6.5))
-    a.plot(t, log["controller.actuation"][:, j], lw=1.2, label=f"$u_{joint}$")
-    a.plot(t, log["controller.f_hat"][:, j], lw=1.2, label=rf"$\hat f_{joint}$")
-    a.plot(t, log["controller.u_F"][:, j], lw=1.2, label=f"$u_{{F{joint}}}$ (enters u with -)")
+    _plot_signals(a, log, t, j, [("controller.actuation", f"$u_{joint}$", 1.2),
+                                 ("controller.f_hat", rf"$\hat f_{joint}$", 1.2),
+                                 ("controller.u_F", f"$u_{{F{joint}}}$ (enters u with -)", 1.2)])
     _finish(a, "[N m]", f"Fig. 4a: control signal of joint {joint} and its compensating part ({label})")
-    b.plot(t, log["controller.u_PD"][:, j], lw=1.0, label=rf"$u_{{PD{joint}}} = [K_D L s]_{joint}$")
-    b.plot(t, log["controller.nu"][:, j], lw=1.0, label=rf"$\nu_{joint} = [-J_b^T F_E]_{joint}$")
-    _finish(b, "[N m]", "Fig. 4b: PD part and friction-wrench cancellation")
+    if _plot_signals(b, log, t, j, [("controller.u_PD", rf"$u_{{PD{joint}}} = [K_D L s]_{joint}$", 1.0),
+                                    ("controller.nu", rf"$\nu_{joint} = [-J_b^T F_E]_{joint}$", 1.0)]):
+        _finish(b, "[N m]", "Fig. 4b: PD part and friction-wrench cancellation")
+    else:
+        b.text(0.5, 0.5, "this controller logs no parts of its law (u_PD, nu)", ha="center", transform=b.transAxes)
     b.set_xlabel("t [s]")
     path = out_dir / f"fig4_joint{joint}.png"
     fig.savefig(path, dpi=110)
@@ -259,7 +270,7 @@ def _plot_forces(log, out_dir: Path) -> Path:
     if mu is not None:
         a.plot(t, mu * lam, ":", lw=1.0, label=rf"$\mu \lambda$, $\mu$ = {mu:g}")
     _finish(a, "[N]", "Fig. 5a: normal force and tangential (friction) force")
-    b.plot(t, log["controller.lambda_err"].ravel(), lw=1.0, label=r"$\lambda_{err} = \lambda_d - \lambda$")
+    b.plot(t, errors_of(log)[1], lw=1.0, label=r"$\lambda_{err} = \lambda_d - \lambda$")
     _finish(b, "[N]", "Fig. 5b: force error")
     b.set_xlabel("t [s]")
     path = out_dir / "fig5_force.png"
@@ -271,7 +282,7 @@ def _plot_learning(log, joint: int, out_dir: Path) -> Path:
     """Fig. 6: ||L s|| and the weights of one joint's network (or the compensator's state)."""
     j, t = joint - 1, log["t"]
     fig, (a, b) = _new_figure(2, (11, 6.5))
-    a.plot(t, log["controller.L_s_norm"].ravel(), lw=1.0, label=r"$\|L s\|$")
+    a.plot(t, errors_of(log)[0], lw=1.0, label=r"$\|L s\|$")
     _finish(a, "[rad/s]", "Fig. 6a: filtered tracking error")
     W = log.get("controller.compensator_state")
     sizes = log.get("meta.W_sizes")
@@ -291,6 +302,19 @@ def _plot_learning(log, joint: int, out_dir: Path) -> Path:
     path = out_dir / f"fig6_learning_joint{joint}.png"
     fig.savefig(path, dpi=110)
     return path
+
+
+def errors_of(log) -> tuple[np.ndarray, np.ndarray]:
+    """(||L s||, lambda_err) of a logged run: the controller's, or for a controller that logs
+    none the station's (metrics.tracking_errors, from the scenario the run logged)."""
+    from .metrics import tracking_errors
+
+    if "controller.L_s_norm" in log and "controller.lambda_err" in log:
+        return log["controller.L_s_norm"].ravel(), log["controller.lambda_err"].ravel()
+    scenario = _logged_scenario(log)
+    if scenario is None:
+        raise ValueError("the log holds neither the controller's L_s_norm and lambda_err nor its scenario")
+    return tracking_errors(log, scenario)[:2]
 
 
 def _logged_scenario(log):
@@ -322,8 +346,9 @@ def plot_compare(logs: dict, png_path) -> Path:
         if name == "pd":
             style["alpha"] = 0.5
         t = log["t"]
-        a.plot(t, log["controller.L_s_norm"].ravel(), label=name if first else None, **style)
-        b.plot(t, log["controller.lambda_err"].ravel(), label=name if first else None, **style)
+        L_s_norm, lambda_err = errors_of(log)
+        a.plot(t, L_s_norm, label=name if first else None, **style)
+        b.plot(t, lambda_err, label=name if first else None, **style)
     a.set_yscale("log")
     _finish(a, "[rad/s]", r"$\|L s\|$, the filtered tracking error (log scale)")
     _finish(b, "[N]", r"$\lambda_{err} = \lambda_d - \lambda$")

@@ -84,7 +84,9 @@ def prepare(scenario: Scenario, controller="neural") -> tuple[Station, object, S
         scale_arm_masses(plant, station.world.model, pc, scenario.robot.mass_scale)
     plant.SetPositions(pc, q0)
     plant.SetVelocities(pc, v0)
-    station.controller.SetInitialState(station.controller.GetMyMutableContextFromRoot(context))
+    set_initial_state = getattr(station.controller, "SetInitialState", None)  # a controller of one's own may have none
+    if set_initial_state is not None:
+        set_initial_state(station.controller.GetMyMutableContextFromRoot(context))
     return station, context, simulator
 
 
