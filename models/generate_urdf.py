@@ -113,7 +113,7 @@ def link_xml(name):
     </visual>
     <collision name="tip_pad">
       <origin xyz="0 0 {SENSOR_Z_TO_TIP!r}" rpy="3.141592653589793 0 0"/>
-      <geometry><mesh filename="package://scorbot_drake/models/tip_pad.obj"/></geometry>
+      <geometry><mesh filename="tip_pad.obj"/></geometry>
       <drake:proximity_properties>
         <drake:rigid_hydroelastic/>
         <drake:mu_dynamic value="0.2"/>

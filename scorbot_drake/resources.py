@@ -3,8 +3,10 @@
 The repository keeps them at its top level (models/, scenarios/); a wheel carries the same
 folders inside the package (scorbot_drake/models, scorbot_drake/scenarios: pyproject.toml maps
 them there). `data_root()` is whichever of the two holds them, and Drake's PackageMap names it
-`scorbot_drake`, so the URDF and its mesh are `package://scorbot_drake/models/...` wherever the
-package is installed.
+`scorbot_drake`, so the URDF is `package://scorbot_drake/models/scorbot.urdf` wherever the
+package is installed. The URDF names its mesh by a path relative to itself, so Drake's own tools
+(a plain `Parser(plant).AddModels(path)`, `python -m pydrake.visualization.model_visualizer`)
+load it with no package map at all.
 """
 
 from __future__ import annotations

@@ -255,7 +255,7 @@ def add_arm(plant: MultibodyPlant, scenario: Scenario):
     """Parses the URDF, welds its base at the world origin; returns the model instance. With a
     ball tip, adds the frame of its centre (point D) on the tool."""
     parser = Parser(plant)
-    add_package(parser.package_map())  # the URDF's mesh is package://scorbot_drake/models/...
+    add_package(parser.package_map())  # for a model of one's own that names package://scorbot_drake/...
     (model,) = parser.AddModels(str(resolve(scenario.robot.urdf)))
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_BODY, model))
     if isinstance(scenario.tip, Ball):

@@ -136,3 +136,20 @@ def test_world_tip_properties_come_from_the_scenario(paper):
     assert props.GetProperty("material", "coulomb_friction").dynamic_friction() == pytest.approx(0.35)
     assert props.GetProperty("material", "hunt_crossley_dissipation") == pytest.approx(7.0)
     assert props.HasProperty("hydroelastic", "compliance_type")
+
+
+def test_drakes_own_parser_loads_the_model_with_a_scene_graph_and_no_package_map():
+    """What `python -m pydrake.visualization.model_visualizer models/scorbot.urdf` does: the pad's
+    mesh is found beside the URDF."""
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.systems.framework import DiagramBuilder
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.001), builder)
+    (model,) = Parser(plant).AddModels(str(MODEL_DIR / "scorbot.urdf"))
+    plant.Finalize()
+    assert plant.num_actuators() == 5
+    inspector = scene_graph.model_inspector()
+    names = [inspector.GetName(g) for g in inspector.GetAllGeometryIds()]
+    assert any(n.endswith("tip_pad") for n in names), names
