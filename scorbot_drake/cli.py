@@ -64,7 +64,9 @@ def _cmd_simulate(args) -> int:
     print(f"scenario {scenario.name}, controller {args.controller}" + (f", first {args.duration} s" if args.duration else ""))
     m = simulate(scenario, controller=args.controller, out_dir=args.out, duration=args.duration, progress=not args.quiet)
     print(summary(m))
-    if args.out and not args.no_report:
+    if not args.out:
+        print("  nothing saved: give --out DIR for the log, the metrics, the figures and the report")
+    elif not args.no_report:
         _write_report(args.out)
     if m["status"] != "completed":
         print(f"scorbot-drake: run {m['status']} at t = {m['stopped_at']:.3f} s: {m['reason']}; the log up to there is in {args.out}",
@@ -106,7 +108,9 @@ def _cmd_report(args) -> int:
     from .report import write_report
 
     try:
-        print(f"  wrote {write_report(args.dir, replay=not args.no_replay)}")
+        replaced = (Path(args.dir) / "report.html").is_file()
+        path = write_report(args.dir, replay=not args.no_replay)
+        print(f"  {'replaced' if replaced else 'wrote'} {path}" + (" (without the 3D replay)" if args.no_replay else ""))
     except FileNotFoundError as e:
         print(f"scorbot-drake: error: {e}", file=sys.stderr)
         return 2
@@ -257,14 +261,15 @@ def _add_studies(sub) -> None:
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
     s.add_argument("--vary", nargs="+", required=True, metavar="KEY=LOW:HIGH",
                    help="scenario fields to draw uniformly, e.g. table.mu=0.1:0.4 robot.mass_scale=0.8:1.2")
-    s.add_argument("--samples", type=int, default=10)
-    s.add_argument("--out", default="out/sweep")
-    s.add_argument("--controllers", nargs="+", default=["neural", "adaptive"])
+    s.add_argument("--samples", type=int, default=10, help="scenarios to draw (default 10)")
+    s.add_argument("--out", default="out/sweep", help="output folder (default out/sweep); a sweep resumes there")
+    s.add_argument("--controllers", nargs="+", default=["neural", "adaptive"],
+                   help=f"any of {', '.join(CONTROLLERS)} or FILE.py:FUNCTION (default: neural adaptive)")
     s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
     s.add_argument("--address", default=None, help="a Dask scheduler, tcp://host:8786 (default: the local cores)")
     s.add_argument("--workers", type=int, default=None, help="local processes at once (default: the cores)")
     s.add_argument("--seed", type=int, default=0, help="seed of the draws")
-    s.add_argument("--quiet", action="store_true")
+    s.add_argument("--quiet", action="store_true", help="no line per finished run")
     s.set_defaults(func=_cmd_sweep)
 
 
@@ -298,6 +303,7 @@ def _add_tools(sub) -> None:
 
 def make_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="scorbot-drake", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"scorbot-drake {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
     _add_runs(sub)
     _add_studies(sub)
@@ -318,6 +324,17 @@ def _cmd_keys(args) -> int:
 
     print(reference_markdown(), end="")
     return 0
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("scorbot-drake")
+    except PackageNotFoundError:  # run from a checkout that is not installed
+        from . import __version__
+
+        return __version__
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):

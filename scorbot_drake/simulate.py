@@ -25,6 +25,7 @@ from .faults import scheduled_changes
 from .world import contact_mu, scale_arm_masses
 from .metrics import compute_metrics
 from .reference import TaskReference, initial_state, reference_duration, validate_reference
+from .registry import check_controller_spec
 from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario
 
 
@@ -112,6 +113,8 @@ def simulate(
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     t_end = _run_length(scenario, duration)
+    if isinstance(controller, str):
+        check_controller_spec(controller)  # before the output folder is made
     out_path = Path(out_dir) if out_dir is not None else None
     if out_path is not None:
         check_out_dir(out_path)

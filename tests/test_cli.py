@@ -146,3 +146,25 @@ def test_a_scenario_in_the_old_flat_form_runs_with_one_warning_line(tmp_path, ca
     assert main(["reference", "--scenario", str(old), "--out", str(tmp_path / "ref.npz")]) == 0
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "warning" in err[0] and "task.path: !Circle {radius: 0.04}" in err[0], err
+
+
+def test_the_cli_says_what_it_saves_and_refuses_a_bad_controller_before_making_a_folder(tmp_path, capsys):
+    assert main(["simulate", "--duration", "0.02", "--quiet"]) == 0
+    assert "nothing saved: give --out DIR" in capsys.readouterr().out
+    for command in (["simulate", "--controller", "nope"], ["compare", "--controllers", "nope"],
+                    ["sweep", "--vary", "table.mu=0.1:0.3", "--controllers", "nope"]):
+        out = tmp_path / command[0]
+        assert main(command + ["--out", str(out)]) == 2
+        assert "unknown controller 'nope'" in capsys.readouterr().err and not out.exists()
+
+
+def test_version_and_a_report_without_replay_says_it_replaced_the_full_one(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert capsys.readouterr().out.startswith("scorbot-drake ")
+    run = tmp_path / "run"
+    assert main(["simulate", "--duration", "0.05", "--out", str(run), "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["report", str(run), "--no-replay"]) == 0
+    out = capsys.readouterr().out
+    assert "replaced" in out and "without the 3D replay" in out
