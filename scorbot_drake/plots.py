@@ -75,11 +75,16 @@ def draw_surface_path(ax, scenario, p_D_d: np.ndarray, p_D: np.ndarray | None = 
     if p_D is not None:
         ax.plot(*feet(p_D).T, color="tab:blue", lw=0.9, label="contact path in the run")
     ax.plot(*c_d[0], "o", color="tab:red", label="start")
-    for k in np.linspace(0, len(c_d) - 1, 9).astype(int)[:-1]:
-        ax.quiver(*c_d[k], *(0.02 * surf.gradient(p_D_d[k])), color="tab:green", lw=0.8)
     pts = np.vstack([c_d, np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])])
-    span = np.ptp(pts, axis=0)
-    ax.set_box_aspect(np.maximum(span, 0.2 * span.max()))
+    centre, span = (pts.max(axis=0) + pts.min(axis=0)) / 2, np.ptp(pts, axis=0)
+    extent = np.maximum(span, 0.2 * span.max())  # one scale on every axis, none flatter than a fifth
+    for k in np.linspace(0, len(c_d) - 1, 9).astype(int)[:-1]:
+        ax.quiver(*c_d[k], *(0.1 * span.max() * surf.gradient(p_D_d[k])), color="tab:green", lw=0.8,
+                  label="surface normal" if k == 0 else None)
+    ax.set_xlim(centre[0] - extent[0] / 2, centre[0] + extent[0] / 2)
+    ax.set_ylim(centre[1] - extent[1] / 2, centre[1] + extent[1] / 2)
+    ax.set_zlim(centre[2] - extent[2] / 2, centre[2] + extent[2] / 2)
+    ax.set_box_aspect(extent)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
@@ -153,8 +158,12 @@ def plot_path(scenario, log, png_path) -> Path:
     ax = fig.add_subplot(projection="3d")
     draw_surface_path(ax, scenario, p_D_d, p_D)
     err = 1e3 * np.linalg.norm(p_D - p_D_d, axis=1)
-    ax.set_title(f"{scenario.name}: the tip's path on the {surface_kind(scenario)} "
-                 f"(tip error RMS {np.sqrt(np.mean(err**2)):.2f} mm, max {err.max():.2f} mm)", fontsize="medium")
+    task = scenario.task
+    after = log["t"] > max(task.ramp_time, task.force_ramp_time)  # as metrics.json's *_after_ramps
+    which = "after the ramps" if after.any() else "whole run"
+    err = err[after] if after.any() else err
+    ax.set_title(f"{scenario.name}: the tip's path on the {surface_kind(scenario)}\ntip error {which}: "
+                 f"RMS {np.sqrt(np.mean(err**2)):.2f} mm, max {err.max():.2f} mm", fontsize="medium")
     png_path = Path(png_path)
     fig.savefig(png_path, dpi=110)
     return png_path

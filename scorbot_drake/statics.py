@@ -19,9 +19,11 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 
+from .checks import ScenarioError
 from .diagram import build_diagram
 from .scenario import Scenario
-from .world import TOOL_TIP_FRAME
+from .surfaces import Table
+from .world import TOOL_TIP_FRAME, Pad
 
 
 def hold_torque(plant, plant_context, normal_force: float) -> np.ndarray:
@@ -51,7 +53,12 @@ class PressResult:
 
 
 def press(scenario: Scenario, normal_force: float = 10.0, duration: float = 1.0, q0=None) -> PressResult:
-    """Holds the arm at q0 (default scenario.robot.initial_q) by the statics torque and runs."""
+    """Holds the arm at q0 (default scenario.robot.initial_q) by the statics torque and runs.
+    The torque presses the pad straight down on the table: a scenario on another surface, or
+    with a ball tip, is refused."""
+    if not isinstance(scenario.surface, Table) or not isinstance(scenario.tip, Pad):
+        raise ScenarioError(f"press holds the pad on the table only: scenario '{scenario.name}' has surface "
+                            f"!{type(scenario.surface).__name__} and tip !{type(scenario.tip).__name__}")
     station = build_diagram(scenario)
     diagram, plant = station.diagram, station.plant
     context = diagram.CreateDefaultContext()

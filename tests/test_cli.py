@@ -168,3 +168,8 @@ def test_version_and_a_report_without_replay_says_it_replaced_the_full_one(tmp_p
     assert main(["report", str(run), "--no-replay"]) == 0
     out = capsys.readouterr().out
     assert "replaced" in out and "without the 3D replay" in out
+
+
+def test_press_refuses_a_scenario_that_is_not_the_pad_on_the_table(capsys):
+    assert main(["press", "--scenario", "ball", "--duration", "0.01"]) == 2
+    assert "press holds the pad on the table only: scenario 'ball' has surface !Sphere" in capsys.readouterr().err
