@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from . import plugins
-from .registry import CONTROLLERS, check_controller_spec
+from .registry import CONTROLLERS, check_controller_spec, short_name
 from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario, scenario_from_text
 from .simulate import check_out_dir
 
@@ -95,7 +95,7 @@ def make_jobs(scenario: Scenario, out_dir: Path, controllers, seeds: int, durati
                 label = f"{name}_seed{section.seed}"
                 jobs.append(Job(label, name, section.seed, dump_scenario(s), str(out_dir / "runs" / label), duration))
         else:
-            label = name if name in CONTROLLERS else _label_of(name)
+            label = name if name in CONTROLLERS else short_name(name)
             jobs.append(Job(label, name, None, dump_scenario(scenario), str(out_dir / "runs" / label), duration))
     return jobs
 
@@ -105,10 +105,6 @@ def _absolute(spec: str) -> str:
     return f"{Path(where).resolve()}:{func}" if where.endswith(".py") else spec
 
 
-def _label_of(spec: str) -> str:
-    """'examples/own_controller.py:make' -> 'own_controller.make'."""
-    where, func = spec.split(":")
-    return f"{Path(where).stem if where.endswith('.py') else where}.{func}"
 
 
 def summarise(runs: list[dict]) -> dict:
@@ -257,7 +253,7 @@ def _result(scenario: Scenario, jobs: list[Job], results: dict[str, dict], seeds
     }
     for name in dict.fromkeys(j.controller for j in jobs):
         runs = [_compact(results[j.label]) for j in jobs if j.controller == name]
-        key = name if name in CONTROLLERS else _label_of(name)
+        key = name if name in CONTROLLERS else short_name(name)
         result["controllers"][key] = {"summary": summarise(runs), "runs": runs}
     return result
 

@@ -49,6 +49,14 @@ def surface_kind(scenario) -> str:
     return surface_from_config(scenario).kind
 
 
+def _spare_color(taken: dict) -> str:
+    """A colour that no registered controller and no line drawn so far has."""
+    from .registry import CONTROLLERS, SPARE_COLORS
+
+    used = {e.color for e in CONTROLLERS.values()} | set(taken.values())
+    return next((c for c in SPARE_COLORS if c not in used), "black")
+
+
 def color_of(name: str):
     """A controller's plot colour (registry.CONTROLLERS), None for one not registered."""
     from .registry import CONTROLLERS
@@ -343,15 +351,17 @@ def plot_compare(logs: dict, png_path) -> Path:
     """The comparison overlay: ||L s|| and lambda_err over time, one line per run. logs maps a
     run's label (e.g. 'neural_seed0', 'adaptive') to its log.npz or folder. The first run of a
     controller is drawn bold and labelled; further seeds of it thin, in the same colour."""
+    from .registry import short_name
+
     fig, (a, b) = _new_figure(2, (11, 6.5))
-    seen = set()
+    seen, colors = set(), {}
     for label, path in logs.items():
         log = load_run(path)
-        name = str(log.get("meta.controller", label))
+        name = short_name(str(log.get("meta.controller", label)))
         first = name not in seen
         seen.add(name)
-        style = {"color": color_of(name), "lw": 1.0 if first else 0.5, "alpha": 1.0 if first else 0.4,
-                 "zorder": COMPARE_ORDER.get(name, 2.5)}
+        style = {"color": colors.setdefault(name, color_of(name) or _spare_color(colors)), "lw": 1.0 if first else 0.5,
+                 "alpha": 1.0 if first else 0.4, "zorder": COMPARE_ORDER.get(name, 2.5)}
         if name == "pd":
             style["alpha"] = 0.5
         t = log["t"]

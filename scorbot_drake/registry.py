@@ -85,7 +85,8 @@ BUILTIN = [
           "two_layer", "tab:brown"),
 ]
 CONTROLLERS: dict[str, Entry] = {e.name: e for e in BUILTIN}
-_SPARE_COLORS = ["tab:pink", "tab:olive", "tab:cyan", "tab:gray", "black", "gold", "navy", "teal"]
+SPARE_COLORS = ["tab:pink", "tab:olive", "tab:cyan", "tab:gray", "black", "gold", "navy", "teal"]
+"""Plot colours for controllers with none of their own, none of them a built-in's."""
 
 
 def controller_names() -> tuple[str, ...]:
@@ -103,7 +104,7 @@ def register_controller(name: str, build: Callable | None = None, *, compensator
         raise ScenarioError(f"controller '{name}': give build= or compensator=, one of them")
     build = build or _hybrid(compensator)
     used = {e.color for e in CONTROLLERS.values()}
-    color = color or next((c for c in _SPARE_COLORS if c not in used), "black")
+    color = color or next((c for c in SPARE_COLORS if c not in used), "black")
     entry = Entry(name, build, summary, None, None, seed_section, color)
     CONTROLLERS[name] = entry
     plugins.remember(build if compensator is None else compensator)
@@ -154,6 +155,15 @@ ControllerConfig.__module__ = __name__
 
 
 # --- naming and building ----------------------------------------------------------------------
+
+
+def short_name(spec: str) -> str:
+    """A controller's name in tables and legends: a registered name, or 'own.make' for
+    '/path/own.py:make' (and 'module.make' for 'module:make')."""
+    if ":" not in spec:
+        return spec
+    where, func = spec.rsplit(":", 1)
+    return f"{Path(where).stem if where.endswith('.py') else where}.{func}"
 
 
 def is_controller_spec(name) -> bool:

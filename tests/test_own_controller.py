@@ -100,3 +100,16 @@ def test_a_report_that_fails_leaves_the_log_and_names_the_step(tmp_path, monkeyp
     m = json.loads((out / "metrics.json").read_text())
     assert m["status"] == "completed" and m["report"] == "failed: RuntimeError: no drawing today"
     assert len(load_run(out)["t"]) == 201
+
+
+def test_a_controller_of_ones_own_is_named_short_and_drawn_in_a_colour_of_its_own():
+    from scorbot_drake.plots import _spare_color, color_of
+    from scorbot_drake.registry import CONTROLLERS, short_name
+
+    assert short_name("/somewhere/own.py:make") == "own.make" and short_name("pkg.mod:build") == "pkg.mod.build"
+    assert short_name("neural") == "neural"
+    builtin = {e.color for e in CONTROLLERS.values()}
+    assert color_of("own.make") is None
+    first = _spare_color({})
+    second = _spare_color({"own.make": first})
+    assert first not in builtin and second not in builtin and first != second
