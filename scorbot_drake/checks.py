@@ -66,12 +66,24 @@ def integer(value, key, lo: int, hi: int | None = None) -> None:
 def config(cls):
     """`dataclasses.dataclass`, with each field's type resolved from its annotation, so that a
     config class in a module with `from __future__ import annotations` still gives Drake's YAML
-    loader (which reads `dataclasses.fields(cls)[i].type`) real types, not strings."""
+    loader (which reads `dataclasses.fields(cls)[i].type`) real types, not strings; and a field
+    it does not have cannot be set (`scenario.task.radius = 0.1` would do nothing)."""
     cls = dataclasses.dataclass(cls)
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
         f.type = hints[f.name]
+    cls.__setattr__ = _set_field
     return cls
+
+
+def _set_field(self, name, value):
+    if name not in self.__dataclass_fields__ and not name.startswith("_"):
+        from . import legacy  # the former keys' new places, for the message
+
+        fields = ", ".join(self.__dataclass_fields__) or "none"
+        raise AttributeError(f"{type(self).__name__} has no field '{name}' (its fields: {fields})"
+                             f"{legacy.hint(type(self).__name__, name)}")
+    object.__setattr__(self, name, value)
 
 
 # --- a YAML mapping against a schema, before Drake's loader: errors that name the dotted key ----
@@ -135,3 +147,17 @@ def check_yaml(value, t, path: str) -> None:
         refuse("an integer")
     elif t in (bool, str) and not isinstance(value, t):
         refuse(_TYPE_NAMES[t])
+
+
+def tag_as_defaults(data: dict, schema, defaults) -> None:
+    """Tags, in place, each untagged mapping of a tagged section with the kind its defaults have
+    (a file's `tip: {relaxation_time: 0.1}` over a base whose tip is `!Ball` sets the ball's key,
+    as a file sets only what differs), through nested sections too."""
+    if not (isinstance(data, dict) and _is_schema(schema)):
+        return
+    for name, t in _fields(schema).items():
+        value, default = data.get(name), getattr(defaults, name, None)
+        if typing.get_origin(t) is typing.Union and isinstance(value, dict) and "_tag" not in value:
+            value["_tag"] = "!" + type(default).__name__
+        elif _is_schema(t) and isinstance(value, dict):
+            tag_as_defaults(value, t, default)

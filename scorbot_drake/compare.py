@@ -56,8 +56,9 @@ class Job:
     scenario_text: str
     out_dir: str
     duration: float | None
-    plugin_files: list[str] = field(default_factory=plugins.files)
-    """The files of the components registered outside the package (plugins.py), loaded first."""
+    plugin_files: list = field(default_factory=plugins.modules)
+    """(name, file) of the modules that registered components outside the package (plugins.py),
+    loaded first."""
 
 
 def run_job(job: Job) -> dict:

@@ -27,6 +27,16 @@ _FORCE_KEYS = {"force_profile", "force", "force_ramp_time", "force_levels", "for
                "force_frequency"}
 
 
+def hint(section: str, name: str) -> str:
+    """'; the field of earlier versions is now ...' for a former field of a config class."""
+    if section == "TaskConfig" and name in _PATH_KEYS | _FORCE_KEYS:
+        where = "task.path" if name in _PATH_KEYS else "task.force_profile"
+        return f"; the key of earlier versions is now a key of {where} (a tagged config: docs/extending.md)"
+    if name in ("kind", "shape"):
+        return "; the kind is now the section's config class (its YAML tag: docs/extending.md)"
+    return ""
+
+
 def new_key(key: str, scenario) -> str | None:
     """The tagged form's dotted key for a flat key of earlier versions (`task.radius` ->
     `task.path.radius`, `surface.point` of a sphere -> `surface.center`), for the scenario's
@@ -51,13 +61,27 @@ def _kind_by_tag(table: dict, tag: str) -> str | None:
     return next((k for k, v in table.items() if (v[0] if isinstance(v, tuple) else v) == tag), None)
 
 
-def _tagged(tag: str, old: dict, renames: dict, allowed) -> dict:
+def _tagged(tag: str, old: dict, renames: dict, allowed, flat_keys, old_defaults: dict) -> dict:
+    """The tagged mapping of a flat one: its keys renamed; the flat form's keys that this kind
+    has no use for dropped (the flat form allowed every kind's keys); any other key kept, so that
+    the checks refuse it (a typo); then old_defaults, the flat form's defaults that this kind's
+    differ from, for the keys the file leaves out (what the file ran with before)."""
     new = {"_tag": "!" + tag}
     for key, value in old.items():
         name = renames.get(key, key)
-        if name in allowed:
+        if name in allowed or key not in flat_keys:
             new[name] = value
+    for key, value in old_defaults.items():
+        new.setdefault(renames.get(key, key), value)
     return new
+
+
+_SURFACE_KEYS = {"kind", "point", "normal", "axis_u", "axis", "radius", "length", "size", "center_uv", "thickness",
+                 "hydroelastic_modulus", "resolution_hint", "mu", "hunt_crossley_dissipation", "relaxation_time"}
+_SURFACE_DEFAULTS = {"point": [0.35, 0.0, 0.0], "radius": 0.1, "length": 0.4}
+"""The flat form's defaults that differ from the tagged kinds' (sphere and cylinder)."""
+_TIP_KEYS = {"shape", "radius", "compliant", "hydroelastic_modulus", "resolution_hint", "hunt_crossley_dissipation",
+             "relaxation_time"}
 
 
 def _surface(old: dict, default) -> dict:
@@ -68,7 +92,9 @@ def _surface(old: dict, default) -> dict:
         raise_unknown("surface.kind", kind, _SURFACE)
     tag, renames = _SURFACE[kind]
     cls = next(c for c in SURFACES if c.__name__ == tag)
-    return _tagged(tag, old, renames, set(cls.__dataclass_fields__))
+    fields = set(cls.__dataclass_fields__)
+    fill = {k: v for k, v in _SURFACE_DEFAULTS.items() if renames.get(k, k) in fields} if tag != _tag_of(default) else {}
+    return _tagged(tag, old, renames, fields, _SURFACE_KEYS, fill)
 
 
 def _tip(old: dict, default) -> dict:
@@ -78,7 +104,7 @@ def _tip(old: dict, default) -> dict:
     if shape not in _TIP:
         raise_unknown("tip.shape", shape, _TIP)
     cls = next(c for c in TIPS if c.__name__ == _TIP[shape])
-    return _tagged(cls.__name__, old, {}, set(cls.__dataclass_fields__))
+    return _tagged(cls.__name__, old, {}, set(cls.__dataclass_fields__), _TIP_KEYS, {})
 
 
 def _part(old: dict, selector: str, table: dict, default, keys: set) -> dict | None:
@@ -111,11 +137,12 @@ def convert(data: dict, defaults) -> list[str]:
     rewritten, each with its new form, for the warning."""
     notes = []
     surface = data.get("surface")
-    if isinstance(surface, dict) and "_tag" not in surface and surface:
+    if isinstance(surface, dict) and "_tag" not in surface and (
+            "kind" in surface or ("point" in surface and _tag_of(defaults.surface) == "Sphere")):
         data["surface"] = _surface(surface, defaults.surface)
         notes.append(("surface", data["surface"]))
     tip = data.get("tip")
-    if isinstance(tip, dict) and "_tag" not in tip and ("shape" in tip or "radius" in tip or "compliant" in tip):
+    if isinstance(tip, dict) and "_tag" not in tip and "shape" in tip:
         data["tip"] = _tip(tip, defaults.tip)
         notes.append(("tip", data["tip"]))
     task = data.get("task")

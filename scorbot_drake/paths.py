@@ -616,7 +616,11 @@ def _built(key: str, config_object, make):
     try:
         return make()
     except ValueError as e:
-        raise ScenarioError(f"{key} !{type(config_object).__name__}: {e}") from None
+        message, tag = str(e), type(config_object).__name__
+        field_name = message.split(" ", 1)[0].split("[", 1)[0]
+        if field_name in config_object.__dataclass_fields__:  # "radius = -1 is out of range ...": its dotted key
+            raise ScenarioError(f"{key}.{message} (!{tag})") from None
+        raise ScenarioError(f"{key} !{tag}: {message}") from None
 
 
 class PathKind:

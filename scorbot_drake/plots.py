@@ -34,12 +34,15 @@ def _load(data_or_npz_path) -> dict[str, np.ndarray]:
 
 
 def _surface_grid(scenario, p_path: np.ndarray, margin: float = 0.03):
-    """(X, Y, Z) of a patch of the task's surface around the path points p_path (n x 3)."""
+    """(X, Y, Z) of a patch of the task's surface around the path points p_path (n x 3), or None
+    for a surface that gives no patch (a kind of one's own may not)."""
     from .surfaces import surface_from_config
 
-    surface = surface_from_config(scenario)
-    P = surface.patch(p_path, margin)
-    return P[..., 0], P[..., 1], P[..., 2], surface
+    try:
+        P = surface_from_config(scenario).patch(p_path, margin)
+    except NotImplementedError:
+        return None
+    return P[..., 0], P[..., 1], P[..., 2]
 
 
 def surface_kind(scenario) -> str:
@@ -77,13 +80,14 @@ def draw_surface_path(ax, scenario, p_D_d: np.ndarray, p_D: np.ndarray | None = 
         return np.array([p - rho * surf.gradient(p) for p in points]) if rho else points
 
     c_d = feet(p_D_d)
-    X, Y, Z, _ = _surface_grid(scenario, c_d)
-    ax.plot_surface(X, Y, Z, color="tab:gray", alpha=0.25, linewidth=0.3, edgecolor="0.55")
+    grid = _surface_grid(scenario, c_d)
+    if grid is not None:
+        ax.plot_surface(*grid, color="tab:gray", alpha=0.25, linewidth=0.3, edgecolor="0.55")
     ax.plot(*c_d.T, "k--", lw=1.2, label="desired contact path")
     if p_D is not None:
         ax.plot(*feet(p_D).T, color="tab:blue", lw=0.9, label="contact path in the run")
     ax.plot(*c_d[0], "o", color="tab:red", label="start")
-    pts = np.vstack([c_d, np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])])
+    pts = np.vstack([c_d] + ([np.column_stack([g.ravel() for g in grid])] if grid is not None else []))
     centre, span = (pts.max(axis=0) + pts.min(axis=0)) / 2, np.ptp(pts, axis=0)
     extent = np.maximum(span, 0.2 * span.max())  # one scale on every axis, none flatter than a fifth
     for k in np.linspace(0, len(c_d) - 1, 9).astype(int)[:-1]:
@@ -228,7 +232,7 @@ def plot_run(run_dir_or_log, out_dir=None, joint: int = 2) -> list[Path]:
              _plot_learning(log, joint, out_dir)]
     # The path of D on the surface, in 3D (the scenario is in the log of every run since the
     # surfaces came; older logs lack it and get Figs. 4 to 6 alone).
-    scenario = _logged_scenario(log)
+    scenario = logged_scenario(log)
     if scenario is not None and "reference.q_d" in log and len(log["t"]):
         paths.append(plot_path(scenario, log, out_dir / "fig7_path.png"))
     return paths
@@ -328,19 +332,21 @@ def errors_of(log) -> tuple[np.ndarray, np.ndarray]:
 
     if "controller.L_s_norm" in log and "controller.lambda_err" in log:
         return log["controller.L_s_norm"].ravel(), log["controller.lambda_err"].ravel()
-    scenario = _logged_scenario(log)
+    scenario = logged_scenario(log)
     if scenario is None:
         raise ValueError("the log holds neither the controller's L_s_norm and lambda_err nor its scenario")
     return tracking_errors(log, scenario)[:2]
 
 
-def _logged_scenario(log):
+def logged_scenario(log):
     """The scenario a run logged as YAML text (meta.scenario_yaml), or None."""
     text = log.get("meta.scenario_yaml")
     if text is None:
         return None
+    from . import plugins
     from .scenario import scenario_from_text
 
+    plugins.load_files([tuple(row) for row in log.get("meta.plugin_modules", [])])  # kinds of one's own, if any
     return scenario_from_text(str(text))
 
 

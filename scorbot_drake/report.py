@@ -214,7 +214,7 @@ max-height:24em}section{border-top:2px solid #ddd;margin-top:1.5em}"""
 
 def run_section(run_dir: Path, replay: bool = True, title: str | None = None) -> str:
     """The HTML of one run folder (as simulate writes it): metrics, figures, replay, scenario."""
-    from .plots import load_run, plot_run
+    from .plots import logged_scenario, load_run, plot_run
     from .scenario import scenario_from_text
 
     run_dir = Path(run_dir)
@@ -227,7 +227,7 @@ def run_section(run_dir: Path, replay: bool = True, title: str | None = None) ->
     heading = title or f"{metrics.get('scenario')} / {metrics.get('controller')}"
     parts = [f"<section><h2>{html.escape(heading)}</h2>", _metrics_table(metrics)]
     if replay and scenario_text and len(log.get("t", [])):
-        page = replay_html(scenario_from_text(scenario_text), log)
+        page = replay_html(logged_scenario(log) or scenario_from_text(scenario_text), log)
         parts.append("<h3>3D replay of the logged run</h3><p>The arm as logged, the desired contact path (black) "
                      "and the measured contact force (red, 5 mm per N, drawn 4 cm beside the contact point so "
                      "that the tool does not hide it). Drag to turn, scroll to zoom; the animation controls "

@@ -31,7 +31,7 @@ from pydrake.systems.analysis import SimulatorConfig
 
 from . import legacy, paths, plugins, surfaces, task, world
 from .arm import NUM_JOINTS  # noqa: F401  (read from here too)
-from .checks import ScenarioError, check_yaml, config, nonneg, one_of, positive, vector
+from .checks import ScenarioError, check_yaml, config, nonneg, one_of, positive, tag_as_defaults, vector
 from .faults import FaultsConfig
 from .friction import DisturbanceConfig, JointFrictionConfig, Sinusoid  # noqa: F401
 from .hardware import HardwareConfig
@@ -106,7 +106,12 @@ class Scenario:
 def _register(kinds: list, cls, owner, field_name: str) -> type:
     if not (isinstance(cls, type) and dataclasses.is_dataclass(cls) and hasattr(cls, "build")):
         raise ScenarioError(f"{cls!r}: allowed a config dataclass (checks.config) with a build() method")
-    kinds[:] = [k for k in kinds if k.__name__ != cls.__name__] + [cls]
+    same = [i for i, k in enumerate(kinds) if k.__name__ == cls.__name__]
+    if same:  # a kind of that name again: it takes the place of the one before
+        kinds[same[0]] = cls
+    else:  # before any kind it derives from, so that a dump tags it as itself, not as its base
+        bases = [i for i, k in enumerate(kinds) if issubclass(cls, k)]
+        kinds.insert(bases[0] if bases else len(kinds), cls)
     owner.__dataclass_fields__[field_name].type = typing.Union[tuple(kinds)]
     plugins.remember(cls)
     return cls
@@ -178,6 +183,7 @@ def _typed(data: dict, defaults: Scenario, where: str) -> Scenario:
     if notes:
         warnings.warn(f"{where}: the flat form of earlier versions, read as {'; '.join(notes)}", FutureWarning,
                       stacklevel=3)
+    tag_as_defaults(data, Scenario, defaults)
     check_yaml(data, Scenario, "")
     try:
         return yaml_load_typed(schema=Scenario, data=yaml_dump(data), defaults=defaults)
@@ -214,8 +220,11 @@ def load_scenario(path_or_name: str | Path = "paper", _chain: tuple = ()) -> Sce
 
 
 def dump_scenario(s: Scenario) -> str:
-    """The scenario as YAML text (every field), e.g. to hand it to another process."""
-    return yaml_dump_typed(s)
+    """The scenario as YAML text (every field, every tagged section with its tag), e.g. to hand
+    it to another process."""
+    data = yaml_load_data(yaml_dump_typed(s))
+    tag_as_defaults(data, Scenario, s)  # Drake leaves the first kind of a union untagged
+    return yaml_dump(data)
 
 
 def scenario_from_text(text: str) -> Scenario:

@@ -25,6 +25,7 @@ from .faults import scheduled_changes
 from .world import contact_mu, scale_arm_masses
 from .metrics import compute_metrics
 from .reference import TaskReference, initial_state, reference_duration, validate_reference
+from . import plugins
 from .registry import check_controller_spec
 from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario
 
@@ -280,4 +281,6 @@ def _meta(scenario: Scenario, station: Station, name: str) -> dict:
     sizes = getattr(station.controller.compensator, "hidden", None) if hasattr(station.controller, "compensator") else None
     if sizes is not None:
         meta["meta.W_sizes"] = np.array(sizes)
+    if plugins.modules():  # the modules of kinds of one's own: a later report loads them to read the scenario
+        meta["meta.plugin_modules"] = np.array(plugins.modules())
     return meta

@@ -24,7 +24,7 @@ from scorbot_drake.checks import config, positive
 from scorbot_drake.hybrid import Compensator
 from scorbot_drake.paths import Curve, ForceProfile, smoothstep
 from scorbot_drake.plots import load_run
-from scorbot_drake.surfaces import Body, Surface
+from scorbot_drake.surfaces import Body, Sphere, Surface
 
 DURATION = 1.0
 
@@ -221,3 +221,53 @@ def test_a_built_in_compensator_is_one_registry_entry():
         if e.section:
             assert isinstance(getattr(c, e.section), e.config)
     assert len({e.color for e in CONTROLLERS.values()}) == len(CONTROLLERS)  # no two alike
+
+
+@config
+class BigSphere(Sphere):
+    """A kind derived from a built-in one."""
+
+    scale: float = 1.0
+
+
+scorbot_drake.register_surface(BigSphere)
+
+
+def test_a_kind_derived_from_a_built_in_one_keeps_its_kind_through_yaml():
+    from scorbot_drake.scenario import Scenario, dump_scenario, scenario_from_text
+    from scorbot_drake.surfaces import SURFACES
+
+    assert SURFACES.index(BigSphere) < SURFACES.index(Sphere) and SURFACES[0].__name__ == "Table"
+    s = Scenario()
+    s.surface = BigSphere(center=[0.35, 0.0, 0.2], radius=0.2, scale=2.0)
+    t = scenario_from_text(dump_scenario(s))
+    assert type(t.surface) is BigSphere and (t.surface.radius, t.surface.scale) == (0.2, 2.0)
+    assert type(scenario_from_text(dump_scenario(Scenario())).surface).__name__ == "Table"
+
+
+def test_a_run_with_a_kind_of_ones_own_is_drawn_later_by_a_fresh_process(tmp_path):
+    import subprocess
+    import sys
+
+    s = _yaml(tmp_path, "base: tuned\nsurface: !Level {height: 0.01}\n")
+    assert scorbot_drake.simulate(s, duration=0.1, out_dir=tmp_path / "run")["status"] == "completed"
+    r = subprocess.run([sys.executable, "-m", "scorbot_drake.cli", "plot", str(tmp_path / "run")], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-1500:]
+    assert (tmp_path / "run" / "fig7_path.png").is_file()
+
+
+def test_a_module_that_fails_to_load_is_not_kept_and_a_definition_without_a_file_is_not_carried(tmp_path):
+    from scorbot_drake import plugins
+
+    bad = tmp_path / "bad_kind.py"
+    bad.write_text("raise RuntimeError('broken on purpose')\n")
+    for _ in range(2):  # the second load fails the same way: nothing half-loaded was kept
+        with pytest.raises(RuntimeError, match="broken on purpose"):
+            plugins.load_file(bad)
+    before = plugins.files()
+    namespace = {}
+    exec("def build(scenario, kinematics):\n    pass\n", namespace)  # as a REPL or `python -c` defines it
+    namespace["build"].__module__ = "__main__"
+    plugins.remember(namespace["build"])
+    assert plugins.files() == before

@@ -63,7 +63,7 @@ def test_wrong_type_is_refused(tmp_path):
         ("joint_friction: {viscous: [0.6, 0.8, -0.6, 0.15, 0.1]}", r"joint_friction.viscous\[2\]", ">= 0"),
         ("joint_friction: {coulomb: [0.4, 0.6]}", "joint_friction.coulomb", "5 numbers"),
         ("disturbance: {sinusoids: [{joint: 7}]}", r"disturbance.sinusoids\[0\].joint", "0 to 4"),
-        ("task: {path: !Circle {radius: 0}}", "task.path !Circle: radius", "> 0"),
+        ("task: {path: !Circle {radius: 0}}", "task.path.radius", "> 0"),
         ("plant: {discrete_contact_approximation: magic}", "plant.discrete_contact_approximation", "lagged"),
         ("robot: {urdf: nowhere/arm.urdf}", "robot.urdf", "existing URDF"),
         ("surface: !Sphere {radius: -0.1}", "surface.radius", "> 0"),
@@ -73,9 +73,9 @@ def test_wrong_type_is_refused(tmp_path):
         ("task: {path: !Polyline {waypoints: [[0.3, 0], [0.4, 0], [0.4, 0.1]], speed: -1}}", "task.path.speed",
          ">= 0"),
         ("task: {tool: sideways}", "task.tool", "fixed_pitch"),
-        ("task: {force_profile: !Sinusoid {mean: 10, amplitude: 12}}", "task.force_profile !Sinusoid: amplitude",
+        ("task: {force_profile: !Sinusoid {mean: 10, amplitude: 12}}", "task.force_profile.amplitude",
          "< mean"),
-        ("task: {force_profile: !RampHold {force: 0}}", "task.force_profile !RampHold: force", "> 0"),
+        ("task: {force_profile: !RampHold {force: 0}}", "task.force_profile.force", "> 0"),
         ("controller: {rbf: {centres: [40, 40, 40, 40, 0]}}", r"controller.rbf.centres\[4\]", "1 to 1000"),
         ("controller: {K_D: [1, 1, 1, 1, 0]}", r"controller.K_D\[4\]", "> 0"),
     ],
@@ -89,11 +89,11 @@ def test_out_of_range_is_refused_naming_key_and_range(tmp_path, text, key, allow
     "text, keys, allowed",
     [
         ("task: {path: !Polyline {waypoints: [[0.3, 0], [0.31, 0], [0.31, 0.01]], blend_radius: 0.02}}",
-         "task.path !Polyline", "overlap"),
-        ("task: {force_profile: !Steps {levels: [5, 10], times: [0, 0.5]}}", "task.force_profile !Steps",
+         r"task.path.blend_radius", "overlap.*Polyline"),
+        ("task: {force_profile: !Steps {levels: [5, 10], times: [0, 0.5]}}", r"task.force_profile.times\[1\]",
          "ramps would overlap"),
-        ("task: {path: !Polyline {waypoints: [[0.3, 0], [0.4, 0]]}}", "task.path !Polyline: waypoints", "allowed at least 3"),
-        ("task: {force_profile: !Steps {levels: [5, 10], times: [0]}}", "task.force_profile !Steps: levels", "allowed equal lengths"),
+        ("task: {path: !Polyline {waypoints: [[0.3, 0], [0.4, 0]]}}", "task.path.waypoints", "allowed at least 3"),
+        ("task: {force_profile: !Steps {levels: [5, 10], times: [0]}}", "task.force_profile.levels", "allowed equal lengths"),
 
     ],
 )
@@ -193,3 +193,32 @@ def test_every_shipped_scenario_is_in_the_tagged_form():
         for name in available_scenarios():
             load_scenario(name)
     assert [str(w.message) for w in caught] == []
+
+
+def test_an_untagged_section_sets_keys_of_the_kind_its_base_has(tmp_path):
+    s = load_scenario(write(tmp_path, "base: ball\ntip: {hunt_crossley_dissipation: 5}\n"
+                                      "task: {path: {center: [0.01, 0.0]}}\n"))
+    assert isinstance(s.tip, Ball) and s.tip.radius == 0.01 and s.tip.hunt_crossley_dissipation == 5
+    assert isinstance(s.task.path, FigureEight) and s.task.path.amplitude == [0.03, 0.02]
+    t = load_scenario(write(tmp_path, "base: pipe\nsurface: {radius: 0.07}\n"))
+    assert t.surface.radius == 0.07 and t.surface.length == 0.3 and type(t.surface).__name__ == "Cylinder"
+
+
+def test_a_flat_file_keeps_its_defaults_and_has_its_typos_refused(tmp_path):
+    with pytest.warns(FutureWarning):
+        s = load_scenario(write(tmp_path, "surface: {kind: sphere}\n"))
+    assert s.surface.radius == 0.1 and s.surface.center == [0.35, 0.0, 0.0]  # the flat form's defaults
+    with pytest.raises(ScenarioError, match=r"unknown key 'surface\.raduis'"), pytest.warns(FutureWarning):
+        load_scenario(write(tmp_path, "surface: {kind: sphere, raduis: 0.1}\n"))
+    with pytest.raises(ScenarioError, match=r"unknown key 'tip\.raduis'"), pytest.warns(FutureWarning):
+        load_scenario(write(tmp_path, "tip: {shape: ball, raduis: 0.02}\n"))
+
+
+def test_a_field_that_a_config_does_not_have_cannot_be_set():
+    s = Scenario()
+    with pytest.raises(AttributeError, match=r"TaskConfig has no field 'radius'.*task\.path"):
+        s.task.radius = 0.1
+    with pytest.raises(AttributeError, match=r"Table has no field 'kind'"):
+        s.surface.kind = "sphere"
+    s.task.lap_period = 5.0
+    assert s.task.lap_period == 5.0
