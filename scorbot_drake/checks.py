@@ -78,11 +78,12 @@ def config(cls):
 
 def _set_field(self, name, value):
     if name not in self.__dataclass_fields__ and not name.startswith("_"):
-        from . import legacy  # the former keys' new places, for the message
-
         fields = ", ".join(self.__dataclass_fields__) or "none"
+        former = getattr(type(self), "former_keys", {}).get(name)
+        if name in ("kind", "shape"):
+            former = "the section's kind, its config class (its YAML tag)"
         raise AttributeError(f"{type(self).__name__} has no field '{name}' (its fields: {fields})"
-                             f"{legacy.hint(type(self).__name__, name)}")
+                             + (f"; the key of earlier versions is now {former} (docs/extending.md)" if former else ""))
     object.__setattr__(self, name, value)
 
 

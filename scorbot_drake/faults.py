@@ -16,8 +16,6 @@ lambda_d and the table sees lambda_d plus the weight's share.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.math import SpatialForce

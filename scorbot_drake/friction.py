@@ -12,7 +12,7 @@ has dissipated, E_f = int tau_f . qdot dt (J, never decreasing). (Why both: docs
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
 from pydrake.symbolic import MakeVectorVariable, Variable, sin, tanh

@@ -22,7 +22,7 @@ nothing of the builder.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem

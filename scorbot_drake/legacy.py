@@ -25,16 +25,9 @@ _FORCE = {"ramp_hold": ("RampHold", {"force": "force", "force_ramp_time": "ramp_
 _PATH_KEYS = {"path", "center_xy", "radius", "amplitude", "direction", "waypoints", "blend_radius", "speed"}
 _FORCE_KEYS = {"force_profile", "force", "force_ramp_time", "force_levels", "force_times", "force_amplitude",
                "force_frequency"}
-
-
-def hint(section: str, name: str) -> str:
-    """'; the field of earlier versions is now ...' for a former field of a config class."""
-    if section == "TaskConfig" and name in _PATH_KEYS | _FORCE_KEYS:
-        where = "task.path" if name in _PATH_KEYS else "task.force_profile"
-        return f"; the key of earlier versions is now a key of {where} (a tagged config: docs/extending.md)"
-    if name in ("kind", "shape"):
-        return "; the kind is now the section's config class (its YAML tag: docs/extending.md)"
-    return ""
+FORMER_TASK_KEYS = {k: "a key of task.path" for k in _PATH_KEYS - {"path"}} | {
+    k: "a key of task.force_profile" for k in _FORCE_KEYS - {"force_profile"}}
+"""The task's flat keys of earlier versions and where they live now."""
 
 
 def new_key(key: str, scenario) -> str | None:

@@ -29,7 +29,7 @@ from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load_data, yaml
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 
-from . import legacy, paths, plugins, surfaces, task, world
+from . import legacy, paths, plugins, surfaces, world
 from .arm import NUM_JOINTS  # noqa: F401  (read from here too)
 from .checks import ScenarioError, check_yaml, config, nonneg, one_of, positive, tag_as_defaults, vector
 from .faults import FaultsConfig
@@ -154,7 +154,6 @@ def validate(s: Scenario) -> Scenario:
         getattr(s, key).check(key)
     s.hardware.check("hardware", s.plant.time_step)
     nonneg(s.log_period, "log_period")
-    task.check_task_timing(task.timed_task(s.task))
     return s
 
 

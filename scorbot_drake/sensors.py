@@ -29,8 +29,6 @@ through. All are off by default.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from numba import njit
 from pydrake.common.value import AbstractValue

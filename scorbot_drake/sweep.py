@@ -41,7 +41,7 @@ import numpy as np
 
 from . import legacy
 from .compare import Job, run_job
-from .controllers import check_controller_spec
+from .registry import check_controller_spec
 from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario, validate
 from .simulate import check_out_dir
 

@@ -23,6 +23,7 @@ from dataclasses import field
 import numpy as np
 
 from .checks import ScenarioError, between, check_finite, config, one_of, positive
+from .legacy import FORMER_TASK_KEYS
 from .paths import FORCE_PROFILES, PATHS, Circle, RampHold, clip01, smoothstep
 
 PathConfig = typing.Union[tuple(PATHS)]
@@ -59,6 +60,8 @@ class TaskConfig:
     roll_cycles: float = 1.0
     """Roll cycles per lap."""
 
+    former_keys = FORMER_TASK_KEYS
+
     @property
     def force_ramp_time(self) -> float:
         """The force profile's ramp time [s] (the former key task.force_ramp_time)."""
@@ -73,8 +76,9 @@ class TaskConfig:
         between(self.pitch_plane_tolerance, f"{key}.pitch_plane_tolerance", 0, 45, "deg")
         for name in ("roll_amplitude", "roll_offset", "roll_cycles"):
             check_finite(getattr(self, name), f"{key}.{name}")
-        self.path.build(f"{key}.path")
+        curve = self.path.build(f"{key}.path")
         self.force_profile.build(f"{key}.force_profile")
+        check_task_timing(timed_task(self, curve))
 
 
 def timed_task(task: TaskConfig, curve=None) -> TaskConfig:

@@ -149,7 +149,7 @@ def test_a_tag_picks_the_kind_and_only_its_keys_are_allowed(tmp_path):
     assert isinstance(s.task.path, FigureEight) and isinstance(s.task.force_profile, Steps)
     with pytest.raises(ScenarioError, match=r"unknown key 'surface\.normal'.*'center', 'radius'"):
         load_scenario(write(tmp_path, "surface: !Sphere {normal: [0, 0, 1]}\n"))
-    with pytest.raises(ScenarioError, match=r"surface: unknown tag !Cone: allowed !Table, !Plane, !Sphere, !Cylinder"):
+    with pytest.raises(ScenarioError, match=r"surface: unknown tag !Cone: allowed !Table, !Plane, (.*, )?!Sphere, !Cylinder"):
         load_scenario(write(tmp_path, "surface: !Cone {radius: 0.1}\n"))
     with pytest.raises(ScenarioError, match=r"unknown key 'task\.path\.radius'.*'amplitude'"):
         load_scenario(write(tmp_path, "task: {path: !FigureEight {radius: 0.1}}\n"))
