@@ -23,12 +23,13 @@ Commands:
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import warnings
 from pathlib import Path
 
 from .registry import CONTROLLERS
-from .scenario import ScenarioError, load_scenario
+from .scenario import ScenarioError, load_scenario, with_overrides
 
 
 def _cmd_press(args) -> int:
@@ -60,10 +61,11 @@ def _cmd_slide(args) -> int:
 def _cmd_simulate(args) -> int:
     from .simulate import simulate
 
-    scenario = load_scenario(args.scenario)
+    scenario = with_overrides(load_scenario(args.scenario), args.set)
     print(f"scenario {scenario.name}, controller {args.controller}" + (f", first {args.duration} s" if args.duration else ""))
-    m = simulate(scenario, controller=args.controller, out_dir=args.out, duration=args.duration, progress=not args.quiet)
-    print(summary(m))
+    m = simulate(scenario, controller=args.controller, out_dir=args.out, duration=args.duration,
+                 progress=not args.quiet)
+    print(summary(m, papers_task=is_papers_task(scenario)))
     if not args.out:
         print("  nothing saved: give --out DIR for the log, the metrics, the figures and the report")
     elif not args.no_report:
@@ -120,7 +122,7 @@ def _cmd_report(args) -> int:
 def _cmd_compare(args) -> int:
     from .compare import compare, print_progress
 
-    scenario = load_scenario(args.scenario)
+    scenario = with_overrides(load_scenario(args.scenario), args.set)
     print(f"scenario {scenario.name}: {', '.join(args.controllers)}"
           + (f", the networks for {args.seeds} seeds" if args.seeds > 1 and ({"neural", "neural_force"} & set(args.controllers)) else "")
           + (f", first {args.duration} s" if args.duration else "") + f", out {args.out}")
@@ -205,11 +207,26 @@ def _cmd_reference(args) -> int:
     return 0
 
 
-def summary(m: dict) -> str:
+def is_papers_task(scenario) -> bool:
+    """The paper's task: its surface, tip and task as scenarios/paper.yaml has them (the gains
+    and the rest may differ), where the paper's figures are the ones to stand beside."""
+    paper = load_scenario("paper")
+
+    def section(x):
+        return type(x).__name__, dataclasses.asdict(x)
+
+    return all(section(getattr(scenario, k)) == section(getattr(paper, k)) for k in ("surface", "tip", "task"))
+
+
+def summary(m: dict, papers_task: bool = True) -> str:
+    paper_s, paper_l = ("   (paper: neural 0.0363, adaptive 0.0439)",
+                        "       (paper: neural 0.0667, adaptive 0.0671; ours is larger with the paper's "
+                        "gains: its law leaves the arm's weight along J_h^T to the force loop, docs/results.md)") \
+        if papers_task else ("", "")
     lines = [
         f"  status      {m['status']} at t = {m['stopped_at']:.3f} s" + (f" ({m['reason']})" if m["reason"] else ""),
-        f"  eps_s       {m.get('eps_s', float('nan')):.4f} rad/s   (paper: neural 0.0363, adaptive 0.0439)",
-        f"  eps_lambda  {m.get('eps_lambda', float('nan')):.4f} N       (paper: neural 0.0667, adaptive 0.0671)",
+        f"  eps_s       {m.get('eps_s', float('nan')):.4f} rad/s{paper_s}",
+        f"  eps_lambda  {m.get('eps_lambda', float('nan')):.4f} N{paper_l}",
         f"  max |lambda_err| after the ramp {m.get('max_abs_lambda_err_after_ramp', float('nan')):.4f} N, "
         f"mean {m.get('mean_lambda_err_after_ramp', float('nan')):+.4f} N",
         f"  T/lambda sliding {m.get('mean_T_over_lambda_sliding', float('nan')):.4f}",
@@ -236,6 +253,8 @@ def _add_runs(sub) -> None:
     s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--no-report", action="store_true", help="do not write OUT/report.html (figures, 3D replay)")
+    s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE",
+                   help="scenario keys over the file's, e.g. task.lap_period=12 controller.K_F=2 (docs/scenario.md)")
     s.set_defaults(func=_cmd_simulate)
     s = sub.add_parser("compare", help="the controllers side by side on the same task")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
@@ -247,6 +266,8 @@ def _add_runs(sub) -> None:
     s.add_argument("--workers", type=int, default=None, help="processes at once (default: the cores)")
     s.add_argument("--quiet", action="store_true", help="no line per finished run")
     s.add_argument("--no-report", action="store_true", help="do not write OUT/report.html")
+    s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE",
+                   help="scenario keys over the file's, e.g. task.lap_period=12 controller.K_F=2 (docs/scenario.md)")
     s.set_defaults(func=_cmd_compare)
 
 

@@ -218,6 +218,31 @@ def load_scenario(path_or_name: str | Path = "paper", _chain: tuple = ()) -> Sce
         raise ScenarioError(f"{path}: {e}") from None
 
 
+def with_overrides(scenario: Scenario, overrides) -> Scenario:
+    """The scenario with KEY=VALUE overrides applied (`task.path.radius=0.04`, `controller.K_D=[10,
+    10, 10, 10, 10]`, `surface=!Sphere {radius: 0.09}`): each VALUE is YAML, read and checked as the
+    same key in a file over the scenario would be."""
+    data = {}
+    for text in overrides or ():
+        key, sep, value = str(text).partition("=")
+        if not sep or not key.strip():
+            raise ScenarioError(f"--set '{text}': write KEY=VALUE, e.g. task.lap_period=12 or controller.K_F=2")
+        *sections, name = key.strip().split(".")
+        node = data
+        for part in sections:
+            node = node.setdefault(part, {})
+        try:
+            node[name] = yaml_load_data(f"v: {value}")["v"]
+        except Exception as e:
+            raise ScenarioError(f"--set '{text}': the value is not valid YAML: {e}") from None
+    if not data:
+        return scenario
+    try:
+        return validate(_typed(data, scenario, "--set"))
+    except ScenarioError as e:
+        raise ScenarioError(f"--set: {e}") from None
+
+
 def dump_scenario(s: Scenario) -> str:
     """The scenario as YAML text (every field, every tagged section with its tag), e.g. to hand
     it to another process."""

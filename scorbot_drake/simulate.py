@@ -31,10 +31,14 @@ from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario
 
 
 def _progress(t: float, t_end: float, wall: float, stream) -> None:
-    frac = min(t / t_end, 1.0) if t_end > 0 else 1.0
-    bar = "#" * int(30 * frac)
+    """A bar redrawn in place on a terminal; elsewhere (a pipe, a log file) a plain line each
+    simulated second."""
     rate = t / wall if wall > 0 else 0.0
-    stream.write(f"\r  [{bar:<30s}] {t:6.2f}/{t_end:.2f} s  {rate:5.2f}x real time")
+    if stream.isatty():
+        frac = min(t / t_end, 1.0) if t_end > 0 else 1.0
+        stream.write(f"\r  [{'#' * int(30 * frac):<30s}] {t:6.2f}/{t_end:.2f} s  {rate:5.2f}x real time")
+    elif abs(t - round(t)) < 1e-9 and round(t) >= 1 or t >= t_end:
+        stream.write(f"  {t:6.2f}/{t_end:.2f} s  {rate:5.2f}x real time\n")
     stream.flush()
 
 
@@ -133,8 +137,8 @@ def simulate(
     finally:
         stop.restore()
     wall = time.perf_counter() - run.wall0
-    if progress:
-        stream.write("\n")
+    if progress and stream.isatty():
+        stream.write("\n")  # after the bar
     return run.finish(status, reason, wall)
 
 

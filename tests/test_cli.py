@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from scorbot_drake.cli import main
+from scorbot_drake.scenario import ScenarioError
 from scorbot_drake.simulate import simulate
 
 REPO = Path(__file__).resolve().parent.parent
@@ -126,10 +127,11 @@ def test_interrupted_run_keeps_its_log(tmp_path):
         [sys.executable, "-m", "scorbot_drake.cli", "simulate", "--scenario", "paper", "--out", str(tmp_path)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=REPO,
     )
-    # Wait for the run to be under way (the progress bar moves), then press Ctrl-C.
+    # Wait for the run to be under way (off a terminal the progress is a line a simulated second),
+    # then press Ctrl-C.
     deadline = time.time() + 60
     seen = ""
-    while time.time() < deadline and "0.50/" not in seen:
+    while time.time() < deadline and "1.00/" not in seen:
         seen += proc.stderr.read(1)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
@@ -173,3 +175,22 @@ def test_version_and_a_report_without_replay_says_it_replaced_the_full_one(tmp_p
 def test_press_refuses_a_scenario_that_is_not_the_pad_on_the_table(capsys):
     assert main(["press", "--scenario", "ball", "--duration", "0.01"]) == 2
     assert "press holds the pad on the table only: scenario 'ball' has surface !Sphere" in capsys.readouterr().err
+
+
+def test_set_overrides_keys_checked_as_a_file_s_and_the_papers_figures_only_for_its_task(tmp_path, capsys):
+    from scorbot_drake.scenario import load_scenario, with_overrides
+
+    s = with_overrides(load_scenario("paper"), ["task.path.radius=0.04", "controller.K_D=[2, 2, 2, 2, 2]",
+                                                 "tip=!Ball {radius: 0.012}"])
+    assert s.task.path.radius == 0.04 and s.controller.K_D == [2.0] * 5 and s.tip.radius == 0.012
+    assert s.task.path.center == [0.35, 0.0]  # the rest of the section as it was
+    with pytest.raises(ScenarioError, match=r"--set: unknown key 'task\.path\.raduis'"):
+        with_overrides(s, ["task.path.raduis=0.04"])
+    with pytest.raises(ScenarioError, match=r"--set: .*controller\.K_F = -1\.0 is out of range"):
+        with_overrides(s, ["controller.K_F=-1"])
+    with pytest.raises(ScenarioError, match="write KEY=VALUE"):
+        with_overrides(s, ["task.laps"])
+    assert main(["simulate", "--duration", "0.02", "--quiet"]) == 0
+    assert "(paper: neural 0.0667" in capsys.readouterr().out
+    assert main(["simulate", "--duration", "0.02", "--quiet", "--set", "task.lap_period=12"]) == 0
+    assert "paper:" not in capsys.readouterr().out  # another task: the paper's figures are no yardstick
