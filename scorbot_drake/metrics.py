@@ -100,7 +100,7 @@ def compute_metrics(log: dict, scenario: Scenario) -> dict:
     m["mean_T_over_lambda_sliding"] = float(np.mean(T[sliding] / lam[sliding])) if sliding.any() else float("nan")
     m["min_lambda_after_ramp"] = float(np.min(lam[after_ramp])) if after_ramp.any() else float("nan")
     # Per lap (the time of lap k is when psi passes 2 pi k).
-    psi = np.array([path_angle(ti, task)[0] for ti in t])
+    psi = path_angle(t, task)[0]  # on the array at once
     laps = []
     for k in range(int(np.ceil(task.laps))):
         sel = (psi >= 2 * np.pi * k) & (psi < 2 * np.pi * (k + 1)) & (t > 0)

@@ -272,7 +272,7 @@ class _Run:
 
     def _write(self, log: dict, metrics: dict) -> None:
         """Writes log.npz and metrics.json, drops the checkpoints and notes out_dir in metrics."""
-        atomic_savez(self.out_path / "log.npz", compressed=True, **log)
+        atomic_savez(self.out_path / "log.npz", **log)  # uncompressed: float signals shrink by 12% for 1 s of zlib
         atomic_write_text(self.out_path / "metrics.json", json.dumps(metrics, indent=2) + "\n")
         self.checkpoints.remove()  # the whole log is in log.npz now
         metrics["out_dir"] = str(self.out_path)
