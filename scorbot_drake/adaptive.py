@@ -67,10 +67,10 @@ class AdaptiveConfig:
     """Adaptation gain, Gamma = Gamma I: a_hat_dot = Gamma Y^T L s. 0 switches adaptation off."""
     initial_fraction: float = 0.5
     """a_hat(0) = initial_fraction times the true parameters."""
+
     def check(self, key: str = "controller.adaptive") -> None:
         nonneg(self.Gamma, f"{key}.Gamma")
         check_finite(self.initial_fraction, f"{key}.initial_fraction")
-
 
 
 LINK_BODIES = ("turret", "upper_arm", "forearm", "wrist_pitch_link", FLANGE_BODY)
@@ -312,7 +312,7 @@ class AdaptiveHybridController(HybridForceController):
     (the scenario's joint_friction.viscous).
     """
 
-    def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits, viscous,
+    def __init__(self, kinematics: ConstraintKinematics, config, effort_limits, viscous,
                  profile: bool = False):
         compensator = AdaptiveCompensator(Regressor(kinematics.plant), config.adaptive, viscous)
         super().__init__(kinematics, config, compensator, effort_limits, profile)

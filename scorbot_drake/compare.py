@@ -106,8 +106,6 @@ def _absolute(spec: str) -> str:
     return f"{Path(where).resolve()}:{func}" if where.endswith(".py") else spec
 
 
-
-
 def summarise(runs: list[dict]) -> dict:
     """Mean, spread (sample standard deviation), min and max of each figure over the completed runs."""
     done = [r for r in runs if r.get("status") == "completed"]

@@ -97,6 +97,7 @@ class RBFConfig:
     """Adaptation gain F_W of (P-23) on the RBF weights. 0 switches adaptation off."""
     k_W: float = 0.1
     """The e-modification gain k_W of (P-23)."""
+
     def check(self, key: str = "controller.rbf") -> None:
         require(len(self.centres) == NUM_JOINTS, f"{key}.centres", f"a list of {NUM_JOINTS} integers", self.centres)
         for i, h in enumerate(self.centres):
@@ -105,7 +106,6 @@ class RBFConfig:
             positive(getattr(self, name), f"{key}.{name}")
         for name in ("margin", "F_W", "k_W"):
             nonneg(getattr(self, name), f"{key}.{name}")
-
 
 
 @config
@@ -126,13 +126,13 @@ class TwoLayerConfig:
     """Hidden-layer gain G = G I. 0 switches its adaptation off (V stays V(0))."""
     kappa: float = 0.1
     """The e-modification gain kappa of both layers."""
+
     def check(self, key: str = "controller.two_layer") -> None:
         integer(self.hidden, f"{key}.hidden", 1, 1000)
         integer(self.seed, f"{key}.seed", 0)
         positive(self.V_init, f"{key}.V_init")
         for name in ("F", "G", "kappa"):
             nonneg(getattr(self, name), f"{key}.{name}")
-
 
 
 RBF_INPUTS = [[i for i in ix if i != ONE] for ix in PAPER_INPUTS]
@@ -150,7 +150,7 @@ DEGENERATE = 1e-9
 # --- rbf ---------------------------------------------------------------------------------------
 
 
-def reference_ranges(scenario: Scenario, kinematics: ConstraintKinematics | None = None,
+def reference_ranges(scenario, kinematics: ConstraintKinematics | None = None,
                      dt: float = REFERENCE_DT) -> tuple[np.ndarray, np.ndarray]:
     """(min, max) of theta1d, theta1d_dot, theta1d_ddot (12 each, in the order of x's entries
     8..19) over the task's reference sampled every dt from 0 to its end (the end included)."""
@@ -267,7 +267,7 @@ class RBFHybridController(HybridForceController):
     """The hybrid law (P-17) with the RBF compensator. reference_range: (min, max) of the
     reference parts of x (`reference_ranges(scenario)`; make_controller passes it)."""
 
-    def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits, profile: bool = False,
+    def __init__(self, kinematics: ConstraintKinematics, config, effort_limits, profile: bool = False,
                  reference_range=None):
         if reference_range is None:
             raise ValueError("RBFHybridController places its centres over the task's reference: pass "
@@ -345,6 +345,6 @@ class TwoLayerCompensator(Compensator):
 class TwoLayerHybridController(HybridForceController):
     """The hybrid law (P-17) with the two-layer network of Lewis, Yesildirek and Liu."""
 
-    def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits, profile: bool = False):
+    def __init__(self, kinematics: ConstraintKinematics, config, effort_limits, profile: bool = False):
         comp = TwoLayerCompensator(config.two_layer, config.two_layer.seed)
         super().__init__(kinematics, config, comp, effort_limits, profile)

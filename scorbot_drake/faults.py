@@ -53,6 +53,7 @@ class FaultsConfig:
     """A new friction coefficient of the table and tip (0: none) ..."""
     mu_change_time: float = 0.0
     """... from this time [s] of the run."""
+
     def check(self, key: str = "faults") -> None:
         for name in ("push_force", "push_start", "push_duration", "payload_mass", "payload_time", "mu_change_time"):
             nonneg(getattr(self, name), f"{key}.{name}")
@@ -61,8 +62,6 @@ class FaultsConfig:
         positive(self.bump_length, f"{key}.bump_length")
         require(finite(self.mu_change) and 0 <= self.mu_change <= 2, f"{key}.mu_change", "0 (none) or mu <= 2",
                 self.mu_change)
-
-
 
 
 class ToolPush(LeafSystem):

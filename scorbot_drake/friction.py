@@ -33,11 +33,11 @@ class JointFrictionConfig:
     """F_c [N m], per joint."""
     stribeck_velocity: float = 0.01
     """v_s [rad/s], the tanh smoothing velocity."""
+
     def check(self, key: str = "joint_friction") -> None:
         vector(self.viscous, f"{key}.viscous", NUM_JOINTS, nonneg)
         vector(self.coulomb, f"{key}.coulomb", NUM_JOINTS, nonneg)
         positive(self.stribeck_velocity, f"{key}.stribeck_velocity")
-
 
 
 @config
@@ -52,6 +52,7 @@ class Sinusoid:
     """[Hz]"""
     phase: float = 0.0
     """[rad]"""
+
     def check(self, key: str) -> None:
         require(self.joint in range(NUM_JOINTS), f"{key}.joint", f"an integer 0 to {NUM_JOINTS - 1}", self.joint)
         check_finite(self.amplitude, f"{key}.amplitude")
@@ -59,17 +60,15 @@ class Sinusoid:
         check_finite(self.phase, f"{key}.phase")
 
 
-
 @config
 class DisturbanceConfig:
     """The bounded disturbance tau_d(t): a sum of sinusoids, none by default."""
 
     sinusoids: list[Sinusoid] = field(default_factory=list)
+
     def check(self, key: str = "disturbance") -> None:
         for i, d in enumerate(self.sinusoids):
             d.check(f"{key}.sinusoids[{i}]")
-
-
 
 
 class JointFriction(Diagram):

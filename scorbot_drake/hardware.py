@@ -42,6 +42,7 @@ class HardwareConfig:
     """Encoder resolution of each joint (SPEC section 1); 0 for a joint: no quantisation."""
     velocity_cutoff: float = 0.0
     """First-order low-pass of the encoder velocity estimate [Hz]; 0 is off."""
+
     def check(self, key: str = "hardware", time_step: float = 0.001) -> None:
         nonneg(self.control_period, f"{key}.control_period")
         if self.control_period > 0:
@@ -51,8 +52,6 @@ class HardwareConfig:
                     self.control_period)
         vector(self.counts_per_degree, f"{key}.counts_per_degree", NUM_JOINTS, nonneg)
         nonneg(self.velocity_cutoff, f"{key}.velocity_cutoff")
-
-
 
 
 def count_sizes(config: HardwareConfig) -> np.ndarray:

@@ -59,6 +59,7 @@ class NeuralConfig:
     """Adaptation gain, F_W = F_W I (P-23). 0 switches adaptation off."""
     k_W: float = 0.1
     """The sigma-modification gain k_W of (P-23)."""
+
     def check(self, key: str = "controller.neural") -> None:
         one_of(self.inputs, f"{key}.inputs", ("paper", "full"))
         require(len(self.hidden) == NUM_JOINTS, f"{key}.hidden", f"a list of {NUM_JOINTS} integers", self.hidden)
@@ -68,7 +69,6 @@ class NeuralConfig:
         nonneg(self.k_W, f"{key}.k_W")
 
 
-
 @config
 class NeuralForceConfig:
     """The neural_force controller: the paper's networks (controller.neural) adapted by
@@ -76,9 +76,9 @@ class NeuralForceConfig:
 
     k_lambda: float = 5.0
     """The force error's weight in the adaptation [(rad/s) / (N m)]; 0 is the paper's law."""
+
     def check(self, key: str = "controller.neural_force") -> None:
         nonneg(self.k_lambda, f"{key}.k_lambda")
-
 
 
 # Offsets of the blocks of x in SIGNALS, the constant 1 after x, and the place of each theta1
@@ -219,13 +219,13 @@ class NeuralHybridController(HybridForceController):
     Its continuous state is the stacked weights W (69 of them with the paper's sizes).
     """
 
-    def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits, profile: bool = False):
+    def __init__(self, kinematics: ConstraintKinematics, config, effort_limits, profile: bool = False):
         super().__init__(kinematics, config, NeuralCompensator(config.neural), effort_limits, profile)
 
 
 class NeuralForceHybridController(HybridForceController):
     """The hybrid law (P-17) with the paper's networks adapted by NeuralForceCompensator's law."""
 
-    def __init__(self, kinematics: ConstraintKinematics, config: ControllerConfig, effort_limits, profile: bool = False):
+    def __init__(self, kinematics: ConstraintKinematics, config, effort_limits, profile: bool = False):
         super().__init__(kinematics, config, NeuralForceCompensator(config.neural, config.neural_force.k_lambda),
                          effort_limits, profile)

@@ -507,7 +507,6 @@ def smoothstep(u):
     return s, ds, dds
 
 
-
 class ForceProfile:
     """A desired normal force lambda_d(t) [N], 0 before t = 0."""
 

@@ -33,13 +33,11 @@ def _load(data_or_npz_path) -> dict[str, np.ndarray]:
     return data
 
 
-def _surface_grid(scenario, p_path: np.ndarray, margin: float = 0.03):
-    """(X, Y, Z) of a patch of the task's surface around the path points p_path (n x 3), or None
-    for a surface that gives no patch (a kind of one's own may not)."""
-    from .surfaces import surface_from_config
-
+def _surface_grid(surface, p_path: np.ndarray, margin: float = 0.03):
+    """(X, Y, Z) of a patch of the surface around the path points p_path (n x 3), or None for a
+    surface that gives no patch (a kind of one's own may not)."""
     try:
-        P = surface_from_config(scenario).patch(p_path, margin)
+        P = surface.patch(p_path, margin)
     except NotImplementedError:
         return None
     return P[..., 0], P[..., 1], P[..., 2]
@@ -80,7 +78,7 @@ def draw_surface_path(ax, scenario, p_D_d: np.ndarray, p_D: np.ndarray | None = 
         return np.array([p - rho * surf.gradient(p) for p in points]) if rho else points
 
     c_d = feet(p_D_d)
-    grid = _surface_grid(scenario, c_d)
+    grid = _surface_grid(surf, c_d)
     if grid is not None:
         ax.plot_surface(*grid, color="tab:gray", alpha=0.25, linewidth=0.3, edgecolor="0.55")
     ax.plot(*c_d.T, "k--", lw=1.2, label="desired contact path")

@@ -35,7 +35,6 @@ naming the time, the point and the limit.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path

@@ -60,12 +60,11 @@ class SensorConfig:
     """... for this long [s] (0: no fault) the sensor ..."""
     dropout_mode: str = "nan"
     """... reads NaN ("nan", as a driver that lost the sensor) or its last value ("freeze")."""
+
     def check(self, key: str = "sensor") -> None:
         for name in ("force_noise_std", "torque_noise_std", "cutoff_frequency", "dropout_start", "dropout_duration"):
             nonneg(getattr(self, name), f"{key}.{name}")
         require(self.dropout_mode in ("nan", "freeze"), f"{key}.dropout_mode", "'nan' or 'freeze'", self.dropout_mode)
-
-
 
 
 READING = Layout(("lambda", 1), ("F_E", 6), ("wrench_D_W", 6))

@@ -68,11 +68,11 @@ class RobotConfig:
     """Scales the mass and inertia of every moving link of the simulated arm (the plant truth;
     not the tool, for which the sensor is tared); the controllers keep the URDF's nominal
     model. For uncertainty studies."""
+
     def check(self, key: str = "robot") -> None:
         vector(self.initial_q, f"{key}.initial_q", NUM_JOINTS)
         require(resolve(self.urdf).is_file(), f"{key}.urdf", "a path to an existing URDF file", self.urdf)
         between(self.mass_scale, f"{key}.mass_scale", 0.1, 10)
-
 
 
 @config
@@ -176,23 +176,23 @@ def compliant_properties(resolution_hint: float, modulus: float, mu: float, diss
     return _with_material(props, mu, dissipation, relaxation_time)
 
 
-def table_properties(scenario: Scenario) -> ProximityProperties:
+def table_properties(scenario) -> ProximityProperties:
     t = scenario.table
     # A box's resolution hint is not used (its mesh is the minimal one that carries the field).
     return compliant_properties(1.0, t.hydroelastic_modulus, t.mu, t.hunt_crossley_dissipation, t.relaxation_time)
 
 
-def contact_mu(scenario: Scenario) -> float:
+def contact_mu(scenario) -> float:
     """mu of the task's contact: the task surface's solid's, or the table's."""
     return getattr(scenario.surface, "mu", scenario.table.mu)
 
 
-def tip_frame_name(scenario: Scenario) -> str:
+def tip_frame_name(scenario) -> str:
     """The frame whose origin is point D: the pad's face centre, or a ball tip's centre."""
     return scenario.tip.frame_name
 
 
-def tip_properties(scenario: Scenario) -> ProximityProperties:
+def tip_properties(scenario) -> ProximityProperties:
     tip = scenario.tip
     mu = contact_mu(scenario)
     if isinstance(tip, Ball) and tip.compliant:
@@ -206,14 +206,14 @@ def tip_properties(scenario: Scenario) -> ProximityProperties:
     return _with_material(props, mu, tip.hunt_crossley_dissipation, tip.relaxation_time)
 
 
-def surface_properties(scenario: Scenario) -> ProximityProperties:
+def surface_properties(scenario) -> ProximityProperties:
     """The task surface's compliant hydroelastic material (scenario.surface)."""
     f = scenario.surface
     return compliant_properties(f.resolution_hint, f.hydroelastic_modulus, f.mu, f.hunt_crossley_dissipation,
                                 f.relaxation_time)
 
 
-def add_surface(plant: MultibodyPlant, scenario: Scenario):
+def add_surface(plant: MultibodyPlant, scenario):
     """Registers the task's surface (unless it is the table itself) as a compliant body on the
     world; returns its GeometryId, or None."""
     if not isinstance(scenario.surface, Body):
@@ -224,7 +224,7 @@ def add_surface(plant: MultibodyPlant, scenario: Scenario):
     return gid
 
 
-def add_bump(plant: MultibodyPlant, scenario: Scenario):
+def add_bump(plant: MultibodyPlant, scenario):
     """A bump on the table (faults.bump_*): a compliant slab, of the table's material, whose top
     rises from the table top at x = bump_x to bump_height at x = bump_x + bump_length, where it
     ends in a drop; it spans the table in y and sinks into the table below. Returns its GeometryId."""
@@ -241,7 +241,7 @@ def add_bump(plant: MultibodyPlant, scenario: Scenario):
     return gid
 
 
-def add_table(plant: MultibodyPlant, scenario: Scenario):
+def add_table(plant: MultibodyPlant, scenario):
     """Registers the table box on the world body; returns its GeometryId."""
     t = scenario.table
     X_WT = RigidTransform([t.center_xy[0], t.center_xy[1], t.top_z - t.thickness / 2])
@@ -251,7 +251,7 @@ def add_table(plant: MultibodyPlant, scenario: Scenario):
     return gid
 
 
-def add_arm(plant: MultibodyPlant, scenario: Scenario):
+def add_arm(plant: MultibodyPlant, scenario):
     """Parses the URDF, welds its base at the world origin; returns the model instance. With a
     ball tip, adds the frame of its centre (point D) on the tool."""
     parser = Parser(plant)
@@ -264,7 +264,7 @@ def add_arm(plant: MultibodyPlant, scenario: Scenario):
     return model
 
 
-def set_tip_properties(plant: MultibodyPlant, scene_graph: SceneGraph, scenario: Scenario) -> None:
+def set_tip_properties(plant: MultibodyPlant, scene_graph: SceneGraph, scenario) -> None:
     """Replaces the URDF's pad properties with the scenario's (mu, dissipation, relaxation); a
     ball tip takes the pad's proximity role and a sphere centred on point D is registered."""
     tool = plant.GetBodyByName(TOOL_BODY)
@@ -281,7 +281,7 @@ def set_tip_properties(plant: MultibodyPlant, scene_graph: SceneGraph, scenario:
         scene_graph.AssignRole(plant.get_source_id(), gid, props, RoleAssign.kReplace)
 
 
-def add_world(builder: DiagramBuilder, scenario: Scenario) -> World:
+def add_world(builder: DiagramBuilder, scenario) -> World:
     """Adds the plant (arm, table, gravity, contact settings) and its SceneGraph to builder."""
     plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
     plant.set_name("plant")
@@ -297,7 +297,7 @@ def add_world(builder: DiagramBuilder, scenario: Scenario) -> World:
     return World(plant, scene_graph, model)
 
 
-def make_arm_plant(scenario: Scenario) -> MultibodyPlant:
+def make_arm_plant(scenario) -> MultibodyPlant:
     """A continuous plant of the arm alone (no table, no SceneGraph), for kinematics and models.
 
     Controllers keep their own plant built from the same URDF and a private context.
