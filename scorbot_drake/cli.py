@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import gc
 import sys
 import warnings
 from pathlib import Path
@@ -63,13 +64,18 @@ def _cmd_simulate(args) -> int:
 
     scenario = with_overrides(load_scenario(args.scenario), args.set)
     print(f"scenario {scenario.name}, controller {args.controller}" + (f", first {args.duration} s" if args.duration else ""))
-    m = simulate(scenario, controller=args.controller, out_dir=args.out, duration=args.duration,
-                 progress=not args.quiet)
-    print(summary(m, papers_task=is_papers_task(scenario)))
-    if not args.out:
-        print("  nothing saved: give --out DIR for the log, the metrics, the figures and the report")
-    elif not args.no_report:
-        _write_report(args.out)
+    drawers = _figure_drawers() if args.out and not args.no_report else None
+    try:
+        m = simulate(scenario, controller=args.controller, out_dir=args.out, duration=args.duration,
+                     progress=not args.quiet)
+        print(summary(m, papers_task=is_papers_task(scenario)))
+        if not args.out:
+            print("  nothing saved: give --out DIR for the log, the metrics, the figures and the report")
+        elif not args.no_report:
+            _write_report(args.out, drawers.start(args.out) if drawers else None)
+    finally:
+        if drawers:
+            drawers.close()
     if m["status"] != "completed":
         print(f"scorbot-drake: run {m['status']} at t = {m['stopped_at']:.3f} s: {m['reason']}; the log up to there is in {args.out}",
               file=sys.stderr)
@@ -77,14 +83,25 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
-def _write_report(folder) -> bool:
+def _figure_drawers():
+    """The processes that draw the run's figures while it runs its loop (drawing.py), or None
+    where they cannot be started (the figures are then drawn after the loop, here)."""
+    from .drawing import FigureDrawers
+
+    try:
+        return FigureDrawers()
+    except OSError:
+        return None
+
+
+def _write_report(folder, figures=None) -> bool:
     """The run's report.html (figures, metrics, 3D replay); a failure to draw it is said, and
     noted in the run's metrics.json as `"report": "failed: ..."`, not raised: the log and the
     metrics are written before it."""
     from .report import write_report
 
     try:
-        print(f"  wrote {write_report(folder)}")
+        print(f"  wrote {write_report(folder, figures=figures)}")
         return True
     except Exception as e:  # the run's own files are written; the report is a view of them
         reason = f"{type(e).__name__}: {e}"
@@ -370,6 +387,9 @@ def main(argv=None) -> int:
     except ScenarioError as e:
         print(f"scorbot-drake: error: {e}", file=sys.stderr)
         return 2
+    finally:
+        if argv is None:  # the command line's own process, about to exit: its last garbage
+            gc.freeze()  # collections would walk every object Drake, numba and the run made (0.3 s)
 
 
 if __name__ == "__main__":

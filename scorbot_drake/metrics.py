@@ -33,8 +33,7 @@ def tip_points(log: dict, scenario: Scenario, with_normals: bool = False):
     kin = ConstraintKinematics.from_scenario(scenario)
     chain = kin._chain
     q, q_d = log["plant_state"][:, :5], log["reference.q_d"]
-    p_D = np.array([chain.forward(np.ascontiguousarray(x))[1] for x in q]).reshape(-1, 3)
-    p_D_d = np.array([chain.forward(np.ascontiguousarray(x))[1] for x in q_d]).reshape(-1, 3)
+    p_D, p_D_d = chain.positions(q), chain.positions(q_d)
     if not with_normals:
         return p_D, p_D_d
     return p_D, p_D_d, np.array([kin.surface.gradient(p) for p in p_D_d]).reshape(-1, 3)

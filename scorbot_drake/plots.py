@@ -17,6 +17,27 @@ from pathlib import Path
 import numpy as np
 
 REFERENCE_KEYS = ("t", "p_d", "q_d", "lambda_d")
+DRAWN_BUCKETS = 2000
+"""How many stretches of time a figure's line keeps (its envelope, two points each): above the
+pixel columns of the widest figure (11 in at 110 dpi), so the drawing is the full log's."""
+
+
+def drawn(t, y, buckets: int = DRAWN_BUCKETS):
+    """(t, y) as drawn: a long signal cut into `buckets` stretches of consecutive samples, each
+    kept as its smallest and largest value (in the order the signal runs through them, at the
+    stretch's first and last time). Every stretch is narrower than a pixel, so the figure shows
+    the same line, extremes included, as with every 1 ms sample, at a fraction of the cost.
+    y is (n,) or (n, k)."""
+    t, y = np.asarray(t), np.asarray(y)
+    n = len(t)
+    if n <= 2 * buckets:
+        return t, y
+    starts = np.linspace(0, n, buckets + 1).astype(int)
+    first, last = starts[:-1], starts[1:] - 1
+    low, high = np.minimum.reduceat(y, first, axis=0), np.maximum.reduceat(y, first, axis=0)
+    rising = y[first] <= y[last]
+    pair = np.stack([np.where(rising, low, high), np.where(rising, high, low)], axis=1)
+    return np.stack([t[first], t[last]], axis=1).ravel(), pair.reshape((2 * buckets,) + y.shape[1:])
 
 
 def _load(data_or_npz_path) -> dict[str, np.ndarray]:
@@ -166,7 +187,8 @@ def plot_path(scenario, log, png_path) -> Path:
     fig = Figure(figsize=(8, 6.5), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(projection="3d")
-    draw_surface_path(ax, scenario, p_D_d, p_D)
+    every = max(1, len(p_D) // (2 * DRAWN_BUCKETS))  # a smooth path in 3D: every few ms is the same line
+    draw_surface_path(ax, scenario, p_D_d[::every], p_D[::every])
     err = 1e3 * np.linalg.norm(p_D - p_D_d, axis=1)
     task = scenario.task
     after = log["t"] > max(task.ramp_time, task.force_ramp_time)  # as metrics.json's *_after_ramps
@@ -219,18 +241,28 @@ def _finish(ax, ylabel, title):
     ax.legend(loc="upper right", fontsize="small", ncol=3)
 
 
-def plot_run(run_dir_or_log, out_dir=None, joint: int = 2) -> list[Path]:
-    """Draws Figs. 4 to 6 of the paper from a run's log (joint is 1-based, as in the paper) into
-    out_dir (default: the run's folder). Returns the PNG paths."""
+FIGURES = ("fig4", "fig5", "fig6", "fig7")
+"""A run's figures, by the first part of their file names: Figs. 4 to 6 of the paper, and Fig. 7,
+the path of D on the surface in 3D."""
+
+
+def plot_run(run_dir_or_log, out_dir=None, joint: int = 2, which=FIGURES) -> list[Path]:
+    """Draws Figs. 4 to 7 (those named in which, of FIGURES) from a run's log (joint is 1-based,
+    as in the paper) into out_dir (default: the run's folder). Returns the PNG paths."""
     log = load_run(run_dir_or_log)
     if not 1 <= joint <= 5:
         raise ValueError(f"joint = {joint} is out of range: allowed 1 to 5")
+    unknown = sorted(set(which) - set(FIGURES))
+    if unknown:
+        raise ValueError(f"which = {unknown}: allowed {list(FIGURES)}")
     out_dir = _run_out_dir(run_dir_or_log, out_dir)
-    paths = [_plot_control_signal(log, joint, out_dir), _plot_forces(log, out_dir),
-             _plot_learning(log, joint, out_dir)]
+    paths = []
+    for name, draw in (("fig4", _plot_control_signal), ("fig5", _plot_forces), ("fig6", _plot_learning)):
+        if name in which:
+            paths.append(draw(log, joint, out_dir))
     # The path of D on the surface, in 3D (the scenario is in the log of every run since the
     # surfaces came; older logs lack it and get Figs. 4 to 6 alone).
-    scenario = logged_scenario(log)
+    scenario = logged_scenario(log) if "fig7" in which else None
     if scenario is not None and "reference.q_d" in log and len(log["t"]):
         paths.append(plot_path(scenario, log, out_dir / "fig7_path.png"))
     return paths
@@ -251,7 +283,7 @@ def _plot_signals(ax, log, t, j, lines) -> bool:
     """Plots those of lines (key, label, width) that the log holds; False if it holds none."""
     held = [(key, label, lw) for key, label, lw in lines if key in log]
     for key, label, lw in held:
-        ax.plot(t, log[key][:, j], lw=lw, label=label)
+        ax.plot(*drawn(t, log[key][:, j]), lw=lw, label=label)
     return bool(held)
 
 
@@ -276,20 +308,20 @@ def _plot_control_signal(log, joint: int, out_dir: Path) -> Path:
     return path
 
 
-def _plot_forces(log, out_dir: Path) -> Path:
+def _plot_forces(log, joint: int, out_dir: Path) -> Path:
     """Fig. 5: the normal and tangential forces, and the force error."""
     t = log["t"]
     lam = log["lambda"].ravel()
     T = np.linalg.norm(log["F_E"][:, 3:], axis=1)
     mu = float(log["meta.mu"]) if "meta.mu" in log else None
     fig, (a, b) = _new_figure(2, (11, 6.5))
-    a.plot(t, log["reference.lambda_d"].ravel(), "k--", lw=1.0, label=r"$\lambda_d$")
-    a.plot(t, lam, lw=1.0, label=r"$\lambda$ (measured)")
-    a.plot(t, T, lw=1.0, label="T (tangential, measured)")
+    a.plot(*drawn(t, log["reference.lambda_d"].ravel()), "k--", lw=1.0, label=r"$\lambda_d$")
+    a.plot(*drawn(t, lam), lw=1.0, label=r"$\lambda$ (measured)")
+    a.plot(*drawn(t, T), lw=1.0, label="T (tangential, measured)")
     if mu is not None:
-        a.plot(t, mu * lam, ":", lw=1.0, label=rf"$\mu \lambda$, $\mu$ = {mu:g}")
+        a.plot(*drawn(t, mu * lam), ":", lw=1.0, label=rf"$\mu \lambda$, $\mu$ = {mu:g}")
     _finish(a, "[N]", "Fig. 5a: normal force and tangential (friction) force")
-    b.plot(t, errors_of(log)[1], lw=1.0, label=r"$\lambda_{err} = \lambda_d - \lambda$")
+    b.plot(*drawn(t, errors_of(log)[1]), lw=1.0, label=r"$\lambda_{err} = \lambda_d - \lambda$")
     _finish(b, "[N]", "Fig. 5b: force error")
     b.set_xlabel("t [s]")
     path = out_dir / "fig5_force.png"
@@ -301,18 +333,18 @@ def _plot_learning(log, joint: int, out_dir: Path) -> Path:
     """Fig. 6: ||L s|| and the weights of one joint's network (or the compensator's state)."""
     j, t = joint - 1, log["t"]
     fig, (a, b) = _new_figure(2, (11, 6.5))
-    a.plot(t, errors_of(log)[0], lw=1.0, label=r"$\|L s\|$")
+    a.plot(*drawn(t, errors_of(log)[0]), lw=1.0, label=r"$\|L s\|$")
     _finish(a, "[rad/s]", "Fig. 6a: filtered tracking error")
     W = log.get("controller.compensator_state")
     sizes = log.get("meta.W_sizes")
     if W is not None and W.shape[1] and sizes is not None and len(sizes) == 5:
         start = int(np.sum(sizes[:j]))
         Wj = W[:, start : start + int(sizes[j])]
-        b.plot(t, Wj, lw=0.8)
+        b.plot(*drawn(t, Wj), lw=0.8)
         b.plot([], [], lw=0.8, label=f"the {Wj.shape[1]} weights of $W_{joint}$")
         _finish(b, "[-]", f"Fig. 6b: weights of the network of joint {joint}")
     elif W is not None and W.shape[1]:
-        b.plot(t, W, lw=0.8)
+        b.plot(*drawn(t, W), lw=0.8)
         b.plot([], [], lw=0.8, label="compensator state")
         _finish(b, "[-]", "Fig. 6b: the compensator's adapted parameters")
     else:
@@ -370,8 +402,8 @@ def plot_compare(logs: dict, png_path) -> Path:
             style["alpha"] = 0.5
         t = log["t"]
         L_s_norm, lambda_err = errors_of(log)
-        a.plot(t, L_s_norm, label=name if first else None, **style)
-        b.plot(t, lambda_err, label=name if first else None, **style)
+        a.plot(*drawn(t, L_s_norm), label=name if first else None, **style)
+        b.plot(*drawn(t, lambda_err), label=name if first else None, **style)
     a.set_yscale("log")
     _finish(a, "[rad/s]", r"$\|L s\|$, the filtered tracking error (log scale)")
     _finish(b, "[N]", r"$\lambda_{err} = \lambda_d - \lambda$")

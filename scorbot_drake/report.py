@@ -72,7 +72,7 @@ def _rotation_to(direction: np.ndarray):
     return RotationMatrix(np.column_stack([x, np.cross(z, x), z]))
 
 
-def replay_html(scenario, log: dict, fps: float = 25.0) -> str:
+def replay_html(scenario, log: dict, fps: float = 30.0) -> str:
     """The 3D replay of a logged run, as Meshcat's static HTML (one file, scripts inside)."""
     from .metrics import tip_points
     from .surfaces import surface_from_config
@@ -212,18 +212,17 @@ iframe.replay{width:100%;height:560px;border:1px solid #ccc}pre{background:#f6f6
 max-height:24em}section{border-top:2px solid #ddd;margin-top:1.5em}"""
 
 
-def run_section(run_dir: Path, replay: bool = True, title: str | None = None) -> str:
-    """The HTML of one run folder (as simulate writes it): metrics, figures, replay, scenario."""
-    from .plots import logged_scenario, load_run, plot_run
+def run_section(run_dir: Path, replay: bool = True, title: str | None = None, figures=None) -> str:
+    """The HTML of one run folder (as simulate writes it): metrics, figures, replay, scenario.
+    figures: the run's figures being drawn elsewhere (`drawing.PendingFigures`), waited for after
+    the replay is built; without it, the folder's own, drawn here if it has none."""
+    from .plots import logged_scenario, load_run
     from .scenario import scenario_from_text
 
     run_dir = Path(run_dir)
     metrics = json.loads((run_dir / "metrics.json").read_text())
     log = load_run(run_dir)
     scenario_text = (run_dir / "scenario.yaml").read_text() if (run_dir / "scenario.yaml").is_file() else None
-    figures = sorted(run_dir.glob("fig*.png"))
-    if not figures and len(log.get("t", [])):
-        figures = plot_run(run_dir)
     heading = title or f"{metrics.get('scenario')} / {metrics.get('controller')}"
     parts = [f"<section><h2>{html.escape(heading)}</h2>", _metrics_table(metrics)]
     if replay and scenario_text and len(log.get("t", [])):
@@ -233,11 +232,23 @@ def run_section(run_dir: Path, replay: bool = True, title: str | None = None) ->
                      "that the tool does not hide it). Drag to turn, scroll to zoom; the animation controls "
                      "are in the panel on the right.</p>")
         parts.append(f'<iframe class="replay" title="3D replay" srcdoc="{html.escape(page, quote=True)}"></iframe>')
-    parts.append("".join(_img(p) for p in figures))
+    parts.append("".join(_img(p) for p in _figures(run_dir, log, figures)))
     if scenario_text:
         parts.append(f"<details><summary>scenario</summary><pre>{html.escape(scenario_text)}</pre></details>")
     parts.append("</section>")
     return "".join(parts)
+
+
+def _figures(run_dir: Path, log: dict, pending) -> list[Path]:
+    """The run's figure files: those being drawn (pending), else the folder's, else drawn now."""
+    from .plots import plot_run
+
+    if pending is not None:
+        return pending.result()
+    figures = sorted(run_dir.glob("fig*.png"))
+    if not figures and len(log.get("t", [])):
+        figures = plot_run(run_dir)
+    return figures
 
 
 def _comparison_header(folder: Path) -> tuple[str, list[Path]]:
@@ -254,10 +265,11 @@ def _comparison_header(folder: Path) -> tuple[str, list[Path]]:
     return "".join(parts), runs
 
 
-def write_report(folder, run_dirs=None, replay: bool = True, title: str | None = None) -> Path:
+def write_report(folder, run_dirs=None, replay: bool = True, title: str | None = None, figures=None) -> Path:
     """Writes folder/report.html for the run in folder (simulate's --out), for a comparison's
     folder (compare.json: its table, overlay and every run, each controller's first run
-    replayed), or for run_dirs; returns its path."""
+    replayed), or for run_dirs; returns its path. figures: the figures of the run in folder
+    being drawn elsewhere (`drawing.PendingFigures`)."""
     folder = Path(folder)
     header = ""
     if run_dirs is None and (folder / "compare.json").is_file():
@@ -270,8 +282,9 @@ def write_report(folder, run_dirs=None, replay: bool = True, title: str | None =
     sections, replayed = [header], set()
     for run in run_dirs:
         controller = json.loads((Path(run) / "metrics.json").read_text()).get("controller")
+        drawing = figures if figures is not None and Path(run) == Path(figures.run_dir) else None
         sections.append(run_section(Path(run), replay=replay and controller not in replayed,
-                                    title=Path(run).name if len(run_dirs) > 1 else None))
+                                    title=Path(run).name if len(run_dirs) > 1 else None, figures=drawing))
         replayed.add(controller)
     if title is None and len(run_dirs) == 1:
         m = json.loads((Path(run_dirs[0]) / "metrics.json").read_text())

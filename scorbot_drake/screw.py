@@ -97,6 +97,15 @@ def pose(q, axes, points, R_M, p_M):
 
 
 @njit(cache=True)
+def positions(Q, axes, points, R_M, p_M):
+    """p_WD at each row of Q (k x n): `pose`'s position, k configurations in one call (k x 3)."""
+    out = np.empty((Q.shape[0], 3))
+    for k in range(Q.shape[0]):
+        out[k] = pose(np.ascontiguousarray(Q[k]), axes, points, R_M, p_M)[1]
+    return out
+
+
+@njit(cache=True)
 def forward(q, axes, points, R_M, p_M):
     """(R_WD (3x3), p_WD (3), J_W (6xn)): the pose of D and the geometric Jacobian of frame D
     measured in the world, expressed in the world, [angular; translational] (Drake's order):
@@ -154,6 +163,10 @@ class ScrewChain:
     def forward(self, q: np.ndarray):
         """(R_WD, p_WD, J_W) at q; see `forward`."""
         return forward(q, self.axes, self.points, self.R_M, self.p_M)
+
+    def positions(self, Q: np.ndarray) -> np.ndarray:
+        """p_WD at each row of Q (k x n); see `positions`."""
+        return positions(np.ascontiguousarray(Q, dtype=float), self.axes, self.points, self.R_M, self.p_M)
 
 
 @njit(cache=True)

@@ -96,6 +96,21 @@ def test_ablation_and_build_up_short_runs(tmp_path):
     assert total == pytest.approx(stages["+log"]["us_per_step"], rel=1e-9)
 
 
+def test_start_to_exit_short_run(tmp_path):
+    """The start-to-exit benchmark times the command line with and without its report and
+    writes, per repetition, the whole process's time, the loop's own and their difference."""
+    out = tmp_path / "results.json"
+    r = subprocess.run([sys.executable, str(REPO / "benchmarks" / "start_to_exit.py"), "--duration", "0.2",
+                        "--repeats", "1", "--out", str(out)], cwd=REPO, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    res = json.loads(out.read_text())["start_to_exit"]["paper"]
+    for case in ("with_report", "no_report"):
+        (run,) = res[case]["runs"]
+        assert 0 < run["loop"] < run["start_to_exit"]
+        assert run["besides_loop"] == pytest.approx(run["start_to_exit"] - run["loop"])
+    assert "median besides the loop" in r.stdout
+
+
 def test_interleaved_short_run(tmp_path):
     """The cases side by side: each ratio is its own total over the floor's, in one process, and
     the minimal Python controller (alone and in the project's loop) and the closed loop cost
