@@ -8,6 +8,7 @@ Commands:
             report.html.
   report    DIR/report.html for a simulate or compare folder: one offline page with the
             figures of merit beside the paper's, the figures, the scenario and a 3D replay.
+  replay    a saved run played in Meshcat (a browser page), looped, until Enter or Ctrl-C.
   sweep     an uncertainty study: N scenarios drawn with --vary KEY=LOW:HIGH, neural and
             adaptive on each, on the local cores or a Dask cluster (--address): DIR/rows.csv,
             summary.json, summary.png; an interrupted sweep resumes.
@@ -64,10 +65,11 @@ def _cmd_simulate(args) -> int:
 
     scenario = with_overrides(load_scenario(args.scenario), args.set)
     print(f"scenario {scenario.name}, controller {args.controller}" + (f", first {args.duration} s" if args.duration else ""))
+    meshcat = _live_meshcat(scenario, args) if args.meshcat else None
     drawers = _figure_drawers() if args.out and not args.no_report else None
     try:
         m = simulate(scenario, controller=args.controller, out_dir=args.out, duration=args.duration,
-                     progress=not args.quiet)
+                     progress=not args.quiet, meshcat=meshcat)
         print(summary(m, papers_task=is_papers_task(scenario)))
         if not args.out:
             print("  nothing saved: give --out DIR for the log, the metrics, the figures and the report")
@@ -76,11 +78,45 @@ def _cmd_simulate(args) -> int:
     finally:
         if drawers:
             drawers.close()
+    if meshcat is not None:
+        keep_open(meshcat)
     if m["status"] != "completed":
         print(f"scorbot-drake: run {m['status']} at t = {m['stopped_at']:.3f} s: {m['reason']}; the log up to there is in {args.out}",
               file=sys.stderr)
         return 1
     return 0
+
+
+def _live_meshcat(scenario, args):
+    """The Meshcat of `simulate --meshcat`, the run paced to real time unless --set gives a pace."""
+    from .viewing import start_meshcat
+
+    if not any(kv.startswith("simulator.target_realtime_rate=") for kv in args.set):
+        scenario.simulator.target_realtime_rate = 1.0
+    return start_meshcat()
+
+
+def _cmd_replay(args) -> int:
+    from .viewing import replay_run, run_folder, start_meshcat
+
+    try:
+        folder = run_folder(args.dir)
+        if not args.fps > 0:
+            raise ValueError(f"--fps = {args.fps} is out of range: allowed > 0")
+        meshcat = start_meshcat(args.port)
+        length = replay_run(folder, meshcat, fps=args.fps)
+    except (FileNotFoundError, ValueError) as e:
+        print(f"scorbot-drake: error: {e}", file=sys.stderr)
+        return 2
+    print(f"  {folder}: {length:.2f} s of the run, looped (the animation controls are in the page's panel)")
+    keep_open(meshcat)
+    return 0
+
+
+def keep_open(meshcat) -> None:
+    from .viewing import keep_open as wait
+
+    print(f"  closed on {wait(meshcat)}")
 
 
 def _figure_drawers():
@@ -272,6 +308,9 @@ def _add_runs(sub) -> None:
     s.add_argument("--no-report", action="store_true", help="do not write OUT/report.html (figures, 3D replay)")
     s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE",
                    help="scenario keys over the file's, e.g. task.lap_period=12 controller.K_F=2 (docs/scenario.md)")
+    s.add_argument("--meshcat", action="store_true", help="watch the run live in Meshcat (a browser page at the "
+                   "printed URL), paced to real time (another pace: --set simulator.target_realtime_rate=R), "
+                   "the page kept with the run's recording until Enter or Ctrl-C")
     s.set_defaults(func=_cmd_simulate)
     s = sub.add_parser("compare", help="the controllers side by side on the same task")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
@@ -295,6 +334,11 @@ def _add_studies(sub) -> None:
     s.add_argument("dir", help="the --out folder of simulate or compare")
     s.add_argument("--no-replay", action="store_true", help="leave out the 3D replay (a smaller file)")
     s.set_defaults(func=_cmd_report)
+    s = sub.add_parser("replay", help="a saved run played in Meshcat, looped, until Enter or Ctrl-C")
+    s.add_argument("dir", help="the --out folder of simulate (or of compare: its first run)")
+    s.add_argument("--fps", type=float, default=30.0, help="frames per simulated second (default 30)")
+    s.add_argument("--port", type=int, default=None, help="Meshcat's port (default: the first free from 7000)")
+    s.set_defaults(func=_cmd_replay)
     s = sub.add_parser("sweep", help="an uncertainty study over drawn scenarios")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
     s.add_argument("--vary", nargs="+", required=True, metavar="KEY=LOW:HIGH",

@@ -20,7 +20,8 @@ one sample late.
 
 `build_diagram` builds the station; `add_station` wires the same into a builder of one's own and
 leaves the open ports (Station.inputs) to be fed, as the benchmarks feed their replays.
-Headless unless scenario.visualize is set.
+Headless unless given a Meshcat (or scenario.visualize is set): then the arm and the contact
+forces are drawn in it as the diagram runs (viewing.py).
 """
 
 from __future__ import annotations
@@ -91,6 +92,8 @@ class Station:
     """The open ports: name -> port (the diagram's inputs once built)."""
     outputs: dict[str, OutputPort] = field(default_factory=dict)
     """The signals: name -> port (the diagram's outputs once built)."""
+    visualizer: object | None = None
+    """With a Meshcat, its MeshcatVisualizer (viewing.py); else None."""
 
     @property
     def plant(self):
@@ -133,15 +136,16 @@ def check_controller_ports(controller: LeafSystem, offered: dict[str, int], actu
 
 def add_station(builder: DiagramBuilder, scenario: Scenario, controller: LeafSystem | str | None = None,
                 log: bool | Sequence[str] = False, reference: TaskReference | None = None,
-                parts: StationParts = StationParts()) -> Station:
+                parts: StationParts = StationParts(), meshcat=None) -> Station:
     """Adds the station to builder and wires it (see build_diagram), exports nothing: the open
     ports are in Station.inputs, the signals in Station.outputs, and Station.diagram is None."""
     _warn_mass_scale(scenario)
-    return _add_station(builder, scenario, controller, log, reference, parts)
+    return _add_station(builder, scenario, controller, log, reference, parts, meshcat)
 
 
 def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None, log: bool | Sequence[str] = False,
-                  reference: TaskReference | None = None, parts: StationParts = StationParts()) -> Station:
+                  reference: TaskReference | None = None, parts: StationParts = StationParts(),
+                  meshcat=None) -> Station:
     """Builds the station of scenario.
 
     controller: None (no controller; the plant's actuation is the input `actuation`), a name
@@ -152,10 +156,13 @@ def build_diagram(scenario: Scenario, controller: LeafSystem | str | None = None
     or a sequence of signal names records those. reference: the scenario's TaskReference if one
     is at hand (its kinematics and its samples are then shared, not built again). parts: the
     pieces left out (StationParts; all in by default); the ports they fed are diagram inputs.
+    meshcat: a pydrake Meshcat to draw the arm and the contact forces in as the diagram runs
+    (viewing.add_meshcat_visualizers; scenario.visualize starts one of its own); without either
+    the diagram is headless.
     """
     _warn_mass_scale(scenario)
     builder = DiagramBuilder()
-    station = _add_station(builder, scenario, controller, log, reference, parts)
+    station = _add_station(builder, scenario, controller, log, reference, parts, meshcat)
     for name, port in station.inputs.items():
         builder.ExportInput(port, name)
     for name, port in station.outputs.items():
@@ -172,7 +179,7 @@ def _warn_mass_scale(scenario: Scenario) -> None:
                       "call world.scale_arm_masses on its context", stacklevel=3)
 
 
-def _add_station(builder, scenario, controller, log, task, parts) -> Station:
+def _add_station(builder, scenario, controller, log, task, parts, meshcat=None) -> Station:
     task = task or TaskReference(scenario)
     if isinstance(controller, str):
         from .registry import make_controller  # the controllers: imported when named
@@ -198,10 +205,11 @@ def _add_station(builder, scenario, controller, log, task, parts) -> Station:
     if scenario.faults.push_force > 0 and scenario.faults.push_duration > 0:
         push = builder.AddNamedSystem("tool_push", ToolPush(plant, scenario.faults))
         builder.Connect(push.get_output_port(), plant.get_applied_spatial_force_input_port())
-    if scenario.visualize:
-        from pydrake.geometry import MeshcatVisualizer, StartMeshcat
+    visualizer = None
+    if meshcat is not None or scenario.visualize:
+        from .viewing import add_meshcat_visualizers, start_meshcat
 
-        MeshcatVisualizer.AddToBuilder(builder, world.scene_graph, StartMeshcat())
+        visualizer = add_meshcat_visualizers(builder, world, meshcat or start_meshcat(), scenario.plant.time_step)
     # The default context is the scenario's start: at rest at the path's first point, touching.
     q0 = initial_state(scenario, task)[0]
     plant.SetDefaultPositions(model, q0)
@@ -215,7 +223,8 @@ def _add_station(builder, scenario, controller, log, task, parts) -> Station:
                 scenario, task, period=T if T > 0 else scenario.plant.time_step, lead=0 if T > 0 else 1))
         _wire_controller(builder, scenario, world, sensor, controller, source, q0, parts, inputs)
     signals = _signals(world, friction, sensor, controller, source)
-    station = Station(None, world, friction, sensor, controller, source, inputs=inputs, outputs=signals)
+    station = Station(None, world, friction, sensor, controller, source, inputs=inputs, outputs=signals,
+                      visualizer=visualizer)
     if log:
         _add_log(builder, scenario, station, parts, log)
     return station

@@ -74,10 +74,16 @@ def _rotation_to(direction: np.ndarray):
 
 def replay_html(scenario, log: dict, fps: float = 30.0) -> str:
     """The 3D replay of a logged run, as Meshcat's static HTML (one file, scripts inside)."""
+    return record_replay(scenario, log, _quiet_meshcat(), fps)
+
+
+def record_replay(scenario, log: dict, meshcat, fps: float = 30.0) -> str:
+    """Draws the world in meshcat and sets the recording of a logged run (the arm, the desired
+    contact path, the contact force) playing in it, looped; returns the page as static HTML."""
     from .metrics import tip_points
     from .surfaces import surface_from_config
 
-    replay = _Replay(scenario, fps)
+    replay = _Replay(scenario, fps, meshcat)
     p_D, p_D_d, normals = tip_points(log, scenario, with_normals=True)
     surface = surface_from_config(scenario)
     rho = scenario.tip.rho
@@ -103,15 +109,15 @@ def _quiet_meshcat():
 
 
 class _Replay:
-    """The world drawn in a Meshcat of its own, and the recording of a logged run in it."""
+    """The world drawn in a Meshcat, and the recording of a logged run in it."""
 
-    def __init__(self, scenario, fps: float):
+    def __init__(self, scenario, fps: float, meshcat):
         from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
         from pydrake.systems.framework import DiagramBuilder
 
         from .world import add_world
 
-        self.meshcat = _quiet_meshcat()
+        self.meshcat = meshcat
         self.fps = fps
         builder = DiagramBuilder()
         self.world = add_world(builder, scenario)
@@ -182,6 +188,28 @@ def _record_force(recording, frame: int, force: np.ndarray, where: np.ndarray) -
     recording.SetProperty(frame, "/contact_force", "visible", bool(visible))
 
 
+def _diagram(run_dir: Path) -> str:
+    """The run's system diagram (its diagram.dot, Drake's GetGraphvizString), drawn as SVG by
+    Graphviz's dot where it is installed, else its source; folded, as it is wide."""
+    import shutil
+    import subprocess
+
+    dot = run_dir / "diagram.dot"
+    if not dot.is_file():
+        return ""
+    source = dot.read_text()
+    summary = "<summary>the system diagram of this run (Drake's GetGraphvizString)</summary>"
+    if shutil.which("dot"):
+        try:
+            svg = subprocess.run(["dot", "-Tsvg"], input=source, capture_output=True, text=True, timeout=60,
+                                 check=True).stdout
+            return f'<details class="diagram">{summary}{svg[svg.find("<svg"):]}</details>'
+        except (OSError, subprocess.SubprocessError):
+            pass
+    return (f"<details class=\"diagram\">{summary}<p>Graphviz's dot is not installed here: its source, for "
+            f"<code>dot -Tsvg diagram.dot</code>:</p><pre>{html.escape(source)}</pre></details>")
+
+
 def _img(path: Path) -> str:
     data = base64.b64encode(path.read_bytes()).decode("ascii")
     return f'<figure><img alt="{html.escape(path.name)}" src="data:image/png;base64,{data}"><figcaption>{html.escape(path.stem)}</figcaption></figure>'
@@ -209,7 +237,7 @@ STYLE = """body{font-family:sans-serif;max-width:1200px;margin:1em auto;padding:
 table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #ccc;padding:.2em .6em;text-align:left}
 figure{display:inline-block;margin:.3em}img{max-width:560px}figcaption{font-size:small;color:#555}
 iframe.replay{width:100%;height:560px;border:1px solid #ccc}pre{background:#f6f6f6;padding:.5em;overflow:auto;
-max-height:24em}section{border-top:2px solid #ddd;margin-top:1.5em}"""
+max-height:24em}section{border-top:2px solid #ddd;margin-top:1.5em}details.diagram svg{max-width:100%;height:auto}"""
 
 
 def run_section(run_dir: Path, replay: bool = True, title: str | None = None, figures=None) -> str:
@@ -233,6 +261,7 @@ def run_section(run_dir: Path, replay: bool = True, title: str | None = None, fi
                      "are in the panel on the right.</p>")
         parts.append(f'<iframe class="replay" title="3D replay" srcdoc="{html.escape(page, quote=True)}"></iframe>')
     parts.append("".join(_img(p) for p in _figures(run_dir, log, figures)))
+    parts.append(_diagram(run_dir))
     if scenario_text:
         parts.append(f"<details><summary>scenario</summary><pre>{html.escape(scenario_text)}</pre></details>")
     parts.append("</section>")

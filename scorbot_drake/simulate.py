@@ -74,12 +74,15 @@ def collect_log(station: Station, context, t_stop: float | None = None, start: i
     return out
 
 
-def prepare(scenario: Scenario, controller="neural") -> tuple[Station, object, Simulator]:
-    """Builds the closed loop with logging, sets the initial state, returns a simulator."""
+def prepare(scenario: Scenario, controller="neural", meshcat=None) -> tuple[Station, object, Simulator]:
+    """Builds the closed loop with logging, sets the initial state, returns a simulator. With a
+    Meshcat the run is drawn in it, and recorded (Station.visualizer)."""
     reference = TaskReference(scenario)  # sampled once: validated, then tabled by the source
     validate_reference(scenario, reference=reference)
     check_loop_stability(scenario, reference)
-    station = build_diagram(scenario, controller=controller, log=True, reference=reference)
+    station = build_diagram(scenario, controller=controller, log=True, reference=reference, meshcat=meshcat)
+    if station.visualizer is not None:
+        station.visualizer.StartRecording(set_transforms_while_recording=True)
     diagram, plant = station.diagram, station.plant
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
@@ -108,8 +111,13 @@ def simulate(
     progress: bool = False,
     chunk: float = 0.1,
     checkpoint_period: float = 1.0,
+    meshcat=None,
 ) -> dict:
     """Runs the task (or its first `duration` seconds) and returns the metrics.
+
+    With a Meshcat (viewing.start_meshcat) the run is drawn in it as it goes (at
+    scenario.simulator.target_realtime_rate: set it to 1 to watch in real time), and once it
+    ends its recording is left in the page to play again.
 
     With out_dir, the log is checkpointed there every `checkpoint_period` of simulated time
     (scorbot_drake/checkpoint.py), so a run that is killed leaves its log up to the last
@@ -124,7 +132,7 @@ def simulate(
     if out_path is not None:
         check_out_dir(out_path)
     name = controller if isinstance(controller, str) else type(controller).__name__
-    run = _Run(scenario, name, *prepare(scenario, controller), t_end, out_path)
+    run = _Run(scenario, name, *prepare(scenario, controller, meshcat), t_end, out_path)
     stream = sys.stderr if progress else None
     run.start()
     stop = _StopRequest()
@@ -137,6 +145,9 @@ def simulate(
     finally:
         stop.restore()
     wall = time.perf_counter() - run.wall0
+    if run.station.visualizer is not None:
+        run.station.visualizer.StopRecording()
+        run.station.visualizer.PublishRecording()  # the page can play the run again
     if progress and stream.isatty():
         stream.write("\n")  # after the bar
     return run.finish(status, reason, wall)
@@ -194,6 +205,8 @@ class _Run:
         self.checkpoints = None
         if out_path is not None:
             atomic_write_text(out_path / "scenario.yaml", dump_scenario(scenario))
+            # The run's own system diagram (Graphviz source; the report draws it where dot is installed).
+            atomic_write_text(out_path / "diagram.dot", station.diagram.GetGraphvizString(max_depth=1))
             head = {"scenario": scenario.name, "controller": name, "duration": t_end}
             self.checkpoints = Checkpointer(out_path, self.meta, head)
         self.checks = RunChecks(scenario)

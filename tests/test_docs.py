@@ -44,3 +44,17 @@ def test_the_cli_lists_keys_and_controllers(capsys):
     out = capsys.readouterr().out
     for e in BUILTIN:
         assert e.name in out and e.summary in out
+
+
+def test_readme_stays_short_with_the_two_commands_and_the_quick_start_first():
+    """README is the front door: under 250 lines, `make demo` and `make test` first, the quick
+    start within its first 30 lines, and every link into docs/ resolves to a file."""
+    import re
+
+    lines = (ROOT / "README.md").read_text().splitlines()
+    assert len(lines) < 250, len(lines)
+    head = "\n".join(lines[:30])
+    assert "make demo" in head and "make test" in head and "Quick start" in head
+    assert head.index("make demo") < head.index("Quick start")
+    for target in re.findall(r"\]\((docs/[^)#]+)", "\n".join(lines)):
+        assert (ROOT / target).is_file(), target

@@ -52,6 +52,20 @@ def _pixels(png: Path) -> np.ndarray:
 
 
 @needs_browser
+def test_report_holds_the_runs_own_system_diagram(paper_report):
+    """simulate writes the run's diagram.dot (Drake's GetGraphvizString of its own station) and
+    the report draws it, as SVG where Graphviz is installed, naming the station's systems."""
+    dot = (paper_report.parent / "diagram.dot").read_text()
+    assert dot.startswith("digraph") and "controller" in dot and "plant" in dot
+    page = paper_report.read_text()
+    start = page.index('<details class="diagram">')
+    diagram = page[start : page.index("</details>", start)]
+    if shutil.which("dot"):
+        assert "<svg" in diagram and "controller" in diagram and "ft_sensor" in diagram
+    else:
+        assert "Graphviz's dot is not installed" in diagram and "digraph" in diagram
+
+
 def test_report_renders_in_headless_chromium_with_a_live_3d_replay(paper_report, tmp_path):
     from playwright.sync_api import sync_playwright
 
