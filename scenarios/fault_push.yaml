@@ -11,6 +11,7 @@ faults:
   push_duration: 0.2
 
 # The landing after the push is hard on the stiff table (a 1.9 kN spike, above 100 N for 7 ms):
-# what this scenario studies, so the run's force check is raised above it.
+# what this scenario studies, so the run's force checks are raised above it.
 checks:
   max_force: 5000.0
+  max_force_error: 5000.0

@@ -86,5 +86,12 @@ controller:
   adaptive:
     Gamma: 1.0
     initial_fraction: 0.5   # a_hat(0) = 0.5 x the true parameters
+  # Ours, past the paper: the force-aware learning signal r = L s - k_lambda J_h^T lambda_err,
+  # at the value of each compensator's measured stable range that this preset's gains do best
+  # with (docs/compensators.md; the defaults hold on the tuned preset too).
+  rbf_force:
+    k_lambda: 0.5
+  two_layer_force:
+    k_lambda: 1.0
 
 log_period: 0.0            # every plant step (1 ms)

@@ -55,7 +55,7 @@ from pydrake.multibody.tree import (
 from .hybrid import THETA1, Compensator, ControlSignals, HybridForceController
 from .kinematics import ConstraintKinematics
 from .arm import NUM_JOINTS
-from .checks import config, check_finite, nonneg
+from .checks import config, check_finite, learning_gain, nonneg
 from .regressor_kernel import ChainRegressor, christoffel_regressor
 from .world import FLANGE_BODY, JOINT_NAMES, TOOL_BODY
 
@@ -71,6 +71,21 @@ class AdaptiveConfig:
     def check(self, key: str = "controller.adaptive") -> None:
         nonneg(self.Gamma, f"{key}.Gamma")
         check_finite(self.initial_fraction, f"{key}.initial_fraction")
+
+
+@config
+class AdaptiveForceConfig:
+    """The adaptive_force controller: the model-based compensator (controller.adaptive) adapted by
+    a_hat_dot = Gamma Y^T r with the force-aware r = L s - k_lambda J_h^T lambda_err."""
+
+    k_lambda: float = 0.1
+    """The force error's weight in the adaptation [(rad/s) / (N m)]; 0 is adaptive's own law.
+    Above STABLE_K_LAMBDA a warning (docs/adaptive.md gives the range measured)."""
+
+    STABLE_K_LAMBDA = 0.3  # the largest found stable: benchmarks/force_aware.py
+
+    def check(self, key: str = "controller.adaptive_force") -> None:
+        learning_gain(self.k_lambda, f"{key}.k_lambda", self.STABLE_K_LAMBDA, "docs/adaptive.md")
 
 
 LINK_BODIES = ("turret", "upper_arm", "forearm", "wrist_pitch_link", FLANGE_BODY)
@@ -267,9 +282,10 @@ class AdaptiveCompensator(Compensator):
 
     needs_Ldot = True
 
-    def __init__(self, regressor: Regressor, config: AdaptiveConfig, viscous):
+    def __init__(self, regressor: Regressor, config: AdaptiveConfig, viscous, k_lambda: float = 0.0):
         self.regressor = regressor
         self.Gamma = float(config.Gamma)
+        self.k_lambda = float(k_lambda)
         self.initial_fraction = float(config.initial_fraction)
         self.a_true = regressor.true_parameters(viscous)
         self.num_states = NUM_PARAMETERS
@@ -294,8 +310,9 @@ class AdaptiveCompensator(Compensator):
         return Y @ state + known
 
     def derivative(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
-        """a_hat_dot = Gamma Y^T L s."""
-        return self.Gamma * (self._features(sig, kinematics)[0].T @ sig.L_s)
+        """a_hat_dot = Gamma Y^T r: r = L s, or with k_lambda the force-aware
+        r = L s - k_lambda J_h^T lambda_err (ControlSignals.learning_signal)."""
+        return self.Gamma * (self._features(sig, kinematics)[0].T @ sig.learning_signal(self.k_lambda)[0])
 
     def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
         return self.output(state, sig, kinematics), self.derivative(state, sig, kinematics)
@@ -313,7 +330,7 @@ class AdaptiveHybridController(HybridForceController):
     """
 
     def __init__(self, kinematics: ConstraintKinematics, config, effort_limits, viscous,
-                 profile: bool = False):
-        compensator = AdaptiveCompensator(Regressor(kinematics.plant), config.adaptive, viscous)
+                 profile: bool = False, k_lambda: float = 0.0):
+        compensator = AdaptiveCompensator(Regressor(kinematics.plant), config.adaptive, viscous, k_lambda)
         super().__init__(kinematics, config, compensator, effort_limits, profile)
 

@@ -10,7 +10,8 @@ whole log as DIR/log.npz and removes the pieces; a run that is killed leaves the
 into the log up to the last piece.
 
 `RunChecks` looks at the same new samples: the normal force after the force ramp above
-`checks.max_force` (default 10 x the largest lambda_d), or the tool off the surface (lambda below
+`checks.max_force` (default 10 x the largest lambda_d), the force error |lambda_d - lambda| above
+`checks.max_force_error` (default 3 x the largest lambda_d: a learning law gone unstable), or the tool off the surface (lambda below
 a tenth of lambda_d) for longer than `checks.max_contact_loss`, end the run with status "failed" and a reason that
 names the time, the value and the key. The choice: a broken run stops and says so rather than
 completing with a flag that a script reading only `status` would miss.
@@ -99,6 +100,7 @@ class RunChecks:
         c = scenario.checks
         self.max_force = c.max_force if c.max_force > 0 else 10.0 * max_lambda_d
         self.max_contact_loss = c.max_contact_loss
+        self.max_force_error = c.max_force_error if c.max_force_error > 0 else 3.0 * max_lambda_d
         self.after = scenario.task.force_ramp_time
         self._lost_since = math.nan  # the time the tool left the surface, while it is off
 
@@ -108,12 +110,23 @@ class RunChecks:
             return ""
         lam = chunk["lambda"].ravel()
         late = t > self.after
+        found = []  # (first sample, reason) of each limit passed; the earliest is the run's reason
         if self.max_force and late.any():
             k = np.flatnonzero(late & (lam > self.max_force))
             if k.size:
                 i = k[0]
-                return (f"the normal force reached {lam[i]:.1f} N at t = {t[i]:.3f} s, above checks.max_force = "
-                        f"{self.max_force:g} N (the contact bounces or the force loop is unstable)")
+                found.append((i, f"the normal force reached {lam[i]:.1f} N at t = {t[i]:.3f} s, above checks.max_force "
+                                 f"= {self.max_force:g} N (the contact bounces or the force loop is unstable)"))
+        if self.max_force_error and late.any() and "reference.lambda_d" in chunk:
+            err = chunk["reference.lambda_d"].ravel() - lam
+            k = np.flatnonzero(late & (np.abs(err) > self.max_force_error))
+            if k.size:
+                i = k[0]
+                found.append((i, f"the force error reached {err[i]:.1f} N at t = {t[i]:.3f} s, beyond "
+                                 f"checks.max_force_error = {self.max_force_error:g} N (the force loop or the "
+                                 "compensator's learning diverges)"))
+        if found:
+            return min(found, key=lambda f: f[0])[1]
         if self.max_contact_loss > 0:
             # Off the surface: the force below a tenth of the one asked for (a tared sensor
             # reads some 0.07 N of the tool's own inertia in the air, not 0).

@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import typing
+import warnings
 
 
 class ScenarioError(ValueError):
@@ -37,6 +38,16 @@ def positive(value, key) -> None:
 
 def nonneg(value, key) -> None:
     require(finite(value) and value >= 0, key, "a finite number >= 0", value)
+
+
+def learning_gain(value, key, stable_max: float, where: str) -> None:
+    """A force-aware learning gain k_lambda: refused below 0, and above stable_max, the largest
+    value found stable (on the paper preset; the tuned one's holds less, `where` in docs/), a
+    warning."""
+    nonneg(value, key)
+    if value > stable_max:
+        warnings.warn(f"{key} = {value:g} is above {stable_max:g}, the largest found stable on the paper preset "
+                      f"(less on the tuned one: {where}): the learning may diverge", UserWarning, stacklevel=3)
 
 
 def between(value, key, lo, hi, unit: str = "") -> None:

@@ -65,11 +65,19 @@ def _cmd_simulate(args) -> int:
 
     scenario = with_overrides(load_scenario(args.scenario), args.set)
     print(f"scenario {scenario.name}, controller {args.controller}" + (f", first {args.duration} s" if args.duration else ""))
+    if args.trials != 1:
+        return _cmd_trials(scenario, args)
+    learned = None
+    if args.warm_start:
+        from .trials import learned_state_from
+
+        learned = learned_state_from(args.warm_start, scenario, args.controller)
+        print(f"  starting from the state {args.warm_start} learned")
     meshcat = _live_meshcat(scenario, args) if args.meshcat else None
     drawers = _figure_drawers() if args.out and not args.no_report else None
     try:
         m = simulate(scenario, controller=args.controller, out_dir=args.out, duration=args.duration,
-                     progress=not args.quiet, meshcat=meshcat)
+                     progress=not args.quiet, meshcat=meshcat, learned_state=learned)
         print(summary(m, papers_task=is_papers_task(scenario)))
         if not args.out:
             print("  nothing saved: give --out DIR for the log, the metrics, the figures and the report")
@@ -82,6 +90,35 @@ def _cmd_simulate(args) -> int:
         keep_open(meshcat)
     if m["status"] != "completed":
         print(f"scorbot-drake: run {m['status']} at t = {m['stopped_at']:.3f} s: {m['reason']}; the log up to there is in {args.out}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_trials(scenario, args) -> int:
+    """simulate --trials N: the task N times, each trial from the last one's learned state."""
+    from .trials import run_trials
+
+    if args.meshcat:
+        raise ScenarioError("--meshcat watches one run: leave out --trials, or watch a trial after with "
+                            "`scorbot-drake replay DIR/trial-K`")
+
+    def line(k, m):
+        print(f"  trial {k} ({m['start']}): {m['status']}, eps_s {m.get('eps_s', float('nan')):.4f} rad/s, "
+              f"eps_lambda {m.get('eps_lambda', float('nan')):.4f} N, after the landing "
+              f"{m.get('eps_s_after_landing', float('nan')):.4f} / {m.get('eps_lambda_after_landing', float('nan')):.4f}")
+
+    results = run_trials(scenario, args.controller, args.trials, out_dir=args.out, duration=args.duration,
+                         progress=not args.quiet, warm_start=args.warm_start, on_trial=line)
+    if not args.out:
+        print("  nothing saved: give --out DIR for DIR/trial-1 ... and DIR/trials.json, trials.png, report.html")
+    else:
+        print(f"  written: {args.out}/trial-1 ... trial-{len(results)}, {args.out}/trials.json, {args.out}/trials.png")
+        if not args.no_report:
+            _write_report(args.out)
+    last = results[-1]
+    if last["status"] != "completed":
+        print(f"scorbot-drake: trial {last['trial']} {last['status']} at t = {last['stopped_at']:.3f} s: {last['reason']}",
               file=sys.stderr)
         return 1
     return 0
@@ -272,10 +309,11 @@ def is_papers_task(scenario) -> bool:
 
 
 def summary(m: dict, papers_task: bool = True) -> str:
+    offset = m.get("mean_lambda_err_after_ramp", 0.0) < -1.0  # (P-29)'s signature: the weight left to the force loop
+    why = ("; ours is larger with the paper's gains: its law leaves the arm's weight along J_h^T to the force loop, "
+           "docs/results.md") if offset else ""
     paper_s, paper_l = ("   (paper: neural 0.0363, adaptive 0.0439)",
-                        "       (paper: neural 0.0667, adaptive 0.0671; ours is larger with the paper's "
-                        "gains: its law leaves the arm's weight along J_h^T to the force loop, docs/results.md)") \
-        if papers_task else ("", "")
+                        f"       (paper: neural 0.0667, adaptive 0.0671{why})") if papers_task else ("", "")
     lines = [
         f"  status      {m['status']} at t = {m['stopped_at']:.3f} s" + (f" ({m['reason']})" if m["reason"] else ""),
         f"  eps_s       {m.get('eps_s', float('nan')):.4f} rad/s{paper_s}",
@@ -308,6 +346,10 @@ def _add_runs(sub) -> None:
     s.add_argument("--no-report", action="store_true", help="do not write OUT/report.html (figures, 3D replay)")
     s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE",
                    help="scenario keys over the file's, e.g. task.lap_period=12 controller.K_F=2 (docs/scenario.md)")
+    s.add_argument("--trials", type=int, default=1, help="repeat the task N times, each trial from the state the "
+                   "last one learned (the arm and the task reset): OUT/trial-1 ..., trials.json, trials.png")
+    s.add_argument("--warm-start", default=None, metavar="RUN_DIR", help="start the controller from the state a saved "
+                   "run of the same controller and task learned (its log's meta.learned_state)")
     s.add_argument("--meshcat", action="store_true", help="watch the run live in Meshcat (a browser page at the "
                    "printed URL), paced to real time (another pace: --set simulator.target_realtime_rate=R), "
                    "the page kept with the run's recording until Enter or Ctrl-C")
@@ -394,10 +436,11 @@ def make_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_controllers(args) -> int:
+    width = max(len(name) for name in CONTROLLERS)
     for e in CONTROLLERS.values():
         section = f" (controller.{e.section})" if e.section else ""
-        print(f"  {e.name:<14} {e.summary}{section}")
-    print("  FILE.py:FUNCTION  one's own: FUNCTION(scenario, kinematics) returns the LeafSystem")
+        print(f"  {e.name:<{width}}  {e.summary}{section}")
+    print(f"  {'FILE.py:FUNCTION':<{width}}  one's own: FUNCTION(scenario, kinematics) returns the LeafSystem")
     return 0
 
 

@@ -70,7 +70,7 @@ from .hybrid import Compensator, ControlSignals, HybridForceController
 from .kinematics import ConstraintKinematics
 from .neural import ED, ONE, PAPER_INPUTS, TD, E, _adaptation, _segment_dot
 from .arm import NUM_JOINTS
-from .checks import config, integer, nonneg, positive, require
+from .checks import config, integer, learning_gain, nonneg, positive, require
 
 
 @config
@@ -109,6 +109,21 @@ class RBFConfig:
 
 
 @config
+class RBFForceConfig:
+    """The rbf_force controller: the rbf networks (controller.rbf) adapted by the force-aware
+    r = L s - k_lambda J_h^T lambda_err in place of L s (ControlSignals.learning_signal)."""
+
+    k_lambda: float = 0.1
+    """The force error's weight in the adaptation [(rad/s) / (N m)]; 0 is rbf's own law. Above
+    STABLE_K_LAMBDA a warning (docs/compensators.md gives the range measured)."""
+
+    STABLE_K_LAMBDA = 0.8  # the largest found stable: benchmarks/force_aware.py
+
+    def check(self, key: str = "controller.rbf_force") -> None:
+        learning_gain(self.k_lambda, f"{key}.k_lambda", self.STABLE_K_LAMBDA, "docs/compensators.md")
+
+
+@config
 class TwoLayerConfig:
     """The two_layer controller (scorbot_drake/compensators.py): one network for all joints,
     f_hat = W^T sigma(V^T xbar), both layers tuned by the law of Lewis, Yesildirek and Liu
@@ -133,6 +148,21 @@ class TwoLayerConfig:
         positive(self.V_init, f"{key}.V_init")
         for name in ("F", "G", "kappa"):
             nonneg(getattr(self, name), f"{key}.{name}")
+
+
+@config
+class TwoLayerForceConfig:
+    """The two_layer_force controller: the two-layer network (controller.two_layer) tuned with the
+    force-aware r = L s - k_lambda J_h^T lambda_err in place of L s (its e-modification on ||r||)."""
+
+    k_lambda: float = 0.3
+    """The force error's weight in the tuning [(rad/s) / (N m)]; 0 is two_layer's own law. Above
+    STABLE_K_LAMBDA a warning (docs/compensators.md gives the range measured)."""
+
+    STABLE_K_LAMBDA = 2.0  # the largest found stable: benchmarks/force_aware.py
+
+    def check(self, key: str = "controller.two_layer_force") -> None:
+        learning_gain(self.k_lambda, f"{key}.k_lambda", self.STABLE_K_LAMBDA, "docs/compensators.md")
 
 
 RBF_INPUTS = [[i for i in ix if i != ONE] for ix in PAPER_INPUTS]
@@ -188,9 +218,10 @@ class RBFCompensator(Compensator):
     State: W_1 .. W_5 stacked, each its Gaussian units' weights then (with `bias`) the constant's.
     """
 
-    def __init__(self, config: RBFConfig, reference_lo, reference_hi):
+    def __init__(self, config: RBFConfig, reference_lo, reference_hi, k_lambda: float = 0.0):
         self.config = config
         self.F_W, self.k_W = float(config.F_W), float(config.k_W)
+        self.k_lambda = float(k_lambda)
         lo, hi = np.zeros(ONE), np.zeros(ONE)
         lo[E:ED], hi[E:ED] = -config.e_range, config.e_range
         lo[ED:TD], hi[ED:TD] = -config.edot_range, config.edot_range
@@ -256,8 +287,10 @@ class RBFCompensator(Compensator):
         return _segment_dot(state, self._phi(sig), self._joint, NUM_JOINTS)
 
     def derivative(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
-        """W_j_dot = F_W phi_j (L s)_j - k_W F_W ||L s|| W_j ((P-23)'s kernel, neural.py)."""
-        return _adaptation(state, self._phi(sig), sig.L_s, self._joint, self.F_W, self.k_W, sig.L_s_norm)
+        """W_j_dot = F_W phi_j r_j - k_W F_W ||r|| W_j ((P-23)'s kernel, neural.py), r = L s, or
+        with k_lambda the force-aware r = L s - k_lambda J_h^T lambda_err (ControlSignals)."""
+        r, r_norm = sig.learning_signal(self.k_lambda)
+        return _adaptation(state, self._phi(sig), r, self._joint, self.F_W, self.k_W, r_norm)
 
     def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
         return self.output(state, sig, kinematics), self.derivative(state, sig, kinematics)
@@ -268,11 +301,12 @@ class RBFHybridController(HybridForceController):
     reference parts of x (`reference_ranges(scenario)`; make_controller passes it)."""
 
     def __init__(self, kinematics: ConstraintKinematics, config, effort_limits, profile: bool = False,
-                 reference_range=None):
+                 reference_range=None, k_lambda: float = 0.0):
         if reference_range is None:
             raise ValueError("RBFHybridController places its centres over the task's reference: pass "
                              "reference_range=compensators.reference_ranges(scenario) (make_controller does)")
-        super().__init__(kinematics, config, RBFCompensator(config.rbf, *reference_range), effort_limits, profile)
+        super().__init__(kinematics, config, RBFCompensator(config.rbf, *reference_range, k_lambda), effort_limits,
+                         profile)
 
 
 # --- two_layer ---------------------------------------------------------------------------------
@@ -284,8 +318,9 @@ class TwoLayerCompensator(Compensator):
     seed: of V(0) (TwoLayerHybridController passes controller.two_layer.seed).
     """
 
-    def __init__(self, config: TwoLayerConfig, seed: int):
+    def __init__(self, config: TwoLayerConfig, seed: int, k_lambda: float = 0.0):
         self.config = config
+        self.k_lambda = float(k_lambda)
         self.inputs = list(TWO_LAYER_INPUTS)
         self.n_in = len(self.inputs) + 1  # xbar, with the constant 1
         self.n_hidden = int(config.hidden)
@@ -326,8 +361,8 @@ class TwoLayerCompensator(Compensator):
         """[W_dot; V_dot] by the law in the module's docstring, flattened like the state."""
         W, V = self.split(state)
         xbar = self._xbar(sig)
-        r = sig.L_s
-        leak = self.kappa * sig.L_s_norm
+        r, r_norm = sig.learning_signal(self.k_lambda)  # L s, or the force-aware r
+        leak = self.kappa * r_norm
         z = xbar @ V
         sigma = 1.0 / (1.0 + np.exp(-z))
         dsigma = sigma * (1.0 - sigma)
@@ -345,6 +380,7 @@ class TwoLayerCompensator(Compensator):
 class TwoLayerHybridController(HybridForceController):
     """The hybrid law (P-17) with the two-layer network of Lewis, Yesildirek and Liu."""
 
-    def __init__(self, kinematics: ConstraintKinematics, config, effort_limits, profile: bool = False):
-        comp = TwoLayerCompensator(config.two_layer, config.two_layer.seed)
+    def __init__(self, kinematics: ConstraintKinematics, config, effort_limits, profile: bool = False,
+                 k_lambda: float = 0.0):
+        comp = TwoLayerCompensator(config.two_layer, config.two_layer.seed, k_lambda)
         super().__init__(kinematics, config, comp, effort_limits, profile)

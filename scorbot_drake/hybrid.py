@@ -223,6 +223,15 @@ class ControlSignals:
     def lambda_err(self) -> float:
         return float(self.packed[_ERR])
 
+    def learning_signal(self, k_lambda: float = 0.0) -> tuple[np.ndarray, float]:
+        """(r, ||r||): what a compensator learns from. k_lambda = 0: r = L s, (P-23)'s; else
+        r = L s - k_lambda J_h^T lambda_err (ours), which also carries the force error along
+        J_h^T, the direction L s cannot see (J_h L = 0): docs/neural.md."""
+        if not k_lambda:
+            return self.L_s, self.L_s_norm
+        r = self.L_s - k_lambda * self.kin.J_h[0] * self.lambda_err
+        return r, math.sqrt(r @ r)
+
     @property
     def force(self) -> float:
         """lambda_d + K_F lambda_err: the force term of (P-17) without the integral."""

@@ -9,7 +9,9 @@ force part; sliding: the desired speed of point D above half its largest value a
 RMS figures per lap, and after the ramps (t past both the speed and the force ramp) the RMS and
 largest |lambda_err| and the tip error |p_D(q) - p_D(q_d)| (RMS and largest), point D from the
 task's kinematics, with its part in the surface's tangent plane (RMS) and its mean sink along the
-normal (how deep the contact lets D sit below the surface it is asked to run on).
+normal (how deep the contact lets D sit below the surface it is asked to run on). The landing:
+the first contact (lambda above 0.5 N), eps_s and eps_lambda from 0.2 s after it on, and the
+share of the summed squared force error the first contact's transient carries.
 """
 
 from __future__ import annotations
@@ -61,6 +63,26 @@ def tracking_errors(log: dict, scenario: Scenario) -> tuple[np.ndarray, np.ndarr
     return (*station_errors(log, scenario), "station")
 
 
+CONTACT_FORCE = 0.5
+"""The normal force [N] above which the tool counts as touching (first contact)."""
+LANDING = 0.2
+"""How long after the first contact its transient is counted [s]: the landing."""
+
+
+def landing_figures(t, lam, L_s_norm, lam_err) -> dict:
+    """The first contact (lambda above CONTACT_FORCE), eps_s and eps_lambda after the landing
+    (LANDING past it), and the landing's share of the summed squared force error."""
+    touching = np.flatnonzero(lam > CONTACT_FORCE)
+    if not touching.size:
+        return {"first_contact_time": float("nan")}
+    t_c = float(t[touching[0]])
+    after = t > t_c + LANDING
+    total = float(np.sum(lam_err**2))
+    return {"first_contact_time": t_c, "eps_s_after_landing": rms(L_s_norm[after]),
+            "eps_lambda_after_landing": rms(lam_err[after]),
+            "landing_share_of_eps_lambda": float(np.sum(lam_err[~after] ** 2) / total) if total > 0 else 0.0}
+
+
 def compute_metrics(log: dict, scenario: Scenario) -> dict:
     t = log["t"]
     L_s_norm, lam_err, source = tracking_errors(log, scenario)
@@ -74,6 +96,7 @@ def compute_metrics(log: dict, scenario: Scenario) -> dict:
         "mean_lambda_err_after_ramp": float(np.mean(lam_err[after_ramp])) if after_ramp.any() else float("nan"),
         "samples": int(t.size),
         "errors_from": source,
+        **landing_figures(t, lam, L_s_norm, lam_err),
     }
     if "controller.compensator_state" in log and log["controller.compensator_state"].shape[1]:
         W = log["controller.compensator_state"]

@@ -31,8 +31,6 @@ The "full" preset gives every network all 20 entries of x and the constant 1.
 
 from __future__ import annotations
 
-import math
-
 from dataclasses import field
 
 import numpy as np
@@ -41,7 +39,7 @@ from numba import njit
 from .hybrid import SIGNALS, X, Compensator, ControlSignals, HybridForceController
 from .kinematics import THETA1_INDEX, ConstraintKinematics
 from .arm import NUM_JOINTS
-from .checks import config, integer, nonneg, one_of, require
+from .checks import config, integer, learning_gain, nonneg, one_of, require
 
 
 @config
@@ -75,10 +73,13 @@ class NeuralForceConfig:
     r = L s - k_lambda J_h^T lambda_err instead of L s (scorbot_drake/neural.py)."""
 
     k_lambda: float = 5.0
-    """The force error's weight in the adaptation [(rad/s) / (N m)]; 0 is the paper's law."""
+    """The force error's weight in the adaptation [(rad/s) / (N m)]; 0 is the paper's law.
+    Above STABLE_K_LAMBDA a warning (docs/neural.md gives the range measured)."""
+
+    STABLE_K_LAMBDA = 7.0  # the largest found stable: benchmarks/force_aware.py
 
     def check(self, key: str = "controller.neural_force") -> None:
-        nonneg(self.k_lambda, f"{key}.k_lambda")
+        learning_gain(self.k_lambda, f"{key}.k_lambda", self.STABLE_K_LAMBDA, "docs/neural.md")
 
 
 # Offsets of the blocks of x in SIGNALS, the constant 1 after x, and the place of each theta1
@@ -209,8 +210,8 @@ class NeuralForceCompensator(NeuralCompensator):
 
     def derivative(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
         """(P-23)'s kernel with r in place of L s."""
-        r = sig.L_s - self.k_lambda * sig.kin.J_h[0] * sig.lambda_err
-        return _adaptation(state, self._sigma(sig), r, self._joint_of_neuron, self.F_W, self.k_W, math.sqrt(r @ r))
+        r, r_norm = sig.learning_signal(self.k_lambda)
+        return _adaptation(state, self._sigma(sig), r, self._joint_of_neuron, self.F_W, self.k_W, r_norm)
 
 
 class NeuralHybridController(HybridForceController):

@@ -27,10 +27,11 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from . import plugins
-from .adaptive import AdaptiveConfig, AdaptiveHybridController
+from .adaptive import AdaptiveConfig, AdaptiveForceConfig, AdaptiveHybridController
 from .arm import NUM_JOINTS
 from .checks import ScenarioError, config, nonneg, one_of, positive, vector
-from .compensators import RBFConfig, RBFHybridController, TwoLayerConfig, TwoLayerHybridController, reference_ranges
+from .compensators import (RBFConfig, RBFForceConfig, RBFHybridController, TwoLayerConfig, TwoLayerForceConfig,
+                           TwoLayerHybridController, reference_ranges)
 from .hybrid import HybridForceController, NoCompensator
 from .kinematics import ConstraintKinematics
 from .neural import NeuralConfig, NeuralForceConfig, NeuralForceHybridController, NeuralHybridController
@@ -82,9 +83,24 @@ BUILTIN = [
     Entry("two_layer", lambda s, k, lim, prof: TwoLayerHybridController(k, s.controller, lim, prof),
           "one two-layer network, both layers tuned (Lewis, Yesildirek and Liu 1996)", "two_layer", TwoLayerConfig,
           "two_layer", "tab:brown"),
+    # The force-aware learning signal r = L s - k_lambda J_h^T lambda_err for the other learning
+    # compensators (neural_force above is the paper's networks'): each its own section with k_lambda.
+    Entry("rbf_force", lambda s, k, lim, prof: RBFHybridController(k, s.controller, lim, prof,
+                                                                    reference_range=reference_ranges(s, k),
+                                                                    k_lambda=s.controller.rbf_force.k_lambda),
+          "the rbf networks adapted by r = L s - k_lambda J_h^T lambda_err (ours)", "rbf_force", RBFForceConfig,
+          None, "tab:pink"),
+    Entry("two_layer_force", lambda s, k, lim, prof: TwoLayerHybridController(
+              k, s.controller, lim, prof, k_lambda=s.controller.two_layer_force.k_lambda),
+          "the two-layer network tuned with r = L s - k_lambda J_h^T lambda_err (ours)", "two_layer_force",
+          TwoLayerForceConfig, "two_layer", "tab:olive"),
+    Entry("adaptive_force", lambda s, k, lim, prof: AdaptiveHybridController(
+              k, s.controller, lim, s.joint_friction.viscous, prof, k_lambda=s.controller.adaptive_force.k_lambda),
+          "model-based, a_hat_dot = Gamma Y^T (L s - k_lambda J_h^T lambda_err) (ours)", "adaptive_force",
+          AdaptiveForceConfig, None, "tab:cyan"),
 ]
 CONTROLLERS: dict[str, Entry] = {e.name: e for e in BUILTIN}
-SPARE_COLORS = ["tab:pink", "tab:olive", "tab:cyan", "tab:gray", "black", "gold", "navy", "teal"]
+SPARE_COLORS = ["tab:gray", "black", "gold", "navy", "teal", "crimson", "darkgreen", "slateblue"]
 """Plot colours for controllers with none of their own, none of them a built-in's."""
 
 

@@ -294,15 +294,41 @@ def _comparison_header(folder: Path) -> tuple[str, list[Path]]:
     return "".join(parts), runs
 
 
+def _trials_header(folder: Path) -> tuple[str, list[Path]]:
+    """A --trials folder's learning curve and table (trials.json), and its trials' folders."""
+    summary = json.loads((folder / "trials.json").read_text())
+    rows = ["<tr><th>trial</th><th>start</th><th>status</th><th>eps_s [rad/s]</th><th>eps_lambda [N]</th>"
+            "<th>after the landing: eps_s, eps_lambda</th><th>per lap: RMS ||L s||, RMS lambda_err</th></tr>"]
+
+    def f(x, d=4):
+        return "-" if x is None else f"{x:.{d}f}"
+
+    for r in summary["trials"]:
+        laps = "; ".join(f"lap {lap['lap']}: {lap['rms_L_s']:.4f}, {lap['rms_lambda_err']:.4f}" for lap in r["laps"])
+        rows.append(f"<tr><td>{r['trial']}</td><td>{html.escape(str(r['start']))}</td><td>{html.escape(r['status'])}</td>"
+                    f"<td>{f(r['eps_s'])}</td><td>{f(r['eps_lambda'])}</td><td>{f(r.get('eps_s_after_landing'))}, "
+                    f"{f(r.get('eps_lambda_after_landing'))}</td><td>{html.escape(laps)}</td></tr>")
+    parts = [f"<section><h2>Learning across trials ({html.escape(summary['controller'])}, trial 1 from "
+             f"{html.escape(summary['first_start'])})</h2><table>{''.join(rows)}</table>"]
+    if (folder / "trials.png").is_file():
+        parts.append(_img(folder / "trials.png"))
+    parts.append("</section>")
+    runs = [folder / f"trial-{r['trial']}" for r in summary["trials"] if (folder / f"trial-{r['trial']}" / "metrics.json").is_file()]
+    return "".join(parts), runs
+
+
 def write_report(folder, run_dirs=None, replay: bool = True, title: str | None = None, figures=None) -> Path:
     """Writes folder/report.html for the run in folder (simulate's --out), for a comparison's
     folder (compare.json: its table, overlay and every run, each controller's first run
-    replayed), or for run_dirs; returns its path. figures: the figures of the run in folder
+    replayed), for a --trials folder (trials.json: the learning curve and every trial), or for
+    run_dirs; returns its path. figures: the figures of the run in folder
     being drawn elsewhere (`drawing.PendingFigures`)."""
     folder = Path(folder)
     header = ""
     if run_dirs is None and (folder / "compare.json").is_file():
         header, run_dirs = _comparison_header(folder)
+    elif run_dirs is None and (folder / "trials.json").is_file():
+        header, run_dirs = _trials_header(folder)
     elif run_dirs is None:
         run_dirs = [folder] if (folder / "metrics.json").is_file() else sorted(
             p.parent for p in folder.glob("*/metrics.json"))

@@ -56,10 +56,14 @@ class ChecksConfig:
     max_contact_loss: float = 0.5
     """The longest time [s] the tool may be off the surface (lambda below a tenth of lambda_d)
     after the force ramp; 0: no limit."""
+    max_force_error: float = 0.0
+    """The largest |lambda_err| [N] allowed after the force ramp; 0: 3 x the largest lambda_d.
+    A learning law that diverges (a force error of tens of newtons) ends as failed."""
 
     def check(self, key: str = "checks") -> None:
         nonneg(self.max_force, f"{key}.max_force")
         nonneg(self.max_contact_loss, f"{key}.max_contact_loss")
+        nonneg(self.max_force_error, f"{key}.max_force_error")
 
 
 @config

@@ -27,7 +27,7 @@ from .metrics import compute_metrics
 from .reference import TaskReference, initial_state, reference_duration, validate_reference
 from . import plugins
 from .registry import check_controller_spec
-from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario
+from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario, validate
 
 
 def _progress(t: float, t_end: float, wall: float, stream) -> None:
@@ -74,9 +74,12 @@ def collect_log(station: Station, context, t_stop: float | None = None, start: i
     return out
 
 
-def prepare(scenario: Scenario, controller="neural", meshcat=None) -> tuple[Station, object, Simulator]:
+def prepare(scenario: Scenario, controller="neural", meshcat=None,
+            learned_state=None) -> tuple[Station, object, Simulator]:
     """Builds the closed loop with logging, sets the initial state, returns a simulator. With a
-    Meshcat the run is drawn in it, and recorded (Station.visualizer)."""
+    Meshcat the run is drawn in it, and recorded (Station.visualizer). learned_state: the
+    controller's continuous state to start from (an earlier run's `meta.learned_state`: its
+    weights, a_hat, the force integral), in place of its own initial state."""
     reference = TaskReference(scenario)  # sampled once: validated, then tabled by the source
     validate_reference(scenario, reference=reference)
     check_loop_stability(scenario, reference)
@@ -96,7 +99,27 @@ def prepare(scenario: Scenario, controller="neural", meshcat=None) -> tuple[Stat
     set_initial_state = getattr(station.controller, "SetInitialState", None)  # a controller of one's own may have none
     if set_initial_state is not None:
         set_initial_state(station.controller.GetMyMutableContextFromRoot(context))
+    if learned_state is not None:
+        start_learned(station, context, learned_state)
     return station, context, simulator
+
+
+def learned_state(station: Station, context) -> np.ndarray:
+    """What the controller has learned by now: its continuous state (the weights, a_hat, the
+    force integral; empty for a controller without one)."""
+    return station.controller.GetMyContextFromRoot(context).get_continuous_state_vector().CopyToVector()
+
+
+def start_learned(station: Station, context, state) -> None:
+    """Sets the controller's continuous state to an earlier run's learned state."""
+    state = np.asarray(state, float).ravel()
+    mine = station.controller.GetMyMutableContextFromRoot(context).get_mutable_continuous_state_vector()
+    if state.size != mine.size():
+        raise ScenarioError(f"the learned state has {state.size} entries, and this controller's state {mine.size()}: "
+                            "it comes from another controller or another compensator configuration")
+    if not np.all(np.isfinite(state)):
+        raise ScenarioError("the learned state is not finite: its run diverged")
+    mine.SetFromVector(state)
 
 
 STOP_SIGNALS = {signal.SIGINT: "the user (Ctrl-C)", signal.SIGTERM: "SIGTERM", signal.SIGHUP: "SIGHUP"}
@@ -112,19 +135,20 @@ def simulate(
     chunk: float = 0.1,
     checkpoint_period: float = 1.0,
     meshcat=None,
+    learned_state=None,
 ) -> dict:
     """Runs the task (or its first `duration` seconds) and returns the metrics.
 
     With a Meshcat (viewing.start_meshcat) the run is drawn in it as it goes (at
     scenario.simulator.target_realtime_rate: set it to 1 to watch in real time), and once it
-    ends its recording is left in the page to play again.
+    ends its recording is left in the page to play again. learned_state: start the controller from
+    an earlier run's (`prepare`); metrics["start"] says "learned" then, "cold" otherwise.
 
     With out_dir, the log is checkpointed there every `checkpoint_period` of simulated time
     (scorbot_drake/checkpoint.py), so a run that is killed leaves its log up to the last
     checkpoint; SIGINT, SIGTERM and SIGHUP stop it with its log and metrics written and status
     "interrupted" naming the signal; a run that goes wrong (checks.*) stops with status "failed"."""
-    if not isinstance(scenario, Scenario):
-        scenario = load_scenario(scenario)
+    scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else validate(scenario)  # changed in code too
     t_end = _run_length(scenario, duration)
     if isinstance(controller, str):
         check_controller_spec(controller)  # before the output folder is made
@@ -132,7 +156,8 @@ def simulate(
     if out_path is not None:
         check_out_dir(out_path)
     name = controller if isinstance(controller, str) else type(controller).__name__
-    run = _Run(scenario, name, *prepare(scenario, controller, meshcat), t_end, out_path)
+    run = _Run(scenario, name, *prepare(scenario, controller, meshcat, learned_state), t_end, out_path)
+    run.start_kind = "cold" if learned_state is None else "learned"
     stream = sys.stderr if progress else None
     run.start()
     stop = _StopRequest()
@@ -213,6 +238,7 @@ class _Run:
         self.written = 0  # samples checked (and checkpointed) so far
         self.checkpoint_wall = 0.0  # the wall time the checks and checkpoints took
         self.wall0 = None
+        self.start_kind = "cold"  # or "learned": from an earlier run's learned state
 
     def start(self) -> None:
         """Starts the wall clock and initialises the simulator."""
@@ -273,12 +299,14 @@ class _Run:
             "wall_time": wall,
             "real_time_factor": t_stop / wall if wall > 0 else float("nan"),
             "checkpoint_wall_time": self.checkpoint_wall,
+            "start": self.start_kind,
         }
         if log.get("t") is not None and len(log["t"]):
             metrics.update(compute_metrics(log, self.scenario))
         else:
             log["t"] = np.zeros(0)
         log.update(self.meta)
+        log["meta.learned_state"] = learned_state(self.station, self.context)  # a later run may start from it
         if self.out_path is not None:
             self._write(log, metrics)
         return metrics

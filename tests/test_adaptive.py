@@ -336,3 +336,36 @@ def test_true_parameters_track_better_than_a_fifth_of_them():
         runs[fraction] = simulate(copy.deepcopy(s), controller="adaptive", duration=4.0)
         assert runs[fraction]["status"] == "completed", runs[fraction]["reason"]
     assert runs[1.0]["eps_s"] < 0.5 * runs[0.2]["eps_s"], {k: r["eps_s"] for k, r in runs.items()}
+
+
+@pytest.mark.parametrize("k_lambda", [0.0, 0.4])
+def test_adaptive_force_adapts_by_the_force_aware_signal(setup, k_lambda):
+    """adaptive_force: a_hat_dot = Gamma Y^T (L s - k_lambda J_h^T lambda_err), f_hat and u the
+    adaptive controller's; k_lambda = 0 is adaptive's own law to the bit."""
+    s, kin, q0 = setup
+    s = copy.deepcopy(s)
+    s.controller.adaptive_force.k_lambda = k_lambda
+    ctrl = make_controller(s, "adaptive_force", kinematics=kin)
+    ctx = ctrl.CreateDefaultContext()
+    rng = np.random.default_rng(5)
+    values = fix_inputs(ctrl, ctx, rng, q0 + rng.normal(0, 0.02, 5), lam=6.5, lam_d=10.0)
+    a_hat = ctrl.compensator.a_true * rng.uniform(0.2, 1.8, NUM_PARAMETERS)
+    ctx.SetContinuousState(a_hat)
+    want = by_hand(s, kin, ctrl.compensator.regressor, values, a_hat)
+    assert_allclose(ctrl.GetOutputPort("actuation").Eval(ctx), want["u"], rtol=1e-10, atol=1e-12)
+    q = values["plant_state"][:5]
+    J_h, lambda_err = kin.evaluate(q).J_h[0], values["lambda_d"][0] - values["lambda"][0]
+    derivatives = ctrl.EvalTimeDerivatives(ctx).CopyToVector()
+    plain = make_controller(s, "adaptive", kinematics=kin)
+    plain_ctx = plain.CreateDefaultContext()
+    fix_controller_inputs(plain, plain_ctx, values)
+    plain_ctx.SetContinuousState(a_hat)
+    Y = plain.compensator._features(plain.signals(plain_ctx), kin)[0]
+    Gamma = s.controller.adaptive.Gamma
+    assert_allclose(Gamma * Y.T @ want["L_s"], want["a_dot"], rtol=1e-10, atol=1e-12)  # the regressor's Y
+    expected = Gamma * Y.T @ (want["L_s"] - k_lambda * J_h * lambda_err)
+    assert_allclose(derivatives, expected, rtol=1e-10, atol=1e-12)
+    if k_lambda == 0.0:
+        np.testing.assert_array_equal(derivatives, plain.EvalTimeDerivatives(plain_ctx).CopyToVector())
+    else:
+        assert np.abs(derivatives - want["a_dot"]).max() > 1e-3

@@ -7,6 +7,7 @@ the paper network holds it (the (P-29) bound: their laws, too, learn only what L
 """
 
 import copy
+import math
 from pathlib import Path
 
 import numpy as np
@@ -270,3 +271,93 @@ def test_closed_loop_on_the_paper_preset(paper_runs, name, max_state_norm):
     assert m["min_lambda_after_ramp"] > 5.0
     assert m["mean_lambda_err_after_ramp"] == pytest.approx(paper["mean_lambda_err_after_ramp"], rel=0.1)
     assert m["max_abs_lambda_err_after_ramp"] < 1.2 * paper["max_abs_lambda_err_after_ramp"]
+
+
+# --- the force-aware signal --------------------------------------------------------------------
+
+
+def force_aware_r(kin, values, L_s, k_lambda):
+    """r = L s - k_lambda J_h^T lambda_err at the fixed inputs."""
+    J_h = kin.evaluate(values["plant_state"][:5]).J_h[0]
+    return L_s - k_lambda * J_h * (values["lambda_d"][0] - values["lambda"][0])
+
+
+@pytest.mark.parametrize("k_lambda", [0.0, 0.05])
+def test_rbf_force_adapts_by_the_force_aware_signal(setup, k_lambda):
+    """rbf_force: (P-23)'s kernel with r for L s; f_hat and u are rbf's; k_lambda = 0 is rbf."""
+    s, kin, q0 = setup
+    s = copy.deepcopy(s)
+    s.controller.rbf_force.k_lambda = k_lambda
+    ctrl, plain = make_controller(s, "rbf_force", kinematics=kin), make_controller(s, "rbf", kinematics=kin)
+    ctx, plain_ctx = ctrl.CreateDefaultContext(), plain.CreateDefaultContext()
+    rng = np.random.default_rng(4)
+    values = fix_inputs(ctrl, ctx, rng, q0 + rng.normal(0, 0.02, 5), lam=6.0)
+    fix_controller_inputs(plain, plain_ctx, values)
+    W = rng.normal(0, 0.5, ctrl.compensator.num_states)
+    ctx.SetContinuousState(W)
+    plain_ctx.SetContinuousState(W)
+    x0, L_s, _, _ = law_by_hand(s, kin, values, np.zeros(5))
+    f_hat, phis = rbf_by_hand(ctrl.compensator, s.controller.rbf, x0, W)
+    assert_allclose(ctrl.GetOutputPort("f_hat").Eval(ctx), f_hat, rtol=1e-12, atol=1e-14)
+    r = force_aware_r(kin, values, L_s, k_lambda)
+    W_dot = law.weights_dot(ctrl.compensator.split(W), phis, r, 3.0, 0.2)
+    derivatives = ctrl.EvalTimeDerivatives(ctx).CopyToVector()
+    assert_allclose(derivatives, W_dot, rtol=1e-12, atol=1e-14)
+    plain_dot = plain.EvalTimeDerivatives(plain_ctx).CopyToVector()
+    if k_lambda == 0.0:
+        np.testing.assert_array_equal(derivatives, plain_dot)
+    else:
+        assert np.abs(derivatives - plain_dot).max() > 1e-4
+
+
+@pytest.mark.parametrize("k_lambda", [0.0, 0.3])
+def test_two_layer_force_tunes_both_layers_with_the_force_aware_signal(setup, k_lambda):
+    """two_layer_force: Lewis's law with r for L s, its e-modification on ||r||."""
+    s, kin, q0 = setup
+    s = copy.deepcopy(s)
+    s.controller.two_layer_force.k_lambda = k_lambda
+    ctrl, plain = make_controller(s, "two_layer_force", kinematics=kin), make_controller(s, "two_layer", kinematics=kin)
+    ctx, plain_ctx = ctrl.CreateDefaultContext(), plain.CreateDefaultContext()
+    rng = np.random.default_rng(6)
+    values = fix_inputs(ctrl, ctx, rng, q0 + rng.normal(0, 0.02, 5), lam=6.0)
+    fix_controller_inputs(plain, plain_ctx, values)
+    N2, n_in = 6, 20
+    nW = (N2 + 1) * 5
+    state = rng.normal(0, 0.5, nW + n_in * N2)
+    ctx.SetContinuousState(state)
+    plain_ctx.SetContinuousState(state)
+    W, V = state[:nW].reshape(N2 + 1, 5), state[nW:].reshape(n_in, N2)
+    x, L_s, _, _ = law_by_hand(s, kin, values, np.zeros(5))
+    sel = sorted({i for ix in PAPER_INPUTS for i in ix if i != ONE})
+    xbar = np.append(x[sel], 1.0)
+    z = V.T @ xbar
+    sig_hat = np.concatenate([[1.0], sigmoid(z)])
+    dsig_hat = np.vstack([np.zeros(N2), np.diag(sigmoid(z) * (1 - sigmoid(z)))])
+    r = force_aware_r(kin, values, L_s, k_lambda)
+    F, G, kappa, nr = 3.0, 1.7, 0.3, np.linalg.norm(r)
+    W_dot = F * np.outer(sig_hat, r) - F * np.outer(dsig_hat @ V.T @ xbar, r) - kappa * F * nr * W
+    V_dot = G * np.outer(xbar, dsig_hat.T @ W @ r) - kappa * G * nr * V
+    derivatives = ctrl.EvalTimeDerivatives(ctx).CopyToVector()
+    assert_allclose(derivatives, np.concatenate([W_dot.ravel(), V_dot.ravel()]), rtol=1e-12, atol=1e-14)
+    assert_allclose(ctrl.GetOutputPort("actuation").Eval(ctx), plain.GetOutputPort("actuation").Eval(plain_ctx),
+                    rtol=0, atol=0)
+    plain_dot = plain.EvalTimeDerivatives(plain_ctx).CopyToVector()
+    if k_lambda == 0.0:
+        np.testing.assert_array_equal(derivatives, plain_dot)
+    else:
+        assert np.abs(derivatives - plain_dot).max() > 1e-4
+
+
+@pytest.mark.parametrize("name, section", [("rbf_force", "rbf_force"), ("two_layer_force", "two_layer_force"),
+                                           ("adaptive_force", "adaptive_force"), ("neural_force", "neural_force")])
+def test_k_lambda_is_refused_below_zero_and_warned_above_the_stable_range(name, section):
+    from scorbot_drake.scenario import validate
+
+    s = load_scenario("paper")
+    cfg = getattr(s.controller, section)
+    cfg.k_lambda = -0.1
+    with pytest.raises(ScenarioError, match=f"controller.{section}.k_lambda = -0.1 is out of range"):
+        validate(s)
+    cfg.k_lambda = 2 * type(cfg).STABLE_K_LAMBDA if math.isfinite(type(cfg).STABLE_K_LAMBDA) else 1e9
+    with pytest.warns(UserWarning, match=f"controller.{section}.k_lambda = .* is above .*the learning may diverge"):
+        validate(s)

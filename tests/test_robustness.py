@@ -91,6 +91,19 @@ def test_a_bouncing_contact_ends_the_run_failed_naming_the_force():
     assert m["stopped_at"] < 4.0
 
 
+def test_a_diverging_learning_law_ends_the_run_failed():
+    """adaptive_force ten times above its stable range (docs/adaptive.md): warned before the run;
+    its force error grows over the laps to tens of newtons, and the run stops there as failed,
+    naming the limit it passed first, rather than completing."""
+    s = load_scenario("paper")
+    s.controller.adaptive_force.k_lambda = 3.0
+    with pytest.warns(UserWarning, match="controller.adaptive_force.k_lambda = 3 is above 0.3"):
+        m = simulate(s, controller="adaptive_force")
+    assert m["status"] == "failed" and m["stopped_at"] < 16.0
+    assert "checks.max_force_error = 30 N" in m["reason"], m["reason"]
+    assert m["eps_lambda"] > 5.0  # what it had learned by then: a lap of tens of newtons
+
+
 def test_a_tool_off_the_surface_too_long_ends_the_run_failed():
     s = load_scenario("fault_push")  # off the table for 0.197 s
     s.checks.max_contact_loss = 0.1
