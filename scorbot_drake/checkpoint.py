@@ -30,17 +30,48 @@ import numpy as np
 CHECKPOINT_DIR = "checkpoint"
 
 
-def atomic_write_text(path: Path, text: str) -> None:
+class WriteError(OSError):
+    """A file of a run that could not be written: one line naming the file and the cause."""
+
+
+def _atomic(path: Path, write) -> None:
+    """write(tmp), then tmp renamed onto path: a reader sees the old file or the new one, never
+    half of one; on a write error the tmp file is removed and a WriteError names path."""
+    path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except OSError as e:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+        raise WriteError(f"could not write {path}: {e.strerror or e}") from e
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    _atomic(path, lambda tmp: tmp.write_text(text))
 
 
 def atomic_savez(path: Path, compressed: bool = False, **arrays) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as f:
-        (np.savez_compressed if compressed else np.savez)(f, **arrays)
-    os.replace(tmp, path)
+    def write(tmp):
+        with open(tmp, "wb") as f:
+            (np.savez_compressed if compressed else np.savez)(f, **arrays)
+
+    _atomic(path, write)
+
+
+def rewrite_in_place(path: Path, text: str) -> bool:
+    """Overwrites an existing small file in its own blocks (no new file, so it works on a full
+    disk where a rename-over cannot); False if even that fails."""
+    try:
+        with open(path, "r+") as f:
+            f.write(text)
+            f.truncate()
+        return True
+    except OSError:
+        return False
 
 
 class Checkpointer:
@@ -55,13 +86,16 @@ class Checkpointer:
         self.meta = meta  # meta.* arrays, stored with the first piece
         self.head = head  # what metrics.json says of the run while it runs
         self.parts = 0
+        self.last_t = 0.0  # the time the pieces written so far reach
 
     def write(self, chunk: dict, t: float) -> None:
-        """Writes the samples of chunk (t and the signals, since the last piece) and the time."""
+        """Writes the samples of chunk (t and the signals, since the last piece) and the time; a
+        WriteError (naming the file) if the disk refuses, the pieces before it kept."""
         if len(chunk.get("t", ())):
             arrays = dict(chunk, **(self.meta if self.parts == 0 else {}))
             atomic_savez(self.dir / f"log-{self.parts:05d}.npz", **arrays)
             self.parts += 1
+            self.last_t = float(chunk["t"][-1])
         status = dict(self.head, status="running", stopped_at=float(t),
                       reason=f"the run was still going at its last checkpoint, t = {t:.3f} s")
         atomic_write_text(self.out_dir / "metrics.json", json.dumps(status, indent=2) + "\n")

@@ -31,6 +31,7 @@ import warnings
 from pathlib import Path
 
 from .registry import CONTROLLERS
+from .checkpoint import WriteError
 from .scenario import ScenarioError, load_scenario, with_overrides
 
 
@@ -81,16 +82,18 @@ def _cmd_simulate(args) -> int:
         print(summary(m, papers_task=is_papers_task(scenario)))
         if not args.out:
             print("  nothing saved: give --out DIR for the log, the metrics, the figures and the report")
-        elif not args.no_report:
+        elif not args.no_report and not m.get("write_failed"):
             _write_report(args.out, drawers.start(args.out) if drawers else None)
     finally:
         if drawers:
             drawers.close()
     if meshcat is not None:
         keep_open(meshcat)
+    if args.debug and m.get("traceback"):
+        print(m["traceback"], file=sys.stderr, end="")
     if m["status"] != "completed":
-        print(f"scorbot-drake: run {m['status']} at t = {m['stopped_at']:.3f} s: {m['reason']}; the log up to there is in {args.out}",
-              file=sys.stderr)
+        where = "" if m.get("write_failed") or not args.out else f"; the log up to there is in {args.out}"
+        print(f"scorbot-drake: run {m['status']} at t = {m['stopped_at']:.3f} s: {m['reason']}{where}", file=sys.stderr)
         return 1
     return 0
 
@@ -218,7 +221,8 @@ def _cmd_compare(args) -> int:
           + (f", first {args.duration} s" if args.duration else "") + f", out {args.out}")
     try:
         result = compare(scenario, args.out, controllers=args.controllers, seeds=args.seeds, duration=args.duration,
-                         workers=args.workers, progress=None if args.quiet else print_progress)
+                         workers=args.workers, progress=None if args.quiet else print_progress, trials=args.trials,
+                         fresh=args.fresh)
     except KeyboardInterrupt:
         print(f"scorbot-drake: comparison interrupted; the table of the finished runs is in {args.out}/compare.md",
               file=sys.stderr)
@@ -250,7 +254,8 @@ def _cmd_sweep(args) -> int:
           + (f", on {args.address}" if args.address else ""))
     try:
         summary = sweep(scenario, args.vary, args.samples, args.out, controllers=args.controllers, duration=args.duration,
-                        address=args.address, workers=args.workers, seed=args.seed, progress=None if args.quiet else line)
+                        address=args.address, workers=args.workers, seed=args.seed, progress=None if args.quiet else line,
+                        fresh=args.fresh)
     except KeyboardInterrupt:
         print(f"scorbot-drake: sweep interrupted; the finished rows are in {args.out}/rows.csv, run the same command "
               "again to finish it", file=sys.stderr)
@@ -346,6 +351,7 @@ def _add_runs(sub) -> None:
     s.add_argument("--no-report", action="store_true", help="do not write OUT/report.html (figures, 3D replay)")
     s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE",
                    help="scenario keys over the file's, e.g. task.lap_period=12 controller.K_F=2 (docs/scenario.md)")
+    s.add_argument("--debug", action="store_true", help="a run that an error stops: print the whole traceback")
     s.add_argument("--trials", type=int, default=1, help="repeat the task N times, each trial from the state the "
                    "last one learned (the arm and the task reset): OUT/trial-1 ..., trials.json, trials.png")
     s.add_argument("--warm-start", default=None, metavar="RUN_DIR", help="start the controller from the state a saved "
@@ -366,6 +372,9 @@ def _add_runs(sub) -> None:
     s.add_argument("--no-report", action="store_true", help="do not write OUT/report.html")
     s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE",
                    help="scenario keys over the file's, e.g. task.lap_period=12 controller.K_F=2 (docs/scenario.md)")
+    s.add_argument("--trials", type=int, default=1, help="each run repeated N times, each trial from the state the "
+                   "last one learned; the table gives trial 1 (cold, the paper's protocol) and trial N")
+    s.add_argument("--fresh", action="store_true", help="OUT holds another comparison: clear it and start over")
     s.set_defaults(func=_cmd_compare)
 
 
@@ -394,6 +403,7 @@ def _add_studies(sub) -> None:
     s.add_argument("--workers", type=int, default=None, help="local processes at once (default: the cores)")
     s.add_argument("--seed", type=int, default=0, help="seed of the draws")
     s.add_argument("--quiet", action="store_true", help="no line per finished run")
+    s.add_argument("--fresh", action="store_true", help="OUT holds another sweep: clear it and start over")
     s.set_defaults(func=_cmd_sweep)
 
 
@@ -474,6 +484,11 @@ def main(argv=None) -> int:
     except ScenarioError as e:
         print(f"scorbot-drake: error: {e}", file=sys.stderr)
         return 2
+    except OSError as e:  # a file that could not be written or read: one line naming it
+        name = f" {e.filename}" if getattr(e, "filename", None) else ""
+        print(f"scorbot-drake: error:{name} {e.strerror or e}" if not isinstance(e, WriteError)
+              else f"scorbot-drake: error: {e}", file=sys.stderr)
+        return 1
     finally:
         if argv is None:  # the command line's own process, about to exit: its last garbage
             gc.freeze()  # collections would walk every object Drake, numba and the run made (0.3 s)

@@ -34,6 +34,8 @@ import numpy as np
 from . import plugins
 from .registry import CONTROLLERS, check_controller_spec, short_name
 from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario, scenario_from_text
+from .locks import FolderLock
+from .provenance import claim_folder, fingerprint, provenance
 from .simulate import check_out_dir
 
 PAPER = {
@@ -46,6 +48,8 @@ FIGURES = ("eps_s", "eps_lambda", "max_abs_lambda_err_after_ramp", "mean_lambda_
 """The per-run figures compare.json keeps and summarises."""
 
 DEFAULT_CONTROLLERS = ("neural", "adaptive", "pd")
+OUTPUTS = ("compare.json", "compare.md", "compare.png", "report.html", "runs")
+"""What a comparison writes in its folder (what --fresh clears)."""
 
 
 @dataclass
@@ -56,6 +60,8 @@ class Job:
     scenario_text: str
     out_dir: str
     duration: float | None
+    trials: int = 1
+    """Trials of the task, each from the last one's learned state (trials.py); 1: one cold run."""
     plugin_files: list = field(default_factory=plugins.modules)
     """(name, file) of the modules that registered components outside the package (plugins.py),
     loaded first."""
@@ -68,7 +74,10 @@ def run_job(job: Job) -> dict:
     try:
         plugins.load_files(job.plugin_files)
         scenario = scenario_from_text(job.scenario_text)
-        m = simulate(scenario, controller=job.controller, out_dir=job.out_dir, duration=job.duration)
+        if job.trials > 1:
+            m = _run_trials(job, scenario)
+        else:
+            m = simulate(scenario, controller=job.controller, out_dir=job.out_dir, duration=job.duration)
     except KeyboardInterrupt:
         m = {"status": "interrupted", "stopped_at": float("nan"), "reason": "interrupted by the user (Ctrl-C)"}
     except Exception as e:  # anything before the simulation proper: keep the others going
@@ -77,11 +86,33 @@ def run_job(job: Job) -> dict:
     return m
 
 
+def _run_trials(job: Job, scenario: Scenario) -> dict:
+    """A job of several trials: trial 1's metrics (the cold start, the paper's protocol), each later
+    trial's eps_s and eps_lambda as eps_s_trialK, eps_lambda_trialK, and every trial's row."""
+    from .trials import run_trials
+
+    results = run_trials(scenario, job.controller, job.trials, out_dir=job.out_dir, duration=job.duration)
+    m = dict(results[0])
+    m["trials"] = [{key: r.get(key) for key in ("trial", "start", "status", "stopped_at", "reason", "eps_s",
+                                                "eps_lambda", "eps_s_after_landing", "eps_lambda_after_landing",
+                                                "laps")} for r in results]
+    for r in results[1:]:
+        if r["status"] == "completed":
+            m[f"eps_s_trial{r['trial']}"], m[f"eps_lambda_trial{r['trial']}"] = r["eps_s"], r["eps_lambda"]
+    m["out_dir"] = str(Path(job.out_dir) / "trial-1")
+    return m
+
+
+def trial_figures(trials: int) -> tuple[str, ...]:
+    """The later trials' figures a comparison of `trials` trials summarises."""
+    return tuple(f"{name}_trial{k}" for k in range(2, trials + 1) for name in ("eps_s", "eps_lambda"))
+
+
 SEEDED_CONTROLLERS = tuple(e.name for e in CONTROLLERS.values() if e.seed_section)
 """The built-in controllers with random parts (the networks' D, two_layer's V(0)), run once per seed."""
 
 
-def make_jobs(scenario: Scenario, out_dir: Path, controllers, seeds: int, duration) -> list[Job]:
+def make_jobs(scenario: Scenario, out_dir: Path, controllers, seeds: int, duration, trials: int = 1) -> list[Job]:
     """The runs of a comparison: each controller with random parts once per seed (its section's
     seed, +1, ...: controller.neural.seed for the paper's networks, controller.two_layer.seed),
     the others once."""
@@ -94,10 +125,12 @@ def make_jobs(scenario: Scenario, out_dir: Path, controllers, seeds: int, durati
                 section = getattr(s.controller, seed_section)
                 section.seed = getattr(scenario.controller, seed_section).seed + k
                 label = f"{name}_seed{section.seed}"
-                jobs.append(Job(label, name, section.seed, dump_scenario(s), str(out_dir / "runs" / label), duration))
+                jobs.append(Job(label, name, section.seed, dump_scenario(s), str(out_dir / "runs" / label), duration,
+                                trials))
         else:
             label = name if name in CONTROLLERS else short_name(name)
-            jobs.append(Job(label, name, None, dump_scenario(scenario), str(out_dir / "runs" / label), duration))
+            jobs.append(Job(label, name, None, dump_scenario(scenario), str(out_dir / "runs" / label), duration,
+                            trials))
     return jobs
 
 
@@ -106,11 +139,12 @@ def _absolute(spec: str) -> str:
     return f"{Path(where).resolve()}:{func}" if where.endswith(".py") else spec
 
 
-def summarise(runs: list[dict]) -> dict:
-    """Mean, spread (sample standard deviation), min and max of each figure over the completed runs."""
+def summarise(runs: list[dict], extra=()) -> dict:
+    """Mean, spread (sample standard deviation), min and max of each figure (FIGURES and extra)
+    over the completed runs."""
     done = [r for r in runs if r.get("status") == "completed"]
     out = {"runs": len(runs), "completed": len(done)}
-    for key in FIGURES:
+    for key in (*FIGURES, *extra):
         x = np.array([r[key] for r in done if key in r], float)
         x = x[np.isfinite(x)]
         if x.size:
@@ -144,16 +178,24 @@ def table_markdown(result: dict) -> str:
         "mean lambda_err after ramp | wall [s] | status |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
+    trials = result.get("trials", 1)
+    if trials > 1:  # the paper's protocol (trial 1, cold) in the columns above; the last trial's beside
+        lines[2] += (f" Trial 1 starts cold, the paper's protocol; trial {trials} from what trial {trials - 1} "
+                     "learned (`--trials`), the arm and the task reset.")
+        lines[4] = lines[4].replace("| status |", f"| eps_s, trial {trials} | eps_lambda, trial {trials} | status |")
+        lines[5] += "---|---|"
     for name, c in result["controllers"].items():
         st = c["summary"]
         paper = PAPER.get(name, {})
         statuses = [r["status"] if r["status"] == "completed" else f"{r['status']} at t = {r['stopped_at']:.3f} s: {r['reason']}"
                     for r in c["runs"]]
         status = "completed" if all(s == "completed" for s in statuses) else "; ".join(statuses)
+        later = (f"{_fmt(st.get(f'eps_s_trial{trials}'))} | {_fmt(st.get(f'eps_lambda_trial{trials}'))} | "
+                 if trials > 1 else "")
         lines.append(
             f"| {name} | {st['runs']} | {_fmt(st.get('eps_s'))} | {paper.get('eps_s', '-')} | {_fmt(st.get('eps_lambda'))} | "
             f"{paper.get('eps_lambda', '-')} | {_fmt(st.get('max_abs_lambda_err_after_ramp'), 3)} | "
-            f"{_fmt(st.get('mean_lambda_err_after_ramp'), 3)} | {_fmt(st.get('wall_time'), 1)} | {status} |"
+            f"{_fmt(st.get('mean_lambda_err_after_ramp'), 3)} | {_fmt(st.get('wall_time'), 1)} | {later}{status} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -167,10 +209,16 @@ def compare(
     workers: int | None = None,
     plot: bool = True,
     progress=None,
+    trials: int = 1,
+    fresh: bool = False,
 ) -> dict:
     """Runs the comparison and writes its files; returns what compare.json holds.
 
-    progress: a callable taking each finished run's metrics, or None.
+    progress: a callable taking each finished run's metrics, or None. trials: each run repeated,
+    each trial from the last one's learned state (trials.py); the table gives trial 1 (cold, the
+    paper's protocol) and the last trial. A folder that holds another comparison is refused
+    (provenance.claim_folder) unless fresh, which clears it first; one comparison writes a
+    folder at a time (locks.py).
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
@@ -180,10 +228,19 @@ def compare(
     validate_reference(scenario)  # refuse a bad task once, before any process starts
     out_dir = Path(out_dir)
     check_out_dir(out_dir)
-    jobs = make_jobs(scenario, out_dir, list(dict.fromkeys(controllers)), seeds, duration)
-    results, interrupted = _run_jobs(jobs, workers, progress)
-    result = _result(scenario, jobs, results, seeds, duration)
-    _write_files(result, out_dir, plot)
+    if not (isinstance(trials, int) and trials >= 1):
+        raise ScenarioError(f"trials = {trials!r} is out of range: allowed an integer >= 1")
+    controllers = list(dict.fromkeys(controllers))
+    with FolderLock(out_dir, "comparison"):
+        study = claim_folder(out_dir, {"kind": "compare", "scenario": scenario.name,
+                                       "scenario_fingerprint": fingerprint(scenario), "controllers": controllers,
+                                       "seeds": seeds, "duration": duration, "trials": trials}, OUTPUTS, fresh)
+        jobs = make_jobs(scenario, out_dir, controllers, seeds, duration, trials)
+        results, interrupted = _run_jobs(jobs, workers, progress)
+        result = _result(scenario, jobs, results, seeds, duration, trials)
+        result["provenance"] = dict(provenance(), study_fingerprint=study["study_fingerprint"],
+                                    scenario_fingerprint=study["scenario_fingerprint"])
+        _write_files(result, out_dir, plot)
     if interrupted:
         raise KeyboardInterrupt
     return result
@@ -239,7 +296,8 @@ def _outcome(fut, job: Job) -> dict:
                 "label": job.label, "controller": job.controller, "seed": job.seed}
 
 
-def _result(scenario: Scenario, jobs: list[Job], results: dict[str, dict], seeds: int, duration) -> dict:
+def _result(scenario: Scenario, jobs: list[Job], results: dict[str, dict], seeds: int, duration,
+            trials: int = 1) -> dict:
     """What compare.json holds: per controller, its runs' figures and their summary."""
     from .reference import TaskReference, reference_duration
 
@@ -247,13 +305,14 @@ def _result(scenario: Scenario, jobs: list[Job], results: dict[str, dict], seeds
         "scenario": scenario.name,
         "duration": reference_duration(TaskReference.timed(scenario)) if duration is None else float(duration),
         "seeds": seeds,
+        "trials": trials,
         "paper": PAPER,
         "controllers": {},
     }
     for name in dict.fromkeys(j.controller for j in jobs):
         runs = [_compact(results[j.label]) for j in jobs if j.controller == name]
         key = name if name in CONTROLLERS else short_name(name)
-        result["controllers"][key] = {"summary": summarise(runs), "runs": runs}
+        result["controllers"][key] = {"summary": summarise(runs, trial_figures(trials)), "runs": runs}
     return result
 
 
@@ -272,14 +331,17 @@ def _write_files(result: dict, out_dir: Path, plot: bool) -> None:
 
 def _compact(m: dict) -> dict:
     keep = ("label", "controller", "seed", "status", "stopped_at", "reason", "out_dir", "real_time_factor", "max_W_fro",
-            "mean_T_over_lambda_sliding", "laps", *FIGURES)
-    return {k: m[k] for k in keep if k in m}
+            "mean_T_over_lambda_sliding", "laps", "eps_s_after_landing", "eps_lambda_after_landing", "trials",
+            *FIGURES)
+    return {k: m[k] for k in m if k in keep or "_trial" in k}
 
 
 def print_progress(m: dict, stream=sys.stdout) -> None:
     if m["status"] == "completed":
+        later = "".join(f"; trial {r['trial']}: {r['eps_s']:.4f}, {r['eps_lambda']:.4f}" if r["status"] == "completed"
+                        else f"; trial {r['trial']} {r['status']}" for r in m.get("trials", [])[1:])
         stream.write(f"  {m['label']:18s} eps_s {m['eps_s']:.4f} rad/s, eps_lambda {m['eps_lambda']:.4f} N, "
-                     f"wall {m['wall_time']:.1f} s\n")
+                     f"wall {m['wall_time']:.1f} s{later}\n")
     else:
         stream.write(f"  {m['label']:18s} {m['status']} at t = {m['stopped_at']:.3f} s: {m['reason']}\n")
     stream.flush()

@@ -188,6 +188,15 @@ def _record_force(recording, frame: int, force: np.ndarray, where: np.ndarray) -
     recording.SetProperty(frame, "/contact_force", "visible", bool(visible))
 
 
+def _provenance(record: dict | None) -> str:
+    """What made the result (provenance.py): versions, commit, host, the scenario's fingerprint."""
+    if not record:
+        return ""
+    rows = "".join(f"<tr><td>{html.escape(str(k))}</td><td><code>{html.escape(str(v))}</code></td></tr>"
+                   for k, v in record.items())
+    return f'<details class="provenance"><summary>provenance: what made this result</summary><table>{rows}</table></details>'
+
+
 def _diagram(run_dir: Path) -> str:
     """The run's system diagram (its diagram.dot, Drake's GetGraphvizString), drawn as SVG by
     Graphviz's dot where it is installed, else its source; folded, as it is wide."""
@@ -262,6 +271,7 @@ def run_section(run_dir: Path, replay: bool = True, title: str | None = None, fi
         parts.append(f'<iframe class="replay" title="3D replay" srcdoc="{html.escape(page, quote=True)}"></iframe>')
     parts.append("".join(_img(p) for p in _figures(run_dir, log, figures)))
     parts.append(_diagram(run_dir))
+    parts.append(_provenance(metrics.get("provenance")))
     if scenario_text:
         parts.append(f"<details><summary>scenario</summary><pre>{html.escape(scenario_text)}</pre></details>")
     parts.append("</section>")
@@ -290,6 +300,7 @@ def _comparison_header(folder: Path) -> tuple[str, list[Path]]:
         parts.append(f"<pre>{html.escape((folder / 'compare.md').read_text())}</pre>")
     if (folder / "compare.png").is_file():
         parts.append(_img(folder / "compare.png"))
+    parts.append(_provenance(result.get("provenance")))
     parts.append("</section>")
     return "".join(parts), runs
 

@@ -9,23 +9,29 @@ metrics say where it stopped and why (status, stopped_at, reason).
 
 from __future__ import annotations
 
+import contextlib
 import json
+import shutil
 import signal
 import sys
 import threading
 import time
+import traceback
 from pathlib import Path
 
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-from .checkpoint import Checkpointer, RunChecks, atomic_savez, atomic_write_text, check_loop_stability
+from .checkpoint import (Checkpointer, RunChecks, WriteError, atomic_savez, atomic_write_text, check_loop_stability,
+                         rewrite_in_place)
 from .diagram import Station, build_diagram
 from .faults import scheduled_changes
 from .world import contact_mu, scale_arm_masses
 from .metrics import compute_metrics
 from .reference import TaskReference, initial_state, reference_duration, validate_reference
 from . import plugins
+from .locks import FolderLock
+from .provenance import provenance
 from .registry import check_controller_spec
 from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario, validate
 
@@ -40,6 +46,24 @@ def _progress(t: float, t_end: float, wall: float, stream) -> None:
     elif abs(t - round(t)) < 1e-9 and round(t) >= 1 or t >= t_end:
         stream.write(f"  {t:6.2f}/{t_end:.2f} s  {rate:5.2f}x real time\n")
     stream.flush()
+
+
+def expected_log_bytes(station: Station, scenario: Scenario, t_end: float) -> int:
+    """What a run's files take at their largest: the checkpoint pieces and log.npz together (the
+    pieces are dropped once log.npz is written), 8 bytes per logged value."""
+    period = scenario.log_period or scenario.plant.time_step
+    per_sample = 1 + sum(size for signals in station.packed.values() for _, size in signals)
+    return int(2 * 8 * per_sample * (t_end / period + 1))
+
+
+def check_room(out_dir: Path, station: Station, scenario: Scenario, t_end: float) -> None:
+    """Refuses, before the run, a folder without room for its log (a ScenarioError saying how much)."""
+    need = expected_log_bytes(station, scenario, t_end) + (1 << 20)
+    free = shutil.disk_usage(out_dir).free
+    if free < need:
+        raise ScenarioError(f"output folder '{out_dir}' has {free / 1e6:.1f} MB free, and this run's log needs about "
+                            f"{need / 1e6:.1f} MB: free some room, or shorten the run (--duration) or log less often "
+                            "(log_period)")
 
 
 def check_out_dir(out_dir: Path) -> None:
@@ -155,18 +179,27 @@ def simulate(
     out_path = Path(out_dir) if out_dir is not None else None
     if out_path is not None:
         check_out_dir(out_path)
+    with FolderLock(out_path, "run") if out_path is not None else contextlib.nullcontext():
+        return _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_period, meshcat, learned_state)
+
+
+def _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_period, meshcat, learned_state) -> dict:
+    """simulate's run proper, its folder checked and locked."""
     name = controller if isinstance(controller, str) else type(controller).__name__
     run = _Run(scenario, name, *prepare(scenario, controller, meshcat, learned_state), t_end, out_path)
+    run.controller_spec = controller
     run.start_kind = "cold" if learned_state is None else "learned"
     stream = sys.stderr if progress else None
     run.start()
     stop = _StopRequest()
     stop.install()
     changes = scheduled_changes(scenario, run.station)  # faults that change the plant mid-run
+    trace = None
     try:
         status, reason = run.advance(changes, stop, chunk, checkpoint_period, stream)
     except (KeyboardInterrupt, Exception) as e:  # a solver failure or a non-finite signal: keep what we have
         status, reason = _stopped_by(e, stop.requested)
+        trace = "".join(traceback.format_exception(e))
     finally:
         stop.restore()
     wall = time.perf_counter() - run.wall0
@@ -175,7 +208,10 @@ def simulate(
         run.station.visualizer.PublishRecording()  # the page can play the run again
     if progress and stream.isatty():
         stream.write("\n")  # after the bar
-    return run.finish(status, reason, wall)
+    metrics = run.finish(status, reason, wall)
+    if trace:
+        metrics["traceback"] = trace  # what `simulate --debug` prints; not in metrics.json
+    return metrics
 
 
 def _run_length(scenario: Scenario, duration: float | None) -> float:
@@ -216,7 +252,23 @@ def _stopped_by(error: BaseException, requested: str | None) -> tuple[str, str]:
         return "interrupted", f"interrupted by {requested or STOP_SIGNALS[signal.SIGINT]}"
     if requested:
         return "interrupted", f"interrupted by {requested}"
-    return "failed", f"{type(error).__name__}: {str(error).strip().splitlines()[0] if str(error).strip() else ''}"
+    if isinstance(error, WriteError):
+        return "failed", str(error)
+    text = str(error).strip().splitlines()[0] if str(error).strip() else ""
+    return "failed", f"{type(error).__name__}: {text}{raised_where(error)}"
+
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def raised_where(error: BaseException) -> str:
+    """' (raised in FILE, line N, in FUNCTION)': the innermost frame of the traceback that is
+    neither the package's nor an installed library's (a controller or compensator of one's own),
+    or '' when there is none."""
+    own = [f for f in traceback.extract_tb(error.__traceback__)
+           if not Path(f.filename).resolve().is_relative_to(PACKAGE_DIR) and "site-packages" not in f.filename
+           and not f.filename.startswith("<")]
+    return f" (raised in {own[-1].filename}, line {own[-1].lineno}, in {own[-1].name})" if own else ""
 
 
 class _Run:
@@ -229,6 +281,7 @@ class _Run:
         self.meta = _meta(scenario, station, name)
         self.checkpoints = None
         if out_path is not None:
+            check_room(out_path, station, scenario, t_end)
             atomic_write_text(out_path / "scenario.yaml", dump_scenario(scenario))
             # The run's own system diagram (Graphviz source; the report draws it where dot is installed).
             atomic_write_text(out_path / "diagram.dot", station.diagram.GetGraphvizString(max_depth=1))
@@ -239,6 +292,7 @@ class _Run:
         self.checkpoint_wall = 0.0  # the wall time the checks and checkpoints took
         self.wall0 = None
         self.start_kind = "cold"  # or "learned": from an earlier run's learned state
+        self.controller_spec = name  # its name, FILE.py:FUNCTION, or the LeafSystem (provenance)
 
     def start(self) -> None:
         """Starts the wall clock and initialises the simulator."""
@@ -300,6 +354,7 @@ class _Run:
             "real_time_factor": t_stop / wall if wall > 0 else float("nan"),
             "checkpoint_wall_time": self.checkpoint_wall,
             "start": self.start_kind,
+            "provenance": provenance(self.scenario, self.controller_spec),
         }
         if log.get("t") is not None and len(log["t"]):
             metrics.update(compute_metrics(log, self.scenario))
@@ -308,7 +363,10 @@ class _Run:
         log.update(self.meta)
         log["meta.learned_state"] = learned_state(self.station, self.context)  # a later run may start from it
         if self.out_path is not None:
-            self._write(log, metrics)
+            try:
+                self._write(log, metrics)
+            except WriteError as e:  # a full or failing disk: what the checkpoints hold stays, and says so
+                self._write_failed(metrics, str(e))
         return metrics
 
     def _write(self, log: dict, metrics: dict) -> None:
@@ -317,6 +375,20 @@ class _Run:
         atomic_write_text(self.out_path / "metrics.json", json.dumps(metrics, indent=2) + "\n")
         self.checkpoints.remove()  # the whole log is in log.npz now
         metrics["out_dir"] = str(self.out_path)
+
+    def _write_failed(self, metrics: dict, error: str) -> None:
+        """The run's files could not be written: status failed, the reason naming the file, and
+        metrics.json rewritten in its own blocks (a full disk takes no new file)."""
+        kept = self.checkpoints.last_t if self.checkpoints is not None else 0.0
+        where = f"; the log up to t = {kept:.3f} s is in {self.out_path / 'checkpoint'}" if kept > 0 else ""
+        first = metrics["reason"] if metrics["reason"].startswith("could not write") else error
+        metrics.update(status="failed", reason=first + where, write_failed=True, out_dir=str(self.out_path))
+        text = json.dumps(metrics, indent=2) + "\n"
+        if not rewrite_in_place(self.out_path / "metrics.json", text):
+            try:
+                atomic_write_text(self.out_path / "metrics.json", text)
+            except WriteError:
+                pass  # nothing more can be written: the returned metrics and the message say it
 
 
 def _meta(scenario: Scenario, station: Station, name: str) -> dict:

@@ -41,12 +41,16 @@ import numpy as np
 
 from . import legacy
 from .compare import Job, run_job
+from .locks import FolderLock
+from .provenance import claim_folder, fingerprint, provenance
 from .registry import check_controller_spec
 from .scenario import Scenario, ScenarioError, dump_scenario, load_scenario, validate
 from .simulate import check_out_dir
 
 FIGURES = ("eps_s", "eps_lambda", "max_abs_lambda_err_after_ramp", "wall_time")
 COLUMNS_END = ("status", "stopped_at", *FIGURES, "reason")
+OUTPUTS = ("rows.csv", "summary.json", "summary.png")
+"""What a sweep writes in its folder (what --fresh clears)."""
 
 
 @dataclass(frozen=True)
@@ -140,8 +144,14 @@ def sweep(
     workers: int | None = None,
     seed: int = 0,
     progress: typing.Callable[[dict], None] | None = None,
+    fresh: bool = False,
 ) -> dict:
-    """Runs the sweep (or what of it is missing in out_dir/rows.csv); returns the summary."""
+    """Runs the sweep (or what of it is missing in out_dir/rows.csv); returns the summary.
+
+    It resumes only its own study: a folder that holds another sweep (another scenario,
+    controllers, varied keys and ranges, seed or duration; more samples extend it) is refused
+    naming the difference, unless fresh, which clears it first (provenance.claim_folder); every
+    row carries the study's fingerprint. One sweep writes a folder at a time (locks.py)."""
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     varies = _checked_arguments(scenario, varies, samples, controllers, duration)
@@ -151,8 +161,20 @@ def sweep(
 
     validate_reference(scenario)  # the base task, once, before any process starts (each run checks its own)
     drawn = draw(scenario, varies, samples, seed)
+    with FolderLock(out_dir, "sweep"):
+        study = claim_folder(out_dir, {"kind": "sweep", "scenario": scenario.name,
+                                       "scenario_fingerprint": fingerprint(scenario), "controllers": list(controllers),
+                                       "varies": [[v.key, v.low, v.high] for v in varies], "seed": seed,
+                                       "duration": duration}, OUTPUTS, fresh)
+        return _sweep(scenario, varies, samples, out_dir, list(controllers), duration, address, workers, drawn,
+                      study, progress)
+
+
+def _sweep(scenario, varies, samples, out_dir, controllers, duration, address, workers, drawn, study, progress):
+    """sweep's runs and files, its folder locked and claimed."""
     keys = [v.key for v in varies]
-    table = _RowsFile(out_dir / "rows.csv", ["sample", "controller", *keys, *COLUMNS_END], progress)
+    table = _RowsFile(out_dir / "rows.csv", ["sample", "controller", *keys, *COLUMNS_END, "study"], progress,
+                      study["study_fingerprint"])
     jobs = [
         (i, values, Job(f"sample{i}_{c}", c, None, dump_scenario(s), None, duration))
         for i, values, s in drawn
@@ -165,9 +187,12 @@ def sweep(
             _run_on_dask(address, [job for _, _, job in jobs], table.record)
         else:
             _run_locally([job for _, _, job in jobs], workers, table.record)
-    summary = summarise(table.rows, keys, list(controllers), scenario.name, samples)
+    rows = [r for r in table.rows if int(r["sample"]) < samples]  # this call's samples (more rows: an earlier, longer call)
+    summary = summarise(rows, keys, controllers, scenario.name, samples)
+    summary["provenance"] = dict(provenance(), study_fingerprint=study["study_fingerprint"],
+                                 scenario_fingerprint=study["scenario_fingerprint"])
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    plot_summary(table.rows, list(controllers), out_dir / "summary.png")
+    plot_summary(rows, controllers, out_dir / "summary.png")
     return summary
 
 
@@ -188,11 +213,13 @@ def _checked_arguments(scenario: Scenario, varies, samples, controllers, duratio
 class _RowsFile:
     """rows.csv: the finished runs kept from before, and each run's row appended as it ends."""
 
-    def __init__(self, path: Path, columns: list[str], progress=None):
-        self.path, self.columns, self.progress = path, columns, progress
+    def __init__(self, path: Path, columns: list[str], progress=None, study: str = ""):
+        self.path, self.columns, self.progress, self.study = path, columns, progress, study
         rows = _read_rows(path)
         if rows and list(rows[0].keys()) != columns:
-            raise ScenarioError(f"{path} holds another sweep (columns {list(rows[0].keys())}): use another --out")
+            raise ScenarioError(f"{path} holds another sweep (columns {list(rows[0].keys())}): give --fresh to start "
+                                "over, or another --out")
+        rows = [r for r in rows if r.get("study") == study]  # never summarised with another study's
         self.rows, self.done = self._kept(rows)
         self.by_label = {}
 
@@ -224,7 +251,8 @@ class _RowsFile:
     def record(self, m: dict) -> None:
         """Appends a finished run's row, on disk before the next; an interrupted run is no row."""
         i, values, job = self.by_label[m["label"]]
-        row = {"sample": i, "controller": job.controller, **values, **{k: m.get(k, "") for k in COLUMNS_END}}
+        row = {"sample": i, "controller": job.controller, **values, **{k: m.get(k, "") for k in COLUMNS_END},
+               "study": self.study}
         row["reason"] = str(row["reason"]).replace("\n", " ")
         if row["status"] == "interrupted":
             return  # not kept: it runs again next time

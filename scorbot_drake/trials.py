@@ -151,9 +151,9 @@ def plot_learning_curve(summary: dict, png_path) -> Path:
                 ys.append(lap[lap_key])
         if xs:
             ax.plot(xs, ys, "s", ms=4, label=f"RMS per lap ({lap_key})")
-        paper = PAPER.get(summary["controller"])
-        if paper:
-            ax.axhline(paper[paper_index], ls=":", color="k", lw=1, label=f"paper: {paper[paper_index]}")
+        name = summary["controller"] if summary["controller"] in PAPER else "neural"
+        ax.axhline(PAPER[name][paper_index], ls=":", color="k", lw=1,
+                   label=f"the paper's {name}: {PAPER[name][paper_index]}")
         ax.set_yscale("log")
         ax.set_xlabel("trial")
         ax.set_xticks([r["trial"] for r in rows])

@@ -134,3 +134,24 @@ def test_the_papers_claim_neural_tracks_better_than_adaptive_without_dry_frictio
     assert neural["eps_s"] < 0.85 * adaptive["eps_s"], (neural["eps_s"], adaptive["eps_s"])
     # Both still press on the table and track: neither comparison side is a broken run.
     assert adaptive["eps_s"] < 0.3 and adaptive["max_abs_lambda_err_after_ramp"] < 10.0
+
+
+def test_a_comparison_of_trials_gives_the_cold_run_and_the_last_trial(tmp_path):
+    """compare --trials 2: each run is two trials (runs/LABEL/trial-1, trial-2), the table gives
+    trial 1 (cold, the paper's protocol) and trial 2; the PD, which learns nothing, repeats itself
+    to the bit, and the neural network's trial 2 starts from what trial 1 learned."""
+    result = compare(load_scenario("paper"), tmp_path, controllers=["neural", "pd"], duration=0.3, workers=2,
+                     trials=2, plot=False)
+    assert result["trials"] == 2
+    neural, pd = (result["controllers"][c]["runs"][0] for c in ("neural", "pd"))
+    assert [r["start"] for r in neural["trials"]] == ["cold", "learned"]
+    assert pd["eps_s_trial2"] == pd["eps_s"] and pd["eps_lambda_trial2"] == pd["eps_lambda"]
+    assert neural["eps_s_trial2"] < 0.5 * neural["eps_s"]  # the start the first trial's learning gives
+    for label in ("neural_seed0", "pd"):
+        for k in (1, 2):
+            assert (tmp_path / "runs" / label / f"trial-{k}" / "metrics.json").is_file()
+    md = (tmp_path / "compare.md").read_text()
+    assert "| eps_s, trial 2 | eps_lambda, trial 2 |" in md and "Trial 1 starts cold" in md
+    assert result["controllers"]["neural"]["summary"]["eps_s_trial2"]["mean"] == neural["eps_s_trial2"]
+    with pytest.raises(ScenarioError, match="trials = 0 is out of range"):
+        compare(load_scenario("paper"), tmp_path / "x", controllers=["pd"], duration=0.1, trials=0)

@@ -16,6 +16,7 @@ SHORT = {
     "compare.py": ["--duration", "0.3", "--seeds", "2"],
     "uncertainty.py": ["--duration", "0.2", "--samples", "2"],
     "surface_task.py": ["--duration", "1.5"],
+    "trials.py": ["--duration", "0.3"],
 }
 
 
@@ -26,7 +27,7 @@ def test_every_example_has_a_short_form():
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
 def test_example_runs(script, tmp_path):
     args = SHORT[script.name]
-    if script.name in ("paper_task.py", "compare.py", "uncertainty.py", "surface_task.py"):
+    if script.name in ("paper_task.py", "compare.py", "uncertainty.py", "surface_task.py", "trials.py"):
         args = args + ["--out", str(tmp_path)]
     env = dict(os.environ, PYTHONPATH=str(REPO), MPLBACKEND="Agg")
     r = subprocess.run([sys.executable, str(script), *args], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)

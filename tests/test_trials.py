@@ -116,3 +116,19 @@ def test_cli_trials_and_a_refused_warm_start(tmp_path, saved):
     r = subprocess.run(CLI + ["simulate", "--scenario", "paper", "--duration", "0.1", "--warm-start", str(saved),
                               "--quiet"], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0 and f"starting from the state {saved} learned" in r.stdout
+
+
+def test_rbf_force_beats_the_papers_table_on_its_own_gains_by_trial_two(tmp_path):
+    """The headline result, as a closed loop: on the paper preset (its gains, K_I = 0),
+    rbf_force's lap 2 of a cold start and its whole trial 2 are both under half the paper's
+    eps_s 0.0363 rad/s and eps_lambda 0.0667 N; the landing carries most of trial 1's force
+    error; the weights stay bounded and the friction ratio is mu's."""
+    first, second = run_trials(load_scenario("paper"), "rbf_force", trials=2, out_dir=tmp_path)
+    assert first["status"] == second["status"] == "completed"
+    lap2 = first["laps"][1]
+    assert lap2["rms_L_s"] <= 0.018 and lap2["rms_lambda_err"] <= 0.033, lap2
+    assert second["eps_s"] <= 0.018 and second["eps_lambda"] <= 0.033, (second["eps_s"], second["eps_lambda"])
+    assert first["eps_lambda"] > 3 * second["eps_lambda"]  # the cold landing
+    assert first["landing_share_of_eps_lambda"] > 0.9
+    assert max(first["max_W_fro"], second["max_W_fro"]) < 20.0
+    assert abs(second["mean_T_over_lambda_sliding"] - 0.2) < 0.02
