@@ -89,7 +89,8 @@ def test_a_sweep_resumed_with_another_scenario_is_refused_and_fresh_starts_over(
 
 def test_a_second_writer_into_a_folder_is_refused_and_a_stale_lock_taken_over(tmp_path):
     out = tmp_path / "run"
-    first = subprocess.Popen(CLI + ["simulate", "--scenario", "paper", "--out", str(out), "--quiet", "--no-report"],
+    first = subprocess.Popen(CLI + ["simulate", "--scenario", "paper", "--set", "task.laps=10", "--out", str(out),
+                                    "--quiet", "--no-report"],  # 101 s of task: it is still running when killed
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.time() + 120
@@ -100,6 +101,7 @@ def test_a_second_writer_into_a_folder_is_refused_and_a_stale_lock_taken_over(tm
                            capture_output=True, text=True, timeout=300)
         assert r.returncode == 2
         assert f"'{out}' is being written by process {first.pid}" in r.stderr
+        assert first.poll() is None  # still writing
     finally:
         first.kill()  # SIGKILL: its lock stays behind, stale
         first.wait()
