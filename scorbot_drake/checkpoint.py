@@ -126,6 +126,7 @@ class RunChecks:
     """Ends a run that goes wrong (see the module docstring): check(chunk) returns the reason, or ''."""
 
     def __init__(self, scenario):
+        from .phases import schedule
         from .reference import TaskReference, make_force_profile, reference_duration
 
         profile = make_force_profile(scenario.task)
@@ -135,7 +136,9 @@ class RunChecks:
         self.max_force = c.max_force if c.max_force > 0 else 10.0 * max_lambda_d
         self.max_contact_loss = c.max_contact_loss
         self.max_force_error = c.max_force_error if c.max_force_error > 0 else 3.0 * max_lambda_d
-        self.after = scenario.task.force_ramp_time
+        plan = schedule(TaskReference.timed(scenario), T)  # a phased task: the checks hold in its tracking
+        self.after = plan.t_touch + scenario.task.force_ramp_time
+        self.until = plan.t_track_end if plan.phased else math.inf
         self._lost_since = math.nan  # the time the tool left the surface, while it is off
 
     def check(self, chunk: dict) -> str:
@@ -143,7 +146,7 @@ class RunChecks:
         if t is None or not len(t) or "lambda" not in chunk:
             return ""
         lam = chunk["lambda"].ravel()
-        late = t > self.after
+        late = (t > self.after) & (t <= self.until)  # contact and its force are the tracking's
         found = []  # (first sample, reason) of each limit passed; the earliest is the run's reason
         if self.max_force and late.any():
             k = np.flatnonzero(late & (lam > self.max_force))

@@ -331,6 +331,12 @@ def summary(m: dict, papers_task: bool = True) -> str:
         lines.append(f"  after the ramps: lambda_err RMS {m['rms_lambda_err_after_ramps']:.4f} N, max "
                      f"{m['max_abs_lambda_err_after_ramps']:.4f} N; tip error RMS "
                      f"{1e3 * m['tip_error_rms_after_ramps']:.3f} mm, max {1e3 * m['tip_error_max_after_ramps']:.3f} mm")
+    if "touchdown_overshoot" in m:  # a phased task (phases.py): its paper figures are the tracking phase's
+        lines.append(f"  touchdown at t = {m['touchdown_time']:.3f} s: overshoot {100 * m['touchdown_overshoot']:.1f}% of "
+                     f"lambda_d, within 10% after {m['touchdown_settle_time']:.3f} s"
+                     + (f"; lift-off: the force gone {m['liftoff_time_to_zero_force']:.2f} s into the release, the "
+                        f"tip {1e3 * m['final_tip_height']:.1f} mm above the surface at the end"
+                        if "liftoff_time_to_zero_force" in m else ""))
     if "max_W_fro" in m:
         lines.append(f"  max ||W||_F {m['max_W_fro']:.4f}")
     lines.append(f"  wall {m['wall_time']:.1f} s, {m['real_time_factor']:.2f}x real time")

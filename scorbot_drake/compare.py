@@ -299,11 +299,11 @@ def _outcome(fut, job: Job) -> dict:
 def _result(scenario: Scenario, jobs: list[Job], results: dict[str, dict], seeds: int, duration,
             trials: int = 1) -> dict:
     """What compare.json holds: per controller, its runs' figures and their summary."""
-    from .reference import TaskReference, reference_duration
+    from .reference import run_duration
 
     result = {
         "scenario": scenario.name,
-        "duration": reference_duration(TaskReference.timed(scenario)) if duration is None else float(duration),
+        "duration": run_duration(scenario) if duration is None else float(duration),
         "seeds": seeds,
         "trials": trials,
         "paper": PAPER,

@@ -223,6 +223,9 @@ def _add_station(builder, scenario, controller, log, task, parts, meshcat=None) 
                 scenario, task, period=T if T > 0 else scenario.plant.time_step, lead=0 if T > 0 else 1))
         _wire_controller(builder, scenario, world, sensor, controller, source, q0, parts, inputs)
     signals = _signals(world, friction, sensor, controller, source)
+    if builder.HasSubsystemNamed("mode_switch"):  # a phased task: the mode, and what drives the plant
+        signals["controller.mode"] = builder.GetSubsystemByName("mode_switch").GetOutputPort("mode")
+        signals["actuation"] = builder.GetSubsystemByName("free_space_law").get_output_port()
     station = Station(None, world, friction, sensor, controller, source, inputs=inputs, outputs=signals,
                       visualizer=visualizer)
     if log:
@@ -258,7 +261,34 @@ def _wire_controller(builder, scenario, world, sensor, controller, source, q0, p
         else:
             builder.Connect(feed, into[name])
     actuation = actuation_port(builder, controller) if parts.diagnostics else controller.GetOutputPort("actuation")
+    if source is not None and sensor is not None and source.reference.plan.phased:  # the whole task (phases.py)
+        actuation = _add_phases(builder, scenario, world, sensor, controller, source, state, actuation)
     builder.Connect(actuation, actuation_in)
+
+
+def _add_phases(builder, scenario, world, sensor, controller, source, state, actuation):
+    """The mode switch and the free-space law of a phased task between the controller and the
+    plant; returns the port that drives the plant."""
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from .phases import FreeSpaceLaw, ModeSwitch
+    from .registry import effort_limits
+
+    plan = source.reference.plan
+    switch = builder.AddNamedSystem("mode_switch", ModeSwitch(plan, scenario.plant.time_step,
+                                                              plan.t_touch + scenario.task.force_ramp_time))
+    builder.Connect(sensor.GetOutputPort("lambda"), switch.get_input_port())
+    if controller.HasInputPort("mode"):  # the hybrid law: no force error in free space
+        builder.Connect(switch.GetOutputPort("mode"), controller.GetInputPort("mode"))
+    law = builder.AddNamedSystem("free_space_law", FreeSpaceLaw(scenario.controller.free_space,
+                                                               effort_limits(world.plant), scenario.controller.saturate))
+    f_hat = controller.GetOutputPort("f_hat") if controller.HasOutputPort("f_hat") else \
+        builder.AddSystem(ConstantVectorSource(np.zeros(NUM_JOINTS))).get_output_port()
+    for name, port in (("plant_state", state), ("q_d", source.GetOutputPort("q_d")),
+                       ("qdot_d", source.GetOutputPort("qdot_d")), ("f_hat", f_hat),
+                       ("contact_actuation", actuation), ("blend", switch.GetOutputPort("blend"))):
+        builder.Connect(port, law.GetInputPort(name))
+    return law.get_output_port()
 
 
 def _signals(world, friction, sensor, controller, source) -> dict:

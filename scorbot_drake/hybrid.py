@@ -127,6 +127,7 @@ _SENSED_LAYOUT = READING.subset("lambda", "F_E")  # what the law reads of the se
 _SENSED = slice(READING.start("lambda"), READING.start("lambda") + _SENSED_LAYOUT.size)
 _F_E = READING["F_E"]
 _LAMBDA_D = REFERENCE.start("lambda_d")
+_Q_D, _QDOT_D = REFERENCE["q_d"], REFERENCE["qdot_d"]
 _EMPTY = np.zeros(0)
 
 
@@ -442,6 +443,16 @@ def _declare_compensator_state(system: LeafSystem, num_compensator_states: int, 
                                        prerequisites_of_calc={ticket})
 
 
+def free_space_signals(p: np.ndarray, x, reference, Lambda_free) -> None:
+    """Off the surface (phases.py) there is no constraint and no force: in the packed signals p,
+    the compensator's error L s becomes the joint-space error of the free-space law,
+    s = (qdot_d - qdot) + Lambda_free (q_d - q) over all five joints, and there is no force error
+    to integrate or learn from."""
+    s = (reference[_QDOT_D] - x[NUM_JOINTS:]) + Lambda_free * (reference[_Q_D] - x[:NUM_JOINTS])
+    p[_LS : _LS + NUM_JOINTS], p[_NORM] = s, math.sqrt(s @ s)
+    p[_ERR], p[_FORCE] = 0.0, reference[_LAMBDA_D]
+
+
 class HybridForceController(LeafSystem):
     """The hybrid position/force law (P-17) around a compensator.
 
@@ -479,6 +490,7 @@ class HybridForceController(LeafSystem):
         self.K_I = float(config.K_I)
         self.K_I_limit = float(config.K_I_limit)
         self.saturate = bool(config.saturate)
+        self.Lambda_free = np.asarray(getattr(getattr(config, "free_space", None), "Lambda", [20.0] * NUM_JOINTS))
         self.effort_limits = np.asarray(effort_limits, float)
         self._nc = compensator.num_states
         self._has_integral = self.K_I > 0
@@ -488,12 +500,13 @@ class HybridForceController(LeafSystem):
         self._plant_state = self.DeclareVectorInputPort(name="plant_state", size=INPUTS.size_of("plant_state"))
         self._sensor_reading = self.DeclareVectorInputPort(name="sensor_reading", size=INPUTS.size_of("sensor_reading"))
         self._reference = self.DeclareVectorInputPort(name="reference", size=INPUTS.size_of("reference"))
+        self._mode = self.DeclareVectorInputPort(name="mode", size=1)  # a phased task's (phases.py); open: contact
         if n:  # the default context starts the compensator where the scenario says (e.g. a_hat(0))
             self.DeclareContinuousState(BasicVector(self.initial_state()))
         self._inputs = _InputGuard(self, self._sensor_reading, config.sensor_fault)
         self.sensor_fault_policy = self._inputs.policy
         self._held_index = self._inputs.held_index
-        signal_tickets = {p.ticket() for p in (self._plant_state, self._sensor_reading, self._reference)}
+        signal_tickets = {p.ticket() for p in (self._plant_state, self._sensor_reading, self._reference, self._mode)}
         self._signals = self.DeclareCacheEntry(
             description="signals of the law (P-11..P-14, P-24) and the compensator's features",
             value_producer=ValueProducer(allocate=AbstractValue.Make(object()).Clone,
@@ -542,8 +555,11 @@ class HybridForceController(LeafSystem):
         if bad:  # the hold, or the error
             reading, fault = self._inputs.not_finite(context, bad, x, reading, reference)
         kin = self.kinematics.evaluate(x[:NUM_JOINTS])
-        return ControlSignals.compute(context.get_time(), x, reading, reference, kin, self.Lambda, self.K_D, self.K_F,
-                                      fault)
+        sig = ControlSignals.compute(context.get_time(), x, reading, reference, kin, self.Lambda, self.K_D, self.K_F,
+                                     fault)
+        if self._mode.HasValue(context) and self._mode.Eval(context)[0] == 0.0:
+            free_space_signals(sig.packed, x, reference, self.Lambda_free)
+        return sig
 
     def _CalcSignals(self, context, abstract_value):
         sig = self.signals(context)

@@ -20,7 +20,8 @@ import numpy as np
 
 from .arm import NUM_JOINTS, THETA1_INDEX
 from .kinematics import ConstraintKinematics
-from .reference import TaskReference, path_angle
+from .phases import schedule, touchdown_figures
+from .reference import TaskReference, path_angle, reference_duration
 from .scenario import Scenario
 
 
@@ -84,6 +85,29 @@ def landing_figures(t, lam, L_s_norm, lam_err) -> dict:
 
 
 def compute_metrics(log: dict, scenario: Scenario) -> dict:
+    """The figures of merit of a run's log (the module's docstring). A phased task (phases.py):
+    the paper's figures over its tracking phase, its time counted from the tracking's start, and
+    beside them the touchdown's and the lift-off's figures."""
+    timed = TaskReference.timed(scenario)
+    plan = schedule(timed, reference_duration(timed))
+    if not plan.phased:
+        return _figures(log, scenario)
+    t = log["t"]
+    n = t.size
+    on = (t >= plan.t_touch) & (t <= plan.t_track_end)
+    tracking = {k: (v[on] if isinstance(v, np.ndarray) and v.ndim and len(v) == n else v) for k, v in log.items()}
+    tracking["t"] = t[on] - plan.t_touch
+    m = _figures(tracking, scenario) if on.any() else {}
+    lam, lam_d = log["lambda"].ravel(), log["reference.lambda_d"].ravel()
+    m.update(landing_figures(t, lam, *tracking_errors(log, scenario)[:2]))
+    m.update(touchdown_figures(t, lam, lam_d, plan, CONTACT_FORCE))
+    kin = ConstraintKinematics.from_scenario(scenario)
+    m["final_tip_height"] = float(kin.evaluate(np.ascontiguousarray(log["plant_state"][-1, :NUM_JOINTS])).h)
+    m["tracking_phase"] = [plan.t_touch, plan.t_track_end]
+    return m
+
+
+def _figures(log: dict, scenario: Scenario) -> dict:
     t = log["t"]
     L_s_norm, lam_err, source = tracking_errors(log, scenario)
     lam = log["lambda"].ravel()

@@ -35,6 +35,7 @@ naming the time, the point and the limit.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,6 +47,8 @@ from .arm import JOINT_NAMES, THETA1_INDEX
 from .checks import ScenarioError
 from .kinematics import MIN_DH_DQ2, ConstraintKinematics
 from .layout import Layout
+from .paths import smoothstep
+from .phases import approach_elevation, elevation, schedule
 from .surfaces import surface_from_config
 from .task import (  # noqa: F401  (the timing laws, also read from here)
     TaskConfig, check_task_timing, desired_force, make_curve, make_force_profile, path_angle, path_speed_profile,
@@ -116,6 +119,9 @@ class ReferenceSample:
     out_of_plane: float
     """The sine of the angle by which the tool's ideal axis (-n, tool "normal") leaves the arm's
     pitch plane (0 for "fixed_pitch")."""
+    elevation: float = 0.0
+    """D's height above the surface along its normal [m]: 0 on it, > 0 in the approach and the
+    lift-off (scorbot_drake/phases.py)."""
 
     @property
     def theta1d(self) -> np.ndarray:
@@ -131,7 +137,7 @@ class ReferenceSample:
 
 
 SAMPLE_KEYS = ("t", "psi", "p_d", "q_d", "qdot_d", "qddot_d", "theta1d", "theta1d_dot", "theta1d_ddot", "lambda_d",
-               "p_D_d", "gamma_d")
+               "p_D_d", "gamma_d", "elevation")
 
 
 MAX_SAMPLES = 20_000_000
@@ -149,7 +155,9 @@ class TaskReference:
         self.task = timed_task(scenario.task, self.curve)
         check_task_timing(self.task)
         self.force_profile = make_force_profile(self.task)
-        self.duration = reference_duration(self.task)
+        self.plan = schedule(self.task, reference_duration(self.task))
+        """The phases in time (approach, tracking, release, lift; phases.py)."""
+        self.duration = self.plan.end
         self.kinematics = kinematics or ConstraintKinematics.from_scenario(scenario)
         self.surface = surface_from_config(scenario)
         """The contact surface the path is written on (D runs on it, or rho off it for a ball)."""
@@ -187,8 +195,13 @@ class TaskReference:
         return (k.roll_offset + A * s, A * n * c * psi_dot, -A * n * n * s * psi_dot**2 + A * n * c * psi_ddot)
 
     def at(self, t: float) -> ReferenceSample:
-        """The reference at t (held at rest before 0 and after the duration)."""
+        """The reference at t (held at rest before 0 and after the duration); with phases, the
+        approach before the tracking and the release and lift-off after it (phases.py)."""
         t = float(t)
+        return self._tracking_at(t) if not self.plan.phased else phased_at(self, t)
+
+    def _tracking_at(self, t: float) -> ReferenceSample:
+        """The task without its phases, at t (held at rest before 0 and after its duration)."""
         psi, psi_dot, psi_ddot, uv, p, p_dot, p_ddot = self.path(t)
         n, n_dot, n_ddot = self.surface.normal_rates(p, p_dot, p_ddot)
         D = (p + self.rho * n, p_dot + self.rho * n_dot, p_ddot + self.rho * n_ddot)
@@ -236,8 +249,9 @@ class TaskReference:
 
     def _samples_at_once(self, times) -> dict[str, np.ndarray] | None:
         """`at` over all times at once, on arrays (`samples_at_once`); None if `at` takes every
-        time, and the samples are then taken one by one."""
-        return samples_at_once(self, times)
+        time, and the samples are then taken one by one. With phases: the tracking at once, the
+        approach, release and lift-off (a few thousand samples) one by one."""
+        return samples_at_once(self, times) if not self.plan.phased else phased_samples_at_once(self, times)
 
     def sample_times(self, dt: float | None = None) -> np.ndarray:
         """0, dt, 2 dt, ... up to the first grid time >= the duration (dt: the plant step)."""
@@ -265,6 +279,69 @@ class TaskReference:
         return self._samples_every[dt]
 
 
+def phased_at(ref: TaskReference, t: float) -> ReferenceSample:
+    """`ref.at` of a phased task (phases.py): the approach before the tracking, the tracking
+    shifted by it, then the force released at rest and the lift-off."""
+    plan = ref.plan
+    if t < plan.t_touch:
+        s = off_surface_at(ref, t, ref._tracking_at(0.0), approach_elevation(t, ref.task))
+        return dataclasses.replace(s, lambda_d=plan.touchdown_force)
+    if t <= plan.t_track_end or plan.lift == 0:
+        s = ref._tracking_at(t - plan.t_touch)
+        return dataclasses.replace(s, t=t, lambda_d=from_touchdown(ref, t - plan.t_touch, s.lambda_d))
+    end = ref._tracking_at(plan.tracking)
+    if t < plan.t_lift:  # the force released, at rest at the path's end
+        lam = end.lambda_d * (1.0 - float(smoothstep((t - plan.t_track_end) / plan.release)[0]))
+        return dataclasses.replace(end, t=t, lambda_d=lam)
+    return off_surface_at(ref, t, end, [float(x) for x in elevation(t, plan.t_lift, plan.lift, plan.retract_height,
+                                                                      True)])
+
+
+def from_touchdown(ref: TaskReference, tau, lambda_d):
+    """lambda_d of the tracking at its time tau, ramped from the touchdown force: during the
+    force ramp it does not fall below task.touchdown_force, the force the guard holds."""
+    floor = np.where(np.asarray(tau) < ref.task.force_ramp_time, ref.plan.touchdown_force, 0.0)
+    out = np.maximum(lambda_d, floor)
+    return float(out) if np.ndim(out) == 0 else out
+
+
+def off_surface_at(ref: TaskReference, t: float, on: ReferenceSample, height) -> ReferenceSample:
+    """The sample at t of an approach or lift-off: D moved from on's point along the surface
+    normal there by height = (e, e_dot, e_ddot), the tool's pitch and roll held, no force."""
+    e, e_dot, e_ddot = height
+    g = ref.surface.gradient(on.p_D_d)
+    n = g / np.linalg.norm(g)  # the normal at D's foot (the same along the normal, for these surfaces)
+    D = (on.p_D_d + e * n, e_dot * n, e_ddot * n)
+    try:
+        q, qdot, qddot = ref.kinematics.task_motion(*D, (on.gamma_d, 0.0, 0.0), (on.q_d[4], 0.0, 0.0))
+    except ValueError as err:
+        phase = "lift-off" if t > ref.plan.t_touch else "approach"
+        raise ScenarioError(f"reference at t = {t:.3f} s ({phase}, {e * 1e3:.1f} mm above the surface): {err}") from None
+    return dataclasses.replace(on, t=t, q_d=q, qdot_d=qdot, qddot_d=qddot, lambda_d=0.0, p_D_d=D[0], elevation=e)
+
+
+def phased_samples_at_once(ref: TaskReference, times) -> dict[str, np.ndarray] | None:
+    """`samples_at_once` of a phased task: the tracking at once, the approach, the release and
+    the lift-off (a few thousand samples) one by one."""
+    times = np.asarray(times, float)
+    plan = ref.plan
+    on = (times >= plan.t_touch) & ((times <= plan.t_track_end) | (plan.lift == 0))
+    tracking = samples_at_once(ref, times[on] - plan.t_touch)
+    if tracking is None:
+        return None
+    tracking["t"] = times[on]
+    tracking["lambda_d"] = from_touchdown(ref, times[on] - plan.t_touch, tracking["lambda_d"])
+    others = [ref.at(t) for t in times[~on]]
+    out = {}
+    for key, value in tracking.items():
+        full = np.empty((len(times),) + value.shape[1:])
+        full[on] = value
+        if others:
+            full[~on] = np.array([getattr(x, key) for x in others])
+        out[key] = full
+    return out
+
+
 def samples_at_once(ref: TaskReference, times) -> dict[str, np.ndarray] | None:
     """`ref.at` over all times at once, on arrays: the path, its map onto the surface, the
     normal's rates, the pitch and the roll, then the closed-form task motion
@@ -287,7 +364,7 @@ def samples_at_once(ref: TaskReference, times) -> dict[str, np.ndarray] | None:
     return {"t": t, "psi": psi, "p_d": c, "q_d": q, "qdot_d": qdot, "qddot_d": qddot,
             "theta1d": q[:, THETA1_INDEX], "theta1d_dot": qdot[:, THETA1_INDEX],
             "theta1d_ddot": qddot[:, THETA1_INDEX], "lambda_d": ref.force_profile.at_many(t), "p_D_d": D[0],
-            "gamma_d": gamma, "out_of_plane": out_of_plane}
+            "gamma_d": gamma, "out_of_plane": out_of_plane, "elevation": np.zeros(len(t))}
 
 
 def _joints_many(ref: TaskReference, uv, uv_dot, uv_ddot, q5):
@@ -345,8 +422,9 @@ def _check_sample(s: ReferenceSample, ref: TaskReference, lower, upper, vmax) ->
         if not np.all(np.isfinite(getattr(s, name))):
             raise ScenarioError(f"{where}: the desired joints are not finite ({name}): the task is singular there")
     e = kin.evaluate(s.q_d)
-    if abs(e.h) > 1e-9:
-        raise ScenarioError(f"{where}: the IK misses the surface by h = {e.h:.3g} m (is the URDF the SPEC's DH arm?)")
+    if abs(e.h - s.elevation) > 1e-9:
+        raise ScenarioError(f"{where}: the IK misses the surface by h = {e.h - s.elevation:.3g} m (is the URDF the "
+                            "SPEC's DH arm?)")
     tol = scenario.task.pitch_plane_tolerance
     angle = math.degrees(math.asin(min(1.0, abs(s.out_of_plane))))
     if angle > tol:
@@ -413,8 +491,15 @@ def _suspect_samples(stacked, ref: TaskReference, lower, upper, vmax) -> np.ndar
     bad |= np.any(np.abs(qdot) > vmax * (1 + 1e-12), axis=1)
     ok = np.flatnonzero(~bad)
     h, dh_dq2 = kin.h_and_dh_dq2_at(q[ok])
-    bad[ok] = (np.abs(h) > 1e-9) | (np.abs(dh_dq2) < MIN_DH_DQ2)
+    bad[ok] = (np.abs(h - stacked["elevation"][ok]) > 1e-9) | (np.abs(dh_dq2) < MIN_DH_DQ2)
     return bad
+
+
+def run_duration(scenario) -> float:
+    """How long a run of the scenario's task lasts [s]: its tracking (reference_duration), with
+    the approach, the release and the lift-off of a phased task (phases.py)."""
+    timed = TaskReference.timed(scenario)
+    return schedule(timed, reference_duration(timed)).end
 
 
 def initial_state(scenario, reference: TaskReference | None = None) -> tuple[np.ndarray, np.ndarray]:

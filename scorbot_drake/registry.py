@@ -35,6 +35,7 @@ from .compensators import (RBFConfig, RBFForceConfig, RBFHybridController, TwoLa
 from .hybrid import HybridForceController, NoCompensator
 from .kinematics import ConstraintKinematics
 from .neural import NeuralConfig, NeuralForceConfig, NeuralForceHybridController, NeuralHybridController
+from .phases import FreeSpaceConfig
 
 
 def effort_limits(plant) -> np.ndarray:
@@ -146,6 +147,8 @@ class HybridGains:
     while it is; 0 is no clamp."""
     saturate: bool = True
     """Clamp u at the actuators' effort limits (the URDF's), and report it."""
+    free_space: FreeSpaceConfig = field(default_factory=FreeSpaceConfig)
+    """The joint-space law off the surface, in the approach and the lift-off (phases.py)."""
     sensor_fault: str = "stop"
     """When lambda or F_E is not finite: "stop" (an error naming the port and the time) or "hold"
     (hold the last finite reading, freeze the adaptation and the force integral until the sensor
@@ -157,6 +160,7 @@ class HybridGains:
         for name in ("K_F", "K_I", "K_I_limit"):
             nonneg(getattr(self, name), f"{key}.{name}")
         one_of(self.sensor_fault, f"{key}.sensor_fault", ("stop", "hold"))
+        self.free_space.check(f"{key}.free_space")
         for section in SECTIONS:
             getattr(self, section).check(f"{key}.{section}")
 

@@ -28,7 +28,7 @@ from .diagram import Station, build_diagram
 from .faults import scheduled_changes
 from .world import contact_mu, scale_arm_masses
 from .metrics import compute_metrics
-from .reference import TaskReference, initial_state, reference_duration, validate_reference
+from .reference import TaskReference, initial_state, run_duration, validate_reference
 from . import plugins
 from .locks import FolderLock
 from .provenance import provenance
@@ -216,7 +216,7 @@ def _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_peri
 
 def _run_length(scenario: Scenario, duration: float | None) -> float:
     """The simulated time of the run: the task's, or `duration`; a ScenarioError unless > 0."""
-    t_end = reference_duration(TaskReference.timed(scenario)) if duration is None else float(duration)
+    t_end = run_duration(scenario) if duration is None else float(duration)
     if not t_end > 0:
         raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
     return t_end

@@ -59,6 +59,19 @@ class TaskConfig:
     """[rad]"""
     roll_cycles: float = 1.0
     """Roll cycles per lap."""
+    approach_height: float = 0.0
+    """[m] start this far above the path's first point along the surface normal, in free space,
+    and come down (scorbot_drake/phases.py); 0: start in contact (the paper's task)."""
+    approach_hold: float = 0.0
+    """[s] the arm held at the approach height this long before it comes down, its compensator
+    learning to hold it in free space (a learning hold; phases.py)."""
+    approach_speed: float = 0.01
+    """[m/s] the mean speed of the approach and of the lift-off (a quintic from rest to rest)."""
+    touchdown_force: float = 1.0
+    """[N] the normal force above which the tool counts as touching down (the guard)."""
+    retract_height: float = 0.0
+    """[m] after the laps, lambda_d ramped down, then a lift-off along the normal to this height;
+    0: the task ends in contact."""
 
     former_keys = FORMER_TASK_KEYS
 
@@ -79,6 +92,9 @@ class TaskConfig:
         curve = self.path.build(f"{key}.path")
         self.force_profile.build(f"{key}.force_profile")
         check_task_timing(timed_task(self, curve))
+        from .phases import check_task_phases
+
+        check_task_phases(self, key)
 
 
 def timed_task(task: TaskConfig, curve=None) -> TaskConfig:

@@ -287,12 +287,14 @@ def test_write_reference_npz_holds_the_1_ms_samples(paper, ref, tmp_path):
         data = {k: f[k] for k in f.files}
     assert set(data) == set(SAMPLE_KEYS)
     n = 21001
-    shapes = {"t": (n,), "psi": (n,), "p_d": (n, 2), "lambda_d": (n,), "p_D_d": (n, 3), "gamma_d": (n,)}
+    shapes = {"t": (n,), "psi": (n,), "p_d": (n, 2), "lambda_d": (n,), "p_D_d": (n, 3), "gamma_d": (n,),
+              "elevation": (n,)}  # 0 throughout: the paper's task has no approach or lift-off
     shapes.update({k: (n, 5) for k in ("q_d", "qdot_d", "qddot_d")})
     shapes.update({k: (n, 4) for k in ("theta1d", "theta1d_dot", "theta1d_ddot")})
     assert {k: v.shape for k, v in data.items()} == shapes
     assert_allclose(np.diff(data["t"]), paper.plant.time_step, rtol=0, atol=1e-12)
     assert data["t"][0] == 0.0 and data["t"][-1] == 21.0
+    assert not np.any(data["elevation"])
     for k in (0, 1234, 10000, n - 1):
         s = ref.at(data["t"][k])
         for key in SAMPLE_KEYS[1:]:
