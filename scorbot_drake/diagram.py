@@ -280,6 +280,7 @@ def _add_phases(builder, scenario, world, sensor, controller, source, state, act
     builder.Connect(sensor.GetOutputPort("lambda"), switch.get_input_port())
     if controller.HasInputPort("mode"):  # the hybrid law: no force error in free space
         builder.Connect(switch.GetOutputPort("mode"), controller.GetInputPort("mode"))
+        controller.phased = True
     law = builder.AddNamedSystem("free_space_law", FreeSpaceLaw(scenario.controller.free_space,
                                                                effort_limits(world.plant), scenario.controller.saturate))
     f_hat = controller.GetOutputPort("f_hat") if controller.HasOutputPort("f_hat") else \

@@ -501,6 +501,7 @@ class HybridForceController(LeafSystem):
         self._sensor_reading = self.DeclareVectorInputPort(name="sensor_reading", size=INPUTS.size_of("sensor_reading"))
         self._reference = self.DeclareVectorInputPort(name="reference", size=INPUTS.size_of("reference"))
         self._mode = self.DeclareVectorInputPort(name="mode", size=1)  # a phased task's (phases.py); open: contact
+        self.phased = False  # set when the station wires `mode` (diagram.py): the port is read only then
         if n:  # the default context starts the compensator where the scenario says (e.g. a_hat(0))
             self.DeclareContinuousState(BasicVector(self.initial_state()))
         self._inputs = _InputGuard(self, self._sensor_reading, config.sensor_fault)
@@ -557,7 +558,7 @@ class HybridForceController(LeafSystem):
         kin = self.kinematics.evaluate(x[:NUM_JOINTS])
         sig = ControlSignals.compute(context.get_time(), x, reading, reference, kin, self.Lambda, self.K_D, self.K_F,
                                      fault)
-        if self._mode.HasValue(context) and self._mode.Eval(context)[0] == 0.0:
+        if self.phased and self._mode.Eval(context)[0] == 0.0:
             free_space_signals(sig.packed, x, reference, self.Lambda_free)
         return sig
 
