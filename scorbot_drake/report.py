@@ -348,7 +348,7 @@ def write_report(folder, run_dirs=None, replay: bool = True, title: str | None =
     sections, replayed = [header], set()
     for run in run_dirs:
         controller = json.loads((Path(run) / "metrics.json").read_text()).get("controller")
-        drawing = figures if figures is not None and Path(run) == Path(figures.run_dir) else None
+        drawing = figures if figures is not None and Path(run).resolve() == Path(figures.run_dir).resolve() else None
         sections.append(run_section(Path(run), replay=replay and controller not in replayed,
                                     title=Path(run).name if len(run_dirs) > 1 else None, figures=drawing))
         replayed.add(controller)

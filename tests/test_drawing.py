@@ -86,3 +86,18 @@ def test_a_lost_drawing_process_leaves_its_share_to_the_caller(short_run):
     assert [p.name for p in paths] == ["fig4_joint3.png", "fig5_force.png", "fig6_learning_joint3.png",
                                        "fig7_path.png"]
     assert all(p.stat().st_size > 10_000 for p in paths)
+
+
+def test_a_relative_out_folder_takes_the_drawers_figures_without_drawing_them_again(tmp_path, monkeypatch):
+    """`simulate --out REL` (as `make demo` gives it): the report takes the figures the drawing
+    processes drew, and its own process draws none."""
+    import scorbot_drake.plots as plots
+    from scorbot_drake.cli import main
+
+    drawn_here = []
+    original = plots.plot_run
+    monkeypatch.setattr(plots, "plot_run", lambda *a, **k: drawn_here.append(a[0]) or original(*a, **k))
+    monkeypatch.chdir(tmp_path)
+    assert main(["simulate", "--scenario", "paper", "--duration", "0.3", "--out", "rel", "--quiet"]) == 0
+    assert drawn_here == []
+    assert len(list((tmp_path / "rel").glob("fig*.png"))) == 4 and (tmp_path / "rel" / "report.html").is_file()
