@@ -126,8 +126,7 @@ class RunChecks:
     """Ends a run that goes wrong (see the module docstring): check(chunk) returns the reason, or ''."""
 
     def __init__(self, scenario):
-        from .phases import schedule
-        from .reference import TaskReference, make_force_profile, reference_duration
+        from .reference import TaskReference, make_force_profile, reference_duration, task_plan
 
         profile = make_force_profile(scenario.task)
         T = reference_duration(TaskReference.timed(scenario))
@@ -136,7 +135,7 @@ class RunChecks:
         self.max_force = c.max_force if c.max_force > 0 else 10.0 * max_lambda_d
         self.max_contact_loss = c.max_contact_loss
         self.max_force_error = c.max_force_error if c.max_force_error > 0 else 3.0 * max_lambda_d
-        plan = schedule(TaskReference.timed(scenario), T)  # a phased task: the checks hold in its tracking
+        plan = task_plan(scenario)  # a phased task: the checks hold in its tracking
         self.after = plan.t_touch + scenario.task.force_ramp_time
         self.until = plan.t_track_end if plan.phased else math.inf
         self._lost_since = math.nan  # the time the tool left the surface, while it is off

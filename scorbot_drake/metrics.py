@@ -20,8 +20,8 @@ import numpy as np
 
 from .arm import NUM_JOINTS, THETA1_INDEX
 from .kinematics import ConstraintKinematics
-from .phases import schedule, touchdown_figures
-from .reference import TaskReference, path_angle, reference_duration
+from .phases import touchdown_figures
+from .reference import TaskReference, path_angle, task_plan
 from .scenario import Scenario
 
 
@@ -88,8 +88,7 @@ def compute_metrics(log: dict, scenario: Scenario) -> dict:
     """The figures of merit of a run's log (the module's docstring). A phased task (phases.py):
     the paper's figures over its tracking phase, its time counted from the tracking's start, and
     beside them the touchdown's and the lift-off's figures."""
-    timed = TaskReference.timed(scenario)
-    plan = schedule(timed, reference_duration(timed))
+    plan = task_plan(scenario)
     if not plan.phased:
         return _figures(log, scenario)
     t = log["t"]

@@ -20,25 +20,26 @@ as it is without phases, shifted by t_touch) up to t_track_end, the force releas
 **The mode.** Off the surface there is no constraint, and the hybrid law (P-17) is not the law:
 `ModeSwitch` holds `mode` (0 free space, 1 contact) as a discrete state, updated at every plant
 step with hysteresis on the sensor's lambda: free -> contact when lambda rises above
-touchdown_force, contact -> free when it falls below a quarter of it during the landing (a
-bounce), and at t_lift by the schedule. The switch is therefore a discrete event of the diagram,
+touchdown_force, contact -> free when it stays below a quarter of it for RELEASE_TIME during the
+landing (the tool bounced off and stayed off), and at t_lift by the schedule. The switch is therefore a discrete event of the diagram,
 not a branch on a noisy signal. `FreeSpaceLaw` applies, in free space, the joint-space law
 
     u = f_hat + K_D_free (qdot_d - qdot + Lambda_free (q_d - q))   over all five joints
 
 with no force term, and in contact the hybrid controller's own u, blended over BLEND_TIME after
-the touchdown and back over HANDBACK_TIME at the lift-off (bumpless transfers: at the lift-off the
-force loop's integral carries part of the arm, which a sudden hand-back would drop on the table). The compensator runs in both modes and keeps its state and
-its learning across the switch; in free space (the controller's `mode` input) it learns from the
-joint-space s above in the place of L s, and there is no force error to integrate or learn from.
+the touchdown and back over HANDBACK_TIME at the lift-off (bumpless transfers: at the lift-off
+the force loop's integral carries part of the arm, which a sudden hand-back would drop on the
+table). The compensator runs in both modes and keeps its state and its learning across the
+switch; in free space (the controller's `mode` input) it learns from the joint-space s above in
+the place of L s, and there is no force error to integrate or learn from.
 
 **Holding the arm in free space.** Cold, the weights are zero and f_hat holds nothing: the
 gravity torque on the shoulder at q(0) is 9.2 N m, which the contact law's K_D Lambda = 10 would
 answer with a sag of about 0.9 rad; (P-23)'s learned weights do not hold it either, never having
 learned the weight along J_h^T. The free-space law therefore has gains of its own
 (`controller.free_space`, default K_D = [200, 400, 200, 20, 10], Lambda = 20: a sag of about
-1 mrad at the shoulder, each joint's discrete loop h K_D / I well below 2); a learned start (`--trials`,
-`--warm-start`) of a force-aware law adds an f_hat that carries the weight too.
+1 mrad at the shoulder, each joint's discrete loop h K_D / I well below 2); a learned start
+(`--trials`, `--warm-start`) of a force-aware law adds an f_hat that carries the weight too.
 """
 
 from __future__ import annotations
@@ -60,12 +61,12 @@ RELEASE_FRACTION = 0.25
 RELEASE_TIME = 0.05
 """... for this long [s]: a bounce off the surface shorter than this keeps the contact mode."""
 BLEND_TIME = 0.01
-HANDBACK_TIME = 0.2
-"""The hybrid law hands back to the free-space law over this long at the lift-off [s]: the force
-loop's support of the arm (its integral) passes to the free-space law's without a drop."""
 """The free-space law hands over to the hybrid law over this long after the touchdown [s]: the
 actuation is blended, so that the stiff joint-space law's share of the arm's weight passes to the
 force loop without a jump (a bumpless transfer)."""
+HANDBACK_TIME = 0.2
+"""The hybrid law hands back to the free-space law over this long at the lift-off [s]: the force
+loop's support of the arm (its integral) passes to the free-space law's without a drop."""
 
 
 @config
@@ -163,17 +164,17 @@ def elevation(t, start: float, duration: float, height: float, rising: bool):
 
 
 def approach_elevation(t, task):
-    """(e, e_dot, e_ddot) of the approach at t: a quintic from approach_height down to the
-    standoff at the mean approach_speed, then a quintic SLOWDOWN times slower to press_depth
-    below the surface."""
+    """(e, e_dot, e_ddot) of the approach at t (a number or an array): held at approach_height
+    over the hold, a quintic down to the standoff at the mean approach_speed, then a quintic
+    SLOWDOWN times slower to press_depth below the surface."""
     h, v, s_off, hold = task.approach_height, task.approach_speed, standoff(task), task.approach_hold
     t1 = hold + (h - s_off) / v
-    if t < t1:  # held at the start height over the hold, then the quintic
-        e, de, dde = elevation(t, hold, t1 - hold, h - s_off, False)
-        return float(e) + s_off, float(de), float(dde)
-    depth = press_depth(task)  # the slow stretch: from the standoff to depth below the surface
-    e, de, dde = elevation(t, t1, (s_off + depth) * SLOWDOWN / v, s_off + depth, False)
-    return float(e) - depth, float(de), float(dde)
+    depth = press_depth(task)
+    fast = elevation(t, hold, t1 - hold, h - s_off, False)
+    slow = elevation(t, t1, (s_off + depth) * SLOWDOWN / v, s_off + depth, False)
+    early = np.asarray(t) < t1
+    e, de, dde = (np.where(early, a, b) for a, b in zip((fast[0] + s_off, *fast[1:]), (slow[0] - depth, *slow[1:])))
+    return (float(e), float(de), float(dde)) if np.ndim(e) == 0 else (e, de, dde)
 
 
 class ModeSwitch(LeafSystem):
@@ -222,7 +223,8 @@ class ModeSwitch(LeafSystem):
         mode, low = self.next_mode(context.get_time(), mode, low, float(self._lambda.Eval(context)[0]))
         discrete_state.get_mutable_vector(self._mode).SetAtIndex(0, mode)
         discrete_state.get_mutable_vector(self._low).SetAtIndex(0, low)
-        share = min(1.0, share + self.period / BLEND_TIME) if mode == CONTACT else max(0.0, share - self.period / HANDBACK_TIME)
+        share = min(1.0, share + self.period / BLEND_TIME) if mode == CONTACT else \
+            max(0.0, share - self.period / HANDBACK_TIME)
         discrete_state.get_mutable_vector(self._share).SetAtIndex(0, share)
 
 
@@ -258,16 +260,18 @@ class FreeSpaceLaw(LeafSystem):
         if blend >= 1.0:  # in contact, handed over
             output.SetFromVector(self._in["contact_actuation"].Eval(context))
             return
-        free = self.free_space_torque(*(self._in[name].Eval(context) for name in ("plant_state", "q_d", "qdot_d", "f_hat")))
+        free = self.free_space_torque(*(self._in[name].Eval(context)
+                                        for name in ("plant_state", "q_d", "qdot_d", "f_hat")))
         output.SetFromVector(free if blend <= 0.0 else blend * self._in["contact_actuation"].Eval(context)
                              + (1.0 - blend) * free)
 
 
 def touchdown_figures(t, lam, lam_d, plan: Schedule, contact_force: float) -> dict:
     """The touchdown: the peak force from the first contact to 2 s into the tracking (the landing
-    and the force ramp), its overshoot (the largest lambda - lambda_d there, over the held lambda_d), and the
-    time from the first contact to lambda within 10% of the held lambda_d of lambda_d for good;
-    the lift-off: the time from the release's start to no force (NaN if it never came)."""
+    and the force ramp), its overshoot (the largest lambda - lambda_d there, over the held
+    lambda_d), and the time from the first contact until lambda stays within 10% of the held
+    lambda_d of lambda_d; the lift-off: the time from the release's start to no force (NaN if it
+    never came)."""
     out = {}
     touching = np.flatnonzero((lam > contact_force) & (t <= plan.t_track_end))
     if touching.size:

@@ -283,18 +283,26 @@ def phased_at(ref: TaskReference, t: float) -> ReferenceSample:
     """`ref.at` of a phased task (phases.py): the approach before the tracking, the tracking
     shifted by it, then the force released at rest and the lift-off."""
     plan = ref.plan
+    start, end = phase_ends(ref)
     if t < plan.t_touch:
-        s = off_surface_at(ref, t, ref._tracking_at(0.0), approach_elevation(t, ref.task))
+        s = off_surface_at(ref, t, start, approach_elevation(t, ref.task))
         return dataclasses.replace(s, lambda_d=plan.touchdown_force)
     if t <= plan.t_track_end or plan.lift == 0:
         s = ref._tracking_at(t - plan.t_touch)
         return dataclasses.replace(s, t=t, lambda_d=from_touchdown(ref, t - plan.t_touch, s.lambda_d))
-    end = ref._tracking_at(plan.tracking)
     if t < plan.t_lift:  # the force released, at rest at the path's end
         lam = end.lambda_d * (1.0 - float(smoothstep((t - plan.t_track_end) / plan.release)[0]))
         return dataclasses.replace(end, t=t, lambda_d=lam)
     return off_surface_at(ref, t, end, [float(x) for x in elevation(t, plan.t_lift, plan.lift, plan.retract_height,
                                                                       True)])
+
+
+def phase_ends(ref: TaskReference) -> tuple[ReferenceSample, ReferenceSample]:
+    """The tracking's first and last samples, which the approach and the lift-off start from
+    (computed once per reference)."""
+    if getattr(ref, "_phase_ends", None) is None:
+        ref._phase_ends = (ref._tracking_at(0.0), ref._tracking_at(ref.plan.tracking))
+    return ref._phase_ends
 
 
 def from_touchdown(ref: TaskReference, tau, lambda_d):
@@ -331,15 +339,48 @@ def phased_samples_at_once(ref: TaskReference, times) -> dict[str, np.ndarray] |
         return None
     tracking["t"] = times[on]
     tracking["lambda_d"] = from_touchdown(ref, times[on] - plan.t_touch, tracking["lambda_d"])
-    others = [ref.at(t) for t in times[~on]]
+    start, end = phase_ends(ref)
+    approach, release, lift = times < plan.t_touch, ~on & (times >= plan.t_touch) & (times < plan.t_lift), \
+        ~on & (times >= plan.t_lift)
+    parts = [(on, tracking),
+             (approach, off_surface_many(ref, times[approach], start, approach_elevation(times[approach], ref.task),
+                                         plan.touchdown_force)),
+             (lift, off_surface_many(ref, times[lift], end, elevation(times[lift], plan.t_lift, plan.lift,
+                                                                      plan.retract_height, True), 0.0))]
+    if release.any():  # at rest at the path's end, the force ramped down: few samples, one by one
+        parts.append((release, stack_samples([ref.at(t) for t in times[release]]) | {
+            "out_of_plane": np.full(release.sum(), end.out_of_plane)}))
     out = {}
     for key, value in tracking.items():
         full = np.empty((len(times),) + value.shape[1:])
-        full[on] = value
-        if others:
-            full[~on] = np.array([getattr(x, key) for x in others])
+        for where, part in parts:
+            if where.any():
+                full[where] = part[key]
         out[key] = full
     return out
+
+
+def off_surface_many(ref: TaskReference, times, on: ReferenceSample, height, lambda_d: float) -> dict:
+    """`off_surface_at` over times at once (the task map on arrays): D moved from on's point along
+    the surface normal by height = (e, e_dot, e_ddot) arrays, the pitch and roll held."""
+    k = len(times)
+    if not k:
+        return {}
+    e, e_dot, e_ddot = (np.asarray(x, float).reshape(k) for x in height)
+    g = ref.surface.gradient(on.p_D_d)
+    n = g / np.linalg.norm(g)
+    D = (on.p_D_d + e[:, None] * n, e_dot[:, None] * n, e_ddot[:, None] * n)
+    hold = lambda v: (np.full(k, v), np.zeros(k), np.zeros(k))  # noqa: E731 (a held angle's triple)
+    motion = ref.kinematics.task.task_motion_many(*D, hold(on.gamma_d), hold(on.q_d[4]))
+    if motion is None:  # a point out of reach: `off_surface_at` names it
+        for t, x in zip(times, zip(e, e_dot, e_ddot)):
+            off_surface_at(ref, t, on, x)
+    q, qdot, qddot = motion
+    rows = lambda v: np.repeat(np.asarray(v, float)[None], k, axis=0)  # noqa: E731
+    return {"t": np.asarray(times, float), "psi": np.full(k, on.psi), "p_d": rows(on.p_d), "q_d": q, "qdot_d": qdot,
+            "qddot_d": qddot, "theta1d": q[:, THETA1_INDEX], "theta1d_dot": qdot[:, THETA1_INDEX],
+            "theta1d_ddot": qddot[:, THETA1_INDEX], "lambda_d": np.full(k, lambda_d), "p_D_d": D[0],
+            "gamma_d": np.full(k, on.gamma_d), "out_of_plane": np.full(k, on.out_of_plane), "elevation": e}
 
 
 def samples_at_once(ref: TaskReference, times) -> dict[str, np.ndarray] | None:
@@ -495,11 +536,16 @@ def _suspect_samples(stacked, ref: TaskReference, lower, upper, vmax) -> np.ndar
     return bad
 
 
+def task_plan(scenario):
+    """The scenario's phases in time (phases.Schedule), without sampling its reference."""
+    timed = TaskReference.timed(scenario)
+    return schedule(timed, reference_duration(timed))
+
+
 def run_duration(scenario) -> float:
     """How long a run of the scenario's task lasts [s]: its tracking (reference_duration), with
     the approach, the release and the lift-off of a phased task (phases.py)."""
-    timed = TaskReference.timed(scenario)
-    return schedule(timed, reference_duration(timed)).end
+    return task_plan(scenario).end
 
 
 def initial_state(scenario, reference: TaskReference | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -186,9 +186,8 @@ def simulate(
 def _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_period, meshcat, learned_state) -> dict:
     """simulate's run proper, its folder checked and locked."""
     name = controller if isinstance(controller, str) else type(controller).__name__
-    run = _Run(scenario, name, *prepare(scenario, controller, meshcat, learned_state), t_end, out_path)
-    run.controller_spec = controller
-    run.start_kind = "cold" if learned_state is None else "learned"
+    run = _Run(scenario, name, *prepare(scenario, controller, meshcat, learned_state), t_end, out_path,
+               controller_spec=controller, start_kind="cold" if learned_state is None else "learned")
     stream = sys.stderr if progress else None
     run.start()
     stop = _StopRequest()
@@ -275,7 +274,7 @@ class _Run:
     """One run between its chunks: the station, its checks and checkpoints, the samples so far."""
 
     def __init__(self, scenario: Scenario, name: str, station: Station, context, simulator: Simulator,
-                 t_end: float, out_path: Path | None):
+                 t_end: float, out_path: Path | None, controller_spec=None, start_kind: str = "cold"):
         self.scenario, self.name, self.t_end, self.out_path = scenario, name, t_end, out_path
         self.station, self.context, self.simulator = station, context, simulator
         self.meta = _meta(scenario, station, name)
@@ -291,8 +290,8 @@ class _Run:
         self.written = 0  # samples checked (and checkpointed) so far
         self.checkpoint_wall = 0.0  # the wall time the checks and checkpoints took
         self.wall0 = None
-        self.start_kind = "cold"  # or "learned": from an earlier run's learned state
-        self.controller_spec = name  # its name, FILE.py:FUNCTION, or the LeafSystem (provenance)
+        self.start_kind = start_kind  # or "learned": from an earlier run's learned state
+        self.controller_spec = name if controller_spec is None else controller_spec  # for the provenance
 
     def start(self) -> None:
         """Starts the wall clock and initialises the simulator."""
