@@ -24,7 +24,7 @@ import numpy as np
 
 def record(scenario, controller: str, duration: float) -> dict:
     """A closed-loop run's log (the replays' source), as `simulate` runs it."""
-    from scorbot_drake.simulate import collect_log, prepare
+    from scorbot_drake.runs.simulate import collect_log, prepare
 
     station, context, simulator = prepare(scenario, controller)
     simulator.Initialize()
@@ -76,7 +76,7 @@ def replay_diagram(scenario, replay_values: dict, with_station: bool = False, co
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import LogVectorOutput
 
-    from scorbot_drake.diagram import StationParts, add_station
+    from scorbot_drake.station.builder import StationParts, add_station
 
     h = scenario.plant.time_step
     t = replay_values["t"]
@@ -104,7 +104,7 @@ def simulator_of(scenario, diagram, world, controller=None, holds=()):
     its initial state, each of `holds` (ZeroOrderHold, value) at its value."""
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-    from scorbot_drake.reference import initial_state
+    from scorbot_drake.task.reference import initial_state
 
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)

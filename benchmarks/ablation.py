@@ -7,7 +7,7 @@ Records one closed-loop run of the paper task, then builds every case below in o
 advances them through the task together, `chunk` simulated seconds each in turn
 (benchmarks/_harness.py's passes, as benchmarks/interleaved.py does), so that a slow second of
 this noisy machine falls on all cases alike; each figure is a median over the repetitions of the
-whole task. Each case is the station builder's (scorbot_drake.diagram, StationParts) with the
+whole task. Each case is the station builder's (scorbot_drake.station.builder, StationParts) with the
 piece switched off and a replay feeding the port it fed:
 
   floor          the plant, table and contact driven by C++ sources replaying the run's actuation
@@ -45,13 +45,13 @@ from _harness import merge_into, record, simulator_of  # noqa: F401  (read from 
 def build(scenario, controller_name: str, log: dict, out: set[str]):
     """The closed loop with the pieces named in `out` replaced (see the module's docstring):
     (diagram, world, controller, holds), holds the [(ZeroOrderHold, its first value)] that
-    `simulator_of` starts. The station is the builder's (scorbot_drake.diagram.add_station) with
+    `simulator_of` starts. The station is the builder's (scorbot_drake.station.builder.add_station) with
     those pieces switched off; the ports they fed are fed by replays of log."""
     from pydrake.systems.framework import DiagramBuilder
 
-    from scorbot_drake.diagram import CONTROLLER_INPUTS, StationParts, add_station
-    from scorbot_drake.reference import REFERENCE
-    from scorbot_drake.sensors import READING
+    from scorbot_drake.station.builder import CONTROLLER_INPUTS, StationParts, add_station
+    from scorbot_drake.common.ports import REFERENCE
+    from scorbot_drake.common.ports import READING
 
     if "floor" in out:
         diagram, world = _harness.replay_diagram(scenario, _harness.replay_of(log))

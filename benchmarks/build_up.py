@@ -19,7 +19,7 @@ before, so the increments add up, within every repetition, to the whole loop les
 All stages are built in one process and advance through the task together, `chunk` simulated
 seconds each in turn (benchmarks/_harness.py's passes), `repeats` times; each increment is the
 median over the repetitions of the difference between two neighbouring stages in the same
-repetition. Each stage is the station builder's (scorbot_drake.diagram) with the later pieces
+repetition. Each stage is the station builder's (scorbot_drake.station.builder) with the later pieces
 switched off (StationParts) and the replays in their place.
 --out FILE merges the figures into FILE (JSON) under "build_up".
 """
@@ -37,12 +37,12 @@ STAGES = ("floor", "+friction", "+sensor", "+reference", "+controller", "+log")
 
 def build(scenario, controller_name: str, log: dict, stage: str):
     """The diagram of a stage (every piece of the stages before it included): the station
-    builder's (scorbot_drake.diagram.add_station) with the later pieces left out, a replay of
+    builder's (scorbot_drake.station.builder.add_station) with the later pieces left out, a replay of
     log feeding what they fed. (diagram, world, controller)."""
     from pydrake.systems.framework import DiagramBuilder
 
-    from scorbot_drake.diagram import StationParts, add_station
-    from scorbot_drake.reference import ReferenceSource
+    from scorbot_drake.station.builder import StationParts, add_station
+    from scorbot_drake.task.reference import ReferenceSource
 
     level = STAGES.index(stage)
     if level == 0:

@@ -30,7 +30,7 @@ def run(replay: dict, megabytes: float, duration: float) -> dict:
     from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
     from scorbot_drake import load_scenario
-    from scorbot_drake.reference import initial_state
+    from scorbot_drake.task.reference import initial_state
 
     scenario = load_scenario("paper")
     h = scenario.plant.time_step

@@ -29,7 +29,8 @@ def per_call(fn, n: int, repeats: int = 5) -> float:
 
 
 def kinematics_costs(scenario, n: int) -> dict[str, float]:
-    from scorbot_drake.kinematics import ConstraintKinematics, theta1_of
+    from scorbot_drake.model.kinematics import ConstraintKinematics
+    from scorbot_drake.model.constraint_eval import theta1_of
 
     kin = ConstraintKinematics.from_scenario(scenario)
     q0 = kin.tool_down_ik(0.4, 0.0, 0.0)
@@ -48,11 +49,11 @@ def kinematics_costs(scenario, n: int) -> dict[str, float]:
 
 
 def adaptive_costs(scenario, n: int) -> dict[str, float]:
-    from scorbot_drake.adaptive import AdaptiveCompensator, Regressor
-    from scorbot_drake.hybrid import THETA1, ControlSignals
-    from scorbot_drake.kinematics import ConstraintKinematics
-    from scorbot_drake.reference import REFERENCE
-    from scorbot_drake.sensors import READING
+    from scorbot_drake.control.adaptive import AdaptiveCompensator, Regressor
+    from scorbot_drake.control.hybrid import THETA1, ControlSignals
+    from scorbot_drake.model.kinematics import ConstraintKinematics
+    from scorbot_drake.common.ports import REFERENCE
+    from scorbot_drake.common.ports import READING
 
     kin = ConstraintKinematics.from_scenario(scenario)
     reg = Regressor(kin.plant)

@@ -1,4 +1,4 @@
-"""Friction on curved contact surfaces: does T/N stay mu = 0.2 on scorbot_drake.surfaces' bodies?
+"""Friction on curved contact surfaces: does T/N stay mu = 0.2 on scorbot_drake.model.surfaces' bodies?
 
     python benchmarks/contact_surfaces.py            # every case, writes benchmarks/contact_surfaces.json
     python benchmarks/contact_surfaces.py --quick    # 3 cases (< 60 s); writes only with --out FILE
@@ -107,7 +107,7 @@ from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from scorbot_drake import surfaces
+from scorbot_drake.model import surfaces
 
 REPO = Path(__file__).resolve().parent.parent
 PAD_MESH = REPO / "models" / "tip_pad.obj"

@@ -48,7 +48,7 @@ def minimal_controller(replay: dict, in_the_loop: bool = False):
     from pydrake.multibody.math import SpatialForce
     from pydrake.systems.framework import LeafSystem
 
-    from scorbot_drake.hybrid import INPUTS
+    from scorbot_drake.control.hybrid import INPUTS
 
     class MinimalController(LeafSystem):
         def __init__(self):
@@ -83,7 +83,7 @@ def minimal_controller(replay: dict, in_the_loop: bool = False):
 def _replay(scenario, replay: dict, python: bool):
     """The floor's diagram (benchmarks/_harness.py's), or with `python` the minimal Python
     controller in place of the actuation's replay; (simulator, its start context)."""
-    from scorbot_drake.world import SENSOR_JOINT
+    from scorbot_drake.common.arm import SENSOR_JOINT
 
     controller = minimal_controller(replay) if python else None
     diagram, world = _harness.replay_diagram(scenario, replay, with_station=False, controller=controller)
@@ -95,7 +95,7 @@ def _replay(scenario, replay: dict, python: bool):
 def build_cases(cases, duration: float) -> dict:
     """case name -> (simulator, its start context); the floor replays a neural run."""
     from scorbot_drake import load_scenario
-    from scorbot_drake.simulate import prepare
+    from scorbot_drake.runs.simulate import prepare
 
     scenario = load_scenario("paper")
     replay = _harness.replay_of(_harness.record(scenario, "neural", duration))

@@ -30,12 +30,12 @@ def main(argv=None) -> int:
         p.error("--duration must be > 0")
 
     from scorbot_drake import load_scenario
-    from scorbot_drake.controllers import make_controller
-    from scorbot_drake.simulate import prepare
+    from scorbot_drake.control.registry import make_controller
+    from scorbot_drake.runs.simulate import prepare
 
     from pydrake.systems.framework import BasicVector
 
-    from scorbot_drake.sensors import ForceTorqueSensor
+    from scorbot_drake.station.sensors import ForceTorqueSensor
 
     scenario = load_scenario("paper")
     seconds, calls = defaultdict(float), defaultdict(int)

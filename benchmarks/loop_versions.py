@@ -22,7 +22,7 @@ from pathlib import Path
 RUN = r"""
 import json, sys, time
 from scorbot_drake import load_scenario
-from scorbot_drake.simulate import prepare
+from scorbot_drake.runs.simulate import prepare
 scenario = load_scenario("paper")
 station, context, simulator = prepare(scenario, sys.argv[1])
 simulator.Initialize()

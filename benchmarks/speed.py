@@ -89,8 +89,8 @@ def run_case(case: str, duration: float, replay_path: str, log_dir: str | None) 
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
     from scorbot_drake import load_scenario
-    from scorbot_drake.reference import initial_state
-    from scorbot_drake.simulate import prepare
+    from scorbot_drake.task.reference import initial_state
+    from scorbot_drake.runs.simulate import prepare
 
     scenario = load_scenario("paper")
     controller = None
@@ -106,7 +106,7 @@ def run_case(case: str, duration: float, replay_path: str, log_dir: str | None) 
     else:
         if case == "neural_log10ms":
             scenario.log_period = 0.01
-        from scorbot_drake.controllers import make_controller
+        from scorbot_drake.control.registry import make_controller
 
         station, context, simulator = prepare(scenario, make_controller(scenario, case.split("_")[0]))
         controller = station.controller
@@ -142,7 +142,7 @@ def run_case(case: str, duration: float, replay_path: str, log_dir: str | None) 
         sim.AdvanceTo(min(duration, 0.05) + min(duration, 1.0))
         out["callbacks"] = profiled.controller.stats.summary(round(min(duration, 1.0) / scenario.plant.time_step))
     if log_dir and case == "neural":
-        from scorbot_drake.simulate import simulate
+        from scorbot_drake.runs.simulate import simulate
 
         m = simulate(scenario, controller="neural", out_dir=log_dir, duration=duration)
         out["log_mb"] = (Path(log_dir) / "log.npz").stat().st_size / 1e6

@@ -40,7 +40,7 @@ KEYS = ["status", "stopped_at", "eps_s", "eps_lambda", "rms_lambda_err_after_ram
 
 def paper_gains(scenario):
     """The scenario with the paper's gains of the hybrid law and the networks (SPEC section 4)."""
-    from scorbot_drake.scenario import ControllerConfig
+    from scorbot_drake.control.registry import ControllerConfig
 
     s = copy.deepcopy(scenario)
     s.controller = ControllerConfig()
@@ -50,8 +50,8 @@ def paper_gains(scenario):
 
 def p29(scenario, log) -> dict:
     """(P-29)'s prediction along the run (after the ramps, every 50th sample)."""
-    from scorbot_drake.kinematics import ConstraintKinematics
-    from scorbot_drake.reference import TaskReference
+    from scorbot_drake.model.kinematics import ConstraintKinematics
+    from scorbot_drake.task.reference import TaskReference
 
     kin = ConstraintKinematics.from_scenario(scenario)
     plant = kin.plant
@@ -80,8 +80,7 @@ def p29_on_path(scenario) -> dict:
     """(P-29)'s bound on the desired path, before any run: gravity's share along the normal,
     lambda_G = J_h G / (J_h J_h^T) at q_d, over (K_F + 1) of the paper's gains (f_hat = 0 along
     J_h: nothing of it is learned)."""
-    from scorbot_drake.kinematics import ConstraintKinematics
-    from scorbot_drake.reference import TaskReference
+    from scorbot_drake.task.reference import TaskReference
 
     ref = TaskReference(scenario)
     kin = ref.kinematics
@@ -103,9 +102,10 @@ def p29_on_path(scenario) -> dict:
 
 def run_one(job):
     name, which, duration, out_root = job
-    from scorbot_drake.plots import load_run, plot_path
-    from scorbot_drake.scenario import load_scenario
-    from scorbot_drake.simulate import simulate
+    from scorbot_drake.views.plots import plot_path
+    from scorbot_drake.runs.run_folder import load_run
+    from scorbot_drake.scenario.schema import load_scenario
+    from scorbot_drake.runs.simulate import simulate
 
     s = load_scenario(name)
     if which == "paper_gains":
@@ -134,7 +134,7 @@ def main(argv=None) -> int:
     ap.add_argument("--bound-only", action="store_true", help="only add (P-29)'s bound on each desired path to the JSON")
     args = ap.parse_args(argv)
     if args.bound_only:
-        from scorbot_drake.scenario import load_scenario
+        from scorbot_drake.scenario.schema import load_scenario
 
         data = json.loads(Path(args.json).read_text())
         for name in args.only:

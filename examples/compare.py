@@ -14,7 +14,7 @@ lambda_err overlaid) and every run's log under DIR/runs/.
 import argparse
 
 import scorbot_drake
-from scorbot_drake.compare import compare, print_progress
+from scorbot_drake.runs.compare import compare, print_progress
 
 
 def main():

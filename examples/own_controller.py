@@ -13,9 +13,9 @@ import argparse
 import numpy as np
 
 import scorbot_drake
-from scorbot_drake.controllers import effort_limits
-from scorbot_drake.hybrid import Compensator, HybridForceController
-from scorbot_drake.kinematics import ConstraintKinematics
+from scorbot_drake.control.registry import effort_limits
+from scorbot_drake.control.hybrid import Compensator, HybridForceController
+from scorbot_drake.model.kinematics import ConstraintKinematics
 
 
 class GravityCompensator(Compensator):
@@ -42,7 +42,7 @@ def main():
     kinematics = ConstraintKinematics.from_scenario(scenario)
     controller = HybridForceController(kinematics, scenario.controller, GravityCompensator(kinematics),
                                        effort_limits(kinematics.plant))
-    metrics = scorbot_drake.simulate(scenario, controller=controller, duration=args.duration)
+    metrics = scorbot_drake.runs.simulate(scenario, controller=controller, duration=args.duration)
     print(f"gravity model, paper gains: eps_s = {metrics['eps_s']:.4f} rad/s, eps_lambda = {metrics['eps_lambda']:.4f} N, "
           f"mean lambda_err after the ramp {metrics['mean_lambda_err_after_ramp']:+.3f} N ({metrics['status']})")
 

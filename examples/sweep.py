@@ -23,7 +23,7 @@ def main():
     for k_i in args.values:
         scenario = copy.deepcopy(base)
         scenario.controller.K_I = k_i
-        m = scorbot_drake.simulate(scenario, controller="neural", duration=args.duration)
+        m = scorbot_drake.runs.simulate(scenario, controller="neural", duration=args.duration)
         print(f"{k_i:8.1f} {m['eps_s']:10.4f} {m['eps_lambda']:11.4f} {m['mean_lambda_err_after_ramp']:+10.4f} {m['status']:>10s}")
 
 

@@ -8,7 +8,7 @@ reset. Prints each trial's figures beside the paper's, and where the learning cu
 import argparse
 
 import scorbot_drake
-from scorbot_drake.trials import run_trials
+from scorbot_drake.runs.trials import run_trials
 
 
 def main():

@@ -9,7 +9,7 @@ interruption and it finishes what is missing.
 
 import argparse
 
-from scorbot_drake.sweep import sweep
+from scorbot_drake.runs.sweep import sweep
 
 
 def main():

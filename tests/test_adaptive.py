@@ -25,8 +25,8 @@ from numpy.testing import assert_allclose
 from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import MultibodyForces, SpatialInertia
 
-from scorbot_drake import law
-from scorbot_drake.adaptive import (
+from scorbot_drake.control import law
+from scorbot_drake.control.adaptive import (
     LINK_BODIES,
     NUM_LINK_PARAMETERS,
     NUM_PARAMETERS,
@@ -38,11 +38,11 @@ from scorbot_drake.adaptive import (
     parameters_of,
     set_link_parameters,
 )
-from scorbot_drake.controllers import CONTROLLER_NAMES, make_controller
-from scorbot_drake.kinematics import ConstraintKinematics
-from scorbot_drake.reference import initial_state
-from scorbot_drake.scenario import load_scenario
-from scorbot_drake.world import make_arm_plant
+from scorbot_drake.control.registry import controller_names, make_controller
+from scorbot_drake.model.kinematics import ConstraintKinematics
+from scorbot_drake.task.reference import initial_state
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.model.world import make_arm_plant
 
 THETA1 = [0, 2, 3, 4]
 GEAR = np.array([638.0, 511.0, 511.0, 126.0, 126.0])
@@ -281,7 +281,7 @@ def by_hand(s, kin, reg, values, a_hat):
 
 def test_registered_with_the_parameters_as_state(setup):
     s, ctrl, ctx = make(setup)
-    assert "adaptive" in CONTROLLER_NAMES
+    assert "adaptive" in controller_names()
     assert isinstance(ctrl, AdaptiveHybridController)
     assert ctx.num_continuous_states() == NUM_PARAMETERS == ctrl.compensator.num_states
     ctrl.SetInitialState(ctx)
@@ -325,7 +325,7 @@ def test_gamma_zero_freezes_the_parameters(setup):
 def test_true_parameters_track_better_than_a_fifth_of_them():
     """Without dry friction and without adaptation (Gamma = 0), a_hat = a_true is the exact
     model; a_hat = 0.2 a_true leaves most of the dynamics to the PD term."""
-    from scorbot_drake.simulate import simulate
+    from scorbot_drake.runs.simulate import simulate
 
     s = load_scenario("paper")
     s.joint_friction.coulomb = [0.0] * 5

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from scorbot_drake.cli import main
-from scorbot_drake.scenario import ScenarioError
-from scorbot_drake.simulate import simulate
+from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.runs.simulate import simulate
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -100,10 +100,10 @@ def test_bad_yaml_value_names_key(tmp_path, capsys):
 def test_failed_run_keeps_its_log(tmp_path):
     """A controller of one's own whose f_hat turns NaN at t = 0.2 s: the plant refuses the
     actuation, the run stops there, and the log up to there is written with the reason."""
-    from scorbot_drake.controllers import effort_limits
-    from scorbot_drake.hybrid import Compensator, HybridForceController
-    from scorbot_drake.kinematics import ConstraintKinematics
-    from scorbot_drake.scenario import load_scenario
+    from scorbot_drake.control.registry import effort_limits
+    from scorbot_drake.control.hybrid import Compensator, HybridForceController
+    from scorbot_drake.model.kinematics import ConstraintKinematics
+    from scorbot_drake.scenario.schema import load_scenario
 
     class BreaksAtPointTwo(Compensator):
         def evaluate(self, state, sig, kinematics):
@@ -178,7 +178,7 @@ def test_press_refuses_a_scenario_that_is_not_the_pad_on_the_table(capsys):
 
 
 def test_set_overrides_keys_checked_as_a_file_s_and_the_papers_figures_only_for_its_task(tmp_path, capsys):
-    from scorbot_drake.scenario import load_scenario, with_overrides
+    from scorbot_drake.scenario.schema import load_scenario, with_overrides
 
     s = with_overrides(load_scenario("paper"), ["task.path.radius=0.04", "controller.K_D=[2, 2, 2, 2, 2]",
                                                  "tip=!Ball {radius: 0.012}"])

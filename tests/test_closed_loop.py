@@ -12,8 +12,8 @@ tuned run are shared by the tests of this module (about a minute in all).
 import numpy as np
 import pytest
 
-from scorbot_drake.scenario import load_scenario
-from scorbot_drake.simulate import simulate
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.runs.simulate import simulate
 
 
 def window(log, key, t0, t1):
@@ -64,7 +64,7 @@ def test_paper_force_error_is_the_p29_bound(paper_run):
     carries, puts on the table: lambda_0 = J_h (G - f_hat) / (J_h J_h^T), with G from Drake's
     gravity forces on the controller's own plant. The measured error follows
     -lambda_0 / (K_F + 1) along the whole run (several newtons: the paper's bound at work)."""
-    from scorbot_drake.kinematics import ConstraintKinematics
+    from scorbot_drake.model.kinematics import ConstraintKinematics
 
     m, log = paper_run
     s = load_scenario("paper")

@@ -6,8 +6,10 @@ import json
 import numpy as np
 import pytest
 
-from scorbot_drake.compare import PAPER, compare, make_jobs, summarise, table_markdown
-from scorbot_drake.scenario import ScenarioError, load_scenario, scenario_from_text
+from scorbot_drake.runs.compare import compare, make_jobs, summarise, table_markdown
+from scorbot_drake.common.paper import PAPER
+from scorbot_drake.scenario.schema import load_scenario, scenario_from_text
+from scorbot_drake.common.checks import ScenarioError
 
 
 def run(label, controller, status="completed", **figures):
@@ -76,8 +78,8 @@ def test_bad_arguments_are_refused_before_any_run(tmp_path):
 
 BROKEN = """
 import numpy as np
-from scorbot_drake.controllers import effort_limits
-from scorbot_drake.hybrid import Compensator, HybridForceController
+from scorbot_drake.control.registry import effort_limits
+from scorbot_drake.control.hybrid import Compensator, HybridForceController
 
 
 class BreaksAtPointThree(Compensator):

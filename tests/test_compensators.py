@@ -15,15 +15,16 @@ import pytest
 from conftest import distinct_gains, fix_controller_inputs
 from numpy.testing import assert_allclose
 
-from scorbot_drake import law
-from scorbot_drake.compare import SEEDED_CONTROLLERS, make_jobs
-from scorbot_drake.compensators import RBFCompensator, TwoLayerCompensator, reference_ranges
-from scorbot_drake.controllers import CONTROLLER_NAMES, make_controller
-from scorbot_drake.kinematics import ConstraintKinematics
-from scorbot_drake.neural import PAPER_INPUTS
-from scorbot_drake.reference import TaskReference, initial_state
-from scorbot_drake.scenario import ScenarioError, load_scenario, scenario_from_text
-from scorbot_drake.simulate import simulate
+from scorbot_drake.control import law
+from scorbot_drake.runs.compare import SEEDED_CONTROLLERS, make_jobs
+from scorbot_drake.control.compensators import RBFCompensator, TwoLayerCompensator, reference_ranges
+from scorbot_drake.control.registry import controller_names, make_controller
+from scorbot_drake.model.kinematics import ConstraintKinematics
+from scorbot_drake.control.neural import PAPER_INPUTS
+from scorbot_drake.task.reference import TaskReference, initial_state
+from scorbot_drake.scenario.schema import load_scenario, scenario_from_text
+from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.runs.simulate import simulate
 
 THETA1 = [0, 2, 3, 4]
 ONE = 20  # the constant 1 after the 20 entries of x in PAPER_INPUTS
@@ -150,8 +151,8 @@ def test_rbf_input_that_does_not_move_is_left_out(setup):
 
 
 def test_rbf_needs_the_reference_range(setup):
-    from scorbot_drake.compensators import RBFHybridController
-    from scorbot_drake.controllers import effort_limits
+    from scorbot_drake.control.compensators import RBFHybridController
+    from scorbot_drake.control.registry import effort_limits
 
     s, kin, _ = setup
     with pytest.raises(ValueError, match="reference_range"):
@@ -212,7 +213,7 @@ def test_two_layer_starts_at_zero_W_and_seeded_V(setup):
     other.controller.two_layer.seed = 1
     assert not np.array_equal(make_controller(other, "two_layer", kinematics=kin).compensator.V0, comp.V0)
     # compare's seed sweep steps controller.two_layer.seed: each run draws its own V(0)
-    assert "two_layer" in SEEDED_CONTROLLERS and {"rbf", "two_layer"} <= set(CONTROLLER_NAMES)
+    assert "two_layer" in SEEDED_CONTROLLERS and {"rbf", "two_layer"} <= set(controller_names())
     jobs = make_jobs(s, Path("unused"), ["two_layer"], 3, 1.0)
     V0s = [make_controller(scenario_from_text(j.scenario_text), "two_layer", kinematics=kin).compensator.V0 for j in jobs]
     assert len(jobs) == 3 and not np.array_equal(V0s[0], V0s[1]) and not np.array_equal(V0s[1], V0s[2])
@@ -351,7 +352,7 @@ def test_two_layer_force_tunes_both_layers_with_the_force_aware_signal(setup, k_
 @pytest.mark.parametrize("name, section", [("rbf_force", "rbf_force"), ("two_layer_force", "two_layer_force"),
                                            ("adaptive_force", "adaptive_force"), ("neural_force", "neural_force")])
 def test_k_lambda_is_refused_below_zero_and_warned_above_the_stable_range(name, section):
-    from scorbot_drake.scenario import validate
+    from scorbot_drake.scenario.schema import validate
 
     s = load_scenario("paper")
     cfg = getattr(s.controller, section)

@@ -9,7 +9,7 @@ that SPEC warns about (SAP with a relaxation time) chatters on the same rig, so 
 
 import pytest
 
-from scorbot_drake.contact_rig import slide
+from scorbot_drake.station.contact_rig import slide
 
 
 @pytest.mark.parametrize("speed", [0.03, 0.1])

@@ -13,11 +13,11 @@ import filecmp
 import numpy as np
 import pytest
 
-from scorbot_drake.drawing import FigureDrawers
-from scorbot_drake.kinematics import ConstraintKinematics
-from scorbot_drake.plots import drawn, plot_run
-from scorbot_drake.scenario import load_scenario
-from scorbot_drake.simulate import simulate
+from scorbot_drake.views.drawing import FigureDrawers
+from scorbot_drake.model.kinematics import ConstraintKinematics
+from scorbot_drake.views.plots import drawn, plot_run
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.runs.simulate import simulate
 
 
 def test_drawn_keeps_each_stretchs_extremes_in_the_order_the_signal_meets_them():
@@ -91,7 +91,7 @@ def test_a_lost_drawing_process_leaves_its_share_to_the_caller(short_run):
 def test_a_relative_out_folder_takes_the_drawers_figures_without_drawing_them_again(tmp_path, monkeypatch):
     """`simulate --out REL` (as `make demo` gives it): the report takes the figures the drawing
     processes drew, and its own process draws none."""
-    import scorbot_drake.plots as plots
+    import scorbot_drake.views.plots as plots
     from scorbot_drake.cli import main
 
     drawn_here = []

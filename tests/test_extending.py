@@ -18,13 +18,13 @@ from pydrake.math import RigidTransform
 
 import scorbot_drake
 from scorbot_drake import load_scenario
-from scorbot_drake.reference import TaskReference
-from scorbot_drake.task import path_angle
-from scorbot_drake.checks import config, positive
-from scorbot_drake.hybrid import Compensator
-from scorbot_drake.paths import Curve, ForceProfile, smoothstep
-from scorbot_drake.plots import load_run
-from scorbot_drake.surfaces import Body, Sphere, Surface
+from scorbot_drake.task.reference import TaskReference
+from scorbot_drake.task.config import path_angle
+from scorbot_drake.common.checks import config, positive
+from scorbot_drake.control.hybrid import Compensator
+from scorbot_drake.task.paths import Curve, ForceProfile
+from scorbot_drake.runs.run_folder import load_run
+from scorbot_drake.model.surfaces import Body, Sphere, Surface
 
 DURATION = 1.0
 
@@ -160,8 +160,8 @@ def test_a_new_surface_from_yaml_runs_as_the_table_moved_to_its_height(tmp_path)
     assert isinstance(mine.surface, Level)
     raised = copy.deepcopy(load_scenario("tuned"))
     raised.table.top_z = 0.01
-    a = scorbot_drake.simulate(mine, controller="neural", duration=DURATION, out_dir=tmp_path / "level")
-    b = scorbot_drake.simulate(raised, controller="neural", duration=DURATION)
+    a = scorbot_drake.runs.simulate(mine, controller="neural", duration=DURATION, out_dir=tmp_path / "level")
+    b = scorbot_drake.runs.simulate(raised, controller="neural", duration=DURATION)
     assert a["status"] == b["status"] == "completed"
     assert a["eps_s"] == pytest.approx(b["eps_s"], rel=0.01)
     assert a["eps_lambda"] == pytest.approx(b["eps_lambda"], rel=0.01)
@@ -173,7 +173,7 @@ def test_a_new_surface_from_yaml_runs_as_the_table_moved_to_its_height(tmp_path)
 
 def test_a_new_path_and_force_profile_are_what_the_run_tracks(tmp_path):
     s = _yaml(tmp_path, "base: tuned\ntask: {path: !Ellipse {axes: [0.04, 0.02]}, force_profile: !CosineRamp {}}\n")
-    m = scorbot_drake.simulate(s, controller="neural", duration=DURATION, out_dir=tmp_path / "run")
+    m = scorbot_drake.runs.simulate(s, controller="neural", duration=DURATION, out_dir=tmp_path / "run")
     assert m["status"] == "completed"
     log = load_run(tmp_path / "run")
     t, lam_d = log["t"], log["reference.lambda_d"].ravel()
@@ -188,9 +188,9 @@ def test_a_new_path_and_force_profile_are_what_the_run_tracks(tmp_path):
 
 def test_a_new_compensator_runs_by_name_in_simulate_and_compare(tmp_path):
     s = load_scenario("paper")
-    model = scorbot_drake.simulate(s, controller="gravity_model", duration=DURATION)
+    model = scorbot_drake.runs.simulate(s, controller="gravity_model", duration=DURATION)
     assert model["status"] == "completed"
-    result = scorbot_drake.compare(s, tmp_path / "cmp", controllers=["gravity_model", "pd"], duration=DURATION,
+    result = scorbot_drake.runs.compare(s, tmp_path / "cmp", controllers=["gravity_model", "pd"], duration=DURATION,
                                    workers=2)
     runs = {name: c["runs"][0] for name, c in result["controllers"].items()}
     assert runs["gravity_model"]["status"] == runs["pd"]["status"] == "completed"
@@ -200,7 +200,7 @@ def test_a_new_compensator_runs_by_name_in_simulate_and_compare(tmp_path):
 
 
 def test_registering_a_kind_twice_replaces_it_and_bad_kinds_are_refused():
-    from scorbot_drake import paths
+    from scorbot_drake.task import paths
 
     n = len(paths.PATHS)
     scorbot_drake.register_path(Ellipse)
@@ -213,7 +213,7 @@ def test_registering_a_kind_twice_replaces_it_and_bad_kinds_are_refused():
 
 def test_a_built_in_compensator_is_one_registry_entry():
     """Each built-in controller's section, seeding and colour come from its one entry."""
-    from scorbot_drake.registry import BUILTIN, CONTROLLERS, ControllerConfig
+    from scorbot_drake.control.registry import BUILTIN, CONTROLLERS, ControllerConfig
 
     c = ControllerConfig()
     for e in BUILTIN:
@@ -234,8 +234,8 @@ scorbot_drake.register_surface(BigSphere)
 
 
 def test_a_kind_derived_from_a_built_in_one_keeps_its_kind_through_yaml():
-    from scorbot_drake.scenario import Scenario, dump_scenario, scenario_from_text
-    from scorbot_drake.surfaces import SURFACES
+    from scorbot_drake.scenario.schema import Scenario, dump_scenario, scenario_from_text
+    from scorbot_drake.model.surfaces import SURFACES
 
     assert SURFACES.index(BigSphere) < SURFACES.index(Sphere) and SURFACES[0].__name__ == "Table"
     s = Scenario()
@@ -250,7 +250,7 @@ def test_a_run_with_a_kind_of_ones_own_is_drawn_later_by_a_fresh_process(tmp_pat
     import sys
 
     s = _yaml(tmp_path, "base: tuned\nsurface: !Level {height: 0.01}\n")
-    assert scorbot_drake.simulate(s, duration=0.1, out_dir=tmp_path / "run")["status"] == "completed"
+    assert scorbot_drake.runs.simulate(s, duration=0.1, out_dir=tmp_path / "run")["status"] == "completed"
     r = subprocess.run([sys.executable, "-m", "scorbot_drake.cli", "plot", str(tmp_path / "run")], capture_output=True,
                        text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-1500:]
@@ -258,7 +258,7 @@ def test_a_run_with_a_kind_of_ones_own_is_drawn_later_by_a_fresh_process(tmp_pat
 
 
 def test_a_module_that_fails_to_load_is_not_kept_and_a_definition_without_a_file_is_not_carried(tmp_path):
-    from scorbot_drake import plugins
+    from scorbot_drake.common import plugins
 
     bad = tmp_path / "bad_kind.py"
     bad.write_text("raise RuntimeError('broken on purpose')\n")

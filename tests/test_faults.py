@@ -104,8 +104,9 @@ def test_rougher_table_is_measured_and_cancelled(runs):
 
 
 def test_tool_push_alone_acts_in_its_window_on_the_wrist():
-    from scorbot_drake.faults import ToolPush
-    from scorbot_drake.world import FLANGE_BODY, make_arm_plant
+    from scorbot_drake.station.faults import ToolPush
+    from scorbot_drake.model.world import make_arm_plant
+    from scorbot_drake.common.arm import FLANGE_BODY
 
     s = load_scenario("fault_push")
     plant = make_arm_plant(s)
@@ -129,7 +130,7 @@ def test_tool_push_alone_acts_in_its_window_on_the_wrist():
     ("faults: {mu_change: 3.0}\n", "faults.mu_change"),
 ])
 def test_fault_settings_out_of_range_are_named(tmp_path, yaml, key):
-    from scorbot_drake.scenario import ScenarioError
+    from scorbot_drake.common.checks import ScenarioError
 
     p = tmp_path / "bad.yaml"
     p.write_text(yaml)
@@ -148,8 +149,9 @@ def test_payload_is_felt_by_the_tared_sensor_and_taken_up(runs):
 
 
 def test_add_payload_puts_a_point_mass_at_the_tip():
-    from scorbot_drake.faults import add_payload
-    from scorbot_drake.world import TOOL_BODY, TOOL_TIP_FRAME, make_arm_plant
+    from scorbot_drake.station.faults import add_payload
+    from scorbot_drake.model.world import make_arm_plant
+    from scorbot_drake.common.arm import TOOL_BODY, TOOL_TIP_FRAME
 
     plant = make_arm_plant(load_scenario("paper"))
     ctx = plant.CreateDefaultContext()
@@ -167,7 +169,7 @@ def test_bump_is_ridden_over_and_the_force_comes_back(tmp_path):
     """The 5 mm bump (scenarios/fault_bump.yaml) on the first 9 s: the pad climbs the step
     (up 4 mm or more), runs over the top and falls off; each edge disturbs the force beyond 10%,
     and within 0.5 s of each it is back within 10% of lambda_d."""
-    from scorbot_drake.kinematics import ConstraintKinematics
+    from scorbot_drake.model.kinematics import ConstraintKinematics
 
     s = load_scenario("fault_bump")
     m = simulate(s, controller="neural", out_dir=tmp_path, duration=9.0)

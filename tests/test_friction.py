@@ -3,8 +3,8 @@
 import numpy as np
 from numpy.testing import assert_allclose
 
-from scorbot_drake.friction import JointFriction
-from scorbot_drake.scenario import DisturbanceConfig, JointFrictionConfig, Sinusoid
+from scorbot_drake.station.friction import JointFriction
+from scorbot_drake.station.friction import DisturbanceConfig, JointFrictionConfig, Sinusoid
 
 B = np.array([0.6, 0.8, 0.6, 0.15, 0.1])
 FC = np.array([0.4, 0.6, 0.4, 0.12, 0.08])

@@ -11,11 +11,12 @@ from numpy.testing import assert_allclose
 from pydrake.systems.analysis import Simulator
 
 from scorbot_drake import load_scenario, simulate
-from scorbot_drake import hardware
-from scorbot_drake.hardware import EncoderSampler, count_sizes, quantise
-from scorbot_drake.scenario import HardwareConfig, ScenarioError
-from scorbot_drake.controllers import make_controller
-from scorbot_drake.simulate import prepare
+from scorbot_drake.station import sampling as hardware
+from scorbot_drake.station.sampling import EncoderSampler, count_sizes, quantise
+from scorbot_drake.station.sampling import HardwareConfig
+from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.control.registry import make_controller
+from scorbot_drake.runs.simulate import prepare
 
 
 def test_count_sizes_are_the_specs_encoders():

@@ -8,12 +8,14 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from scorbot_drake import hybrid, law
-from scorbot_drake.hybrid import DIAGNOSTICS, SIGNALS, Compensator, ControlSignals, NoCompensator
-from scorbot_drake.neural import NeuralCompensator, NeuralForceCompensator, _adaptation, _hidden, _segment_dot
-from scorbot_drake.reference import REFERENCE
-from scorbot_drake.scenario import load_scenario
-from scorbot_drake.sensors import READING
+from scorbot_drake.control import hybrid
+from scorbot_drake.control import law
+from scorbot_drake.control.hybrid import SIGNALS, Compensator, ControlSignals, NoCompensator
+from scorbot_drake.common.ports import DIAGNOSTICS
+from scorbot_drake.control.neural import NeuralCompensator, NeuralForceCompensator, _adaptation, _hidden, _segment_dot
+from scorbot_drake.common.ports import REFERENCE
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.common.ports import READING
 
 TIGHT = dict(rtol=1e-12, atol=1e-13)
 
@@ -220,10 +222,10 @@ def test_a_controller_around_either_way(cls):
     """In the controller: f_hat in u and the state's derivative, the law's, both ways."""
     from conftest import distinct_gains, fix_controller_inputs
 
-    from scorbot_drake.controllers import effort_limits
-    from scorbot_drake.hybrid import HybridForceController
-    from scorbot_drake.kinematics import ConstraintKinematics
-    from scorbot_drake.reference import initial_state
+    from scorbot_drake.control.registry import effort_limits
+    from scorbot_drake.control.hybrid import HybridForceController
+    from scorbot_drake.model.kinematics import ConstraintKinematics
+    from scorbot_drake.task.reference import initial_state
 
     s = distinct_gains(load_scenario("paper"))
     kin = ConstraintKinematics.from_scenario(s)

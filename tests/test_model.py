@@ -14,9 +14,10 @@ import pytest
 from numpy.testing import assert_allclose
 from pydrake.systems.framework import DiagramBuilder
 
-from scorbot_drake.resources import add_package
-from scorbot_drake.scenario import MODEL_DIR
-from scorbot_drake.world import JOINT_NAMES, SENSOR_JOINT, TIP_GEOMETRY, TOOL_TIP_FRAME, add_world, make_arm_plant
+from scorbot_drake.common.resources import add_package
+from scorbot_drake.common.resources import model_dir
+from scorbot_drake.model.world import add_world, make_arm_plant
+from scorbot_drake.common.arm import JOINT_NAMES, SENSOR_JOINT, TIP_GEOMETRY, TOOL_TIP_FRAME
 
 DH = [  # theta offset, d, a, alpha (SPEC section 1)
     (0.0, 0.349, 0.016, math.pi / 2),
@@ -38,7 +39,7 @@ def dh_forward(q):
 
 @pytest.fixture(scope="module")
 def arm():
-    from scorbot_drake.scenario import Scenario
+    from scorbot_drake.scenario.schema import Scenario
 
     plant = make_arm_plant(Scenario())
     return plant, plant.CreateDefaultContext()
@@ -107,7 +108,7 @@ def test_reflected_inertia_enters_the_mass_matrix(arm):
     bare = MultibodyPlant(0.0)
     parser = Parser(bare)
     add_package(parser.package_map())
-    parser.AddModels(str(MODEL_DIR / "scorbot.urdf"))
+    parser.AddModels(str(model_dir() / "scorbot.urdf"))
     bare.WeldFrames(bare.world_frame(), bare.GetFrameByName("base_link"))
     bare.Finalize()
     bctx = bare.CreateDefaultContext()
@@ -118,11 +119,11 @@ def test_reflected_inertia_enters_the_mass_matrix(arm):
 
 
 def test_committed_urdf_is_the_generators():
-    spec = importlib.util.spec_from_file_location("generate_urdf", MODEL_DIR / "generate_urdf.py")
+    spec = importlib.util.spec_from_file_location("generate_urdf", model_dir() / "generate_urdf.py")
     gen = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(gen)
-    assert (MODEL_DIR / "scorbot.urdf").read_text() == gen.urdf()
-    assert (MODEL_DIR / "tip_pad.obj").read_text() == gen.pad_obj()
+    assert (model_dir() / "scorbot.urdf").read_text() == gen.urdf()
+    assert (model_dir() / "tip_pad.obj").read_text() == gen.pad_obj()
 
 
 def test_world_tip_properties_come_from_the_scenario(paper):
@@ -147,7 +148,7 @@ def test_drakes_own_parser_loads_the_model_with_a_scene_graph_and_no_package_map
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.001), builder)
-    (model,) = Parser(plant).AddModels(str(MODEL_DIR / "scorbot.urdf"))
+    (model,) = Parser(plant).AddModels(str(model_dir() / "scorbot.urdf"))
     plant.Finalize()
     assert plant.num_actuators() == 5
     inspector = scene_graph.model_inspector()

@@ -13,18 +13,18 @@ import pytest
 from conftest import distinct_gains, fix_controller_inputs
 from numpy.testing import assert_allclose
 
-from scorbot_drake import law
-from scorbot_drake.controllers import make_controller
-from scorbot_drake.kinematics import ConstraintKinematics
-from scorbot_drake.neural import NeuralCompensator
-from scorbot_drake.reference import initial_state
+from scorbot_drake.control import law
+from scorbot_drake.control.registry import make_controller
+from scorbot_drake.model.kinematics import ConstraintKinematics
+from scorbot_drake.control.neural import NeuralCompensator
+from scorbot_drake.task.reference import initial_state
 
 THETA1 = [0, 2, 3, 4]
 
 
 @pytest.fixture(scope="module")
 def setup():
-    from scorbot_drake.scenario import load_scenario
+    from scorbot_drake.scenario.schema import load_scenario
 
     s = distinct_gains(load_scenario("paper"))
     s.controller.neural.F_W = 3.0
@@ -201,7 +201,7 @@ def test_output_has_no_direct_time_dependence(setup):
 
 
 def test_unknown_controller_name(setup):
-    from scorbot_drake.scenario import ScenarioError
+    from scorbot_drake.common.checks import ScenarioError
 
     with pytest.raises(ScenarioError, match=r"unknown controller 'nueral': choose one of neural, adaptive, pd"):
         make_controller(setup[0], "nueral")

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from scorbot_drake.controllers import make_controller
-from scorbot_drake.scenario import load_scenario
-from scorbot_drake.simulate import simulate
+from scorbot_drake.control.registry import make_controller
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.runs.simulate import simulate
 
 from test_neural import by_hand, fix_inputs, setup  # noqa: F401 (the module's fixture)
 

@@ -3,7 +3,6 @@ paper's run shortened. Pinned: it executes with no error, draws the station's di
 from Drake's GetGraphvizString where Graphviz is installed, as .ci/run installs it), runs the
 paper's task and a compensator of one's own and prints their figures of merit."""
 
-import os
 import shutil
 from pathlib import Path
 

@@ -16,10 +16,11 @@ from pydrake.systems.framework import LeafSystem
 
 import scorbot_drake
 from scorbot_drake.cli import main
-from scorbot_drake.metrics import station_errors
-from scorbot_drake.plots import load_run, plot_run
-from scorbot_drake.reference import REFERENCE
-from scorbot_drake.sensors import READING
+from scorbot_drake.runs.metrics import station_errors
+from scorbot_drake.views.plots import plot_run
+from scorbot_drake.runs.run_folder import load_run
+from scorbot_drake.common.ports import REFERENCE
+from scorbot_drake.common.ports import READING
 
 DURATION = 0.5
 
@@ -67,11 +68,11 @@ def test_a_plain_controller_runs_through_simulate_plot_and_report(tmp_path, caps
 
 
 def test_a_plain_controller_runs_in_compare_beside_neural(tmp_path):
-    result = scorbot_drake.compare("paper", tmp_path / "cmp", controllers=["neural", SPEC], duration=DURATION, workers=2)
+    result = scorbot_drake.runs.compare("paper", tmp_path / "cmp", controllers=["neural", SPEC], duration=DURATION, workers=2)
     runs = [r for c in result["controllers"].values() for r in c["runs"]]
     assert {r["status"] for r in runs} == {"completed"} and len(runs) == 2
     assert all(math.isfinite(r["eps_s"]) and math.isfinite(r["eps_lambda"]) for r in runs)
-    from scorbot_drake.report import write_report
+    from scorbot_drake.views.report import write_report
 
     assert (tmp_path / "cmp" / "compare.png").is_file()
     assert write_report(tmp_path / "cmp").is_file()  # one replay per controller, the plain one's too
@@ -79,7 +80,7 @@ def test_a_plain_controller_runs_in_compare_beside_neural(tmp_path):
 
 def test_the_station_figures_are_the_laws_own_for_the_papers_controller(tmp_path):
     s = scorbot_drake.load_scenario("paper")
-    m = scorbot_drake.simulate(s, controller="neural", duration=DURATION, out_dir=tmp_path)
+    m = scorbot_drake.runs.simulate(s, controller="neural", duration=DURATION, out_dir=tmp_path)
     log = load_run(tmp_path)
     L_s_norm, lambda_err = station_errors(log, s)
     np.testing.assert_array_equal(L_s_norm, log["controller.L_s_norm"].ravel())
@@ -88,7 +89,7 @@ def test_the_station_figures_are_the_laws_own_for_the_papers_controller(tmp_path
 
 
 def test_a_report_that_fails_leaves_the_log_and_names_the_step(tmp_path, monkeypatch, capsys):
-    import scorbot_drake.report as report
+    import scorbot_drake.views.report as report
 
     def broken(*args, **kwargs):
         raise RuntimeError("no drawing today")
@@ -103,8 +104,8 @@ def test_a_report_that_fails_leaves_the_log_and_names_the_step(tmp_path, monkeyp
 
 
 def test_a_controller_of_ones_own_is_named_short_and_drawn_in_a_colour_of_its_own():
-    from scorbot_drake.plots import _spare_color, color_of
-    from scorbot_drake.registry import CONTROLLERS, short_name
+    from scorbot_drake.views.plots import _spare_color, color_of
+    from scorbot_drake.control.registry import CONTROLLERS, short_name
 
     assert short_name("/somewhere/own.py:make") == "own.make" and short_name("pkg.mod:build") == "pkg.mod.build"
     assert short_name("neural") == "neural"

@@ -22,12 +22,12 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-from scorbot_drake.diagram import build_diagram
-from scorbot_drake.metrics import compute_metrics
-from scorbot_drake.reference import initial_state
-from scorbot_drake.resources import data_root, resolve
-from scorbot_drake.scenario import load_scenario
-from scorbot_drake.simulate import collect_log, simulate
+from scorbot_drake.station.builder import build_diagram
+from scorbot_drake.runs.metrics import compute_metrics
+from scorbot_drake.task.reference import initial_state
+from scorbot_drake.common.resources import data_root, resolve
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.runs.simulate import collect_log, simulate
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -58,7 +58,7 @@ def test_installed_wheel_runs_a_short_simulate_outside_the_repository(wheel, tmp
                         str(path)], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     env = dict(os.environ, PYTHONPATH=str(target), MPLBACKEND="Agg")
-    where = subprocess.run([sys.executable, "-c", "import scorbot_drake.resources as r; print(r.data_root())"],
+    where = subprocess.run([sys.executable, "-c", "import scorbot_drake.common.resources as r; print(r.data_root())"],
                            cwd=cwd, env=env, capture_output=True, text=True, timeout=120)
     assert Path(where.stdout.strip()) == target / "scorbot_drake", where.stderr  # the wheel's, not the repo's
     r = subprocess.run([sys.executable, "-m", "scorbot_drake.cli", "simulate", "--scenario", "paper",

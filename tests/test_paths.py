@@ -1,4 +1,4 @@
-"""Task paths and force profiles (scorbot_drake.paths).
+"""Task paths and force profiles (scorbot_drake.task.paths).
 
 Pinned: every curve's c' and c'' equal central finite differences of c and c' (h = 1e-5, to 1e-6
 of their scale; the differences' own error is ~1e-9 of it), also at psi = 0 and round every blend's
@@ -19,7 +19,7 @@ import math
 import numpy as np
 import pytest
 
-from scorbot_drake.paths import (
+from scorbot_drake.task.paths import (
     CircleCurve,
     FigureEightCurve,
     ForceProfile,

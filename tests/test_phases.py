@@ -13,11 +13,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from scorbot_drake.phases import (BLEND_TIME, CONTACT, FREE, RELEASE_FRACTION, RELEASE_TIME, FreeSpaceConfig,
+from scorbot_drake.task.phases import (BLEND_TIME, CONTACT, FREE, RELEASE_FRACTION, RELEASE_TIME, FreeSpaceConfig,
                                   FreeSpaceLaw, ModeSwitch, Schedule, schedule)
-from scorbot_drake.reference import TaskReference
-from scorbot_drake.scenario import ScenarioError, load_scenario, with_overrides
-from scorbot_drake.simulate import simulate
+from scorbot_drake.task.reference import TaskReference
+from scorbot_drake.scenario.schema import load_scenario, with_overrides
+from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.runs.simulate import simulate
 
 PLAN = Schedule(approach=3.0, tracking=21.0, release=1.0, lift=2.0, approach_height=0.02, retract_height=0.02,
                 touchdown_force=1.0)
@@ -137,7 +138,7 @@ def test_a_closed_loop_through_the_touchdown(tmp_path):
     """From 20 mm above the table, held 2 s, down at 10 mm/s: free space first (the tip off the
     table, no force), one switch to contact at the guard, the force then held near the guard's
     1 N until the tracking starts, its overshoot small, the compensator's state bounded."""
-    from scorbot_drake.plots import load_run
+    from scorbot_drake.runs.run_folder import load_run
 
     s = load_scenario("touchdown")
     plan = TaskReference(s).plan
@@ -154,7 +155,7 @@ def test_a_closed_loop_through_the_touchdown(tmp_path):
     assert held.any() and 0.5 < lam[held].mean() < 1.5  # the guard's force held
     assert m["touchdown_overshoot"] < 0.2 and m["max_W_fro"] < 10.0
     tip = log["plant_state"][0, :5]
-    from scorbot_drake.kinematics import ConstraintKinematics
+    from scorbot_drake.model.kinematics import ConstraintKinematics
 
     assert ConstraintKinematics.from_scenario(s).evaluate(tip).h > 0.015  # it started 20 mm above the table
 
@@ -163,7 +164,7 @@ def test_the_touchdown_scenario_meets_its_targets_from_approach_to_lift_off(tmp_
     """The whole `touchdown` task (36.8 s): the touchdown's overshoot within 20% of lambda_d, the
     tracking at the surface scenarios' targets with no contact lost, then no force and the tip
     more than 15 mm above the table."""
-    from scorbot_drake.plots import load_run
+    from scorbot_drake.runs.run_folder import load_run
 
     m = simulate(load_scenario("touchdown"), out_dir=tmp_path)
     assert m["status"] == "completed", m["reason"]  # a contact loss in the tracking would have failed it

@@ -3,8 +3,8 @@ pressing on the table with the force statics says (SPEC section 2)."""
 
 import pytest
 
-from scorbot_drake.diagram import build_diagram
-from scorbot_drake.statics import press
+from scorbot_drake.station.builder import build_diagram
+from scorbot_drake.station.statics import press
 
 
 def test_diagram_has_named_systems_and_ports(paper):

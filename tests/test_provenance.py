@@ -17,16 +17,16 @@ import subprocess
 import sys
 import textwrap
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from scorbot_drake.locks import FolderLock
-from scorbot_drake.provenance import fingerprint, provenance
-from scorbot_drake.scenario import ScenarioError, load_scenario, with_overrides
-from scorbot_drake.simulate import simulate
+from scorbot_drake.runs.locks import FolderLock
+from scorbot_drake.runs.provenance import fingerprint, provenance
+from scorbot_drake.scenario.schema import load_scenario, with_overrides
+from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.runs.simulate import simulate
 
 CLI = [sys.executable, "-m", "scorbot_drake.cli"]
 REPO = Path(__file__).resolve().parent.parent
@@ -116,7 +116,7 @@ def test_a_second_writer_into_a_folder_is_refused_and_a_stale_lock_taken_over(tm
 
 def _other_process_lock(out):
     """Taking the lock from another process while this one holds it."""
-    r = subprocess.run([sys.executable, "-c", f"from scorbot_drake.locks import FolderLock; FolderLock({str(out)!r}).acquire()"],
+    r = subprocess.run([sys.executable, "-c", f"from scorbot_drake.runs.locks import FolderLock; FolderLock({str(out)!r}).acquire()"],
                        capture_output=True, text=True, timeout=60)
     if r.returncode != 0 and "is being written by process" in r.stderr:
         raise ScenarioError(r.stderr.strip().splitlines()[-1])
@@ -197,8 +197,8 @@ def test_a_folder_without_room_for_the_log_is_refused_before_the_run(tmp_path):
 
 
 _RAISING = textwrap.dedent('''
-    from scorbot_drake.controllers import effort_limits
-    from scorbot_drake.hybrid import Compensator, HybridForceController
+    from scorbot_drake.control.registry import effort_limits
+    from scorbot_drake.control.hybrid import Compensator, HybridForceController
 
 
     class Buggy(Compensator):

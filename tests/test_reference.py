@@ -18,22 +18,12 @@ import pytest
 from numpy.testing import assert_allclose
 from pydrake.systems.framework import DiagramBuilder
 
-from scorbot_drake.paths import Circle
-from scorbot_drake.plots import plot_reference
-from scorbot_drake.reference import (
-    SAMPLE_KEYS,
-    REFERENCE_PORTS,
-    ReferenceSource,
-    TaskReference,
-    desired_force,
-    initial_state,
-    path_angle,
-    path_speed_profile,
-    reference_duration,
-    validate_reference,
-    write_reference,
-)
-from scorbot_drake.scenario import ScenarioError, load_scenario
+from scorbot_drake.task.paths import Circle
+from scorbot_drake.views.plots import plot_reference
+from scorbot_drake.task.reference import SAMPLE_KEYS, ReferenceSource, TaskReference, initial_state, validate_reference, write_reference
+from scorbot_drake.task.config import desired_force, path_angle, path_speed_profile, reference_duration
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.common.checks import ScenarioError
 
 
 @pytest.fixture(scope="module")
@@ -316,7 +306,7 @@ def test_samples_at_once_equal_the_samples_one_by_one(name):
     """Every task is sampled all at once (validation and the source's table): on the table, on
     the incline, round the pipe, over the ball (ball tip, fixed pitch); every key equals `at`
     at every time to rounding."""
-    from scorbot_drake.reference import SAMPLE_KEYS, stack_samples
+    from scorbot_drake.task.reference import SAMPLE_KEYS, stack_samples
 
     ref = TaskReference(load_scenario(name))
     times = ref.sample_times(0.01)

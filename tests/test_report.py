@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scorbot_drake.compare import compare
-from scorbot_drake.report import write_report
+from scorbot_drake.runs.compare import compare
+from scorbot_drake.views.report import write_report
 
 CHROMIUM = shutil.which("chromium")
 needs_browser = pytest.mark.skipif(CHROMIUM is None and not os.environ.get("CI"),

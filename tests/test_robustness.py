@@ -21,10 +21,11 @@ from pathlib import Path
 
 import pytest
 
-from scorbot_drake.checkpoint import check_loop_stability
-from scorbot_drake.plots import load_run
-from scorbot_drake.scenario import ScenarioError, load_scenario
-from scorbot_drake.simulate import simulate
+from scorbot_drake.runs.checkpoint import check_loop_stability
+from scorbot_drake.runs.run_folder import load_run
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.runs.simulate import simulate
 
 ENV = dict(os.environ, MPLBACKEND="Agg")
 
@@ -154,7 +155,7 @@ def test_a_killed_sweep_resumes_with_every_row_exactly_once(tmp_path):
 def test_a_sweep_whose_dask_worker_is_killed_completes_with_every_row_once(tmp_path):
     from distributed import Client, LocalCluster
 
-    from scorbot_drake.sweep import sweep
+    from scorbot_drake.runs.sweep import sweep
 
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         out = tmp_path / "sweep"

@@ -4,10 +4,11 @@ import pytest
 
 import warnings
 
-from scorbot_drake.paths import Circle, FigureEight, Steps
-from scorbot_drake.scenario import Scenario, ScenarioError, available_scenarios, dump_scenario, load_scenario
-from scorbot_drake.surfaces import Sphere, Table
-from scorbot_drake.world import Ball, Pad
+from scorbot_drake.task.paths import Circle, FigureEight, Steps
+from scorbot_drake.scenario.schema import Scenario, available_scenarios, dump_scenario, load_scenario
+from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.model.surfaces import Sphere, Table
+from scorbot_drake.model.world import Ball, Pad
 
 
 def write(tmp_path, text):

@@ -13,18 +13,20 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from scorbot_drake.diagram import build_diagram
-from scorbot_drake.scenario import Scenario, SensorConfig
-from scorbot_drake.sensors import MEASUREMENT, ForceTorqueSensor, SensorConditioning
-from scorbot_drake.statics import hold_torque
-from scorbot_drake.world import SENSOR_JOINT, TOOL_BODY, TOOL_TIP_FRAME, add_world
+from scorbot_drake.station.builder import build_diagram
+from scorbot_drake.scenario.schema import Scenario
+from scorbot_drake.station.sensors import SensorConfig
+from scorbot_drake.station.sensors import MEASUREMENT, ForceTorqueSensor, SensorConditioning
+from scorbot_drake.station.statics import hold_torque
+from scorbot_drake.model.world import add_world
+from scorbot_drake.common.arm import SENSOR_JOINT, TOOL_BODY, TOOL_TIP_FRAME
 
 G = 9.81
 
 
 @pytest.fixture(scope="module")
 def world():
-    from scorbot_drake.scenario import Scenario
+    from scorbot_drake.scenario.schema import Scenario
 
     return add_world(DiagramBuilder(), Scenario())
 

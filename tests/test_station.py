@@ -13,9 +13,9 @@ from numpy.testing import assert_array_equal
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from scorbot_drake import load_scenario
-from scorbot_drake.diagram import CONTROLLER_INPUTS, StationParts, add_station, build_diagram
-from scorbot_drake.reference import REFERENCE
-from scorbot_drake.sensors import READING
+from scorbot_drake.station.builder import CONTROLLER_INPUTS, StationParts, add_station, build_diagram
+from scorbot_drake.common.ports import REFERENCE
+from scorbot_drake.common.ports import READING
 
 
 def systems(station):

@@ -16,13 +16,15 @@ import math
 import numpy as np
 import pytest
 
-from scorbot_drake.paths import Oscillation, Sinusoid, Steps
-from scorbot_drake.kinematics import ConstraintKinematics
-from scorbot_drake.reference import TaskReference, tool_pitch_rates, validate_reference
-from scorbot_drake.scenario import ScenarioError, load_scenario
-from scorbot_drake.simulate import simulate
-from scorbot_drake.surfaces import surface_from_config
-from scorbot_drake.world import TOOL_BODY, add_world, contact_mu
+from scorbot_drake.task.paths import Oscillation, Sinusoid, Steps
+from scorbot_drake.model.kinematics import ConstraintKinematics
+from scorbot_drake.task.reference import TaskReference, tool_pitch_rates, validate_reference
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.runs.simulate import simulate
+from scorbot_drake.model.surfaces import surface_from_config
+from scorbot_drake.model.world import add_world, contact_mu
+from scorbot_drake.common.arm import TOOL_BODY
 
 SURFACE_SCENARIOS = ["table_square", "table_figure8", "incline", "pipe", "ball"]
 
@@ -168,7 +170,7 @@ def test_surface_scenario_closed_loop_tracks_force_and_path(name):
     ids=["steps", "sinusoid"],
 )
 def test_force_profiles_are_tracked_on_the_table(profile, tmp_path):
-    from scorbot_drake.plots import load_run
+    from scorbot_drake.runs.run_folder import load_run
 
     s = load_scenario("tuned")
     s.task.force_profile = profile

@@ -15,11 +15,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from scorbot_drake.kinematics import ConstraintKinematics, q_of, theta1_of
-from scorbot_drake.reference import tool_pitch_rates, base_angle_rates
-from scorbot_drake.scenario import load_scenario
-from scorbot_drake.surfaces import CylinderSurface, PlaneSurface, SphereSurface
-from scorbot_drake.world import make_arm_plant
+from scorbot_drake.model.kinematics import ConstraintKinematics
+from scorbot_drake.model.constraint_eval import theta1_of
+from scorbot_drake.task.reference import tool_pitch_rates, base_angle_rates
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.model.surfaces import CylinderSurface, PlaneSurface, SphereSurface
+from scorbot_drake.model.world import make_arm_plant
 
 TILT = math.radians(15.0)
 SURFACES = {

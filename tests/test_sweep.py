@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from scorbot_drake import load_scenario
-from scorbot_drake.scenario import ScenarioError
-from scorbot_drake.sweep import apply, draw, parse_vary, sweep
+from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.runs.sweep import apply, draw, parse_vary, sweep
 
 
 def test_vary_parsing_and_errors():
@@ -39,7 +39,7 @@ def test_draws_are_seeded_set_round_and_scale():
     bad = load_scenario("paper")
     with pytest.raises(ScenarioError, match="table.mu"):
         apply(bad, "table.mu", 5.0)
-        from scorbot_drake.scenario import validate
+        from scorbot_drake.scenario.schema import validate
 
         validate(bad)
 
@@ -88,7 +88,7 @@ def test_no_scheduler_is_one_clear_error(tmp_path):
 
 
 def test_a_varied_key_of_earlier_versions_is_refused_naming_its_new_form():
-    from scorbot_drake.sweep import apply
+    from scorbot_drake.runs.sweep import apply
 
     s = load_scenario("paper")
     with pytest.raises(ScenarioError, match=r"'task.radius'.*now task\.path\.radius"):

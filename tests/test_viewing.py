@@ -16,9 +16,9 @@ import sys
 import numpy as np
 import pytest
 
-from scorbot_drake.scenario import load_scenario
-from scorbot_drake.simulate import simulate
-from scorbot_drake.viewing import frame_period
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.runs.simulate import simulate
+from scorbot_drake.station.visualizers import frame_period
 from test_report import CHROMIUM, _pixels, needs_browser
 
 CLI = [sys.executable, "-m", "scorbot_drake.cli"]

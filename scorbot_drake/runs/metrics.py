@@ -1,0 +1,158 @@
+"""Figures of merit of a run (the paper's Section 5, SPEC section 7), from its log.
+
+    eps_s      = sqrt( 1/n sum_k ||L s||_k^2 )     [rad/s]
+    eps_lambda = sqrt( 1/n sum_k lambda_err_k^2 )  [N]
+
+over all logged samples. Besides them: the largest |lambda_err| after the force ramp, the
+largest ||W||_F, the mean T / lambda while sliding (T the tangential force, the norm of F_E's
+force part; sliding: the desired speed of point D above half its largest value and lambda > 1 N),
+RMS figures per lap, and after the ramps (t past both the speed and the force ramp) the RMS and
+largest |lambda_err| and the tip error |p_D(q) - p_D(q_d)| (RMS and largest), point D from the
+task's kinematics, with its part in the surface's tangent plane (RMS) and its mean sink along the
+normal (how deep the contact lets D sit below the surface it is asked to run on). The landing:
+the first contact (lambda above 0.5 N), eps_s and eps_lambda from 0.2 s after it on, and the
+share of the summed squared force error the first contact's transient carries.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..common.arm import NUM_JOINTS, THETA1_INDEX
+from ..model.kinematics import ConstraintKinematics
+from ..task.phases import touchdown_figures
+from ..task.reference import TaskReference, task_plan
+from ..task.config import path_angle
+from ..scenario.schema import Scenario
+
+
+def rms(x) -> float:
+    x = np.asarray(x, float)
+    return float(np.sqrt(np.mean(x**2))) if x.size else float("nan")
+
+
+def tip_points(log: dict, scenario: Scenario, with_normals: bool = False):
+    """(p_D, p_D_d) (n x 3): point D at the logged q and at the logged q_d, in the world; with
+    with_normals also the surface normal at each p_D_d."""
+    kin = ConstraintKinematics.from_scenario(scenario)
+    chain = kin._chain
+    q, q_d = log["plant_state"][:, :5], log["reference.q_d"]
+    p_D, p_D_d = chain.positions(q), chain.positions(q_d)
+    if not with_normals:
+        return p_D, p_D_d
+    return p_D, p_D_d, np.array([kin.surface.gradient(p) for p in p_D_d]).reshape(-1, 3)
+
+
+def station_errors(log: dict, scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """(||L s||, lambda_err) at each sample from the station's own signals: the plant state, the
+    reference and the sensor (e = theta1d - theta1, s = edot + Lambda e (P-11, P-12), L at the
+    logged q; lambda_err = lambda_d - lambda (P-14)). Without the hardware mode's encoders and
+    holds these are the law's own signals to the bit."""
+    kin = ConstraintKinematics.from_scenario(scenario)
+    x = log["plant_state"]
+    q, qdot = x[:, :NUM_JOINTS], x[:, NUM_JOINTS:]
+    e = log["reference.theta1d"] - q[:, THETA1_INDEX]
+    s = log["reference.theta1d_dot"] - qdot[:, THETA1_INDEX] + np.asarray(scenario.controller.Lambda, float) * e
+    L_s = np.array([kin.evaluate(np.ascontiguousarray(qk)).L @ sk for qk, sk in zip(q, s)]).reshape(-1, NUM_JOINTS)
+    return np.linalg.norm(L_s, axis=1), log["reference.lambda_d"].ravel() - log["lambda"].ravel()
+
+
+def tracking_errors(log: dict, scenario: Scenario) -> tuple[np.ndarray, np.ndarray, str]:
+    """(||L s||, lambda_err, where they come from): the controller's own (what it saw, in the
+    hardware mode the encoders' and holds' samples) when it logs them, else the station's."""
+    if "controller.L_s_norm" in log and "controller.lambda_err" in log:
+        return log["controller.L_s_norm"].ravel(), log["controller.lambda_err"].ravel(), "controller"
+    return (*station_errors(log, scenario), "station")
+
+
+CONTACT_FORCE = 0.5
+"""The normal force [N] above which the tool counts as touching (first contact)."""
+LANDING = 0.2
+"""How long after the first contact its transient is counted [s]: the landing."""
+
+
+def landing_figures(t, lam, L_s_norm, lam_err) -> dict:
+    """The first contact (lambda above CONTACT_FORCE), eps_s and eps_lambda after the landing
+    (LANDING past it), and the landing's share of the summed squared force error."""
+    touching = np.flatnonzero(lam > CONTACT_FORCE)
+    if not touching.size:
+        return {"first_contact_time": float("nan")}
+    t_c = float(t[touching[0]])
+    after = t > t_c + LANDING
+    total = float(np.sum(lam_err**2))
+    return {"first_contact_time": t_c, "eps_s_after_landing": rms(L_s_norm[after]),
+            "eps_lambda_after_landing": rms(lam_err[after]),
+            "landing_share_of_eps_lambda": float(np.sum(lam_err[~after] ** 2) / total) if total > 0 else 0.0}
+
+
+def compute_metrics(log: dict, scenario: Scenario) -> dict:
+    """The figures of merit of a run's log (the module's docstring). A phased task (phases.py):
+    the paper's figures over its tracking phase, its time counted from the tracking's start, and
+    beside them the touchdown's and the lift-off's figures."""
+    plan = task_plan(scenario)
+    if not plan.phased:
+        return _figures(log, scenario)
+    t = log["t"]
+    n = t.size
+    on = (t >= plan.t_touch) & (t <= plan.t_track_end)
+    tracking = {k: (v[on] if isinstance(v, np.ndarray) and v.ndim and len(v) == n else v) for k, v in log.items()}
+    tracking["t"] = t[on] - plan.t_touch
+    m = _figures(tracking, scenario) if on.any() else {}
+    lam, lam_d = log["lambda"].ravel(), log["reference.lambda_d"].ravel()
+    m.update(landing_figures(t, lam, *tracking_errors(log, scenario)[:2]))
+    m.update(touchdown_figures(t, lam, lam_d, plan, CONTACT_FORCE))
+    kin = ConstraintKinematics.from_scenario(scenario)
+    m["final_tip_height"] = float(kin.evaluate(np.ascontiguousarray(log["plant_state"][-1, :NUM_JOINTS])).h)
+    m["tracking_phase"] = [plan.t_touch, plan.t_track_end]
+    return m
+
+
+def _figures(log: dict, scenario: Scenario) -> dict:
+    t = log["t"]
+    L_s_norm, lam_err, source = tracking_errors(log, scenario)
+    lam = log["lambda"].ravel()
+    task = scenario.task
+    after_ramp = t > task.force_ramp_time
+    m = {
+        "eps_s": rms(L_s_norm),
+        "eps_lambda": rms(lam_err),
+        "max_abs_lambda_err_after_ramp": float(np.max(np.abs(lam_err[after_ramp]))) if after_ramp.any() else float("nan"),
+        "mean_lambda_err_after_ramp": float(np.mean(lam_err[after_ramp])) if after_ramp.any() else float("nan"),
+        "samples": int(t.size),
+        "errors_from": source,
+        **landing_figures(t, lam, L_s_norm, lam_err),
+    }
+    if "controller.compensator_state" in log and log["controller.compensator_state"].shape[1]:
+        W = log["controller.compensator_state"]
+        m["max_W_fro"] = float(np.max(np.linalg.norm(W, axis=1)))
+        m["final_W_fro"] = float(np.linalg.norm(W[-1]))
+    task = TaskReference.timed(scenario)
+    p_D, p_D_d, normals = tip_points(log, scenario, with_normals=True)
+    e = p_D - p_D_d
+    tip_error = np.linalg.norm(e, axis=1)
+    e_n = np.einsum("ij,ij->i", e, normals)  # along the surface normal: the contact's sink (< 0)
+    tip_error_tangential = np.linalg.norm(e - e_n[:, None] * normals, axis=1)
+    speed = np.linalg.norm(np.gradient(p_D_d, t, axis=0), axis=1) if t.size > 1 else np.zeros(t.size)
+    after_ramps = t > max(task.ramp_time, task.force_ramp_time)
+    if after_ramps.any():
+        m["rms_lambda_err_after_ramps"] = rms(lam_err[after_ramps])
+        m["max_abs_lambda_err_after_ramps"] = float(np.max(np.abs(lam_err[after_ramps])))
+        m["tip_error_rms_after_ramps"] = rms(tip_error[after_ramps])
+        m["tip_error_max_after_ramps"] = float(np.max(tip_error[after_ramps]))
+        m["tip_error_tangential_rms_after_ramps"] = rms(tip_error_tangential[after_ramps])
+        m["tip_sink_mean_after_ramps"] = float(-np.mean(e_n[after_ramps]))
+    sliding = (speed > 0.5 * speed.max()) & (lam > 1.0) if speed.size and speed.max() > 0 else np.zeros(t.size, bool)
+    T = np.linalg.norm(log["F_E"][:, 3:], axis=1)
+    m["mean_T_over_lambda_sliding"] = float(np.mean(T[sliding] / lam[sliding])) if sliding.any() else float("nan")
+    m["min_lambda_after_ramp"] = float(np.min(lam[after_ramp])) if after_ramp.any() else float("nan")
+    # Per lap (the time of lap k is when psi passes 2 pi k).
+    psi = path_angle(t, task)[0]  # on the array at once
+    laps = []
+    for k in range(int(np.ceil(task.laps))):
+        sel = (psi >= 2 * np.pi * k) & (psi < 2 * np.pi * (k + 1)) & (t > 0)
+        if sel.any():
+            laps.append({"lap": k + 1, "rms_L_s": rms(L_s_norm[sel]), "rms_lambda_err": rms(lam_err[sel])})
+    m["laps"] = laps
+    if "controller.saturated" in log:
+        m["saturated_fraction"] = float(np.mean(log["controller.saturated"].any(axis=1)))
+    return m

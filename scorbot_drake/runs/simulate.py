@@ -1,0 +1,403 @@
+"""A closed-loop run: build, simulate headless, log at the plant step, write the results.
+
+`simulate(scenario, controller="neural", out_dir=None)` runs the task and returns the metrics
+(scorbot_drake/metrics.py). With out_dir it writes out_dir/log.npz (every logged signal, named
+as the diagram's exported ports, plus t) and out_dir/metrics.json. A run that fails (a solver
+failure, a non-finite signal) or is interrupted (Ctrl-C) still writes the log it had, and its
+metrics say where it stopped and why (status, stopped_at, reason).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import shutil
+import signal
+import sys
+import threading
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+from .checkpoint import (Checkpointer, RunChecks, WriteError, atomic_savez, atomic_write_text, check_loop_stability,
+                         rewrite_in_place)
+from ..station.builder import Station, build_diagram
+from ..station.faults import scheduled_changes
+from ..model.world import contact_mu, scale_arm_masses
+from .metrics import compute_metrics
+from ..task.reference import TaskReference, initial_state, run_duration, validate_reference
+from ..common import plugins
+from .locks import FolderLock
+from .provenance import provenance
+from ..control.registry import check_controller_spec
+from ..scenario.schema import Scenario, dump_scenario, load_scenario, validate
+from ..common.checks import ScenarioError
+
+
+def _progress(t: float, t_end: float, wall: float, stream) -> None:
+    """A bar redrawn in place on a terminal; elsewhere (a pipe, a log file) a plain line each
+    simulated second."""
+    rate = t / wall if wall > 0 else 0.0
+    if stream.isatty():
+        frac = min(t / t_end, 1.0) if t_end > 0 else 1.0
+        stream.write(f"\r  [{'#' * int(30 * frac):<30s}] {t:6.2f}/{t_end:.2f} s  {rate:5.2f}x real time")
+    elif abs(t - round(t)) < 1e-9 and round(t) >= 1 or t >= t_end:
+        stream.write(f"  {t:6.2f}/{t_end:.2f} s  {rate:5.2f}x real time\n")
+    stream.flush()
+
+
+def expected_log_bytes(station: Station, scenario: Scenario, t_end: float) -> int:
+    """What a run's files take at their largest: the checkpoint pieces and log.npz together (the
+    pieces are dropped once log.npz is written), 8 bytes per logged value."""
+    period = scenario.log_period or scenario.plant.time_step
+    per_sample = 1 + sum(size for signals in station.packed.values() for _, size in signals)
+    return int(2 * 8 * per_sample * (t_end / period + 1))
+
+
+def check_room(out_dir: Path, station: Station, scenario: Scenario, t_end: float) -> None:
+    """Refuses, before the run, a folder without room for its log (a ScenarioError saying how much)."""
+    need = expected_log_bytes(station, scenario, t_end) + (1 << 20)
+    free = shutil.disk_usage(out_dir).free
+    if free < need:
+        raise ScenarioError(f"output folder '{out_dir}' has {free / 1e6:.1f} MB free, and this run's log needs about "
+                            f"{need / 1e6:.1f} MB: free some room, or shorten the run (--duration) or log less often "
+                            "(log_period)")
+
+
+def check_out_dir(out_dir: Path) -> None:
+    """Makes out_dir and checks it can be written, before any run; a ScenarioError if not."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = out_dir / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise ScenarioError(f"output folder '{out_dir}' cannot be written: {e.strerror or e}") from None
+
+
+def collect_log(station: Station, context, t_stop: float | None = None, start: int = 0) -> dict:
+    """The loggers' data as arrays: t (n,) and one (n, size) array per signal (from sample
+    `start` on)."""
+    out = {}
+    t = None
+    for name, logger in station.loggers.items():
+        log = logger.FindLog(context)
+        if t is None:
+            t = log.sample_times()[start:].copy()
+            out["t"] = t
+        data = log.data()[:, start:].T
+        if name in station.packed:  # split a packed logger back into its signals
+            start = 0
+            for signal_name, size in station.packed[name]:
+                out[signal_name] = data[:, start : start + size].copy()
+                start += size
+        else:
+            out[name] = data.copy()
+    return out
+
+
+def prepare(scenario: Scenario, controller="neural", meshcat=None,
+            learned_state=None) -> tuple[Station, object, Simulator]:
+    """Builds the closed loop with logging, sets the initial state, returns a simulator. With a
+    Meshcat the run is drawn in it, and recorded (Station.visualizer). learned_state: the
+    controller's continuous state to start from (an earlier run's `meta.learned_state`: its
+    weights, a_hat, the force integral), in place of its own initial state."""
+    reference = TaskReference(scenario)  # sampled once: validated, then tabled by the source
+    validate_reference(scenario, reference=reference)
+    check_loop_stability(scenario, reference)
+    station = build_diagram(scenario, controller=controller, log=True, reference=reference, meshcat=meshcat)
+    if station.visualizer is not None:
+        station.visualizer.StartRecording(set_transforms_while_recording=True)
+    diagram, plant = station.diagram, station.plant
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(scenario.simulator, simulator)
+    context = simulator.get_mutable_context()
+    q0, v0 = initial_state(scenario, reference)
+    pc = plant.GetMyMutableContextFromRoot(context)
+    if scenario.robot.mass_scale != 1.0:
+        scale_arm_masses(plant, station.world.model, pc, scenario.robot.mass_scale)
+    plant.SetPositions(pc, q0)
+    plant.SetVelocities(pc, v0)
+    set_initial_state = getattr(station.controller, "SetInitialState", None)  # a controller of one's own may have none
+    if set_initial_state is not None:
+        set_initial_state(station.controller.GetMyMutableContextFromRoot(context))
+    if learned_state is not None:
+        start_learned(station, context, learned_state)
+    return station, context, simulator
+
+
+def learned_state(station: Station, context) -> np.ndarray:
+    """What the controller has learned by now: its continuous state (the weights, a_hat, the
+    force integral; empty for a controller without one)."""
+    return station.controller.GetMyContextFromRoot(context).get_continuous_state_vector().CopyToVector()
+
+
+def start_learned(station: Station, context, state) -> None:
+    """Sets the controller's continuous state to an earlier run's learned state."""
+    state = np.asarray(state, float).ravel()
+    mine = station.controller.GetMyMutableContextFromRoot(context).get_mutable_continuous_state_vector()
+    if state.size != mine.size():
+        raise ScenarioError(f"the learned state has {state.size} entries, and this controller's state {mine.size()}: "
+                            "it comes from another controller or another compensator configuration")
+    if not np.all(np.isfinite(state)):
+        raise ScenarioError("the learned state is not finite: its run diverged")
+    mine.SetFromVector(state)
+
+
+STOP_SIGNALS = {signal.SIGINT: "the user (Ctrl-C)", signal.SIGTERM: "SIGTERM", signal.SIGHUP: "SIGHUP"}
+"""The signals that stop a run as Ctrl-C does: the log and metrics are written, status interrupted."""
+
+
+def simulate(
+    scenario: Scenario | str,
+    controller="neural",
+    out_dir: str | Path | None = None,
+    duration: float | None = None,
+    progress: bool = False,
+    chunk: float = 0.1,
+    checkpoint_period: float = 1.0,
+    meshcat=None,
+    learned_state=None,
+) -> dict:
+    """Runs the task (or its first `duration` seconds) and returns the metrics.
+
+    With a Meshcat (station.visualizers.start_meshcat) the run is drawn in it as it goes (at
+    scenario.simulator.target_realtime_rate: set it to 1 to watch in real time), and once it
+    ends its recording is left in the page to play again. learned_state: start the controller from
+    an earlier run's (`prepare`); metrics["start"] says "learned" then, "cold" otherwise.
+
+    With out_dir, the log is checkpointed there every `checkpoint_period` of simulated time
+    (scorbot_drake/checkpoint.py), so a run that is killed leaves its log up to the last
+    checkpoint; SIGINT, SIGTERM and SIGHUP stop it with its log and metrics written and status
+    "interrupted" naming the signal; a run that goes wrong (checks.*) stops with status "failed"."""
+    scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else validate(scenario)  # changed in code too
+    t_end = _run_length(scenario, duration)
+    if isinstance(controller, str):
+        check_controller_spec(controller)  # before the output folder is made
+    out_path = Path(out_dir) if out_dir is not None else None
+    if out_path is not None:
+        check_out_dir(out_path)
+    with FolderLock(out_path, "run") if out_path is not None else contextlib.nullcontext():
+        return _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_period, meshcat, learned_state)
+
+
+def _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_period, meshcat, learned_state) -> dict:
+    """simulate's run proper, its folder checked and locked."""
+    name = controller if isinstance(controller, str) else type(controller).__name__
+    run = _Run(scenario, name, *prepare(scenario, controller, meshcat, learned_state), t_end, out_path,
+               controller_spec=controller, start_kind="cold" if learned_state is None else "learned")
+    stream = sys.stderr if progress else None
+    run.start()
+    stop = _StopRequest()
+    stop.install()
+    changes = scheduled_changes(scenario, run.station)  # faults that change the plant mid-run
+    trace = None
+    try:
+        status, reason = run.advance(changes, stop, chunk, checkpoint_period, stream)
+    except (KeyboardInterrupt, Exception) as e:  # a solver failure or a non-finite signal: keep what we have
+        status, reason = _stopped_by(e, stop.requested)
+        trace = "".join(traceback.format_exception(e))
+    finally:
+        stop.restore()
+    wall = time.perf_counter() - run.wall0
+    if run.station.visualizer is not None:
+        run.station.visualizer.StopRecording()
+        run.station.visualizer.PublishRecording()  # the page can play the run again
+    if progress and stream.isatty():
+        stream.write("\n")  # after the bar
+    metrics = run.finish(status, reason, wall)
+    if trace:
+        metrics["traceback"] = trace  # what `simulate --debug` prints; not in metrics.json
+    return metrics
+
+
+def _run_length(scenario: Scenario, duration: float | None) -> float:
+    """The simulated time of the run: the task's, or `duration`; a ScenarioError unless > 0."""
+    t_end = run_duration(scenario) if duration is None else float(duration)
+    if not t_end > 0:
+        raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
+    return t_end
+
+
+class _StopRequest:
+    """The stop signal (STOP_SIGNALS) that came during a run, read by the loop between chunks."""
+
+    def __init__(self):
+        self.requested = None  # what stopped the run, as STOP_SIGNALS names it
+        self._previous = {}
+
+    def install(self) -> None:
+        """Catches STOP_SIGNALS instead of their handlers (only the main thread can)."""
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {sig: signal.signal(sig, self._on_signal) for sig in STOP_SIGNALS}
+
+    def _on_signal(self, signum, frame) -> None:
+        """Sets the flag, so that the signal never travels through Drake's C++; a second raises."""
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = STOP_SIGNALS.get(signum, f"signal {signum}")
+
+    def restore(self) -> None:
+        """Gives the signals back to the handlers they had before `install`."""
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+
+
+def _stopped_by(error: BaseException, requested: str | None) -> tuple[str, str]:
+    """(status, reason) of a run that an exception ended: interrupted by a signal, or failed."""
+    if isinstance(error, KeyboardInterrupt):
+        return "interrupted", f"interrupted by {requested or STOP_SIGNALS[signal.SIGINT]}"
+    if requested:
+        return "interrupted", f"interrupted by {requested}"
+    if isinstance(error, WriteError):
+        return "failed", str(error)
+    text = str(error).strip().splitlines()[0] if str(error).strip() else ""
+    return "failed", f"{type(error).__name__}: {text}{raised_where(error)}"
+
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def raised_where(error: BaseException) -> str:
+    """' (raised in FILE, line N, in FUNCTION)': the innermost frame of the traceback that is
+    neither the package's nor an installed library's (a controller or compensator of one's own),
+    or '' when there is none."""
+    own = [f for f in traceback.extract_tb(error.__traceback__)
+           if not Path(f.filename).resolve().is_relative_to(PACKAGE_DIR) and "site-packages" not in f.filename
+           and not f.filename.startswith("<")]
+    return f" (raised in {own[-1].filename}, line {own[-1].lineno}, in {own[-1].name})" if own else ""
+
+
+class _Run:
+    """One run between its chunks: the station, its checks and checkpoints, the samples so far."""
+
+    def __init__(self, scenario: Scenario, name: str, station: Station, context, simulator: Simulator,
+                 t_end: float, out_path: Path | None, controller_spec=None, start_kind: str = "cold"):
+        self.scenario, self.name, self.t_end, self.out_path = scenario, name, t_end, out_path
+        self.station, self.context, self.simulator = station, context, simulator
+        self.meta = _meta(scenario, station, name)
+        self.checkpoints = None
+        if out_path is not None:
+            check_room(out_path, station, scenario, t_end)
+            atomic_write_text(out_path / "scenario.yaml", dump_scenario(scenario))
+            # The run's own system diagram (Graphviz source; the report draws it where dot is installed).
+            atomic_write_text(out_path / "diagram.dot", station.diagram.GetGraphvizString(max_depth=1))
+            head = {"scenario": scenario.name, "controller": name, "duration": t_end}
+            self.checkpoints = Checkpointer(out_path, self.meta, head)
+        self.checks = RunChecks(scenario)
+        self.written = 0  # samples checked (and checkpointed) so far
+        self.checkpoint_wall = 0.0  # the wall time the checks and checkpoints took
+        self.wall0 = None
+        self.start_kind = start_kind  # or "learned": from an earlier run's learned state
+        self.controller_spec = name if controller_spec is None else controller_spec  # for the provenance
+
+    def start(self) -> None:
+        """Starts the wall clock and initialises the simulator."""
+        self.wall0 = time.perf_counter()
+        self.simulator.Initialize()
+
+    def advance(self, changes: list, stop: _StopRequest, chunk: float, checkpoint_period: float,
+                stream) -> tuple[str, str]:
+        """Advances to t_end in chunks; ("failed", problem) when the checks find one, else
+        ("completed", ""). stream: where the progress bar goes, or None."""
+        next_checkpoint = checkpoint_period
+        t = 0.0
+        while t < self.t_end - 1e-12:
+            if stop.requested:
+                raise KeyboardInterrupt
+            t = self._advance_chunk(t, chunk, changes)
+            if t >= next_checkpoint - 1e-12 or t >= self.t_end - 1e-12:
+                next_checkpoint += checkpoint_period
+                problem = self._checkpoint()
+                if problem:
+                    return "failed", problem
+            if stream is not None:
+                _progress(self.context.get_time(), self.t_end, time.perf_counter() - self.wall0, stream)
+        return "completed", ""
+
+    def _advance_chunk(self, t: float, chunk: float, changes: list) -> float:
+        """Advances one chunk (or up to the next fault) and applies the faults now due; the new t."""
+        t = min(t + chunk, self.t_end)
+        if changes and changes[0][0] < t:
+            t = max(changes[0][0], self.context.get_time())
+        self.simulator.AdvanceTo(t)
+        while changes and changes[0][0] <= t + 1e-12:
+            changes.pop(0)[1](self.context)
+        return t
+
+    def _checkpoint(self):
+        """Checks the samples logged since the last checkpoint and writes them; the problem found."""
+        t_ck = time.perf_counter()
+        new = collect_log(self.station, self.context, start=self.written)
+        self.written += len(new["t"])
+        problem = self.checks.check(new)
+        if self.checkpoints is not None:
+            self.checkpoints.write(new, self.context.get_time())
+        self.checkpoint_wall += time.perf_counter() - t_ck
+        return problem
+
+    def finish(self, status: str, reason: str, wall: float) -> dict:
+        """The metrics of the whole log; with out_path, log.npz and metrics.json written."""
+        t_stop = self.context.get_time()
+        log = collect_log(self.station, self.context)
+        metrics = {
+            "scenario": self.scenario.name,
+            "controller": self.name,
+            "status": status,
+            "stopped_at": t_stop,
+            "reason": reason,
+            "duration": self.t_end,
+            "wall_time": wall,
+            "real_time_factor": t_stop / wall if wall > 0 else float("nan"),
+            "checkpoint_wall_time": self.checkpoint_wall,
+            "start": self.start_kind,
+            "provenance": provenance(self.scenario, self.controller_spec),
+        }
+        if log.get("t") is not None and len(log["t"]):
+            metrics.update(compute_metrics(log, self.scenario))
+        else:
+            log["t"] = np.zeros(0)
+        log.update(self.meta)
+        log["meta.learned_state"] = learned_state(self.station, self.context)  # a later run may start from it
+        if self.out_path is not None:
+            try:
+                self._write(log, metrics)
+            except WriteError as e:  # a full or failing disk: what the checkpoints hold stays, and says so
+                self._write_failed(metrics, str(e))
+        return metrics
+
+    def _write(self, log: dict, metrics: dict) -> None:
+        """Writes log.npz and metrics.json, drops the checkpoints and notes out_dir in metrics."""
+        atomic_savez(self.out_path / "log.npz", **log)  # uncompressed: float signals shrink by 12% for 1 s of zlib
+        atomic_write_text(self.out_path / "metrics.json", json.dumps(metrics, indent=2) + "\n")
+        self.checkpoints.remove()  # the whole log is in log.npz now
+        metrics["out_dir"] = str(self.out_path)
+
+    def _write_failed(self, metrics: dict, error: str) -> None:
+        """The run's files could not be written: status failed, the reason naming the file, and
+        metrics.json rewritten in its own blocks (a full disk takes no new file)."""
+        kept = self.checkpoints.last_t if self.checkpoints is not None else 0.0
+        where = f"; the log up to t = {kept:.3f} s is in {self.out_path / 'checkpoint'}" if kept > 0 else ""
+        first = metrics["reason"] if metrics["reason"].startswith("could not write") else error
+        metrics.update(status="failed", reason=first + where, write_failed=True, out_dir=str(self.out_path))
+        text = json.dumps(metrics, indent=2) + "\n"
+        if not rewrite_in_place(self.out_path / "metrics.json", text):
+            try:
+                atomic_write_text(self.out_path / "metrics.json", text)
+            except WriteError:
+                pass  # nothing more can be written: the returned metrics and the message say it
+
+
+def _meta(scenario: Scenario, station: Station, name: str) -> dict:
+    """The log's meta.* entries: what plots and reports read besides the signals."""
+    meta = {"meta.controller": np.array(name), "meta.scenario": np.array(scenario.name),
+            "meta.mu": np.array(contact_mu(scenario)), "meta.scenario_yaml": np.array(dump_scenario(scenario))}
+    sizes = getattr(station.controller.compensator, "hidden", None) if hasattr(station.controller, "compensator") else None
+    if sizes is not None:
+        meta["meta.W_sizes"] = np.array(sizes)
+    if plugins.modules():  # the modules of kinds of one's own: a later report loads them to read the scenario
+        meta["meta.plugin_modules"] = np.array(plugins.modules())
+    return meta

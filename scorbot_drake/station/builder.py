@@ -1,0 +1,362 @@
+"""The one station builder: a scenario (and optionally a controller) in, a Drake Diagram out.
+
+Systems: `plant`, `scene_graph`, `joint_friction`, `ft_sensor` (with sensor noise, a low-pass or
+a dropout, the SensorConditioning after the ideal `ft_sensor_ideal`), `tool_push` with a push
+fault; with a controller also `controller`, `reference` and `controller_actuation` (the C++
+slice of its packed diagnostics that the plant reads); in the hardware mode `encoders`,
+`hold_reading` and `hold_actuation`; with log=True `log_signals` (the Multiplexer in front of the
+one logger, `log`).
+
+Outputs: `plant_state`, `contact_results`, `lambda`, `F_E`, `wrench_D_W` (all three packed,
+`ft_sensor.reading`), `joint_friction`, `friction_energy`; with a controller its outputs
+(`controller.actuation`, `controller.e`, ..., packed `controller.diagnostics`) and the
+reference's (`reference.q_d`, ..., packed `reference.samples`). Inputs: the ports the station
+leaves open, `actuation` without a controller, and those of the pieces StationParts leaves out.
+
+The hardware mode (`hardware.control_period` T > 0; the systems are in hardware.py): the
+controller reads the encoders' `plant_state`, a zero-order hold of the sensor's reading and the
+reference sampled at t_k (lead 0), and its torque reaches the plant through a zero-order hold,
+one sample late.
+
+`build_diagram` builds the station; `add_station` wires the same into a builder of one's own and
+leaves the open ports (Station.inputs) to be fed, as the benchmarks feed their replays.
+Headless unless given a Meshcat (or scenario.visualize is set): then the arm and the contact
+forces are drawn in it as the diagram runs (visualizers.py).
+
+The scenario is read by its sections' names (plant, robot, table, sensor, task, controller,
+hardware, ...): its schema (scenario/schema.py) lies one layer up, where it gathers every part's
+configuration, so the builder imports none of it.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from pydrake.systems.framework import Diagram, DiagramBuilder, InputPort, LeafSystem, OutputPort, PortDataType
+import numpy as np
+from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, Multiplexer, ZeroOrderHold
+
+from ..common.arm import NUM_JOINTS
+from .faults import ToolPush
+from .friction import JointFriction
+from .sampling import EncoderSampler, control_period
+from ..task.reference import ReferenceSource, TaskReference, initial_state
+from ..common.ports import REFERENCE
+from .sensors import ForceTorqueSensor, SensorConditioning, add_force_torque_sensor
+from ..common.ports import READING
+from ..model.surfaces import point_D_surface
+from ..model.world import World, add_world, tip_frame_name
+
+CONTROLLER_INPUTS = ("plant_state", "sensor_reading", "reference")
+"""The controller input ports the station wires, in order."""
+
+
+@dataclass(frozen=True)
+class StationParts:
+    """The pieces of the station, all in by default. A piece left out leaves open the port it
+    fed: Station.inputs holds it under the name below, and build_diagram exports it."""
+
+    friction: bool = True
+    """The joint friction (out: the plant's `applied_generalized_force` is open)."""
+    sensor: bool = True
+    """The F/T sensor (out: the controller's `sensor_reading` is open, or in the hardware mode
+    its hold's input; the plant then computes no reaction forces either)."""
+    reference: bool = True
+    """With a controller, the reference source (out: the controller's `reference` is open)."""
+    diagnostics: bool = True
+    """The plant's actuation sliced from the controller's packed `diagnostics`, which the log
+    records (out: the controller's `actuation` port drives the plant and is logged instead)."""
+    unwired: tuple[str, ...] = ()
+    """Controller input ports (of CONTROLLER_INPUTS) left open, their sources kept."""
+
+    def __post_init__(self):
+        bad = [name for name in self.unwired if name not in CONTROLLER_INPUTS]
+        if bad:
+            raise ValueError(f"parts.unwired = {bad!r} is out of range: allowed {', '.join(CONTROLLER_INPUTS)}")
+
+
+@dataclass
+class Station:
+    """The station's named systems and ports; `diagram` once built (build_diagram)."""
+
+    diagram: Diagram | None
+    world: World
+    joint_friction: JointFriction | None
+    ft_sensor: ForceTorqueSensor | SensorConditioning | None
+    """The system whose outputs are the sensor's reading (with noise, a low-pass or a dropout, the
+    SensorConditioning after the ideal sensor, which is then `ft_sensor_ideal`)."""
+    controller: LeafSystem | None = None
+    reference: ReferenceSource | None = None
+    loggers: dict = field(default_factory=dict)
+    """name -> VectorLogSink (with log: one, "log", that records every logged signal)."""
+    packed: dict = field(default_factory=dict)
+    """logger name -> [(signal name, size), ...]: the signals a logger records, in order, one
+    after the other (`collect_log` splits them back)."""
+    inputs: dict[str, InputPort] = field(default_factory=dict)
+    """The open ports: name -> port (the diagram's inputs once built)."""
+    outputs: dict[str, OutputPort] = field(default_factory=dict)
+    """The signals: name -> port (the diagram's outputs once built)."""
+    visualizer: object | None = None
+    """With a Meshcat, its MeshcatVisualizer (visualizers.py); else None."""
+
+    @property
+    def plant(self):
+        return self.world.plant
+
+
+def actuation_port(builder: DiagramBuilder, controller: LeafSystem):
+    """The port to wire the plant's actuation from. A controller whose packed `diagnostics`
+    output starts with the actuation (a HybridForceController: DIAGNOSTICS) is read through a
+    C++ Demultiplexer of that output, so the plant's step costs no Python callback of its own
+    (the diagnostics are computed once per step anyway, for the log); any other controller
+    through its `actuation` port."""
+    layout = getattr(controller, "DIAGNOSTICS", None)
+    if layout is None or not controller.HasOutputPort("diagnostics") or layout.names[0] != "actuation":
+        return controller.GetOutputPort("actuation")
+    n = layout.size_of("actuation")
+    split = builder.AddNamedSystem(f"{controller.get_name()}_actuation", Demultiplexer([n, layout.size - n]))
+    builder.Connect(controller.GetOutputPort("diagnostics"), split.get_input_port())
+    return split.get_output_port(0)
+
+
+def check_controller_ports(controller: LeafSystem, offered: dict[str, int], actuation_size: int = NUM_JOINTS) -> None:
+    """Raises ValueError if controller lacks a port the station wires, naming the missing ones,
+    the ports the station offers (name -> size) and those the controller declares."""
+    missing = [f"input '{name}'" for name in offered if not controller.HasInputPort(name)]
+    if not controller.HasOutputPort("actuation"):
+        missing.append("output 'actuation'")
+    if not missing:
+        return
+    declared_in = [controller.get_input_port(i).get_name() for i in range(controller.num_input_ports())]
+    declared_out = [controller.get_output_port(i).get_name() for i in range(controller.num_output_ports())]
+    name = controller.get_name() or type(controller).__name__
+    raise ValueError(
+        f"controller '{name}' lacks the port{'s' if len(missing) > 1 else ''} {', '.join(missing)} that the station "
+        "wires; the station offers the inputs "
+        + ", ".join(f"{port} ({size})" for port, size in offered.items())
+        + f" and reads the output actuation ({actuation_size}); the controller declares the inputs "
+        f"{', '.join(declared_in) or 'none'} and the outputs {', '.join(declared_out) or 'none'}")
+
+
+def add_station(builder: DiagramBuilder, scenario, controller: LeafSystem | str | None = None,
+                log: bool | Sequence[str] = False, reference: TaskReference | None = None,
+                parts: StationParts = StationParts(), meshcat=None) -> Station:
+    """Adds the station to builder and wires it (see build_diagram), exports nothing: the open
+    ports are in Station.inputs, the signals in Station.outputs, and Station.diagram is None."""
+    _warn_mass_scale(scenario)
+    return _add_station(builder, scenario, controller, log, reference, parts, meshcat)
+
+
+def build_diagram(scenario, controller: LeafSystem | str | None = None, log: bool | Sequence[str] = False,
+                  reference: TaskReference | None = None, parts: StationParts = StationParts(),
+                  meshcat=None) -> Station:
+    """Builds the station of scenario.
+
+    controller: None (no controller; the plant's actuation is the input `actuation`), a name
+    ("neural", "pd"), or a LeafSystem with the input ports `plant_state`, `sensor_reading`,
+    `reference` and the output port `actuation` (a HybridForceController, or one of your own;
+    a ValueError names what it lacks); the reference is then added and wired to it.
+    log: True records every signal in one logger at scenario.log_period (the plant step if 0),
+    or a sequence of signal names records those. reference: the scenario's TaskReference if one
+    is at hand (its kinematics and its samples are then shared, not built again). parts: the
+    pieces left out (StationParts; all in by default); the ports they fed are diagram inputs.
+    meshcat: a pydrake Meshcat to draw the arm and the contact forces in as the diagram runs
+    (visualizers.add_meshcat_visualizers; scenario.visualize starts one of its own); without either
+    the diagram is headless.
+    """
+    _warn_mass_scale(scenario)
+    builder = DiagramBuilder()
+    station = _add_station(builder, scenario, controller, log, reference, parts, meshcat)
+    for name, port in station.inputs.items():
+        builder.ExportInput(port, name)
+    for name, port in station.outputs.items():
+        builder.ExportOutput(port, name)
+    station.diagram = builder.Build()
+    station.diagram.set_name("scorbot_station")
+    return station
+
+
+def _warn_mass_scale(scenario) -> None:
+    if scenario.robot.mass_scale != 1.0:
+        warnings.warn("robot.mass_scale scales the arm in a context (simulate and prepare do it), not in the "
+                      "diagram's default context: a Simulator of your own runs the nominal masses unless you "
+                      "call world.scale_arm_masses on its context", stacklevel=3)
+
+
+def _add_station(builder, scenario, controller, log, task, parts, meshcat=None) -> Station:
+    task = task or TaskReference(scenario)
+    if isinstance(controller, str):
+        from ..control.registry import make_controller  # the controllers: imported when named
+
+        controller = make_controller(scenario, controller, kinematics=task.kinematics)
+    world = add_world(builder, scenario)
+    plant, model = world.plant, world.model
+    if controller is not None:
+        check_controller_ports(controller, {"plant_state": plant.get_state_output_port(model).size(),
+                                            "sensor_reading": READING.size, "reference": REFERENCE.size},
+                               plant.get_actuation_input_port(model).size())
+    inputs = {}  # the open ports: name -> port
+    friction = sensor = source = None
+    if parts.friction:
+        friction = builder.AddNamedSystem("joint_friction", JointFriction(scenario.joint_friction, scenario.disturbance))
+        builder.Connect(plant.get_state_output_port(model), friction.get_input_port())
+        builder.Connect(friction.GetOutputPort("generalized_force"), plant.get_applied_generalized_force_input_port())
+    else:
+        inputs["applied_generalized_force"] = plant.get_applied_generalized_force_input_port()
+    if parts.sensor:
+        sensor = add_force_torque_sensor(builder, plant, scenario.sensor, time_step=scenario.plant.time_step,
+                                         frame_name=tip_frame_name(scenario), surface=point_D_surface(scenario))
+    if scenario.faults.push_force > 0 and scenario.faults.push_duration > 0:
+        push = builder.AddNamedSystem("tool_push", ToolPush(plant, scenario.faults))
+        builder.Connect(push.get_output_port(), plant.get_applied_spatial_force_input_port())
+    visualizer = None
+    if meshcat is not None or scenario.visualize:
+        from .visualizers import add_meshcat_visualizers, start_meshcat
+
+        visualizer = add_meshcat_visualizers(builder, world, meshcat or start_meshcat(), scenario.plant.time_step)
+    # The default context is the scenario's start: at rest at the path's first point, touching.
+    q0 = initial_state(scenario, task)[0]
+    plant.SetDefaultPositions(model, q0)
+    if controller is None:
+        inputs["actuation"] = plant.get_actuation_input_port(model)
+    else:
+        builder.AddNamedSystem("controller", controller)
+        T = control_period(scenario)
+        if parts.reference:
+            source = builder.AddNamedSystem("reference", ReferenceSource(
+                scenario, task, period=T if T > 0 else scenario.plant.time_step, lead=0 if T > 0 else 1))
+        _wire_controller(builder, scenario, world, sensor, controller, source, q0, parts, inputs)
+    signals = _signals(world, friction, sensor, controller, source)
+    if builder.HasSubsystemNamed("mode_switch"):  # a phased task: the mode, and what drives the plant
+        signals["controller.mode"] = builder.GetSubsystemByName("mode_switch").GetOutputPort("mode")
+        signals["actuation"] = builder.GetSubsystemByName("free_space_law").get_output_port()
+    station = Station(None, world, friction, sensor, controller, source, inputs=inputs, outputs=signals,
+                      visualizer=visualizer)
+    if log:
+        _add_log(builder, scenario, station, parts, log)
+    return station
+
+
+def _wire_controller(builder, scenario, world, sensor, controller, source, q0, parts, inputs) -> None:
+    """Wires the controller to the plant, the sensor and the reference, in the hardware mode
+    through the encoders and the holds; a port without a source, or unwired, goes into inputs."""
+    plant, model = world.plant, world.model
+    T = control_period(scenario)
+    state = plant.get_state_output_port(model)
+    reading = sensor.GetOutputPort("reading") if sensor is not None else None
+    samples = source.GetOutputPort("samples") if source is not None else None
+    into = {name: controller.GetInputPort(name) for name in CONTROLLER_INPUTS}
+    actuation_in = plant.get_actuation_input_port(model)
+    if T > 0:  # the hardware mode: the samplers between the plant and the controller
+        if "plant_state" not in parts.unwired:
+            encoders = builder.AddNamedSystem("encoders", EncoderSampler(scenario.hardware, q0, T))
+            builder.Connect(state, encoders.get_input_port())
+            state = encoders.get_output_port()
+        if "sensor_reading" not in parts.unwired:
+            hold = builder.AddNamedSystem("hold_reading", ZeroOrderHold(T, READING.size))
+            builder.Connect(hold.get_output_port(), into["sensor_reading"])
+            into["sensor_reading"] = hold.get_input_port()
+        hold_u = builder.AddNamedSystem("hold_actuation", ZeroOrderHold(T, NUM_JOINTS))
+        builder.Connect(hold_u.get_output_port(), actuation_in)
+        actuation_in = hold_u.get_input_port()
+    for name, feed in zip(CONTROLLER_INPUTS, (state, reading, samples)):
+        if feed is None or name in parts.unwired:
+            inputs[name] = into[name]
+        else:
+            builder.Connect(feed, into[name])
+    actuation = actuation_port(builder, controller) if parts.diagnostics else controller.GetOutputPort("actuation")
+    if source is not None and sensor is not None and source.reference.plan.phased:  # the whole task (phases.py)
+        actuation = _add_phases(builder, scenario, world, sensor, controller, source, state, actuation)
+    builder.Connect(actuation, actuation_in)
+
+
+def _add_phases(builder, scenario, world, sensor, controller, source, state, actuation):
+    """The mode switch and the free-space law of a phased task between the controller and the
+    plant; returns the port that drives the plant."""
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from ..task.phases import FreeSpaceLaw, ModeSwitch
+    from ..control.registry import effort_limits
+
+    plan = source.reference.plan
+    switch = builder.AddNamedSystem("mode_switch", ModeSwitch(plan, scenario.plant.time_step,
+                                                              plan.t_touch + scenario.task.force_ramp_time))
+    builder.Connect(sensor.GetOutputPort("lambda"), switch.get_input_port())
+    if controller.HasInputPort("mode"):  # the hybrid law: no force error in free space
+        builder.Connect(switch.GetOutputPort("mode"), controller.GetInputPort("mode"))
+        controller.phased = True
+    law = builder.AddNamedSystem("free_space_law", FreeSpaceLaw(scenario.controller.free_space,
+                                                               effort_limits(world.plant), scenario.controller.saturate))
+    f_hat = controller.GetOutputPort("f_hat") if controller.HasOutputPort("f_hat") else \
+        builder.AddSystem(ConstantVectorSource(np.zeros(NUM_JOINTS))).get_output_port()
+    for name, port in (("plant_state", state), ("q_d", source.GetOutputPort("q_d")),
+                       ("qdot_d", source.GetOutputPort("qdot_d")), ("f_hat", f_hat),
+                       ("contact_actuation", actuation), ("blend", switch.GetOutputPort("blend"))):
+        builder.Connect(port, law.GetInputPort(name))
+    return law.get_output_port()
+
+
+def _signals(world, friction, sensor, controller, source) -> dict:
+    """The station's signals: exported name -> output port."""
+    signals = {}
+    for system in (controller, source):
+        if system is not None:
+            for i in range(system.num_output_ports()):
+                port = system.get_output_port(i)
+                signals[f"{system.get_name()}.{port.get_name()}"] = port
+    signals["plant_state"] = world.plant.get_state_output_port(world.model)
+    signals["contact_results"] = world.plant.get_contact_results_output_port()
+    if sensor is not None:
+        for name, _ in READING:
+            signals[name] = sensor.GetOutputPort(name)
+        signals["ft_sensor.reading"] = sensor.GetOutputPort("reading")
+    if friction is not None:
+        signals["joint_friction"] = friction.GetOutputPort("friction")
+        signals["friction_energy"] = friction.GetOutputPort("friction_energy")
+    return signals
+
+
+def _add_log(builder, scenario, station: Station, parts: StationParts, log) -> None:
+    """One logger of the signals (log: True, every one; or their names), through one Multiplexer
+    (one publish event per sample instead of one per signal), packed ports in place of their
+    pieces (the pieces' names come back in collect_log). Why: docs/performance.md."""
+    signals, controller = station.outputs, station.controller
+    packed = {}
+    for packed_name, layout, prefix in (
+        ("controller.diagnostics", getattr(controller, "DIAGNOSTICS", None), "controller."),
+        ("reference.samples", REFERENCE, "reference."),
+        ("ft_sensor.reading", READING, ""),
+    ):
+        if packed_name in signals and layout is not None:
+            packed[packed_name] = [(f"{prefix}{name}", size) for name, size in layout]
+    if isinstance(log, bool):
+        logged = dict(signals)
+        if not parts.diagnostics and "controller.diagnostics" in packed:
+            for name, _ in packed.pop("controller.diagnostics"):  # the actuation port stays, alone
+                if name != "controller.actuation":
+                    del logged[name]
+            del logged["controller.diagnostics"]
+        for name in packed:
+            for piece, _ in packed[name]:
+                del logged[piece]  # logged through the packed port
+    else:
+        log = (log,) if isinstance(log, str) else tuple(log)
+        unknown = [name for name in log if name not in signals]
+        if unknown:
+            raise ValueError(f"log = {unknown!r}: no such signal; the station's signals are {', '.join(signals)}")
+        logged = {name: signals[name] for name in log}
+    entries = [(name, port) for name, port in logged.items()
+               if port.get_data_type() == PortDataType.kVectorValued and port.size() > 0]
+    period = scenario.log_period or scenario.plant.time_step
+    if len(entries) == 1:
+        logger = LogVectorOutput(entries[0][1], builder, period)
+    else:
+        mux = builder.AddNamedSystem("log_signals", Multiplexer([port.size() for _, port in entries]))
+        for i, (_, port) in enumerate(entries):
+            builder.Connect(port, mux.get_input_port(i))
+        logger = LogVectorOutput(mux.get_output_port(), builder, period)
+    logger.set_name("log")
+    station.loggers["log"] = logger
+    station.packed["log"] = [part for name, port in entries for part in packed.get(name, [(name, port.size())])]
