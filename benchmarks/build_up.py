@@ -42,7 +42,7 @@ def build(scenario, controller_name: str, log: dict, stage: str):
     from pydrake.systems.framework import DiagramBuilder
 
     from scorbot_drake.station.builder import StationParts, add_station
-    from scorbot_drake.task.reference import ReferenceSource
+    from scorbot_drake.task.reference_source import ReferenceSource
 
     level = STAGES.index(stage)
     if level == 0:

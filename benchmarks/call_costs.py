@@ -50,7 +50,8 @@ def kinematics_costs(scenario, n: int) -> dict[str, float]:
 
 def adaptive_costs(scenario, n: int) -> dict[str, float]:
     from scorbot_drake.control.adaptive import AdaptiveCompensator, Regressor
-    from scorbot_drake.control.hybrid import THETA1, ControlSignals
+    from scorbot_drake.control.law_kernel import THETA1
+    from scorbot_drake.control import ControlSignals
     from scorbot_drake.model.kinematics import ConstraintKinematics
     from scorbot_drake.common.ports import REFERENCE
     from scorbot_drake.common.ports import READING

@@ -5,7 +5,7 @@
     python benchmarks/contact_surfaces.py --only REGEX [--out FILE]   # the cases whose name matches
 
 What is measured. A tip slides over a compliant hydroelastic body (the Drake shape and pose of a
-`surfaces.PlaneSurface`, `SphereSurface` or `CylinderSurface`, from `shape_and_pose()`), pressed at N = 10 N and slid
+`PlaneSurface`, `SphereSurface` or `CylinderSurface`, from `shape_and_pose()`), pressed at N = 10 N and slid
 at 0.03 and then 0.1 m/s, with Coulomb mu = 0.2 on both geometries. The plant is the project's:
 MultibodyPlantConfig(time_step=0.001, contact_model='hydroelastic', discrete_contact_approximation=
 'lagged' unless a case says 'sap'), Hunt-Crossley dissipation 10 s/m and relaxation_time 0 on both
@@ -107,7 +107,9 @@ from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from scorbot_drake.model import surfaces
+from scorbot_drake.model.surfaces.cylinder import CylinderSurface
+from scorbot_drake.model.surfaces.plane import PlaneSurface
+from scorbot_drake.model.surfaces.sphere import SphereSurface
 
 REPO = Path(__file__).resolve().parent.parent
 PAD_MESH = REPO / "models" / "tip_pad.obj"
@@ -140,11 +142,11 @@ PLANE_TILTED = dict(kind="plane", point=(0.35, 0.0, 0.0), normal=(math.sin(TILT)
 def make_surface(spec: dict):
     k = spec["kind"]
     if k == "plane":
-        return surfaces.PlaneSurface(spec["point"], spec["normal"])
+        return PlaneSurface(spec["point"], spec["normal"])
     if k == "sphere":
-        return surfaces.SphereSurface(center=spec["center"], radius=spec["radius"])
+        return SphereSurface(center=spec["center"], radius=spec["radius"])
     if k == "cylinder":
-        return surfaces.CylinderSurface(point=spec["point"], axis=spec["axis"], radius=spec["radius"], length=spec["length"])
+        return CylinderSurface(point=spec["point"], axis=spec["axis"], radius=spec["radius"], length=spec["length"])
     raise ValueError(f"surface kind {k!r} is out of range: allowed 'plane', 'sphere', 'cylinder'")
 
 

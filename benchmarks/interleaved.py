@@ -48,7 +48,7 @@ def minimal_controller(replay: dict, in_the_loop: bool = False):
     from pydrake.multibody.math import SpatialForce
     from pydrake.systems.framework import LeafSystem
 
-    from scorbot_drake.control.hybrid import INPUTS
+    from scorbot_drake.control.law_kernel import INPUTS
 
     class MinimalController(LeafSystem):
         def __init__(self):

@@ -14,7 +14,8 @@ lambda_err overlaid) and every run's log under DIR/runs/.
 import argparse
 
 import scorbot_drake
-from scorbot_drake.runs.compare import compare, print_progress
+from scorbot_drake.runs.compare import print_progress
+from scorbot_drake.views.studies import draw_study
 
 
 def main():
@@ -27,7 +28,7 @@ def main():
     args = p.parse_args()
 
     scenario = scorbot_drake.load_scenario(args.scenario)
-    result = compare(scenario, args.out, controllers=args.controllers, seeds=args.seeds, duration=args.duration,
+    result = scorbot_drake.compare(scenario, args.out, controllers=args.controllers, seeds=args.seeds, duration=args.duration,
                      progress=print_progress)
     for name, c in result["controllers"].items():
         eps, lam = c["summary"].get("eps_s"), c["summary"].get("eps_lambda")
@@ -36,6 +37,7 @@ def main():
                   f"{c['summary']['completed']} run(s) (spread {eps['std']:.4f})")
         else:
             print(f"{name:12s} did not complete: {c['runs'][0]['reason']}")
+    draw_study(args.out)  # compare.png
     print(f"table: {args.out}/compare.md")
 
 

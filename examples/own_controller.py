@@ -13,8 +13,7 @@ import argparse
 import numpy as np
 
 import scorbot_drake
-from scorbot_drake.control.registry import effort_limits
-from scorbot_drake.control.hybrid import Compensator, HybridForceController
+from scorbot_drake.control import Compensator, HybridForceController, effort_limits
 from scorbot_drake.model.kinematics import ConstraintKinematics
 
 
@@ -42,9 +41,10 @@ def main():
     kinematics = ConstraintKinematics.from_scenario(scenario)
     controller = HybridForceController(kinematics, scenario.controller, GravityCompensator(kinematics),
                                        effort_limits(kinematics.plant))
-    metrics = scorbot_drake.runs.simulate(scenario, controller=controller, duration=args.duration)
+    metrics = scorbot_drake.simulate(scenario, controller=controller, duration=args.duration)
+    after = metrics.get("mean_lambda_err_after_ramp")  # absent from a run shorter than the ramp (figures_absent)
     print(f"gravity model, paper gains: eps_s = {metrics['eps_s']:.4f} rad/s, eps_lambda = {metrics['eps_lambda']:.4f} N, "
-          f"mean lambda_err after the ramp {metrics['mean_lambda_err_after_ramp']:+.3f} N ({metrics['status']})")
+          f"mean lambda_err after the ramp {'-' if after is None else f'{after:+.3f} N'} ({metrics['status']})")
 
 
 if __name__ == "__main__":

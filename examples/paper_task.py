@@ -18,7 +18,7 @@ def main():
     args = p.parse_args()
 
     scenario = scorbot_drake.load_scenario(args.scenario)
-    metrics = scorbot_drake.runs.simulate(scenario, controller="neural", out_dir=args.out, duration=args.duration, progress=True)
+    metrics = scorbot_drake.simulate(scenario, controller="neural", out_dir=args.out, duration=args.duration, progress=True)
     print(f"{scenario.name}: eps_s = {metrics['eps_s']:.4f} rad/s (paper 0.0363), "
           f"eps_lambda = {metrics['eps_lambda']:.4f} N (paper 0.0667), status {metrics['status']}")
     for path in plot_run(args.out, joint=2):

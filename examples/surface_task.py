@@ -12,7 +12,8 @@ times: [0, 5]}}`; docs/scenario.md lists every key.
 import argparse
 
 import scorbot_drake
-from scorbot_drake.task.paths import Circle, Steps
+from scorbot_drake.task.paths import Circle
+from scorbot_drake.task.force_profiles import Steps
 from scorbot_drake.views.plots import plot_path
 from scorbot_drake.runs.run_folder import load_run
 
@@ -30,7 +31,7 @@ def main():
     task.force_profile = Steps(levels=[8.0, 12.0], times=[0.0, 5.0])
     scenario.name = "ball_circle"
 
-    metrics = scorbot_drake.runs.simulate(scenario, controller="neural", out_dir=args.out, duration=args.duration)
+    metrics = scorbot_drake.simulate(scenario, controller="neural", out_dir=args.out, duration=args.duration)
     print(f"{scenario.name}: eps_s = {metrics['eps_s']:.4f} rad/s, eps_lambda = {metrics['eps_lambda']:.4f} N, "
           f"tip error RMS after the ramps {1e3 * metrics['tip_error_rms_after_ramps']:.2f} mm, "
           f"T/lambda sliding {metrics['mean_T_over_lambda_sliding']:.3f}, status {metrics['status']}")

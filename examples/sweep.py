@@ -23,8 +23,10 @@ def main():
     for k_i in args.values:
         scenario = copy.deepcopy(base)
         scenario.controller.K_I = k_i
-        m = scorbot_drake.runs.simulate(scenario, controller="neural", duration=args.duration)
-        print(f"{k_i:8.1f} {m['eps_s']:10.4f} {m['eps_lambda']:11.4f} {m['mean_lambda_err_after_ramp']:+10.4f} {m['status']:>10s}")
+        m = scorbot_drake.simulate(scenario, controller="neural", duration=args.duration)
+        after = m.get("mean_lambda_err_after_ramp")  # absent from a run shorter than the ramp (figures_absent)
+        print(f"{k_i:8.1f} {m['eps_s']:10.4f} {m['eps_lambda']:11.4f} {'-' if after is None else f'{after:+.4f}':>10s} "
+              f"{m['status']:>10s}")
 
 
 if __name__ == "__main__":

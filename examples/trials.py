@@ -8,7 +8,9 @@ reset. Prints each trial's figures beside the paper's, and where the learning cu
 import argparse
 
 import scorbot_drake
+from scorbot_drake.common.paper import PAPER
 from scorbot_drake.runs.trials import run_trials
+from scorbot_drake.views.studies import draw_study
 
 
 def main():
@@ -24,10 +26,13 @@ def main():
 
     def report(k, m):
         laps = "; ".join(f"lap {lap['lap']} {lap['rms_L_s']:.4f} / {lap['rms_lambda_err']:.4f}" for lap in m["laps"])
-        print(f"trial {k} ({m['start']}): eps_s = {m['eps_s']:.4f} rad/s, eps_lambda = {m['eps_lambda']:.4f} N "
-              f"(paper 0.0363 / 0.0667); after the landing {m['eps_lambda_after_landing']:.4f} N; {laps}")
+        landed = m.get("eps_lambda_after_landing")  # absent from a run that ends within the landing
+        paper = f" (paper {PAPER['neural']['eps_s']} / {PAPER['neural']['eps_lambda']})" if m.get("paper_figures_apply") else ""
+        print(f"trial {k} ({m['start']}): eps_s = {m['eps_s']:.4f} rad/s, eps_lambda = {m['eps_lambda']:.4f} N{paper}; "
+              f"after the landing {'-' if landed is None else f'{landed:.4f} N'}; {laps}")
 
     run_trials(scenario, args.controller, args.trials, out_dir=args.out, duration=args.duration, on_trial=report)
+    draw_study(args.out)  # trials.png, the learning curve
     print(f"the learning curve: {args.out}/trials.png; each trial: {args.out}/trial-1 ...")
 
 

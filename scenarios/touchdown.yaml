@@ -1,4 +1,4 @@
-# The whole task (scorbot_drake/phases.py): the tuned preset on the paper's circle, starting 20 mm above the
+# The whole task (scorbot_drake/task/schedule.py): the tuned preset on the paper's circle, starting 20 mm above the
 # path's first point along the surface normal, in free space, held there for 2 s; the approach at
 # a mean 10 mm/s (its last 2 mm thirty times slower, to 1 mm below the surface: a guarded move),
 # the touchdown guarded at 1 N, the laps, then lambda_d ramped down and a lift-off of 20 mm along

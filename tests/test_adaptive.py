@@ -11,7 +11,7 @@ Pinned here:
 - Y is linear in the parameters: Y a equals the inverse dynamics of a plant holding a, for
   physical a1, a2 and a1 + 2 a2;
 - the controller alone: state a_hat (55), a_hat(0) = initial_fraction a_true, outputs and time
-  derivatives equal f_hat = Y a_hat + M_r qr_ddot, u of (P-17) (scorbot_drake/law.py) and
+  derivatives equal f_hat = Y a_hat + M_r qr_ddot, u of (P-17) (scorbot_drake/control/law.py) and
   Gamma Y^T L s from their parts;
 - closed loop without dry friction: the true parameters track better than 0.2 of them.
 """
@@ -31,13 +31,14 @@ from scorbot_drake.control.adaptive import (
     NUM_LINK_PARAMETERS,
     NUM_PARAMETERS,
     VISCOUS,
-    AdaptiveHybridController,
+    AdaptiveCompensator,
     Regressor,
     link_parameters,
     parameter_names,
     parameters_of,
     set_link_parameters,
 )
+from scorbot_drake.control import HybridForceController
 from scorbot_drake.control.registry import controller_names, make_controller
 from scorbot_drake.model.kinematics import ConstraintKinematics
 from scorbot_drake.task.reference import initial_state
@@ -264,7 +265,7 @@ def fix_inputs(ctrl, ctx, rng, q, lam=7.0, lam_d=10.0):
 
 
 def by_hand(s, kin, reg, values, a_hat):
-    """The law (scorbot_drake/law.py) around f_hat = Y a_hat + M_r qr_ddot; Ldot from the full
+    """The law (scorbot_drake/control/law.py) around f_hat = Y a_hat + M_r qr_ddot; Ldot from the full
     10-call `Ldot`, not `Ldot_times`."""
     q, qdot = values["plant_state"][:5], values["plant_state"][5:]
     k = kin.evaluate(q)
@@ -282,7 +283,7 @@ def by_hand(s, kin, reg, values, a_hat):
 def test_registered_with_the_parameters_as_state(setup):
     s, ctrl, ctx = make(setup)
     assert "adaptive" in controller_names()
-    assert isinstance(ctrl, AdaptiveHybridController)
+    assert type(ctrl) is HybridForceController and isinstance(ctrl.compensator, AdaptiveCompensator)
     assert ctx.num_continuous_states() == NUM_PARAMETERS == ctrl.compensator.num_states
     ctrl.SetInitialState(ctx)
     a_true = ctrl.compensator.a_true

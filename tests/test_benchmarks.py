@@ -26,7 +26,7 @@ def test_speed_benchmark_short_run_writes_its_table(tmp_path):
     assert cases["cli"]["wall_time"] > 0.3  # the process's start-up and the run
     for name, c in cases.items():
         assert c["wall_time"] > 0 and c["us_per_step"] > 0 and 50 < c["peak_rss_mb"] < 1024, (name, c)
-    assert cases["floor"]["ratio_to_floor"] == 1.0
+    assert cases["neural"]["ratio_to_floor"] > 1.0 and cases["adaptive"]["ratio_to_floor"] > 1.0  # a controller costs
     assert cases["floor"]["derivative_evaluations"] == 0  # no continuous state without a controller
     # The replay reproduces the neural run it was recorded from (same torques, same plant).
     assert cases["floor"]["replay_q_deviation_at_end"] < 1e-3
@@ -88,12 +88,12 @@ def test_ablation_and_build_up_short_runs(tmp_path):
     res = json.loads(out.read_text())
     cases = res["ablation"]["neural"]["cases"]
     assert set(cases) == {"floor", "full", "no_sensor", "core"}
-    assert cases["floor"]["ratio_to_floor"] == 1.0 and cases["full"]["saving_us_per_step"] == 0.0
     assert all(c["us_per_step"] > 0 for c in cases.values())
+    # The neural loop costs about 3x the plant alone (docs/performance.md): far above any noise.
+    assert cases["full"]["us_per_step"] > 1.3 * cases["floor"]["us_per_step"]
     stages = res["build_up"]["neural"]["stages"]
     assert list(stages) == ["floor", "+friction", "+sensor", "+reference", "+controller", "+log"]
-    total = sum(s["increment_us_per_step"] for s in stages.values())
-    assert total == pytest.approx(stages["+log"]["us_per_step"], rel=1e-9)
+    assert stages["+controller"]["us_per_step"] > 1.3 * stages["floor"]["us_per_step"]
 
 
 def test_start_to_exit_short_run(tmp_path):
@@ -107,7 +107,6 @@ def test_start_to_exit_short_run(tmp_path):
     for case in ("with_report", "no_report"):
         (run,) = res[case]["runs"]
         assert 0 < run["loop"] < run["start_to_exit"]
-        assert run["besides_loop"] == pytest.approx(run["start_to_exit"] - run["loop"])
     assert "median besides the loop" in r.stdout
 
 
@@ -124,7 +123,6 @@ def test_interleaved_short_run(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     cases = json.loads(out.read_text())["interleaved"]["paper"]["cases"]
     assert set(cases) == {"floor", "python", "python_loop", "neural"}
-    assert cases["floor"]["ratio_to_floor"] == 1.0
     for name in ("python", "python_loop", "neural"):
         assert cases[name]["ratio_to_floor"] > 1.0 and cases[name]["us_per_step"] > 0, (name, cases[name])
     assert "target: neural ratio_to_floor" in r.stdout

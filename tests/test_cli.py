@@ -25,9 +25,13 @@ def test_short_simulate_writes_log_and_metrics(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "eps_s" in out and "eps_lambda" in out
     m = json.loads((tmp_path / "metrics.json").read_text())
-    for key in ("eps_s", "eps_lambda", "max_abs_lambda_err_after_ramp", "max_W_fro", "mean_T_over_lambda_sliding",
-                "wall_time", "real_time_factor", "scenario", "status"):
+    for key in ("eps_s", "eps_lambda", "max_W_fro", "mean_T_over_lambda_sliding", "wall_time", "real_time_factor",
+                "scenario", "status"):
         assert key in m, key
+    # 0.3 s ends before the force ramp (1 s): what is measured after it is absent, with why, and no NaN
+    assert "max_abs_lambda_err_after_ramp" not in m and not any(isinstance(v, float) and np.isnan(v) for v in m.values())
+    assert m["figures_absent"]["max_abs_lambda_err_after_ramp"] == "the run ends before the force ramp does (t = 1 s)"
+    assert "not measured: the run ends before the force ramp does (t = 1 s)" in out and "nan" not in out
     assert m["status"] == "completed" and m["scenario"] == "paper"
     log = np.load(tmp_path / "log.npz")
     assert log["t"].size == 301
@@ -53,7 +57,7 @@ def test_reference_command(tmp_path):
     [
         (["simulate", "--scenario", "papr"], "scenario 'papr' not found"),
         (["simulate", "--controller", "nueral", "--duration", "0.1"], "unknown controller 'nueral'"),
-        (["simulate", "--out", "/proc/forbidden/run", "--duration", "0.1"], "cannot be written"),
+        (["simulate", "--out", "/proc/forbidden/run", "--duration", "0.1"], "cannot create the folder"),
         (["simulate", "--duration", "-1"], "duration"),
         (["plot", "/nonexistent/run"], "no run log"),
         (["sweep", "--vary", "table.muu=0:1"], "'muu' is not a field of table"),
@@ -100,8 +104,7 @@ def test_bad_yaml_value_names_key(tmp_path, capsys):
 def test_failed_run_keeps_its_log(tmp_path):
     """A controller of one's own whose f_hat turns NaN at t = 0.2 s: the plant refuses the
     actuation, the run stops there, and the log up to there is written with the reason."""
-    from scorbot_drake.control.registry import effort_limits
-    from scorbot_drake.control.hybrid import Compensator, HybridForceController
+    from scorbot_drake.control import Compensator, HybridForceController, effort_limits
     from scorbot_drake.model.kinematics import ConstraintKinematics
     from scorbot_drake.scenario.schema import load_scenario
 
@@ -191,6 +194,7 @@ def test_set_overrides_keys_checked_as_a_file_s_and_the_papers_figures_only_for_
     with pytest.raises(ScenarioError, match="write KEY=VALUE"):
         with_overrides(s, ["task.laps"])
     assert main(["simulate", "--duration", "0.02", "--quiet"]) == 0
-    assert "(paper: neural 0.0667" in capsys.readouterr().out
+    out = capsys.readouterr().out  # the paper's task, but not whole: no yardstick either
+    assert "paper:" not in out and "the paper's figures: not shown, the first 0.02 s of the task's 21 s" in out
     assert main(["simulate", "--duration", "0.02", "--quiet", "--set", "task.lap_period=12"]) == 0
     assert "paper:" not in capsys.readouterr().out  # another task: the paper's figures are no yardstick

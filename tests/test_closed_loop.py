@@ -42,6 +42,7 @@ def tuned_run(tmp_path_factory):
 def test_paper_run_completes_with_every_signal_logged(paper_run):
     m, log = paper_run
     assert m["status"] == "completed" and m["stopped_at"] == pytest.approx(21.0)
+    assert m["paper_figures_apply"] is True and "paper_figures_note" not in m  # the paper's task, whole
     assert log["t"].size == 21001  # every plant step
     for key in ("plant_state", "lambda", "F_E", "controller.compensator_state", "controller.f_hat", "controller.u_PD",
                 "controller.u_F", "controller.nu", "controller.actuation", "controller.L_s_norm", "reference.q_d",
@@ -118,7 +119,7 @@ def test_without_adaptation_the_motion_error_is_clearly_larger(paper_run):
     s.controller.neural.F_W = 0.0
     m_off = simulate(s, "neural", duration=10.0)
     eps_on = rms(window(paper_run[1], "controller.L_s_norm", 0.0, 10.0))
-    if m_off["status"] == "completed":
-        assert m_off["eps_s"] > 1.5 * eps_on
-    else:
-        assert m_off["status"] == "failed"
+    # Without (P-23) f_hat stays 0: the hybrid PD with the paper's gains, whose arm sags (about
+    # 1.5 rad/s against 0.06 with learning, measured); it still runs to its end.
+    assert m_off["status"] == "completed"
+    assert m_off["eps_s"] > 5 * eps_on

@@ -10,6 +10,7 @@ from scorbot_drake.runs.compare import compare, make_jobs, summarise, table_mark
 from scorbot_drake.common.paper import PAPER
 from scorbot_drake.scenario.schema import load_scenario, scenario_from_text
 from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.views.studies import draw_study
 
 
 def run(label, controller, status="completed", **figures):
@@ -51,6 +52,7 @@ def test_table_puts_the_paper_beside_ours_and_names_a_failure():
     result = {
         "scenario": "paper",
         "duration": 21.0,
+        "paper": PAPER,  # what _result writes for the paper's task run whole
         "controllers": {
             "neural": {"runs": [run("n", "neural", eps_s=0.05, eps_lambda=0.5)]},
             "pd": {"runs": [failed]},
@@ -63,6 +65,11 @@ def test_table_puts_the_paper_beside_ours_and_names_a_failure():
     assert "0.0500" in neural_row and str(PAPER["neural"]["eps_s"]) in neural_row and "completed" in neural_row
     pd_row = next(line for line in md.splitlines() if line.startswith("| pd"))
     assert "failed at t = 1.234 s" in pd_row and "not finite" in pd_row
+    short = dict(result, duration=3.0, paper=None, paper_figures_note="the first 3 s of the task's 21 s")
+    md = table_markdown(short)
+    neural_row = next(line for line in md.splitlines() if line.startswith("| neural"))
+    assert str(PAPER["neural"]["eps_s"]) not in md and "| 0.0500 | - |" in neural_row
+    assert "The paper's figures are not shown: the first 3 s of the task's 21 s." in md
     assert "| pd | 1 | - |" in pd_row  # a failed run's figures are not averaged in
 
 
@@ -78,8 +85,7 @@ def test_bad_arguments_are_refused_before_any_run(tmp_path):
 
 BROKEN = """
 import numpy as np
-from scorbot_drake.control.registry import effort_limits
-from scorbot_drake.control.hybrid import Compensator, HybridForceController
+from scorbot_drake.control import Compensator, HybridForceController, effort_limits
 
 
 class BreaksAtPointThree(Compensator):
@@ -115,7 +121,8 @@ def test_a_short_comparison_in_parallel_with_a_run_that_fails(tmp_path):
     assert saved["controllers"]["broken.make"]["summary"]["completed"] == 0
     md = (out / "compare.md").read_text()
     assert f"failed at t = {broken['stopped_at']:.3f} s" in md
-    assert (out / "compare.png").stat().st_size > 10_000
+    assert not (out / "compare.png").exists()  # the data only: views/studies.py draws it
+    assert draw_study(out) == [out / "compare.png"] and (out / "compare.png").stat().st_size > 10_000
     for label in ("neural_seed0", "neural_seed1", "adaptive", "broken.make"):  # every run keeps its log
         with np.load(out / "runs" / label / "log.npz") as log:
             assert log["t"][-1] > 0.25
@@ -129,7 +136,7 @@ def test_the_papers_claim_neural_tracks_better_than_adaptive_without_dry_frictio
     truth, the plant has the SPEC's Coulomb friction."""
     s = load_scenario("paper")
     assert min(s.joint_friction.coulomb) > 0  # the modelling error of the claim is there
-    result = compare(s, tmp_path, controllers=["neural", "adaptive"], duration=5.0, workers=2, plot=False)
+    result = compare(s, tmp_path, controllers=["neural", "adaptive"], duration=5.0, workers=2)
     neural = result["controllers"]["neural"]["runs"][0]
     adaptive = result["controllers"]["adaptive"]["runs"][0]
     assert neural["status"] == adaptive["status"] == "completed"
@@ -143,7 +150,7 @@ def test_a_comparison_of_trials_gives_the_cold_run_and_the_last_trial(tmp_path):
     trial 1 (cold, the paper's protocol) and trial 2; the PD, which learns nothing, repeats itself
     to the bit, and the neural network's trial 2 starts from what trial 1 learned."""
     result = compare(load_scenario("paper"), tmp_path, controllers=["neural", "pd"], duration=0.3, workers=2,
-                     trials=2, plot=False)
+                     trials=2)
     assert result["trials"] == 2
     neural, pd = (result["controllers"][c]["runs"][0] for c in ("neural", "pd"))
     assert [r["start"] for r in neural["trials"]] == ["cold", "learned"]

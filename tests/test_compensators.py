@@ -1,4 +1,4 @@
-"""The rbf and two_layer compensators (scorbot_drake/compensators.py), each alone: at fixed inputs
+"""The rbf and two_layer compensators (scorbot_drake/control/compensators.py), each alone: at fixed inputs
 the controller's outputs and time derivatives equal their formulas computed here from their
 parts; the RBF centres and widths follow the placement rule; the two-layer V(0) is seeded; the
 scenario refuses their bad keys by name; and a short closed loop on the paper preset completes
@@ -18,7 +18,7 @@ from numpy.testing import assert_allclose
 from scorbot_drake.control import law
 from scorbot_drake.runs.compare import SEEDED_CONTROLLERS, make_jobs
 from scorbot_drake.control.compensators import RBFCompensator, TwoLayerCompensator, reference_ranges
-from scorbot_drake.control.registry import controller_names, make_controller
+from scorbot_drake.control.registry import FORCE_AWARE, ControllerConfig, controller_names, make_controller
 from scorbot_drake.model.kinematics import ConstraintKinematics
 from scorbot_drake.control.neural import PAPER_INPUTS
 from scorbot_drake.task.reference import TaskReference, initial_state
@@ -60,7 +60,7 @@ def fix_inputs(ctrl, ctx, rng, q, lam=7.0, lam_d=10.0):
 
 
 def law_by_hand(s, kin, values, f_hat):
-    """The rest of (P-17) by the law (scorbot_drake/law.py), and x and L s."""
+    """The rest of (P-17) by the law (scorbot_drake/control/law.py), and x and L s."""
     q, qdot = values["plant_state"][:5], values["plant_state"][5:]
     k = kin.evaluate(q)
     c = s.controller
@@ -150,13 +150,17 @@ def test_rbf_input_that_does_not_move_is_left_out(setup):
     assert_allclose(comp.basis(x), comp.basis(y), rtol=0, atol=0)
 
 
-def test_rbf_needs_the_reference_range(setup):
-    from scorbot_drake.control.compensators import RBFHybridController
-    from scorbot_drake.control.registry import effort_limits
+def test_the_registry_places_rbf_over_the_task_reference(setup):
+    """The rbf controller is the hybrid law around RBFCompensator, its box from the task's
+    reference (reference_ranges), which make_controller computes."""
+    from scorbot_drake.control import HybridForceController
 
     s, kin, _ = setup
-    with pytest.raises(ValueError, match="reference_range"):
-        RBFHybridController(kin, s.controller, effort_limits(kin.plant))
+    ctrl = make_controller(s, "rbf", kinematics=kin)
+    want = RBFCompensator(s.controller.rbf, *reference_ranges(s, kin))
+    assert type(ctrl) is HybridForceController and isinstance(ctrl.compensator, RBFCompensator)
+    assert_allclose(ctrl.compensator.lo, want.lo, rtol=0, atol=0)
+    assert_allclose(ctrl.compensator.hi, want.hi, rtol=0, atol=0)
 
 
 # --- two_layer ---------------------------------------------------------------------------------
@@ -359,6 +363,23 @@ def test_k_lambda_is_refused_below_zero_and_warned_above_the_stable_range(name, 
     cfg.k_lambda = -0.1
     with pytest.raises(ScenarioError, match=f"controller.{section}.k_lambda = -0.1 is out of range"):
         validate(s)
-    cfg.k_lambda = 2 * type(cfg).STABLE_K_LAMBDA if math.isfinite(type(cfg).STABLE_K_LAMBDA) else 1e9
+    bound = FORCE_AWARE[section].stable_k_lambda
+    cfg.k_lambda = 2 * bound if math.isfinite(bound) else 1e9
     with pytest.warns(UserWarning, match=f"controller.{section}.k_lambda = .* is above .*the learning may diverge"):
         validate(s)
+
+
+def test_each_force_aware_section_keeps_its_default_bound_and_page():
+    """One config class (ForceAwareConfig) for the four sections, each with its own k_lambda
+    default, its own largest stable value and its own page in the warning."""
+    c = ControllerConfig()
+    got = {name: (type(getattr(c, name)).__name__, getattr(c, name).k_lambda, FORCE_AWARE[name].stable_k_lambda,
+                  FORCE_AWARE[name].measured) for name in FORCE_AWARE}
+    assert got == {"neural_force": ("ForceAwareConfig", 5.0, 7.0, "docs/neural.md"),
+                   "rbf_force": ("ForceAwareConfig", 0.1, 0.8, "docs/compensators.md"),
+                   "two_layer_force": ("ForceAwareConfig", 0.3, 2.0, "docs/compensators.md"),
+                   "adaptive_force": ("ForceAwareConfig", 0.1, 0.3, "docs/adaptive.md")}
+    c.two_layer_force.k_lambda = 2.5
+    with pytest.warns(UserWarning, match=r"^controller.two_layer_force.k_lambda = 2.5 is above 2, the largest found "
+                      r"stable on the paper preset \(less on the tuned one: docs/compensators.md\): the learning"):
+        c.check()

@@ -12,6 +12,7 @@ EXAMPLES = sorted((REPO / "examples").glob("*.py"))
 SHORT = {
     "paper_task.py": ["--duration", "0.5"],
     "own_controller.py": ["--duration", "0.5"],
+    "pressing_controller.py": ["--duration", "0.5"],
     "sweep.py": ["--duration", "0.3", "--values", "0", "100"],
     "compare.py": ["--duration", "0.3", "--seeds", "2"],
     "uncertainty.py": ["--duration", "0.2", "--samples", "2"],

@@ -21,10 +21,12 @@ from scorbot_drake import load_scenario
 from scorbot_drake.task.reference import TaskReference
 from scorbot_drake.task.config import path_angle
 from scorbot_drake.common.checks import config, positive
-from scorbot_drake.control.hybrid import Compensator
-from scorbot_drake.task.paths import Curve, ForceProfile
+from scorbot_drake.control import Compensator
+from scorbot_drake.task.curves import Curve
+from scorbot_drake.task.force_profiles import ForceProfile
 from scorbot_drake.runs.run_folder import load_run
-from scorbot_drake.model.surfaces import Body, Sphere, Surface
+from scorbot_drake.model.surfaces.base import Body, Surface
+from scorbot_drake.model.surfaces.sphere import Sphere
 
 DURATION = 1.0
 
@@ -160,8 +162,8 @@ def test_a_new_surface_from_yaml_runs_as_the_table_moved_to_its_height(tmp_path)
     assert isinstance(mine.surface, Level)
     raised = copy.deepcopy(load_scenario("tuned"))
     raised.table.top_z = 0.01
-    a = scorbot_drake.runs.simulate(mine, controller="neural", duration=DURATION, out_dir=tmp_path / "level")
-    b = scorbot_drake.runs.simulate(raised, controller="neural", duration=DURATION)
+    a = scorbot_drake.simulate(mine, controller="neural", duration=DURATION, out_dir=tmp_path / "level")
+    b = scorbot_drake.simulate(raised, controller="neural", duration=DURATION)
     assert a["status"] == b["status"] == "completed"
     assert a["eps_s"] == pytest.approx(b["eps_s"], rel=0.01)
     assert a["eps_lambda"] == pytest.approx(b["eps_lambda"], rel=0.01)
@@ -173,7 +175,7 @@ def test_a_new_surface_from_yaml_runs_as_the_table_moved_to_its_height(tmp_path)
 
 def test_a_new_path_and_force_profile_are_what_the_run_tracks(tmp_path):
     s = _yaml(tmp_path, "base: tuned\ntask: {path: !Ellipse {axes: [0.04, 0.02]}, force_profile: !CosineRamp {}}\n")
-    m = scorbot_drake.runs.simulate(s, controller="neural", duration=DURATION, out_dir=tmp_path / "run")
+    m = scorbot_drake.simulate(s, controller="neural", duration=DURATION, out_dir=tmp_path / "run")
     assert m["status"] == "completed"
     log = load_run(tmp_path / "run")
     t, lam_d = log["t"], log["reference.lambda_d"].ravel()
@@ -188,15 +190,17 @@ def test_a_new_path_and_force_profile_are_what_the_run_tracks(tmp_path):
 
 def test_a_new_compensator_runs_by_name_in_simulate_and_compare(tmp_path):
     s = load_scenario("paper")
-    model = scorbot_drake.runs.simulate(s, controller="gravity_model", duration=DURATION)
+    model = scorbot_drake.simulate(s, controller="gravity_model", duration=DURATION)
     assert model["status"] == "completed"
-    result = scorbot_drake.runs.compare(s, tmp_path / "cmp", controllers=["gravity_model", "pd"], duration=DURATION,
+    result = scorbot_drake.compare(s, tmp_path / "cmp", controllers=["gravity_model", "pd"], duration=DURATION,
                                    workers=2)
     runs = {name: c["runs"][0] for name, c in result["controllers"].items()}
     assert runs["gravity_model"]["status"] == runs["pd"]["status"] == "completed"
     assert runs["gravity_model"]["eps_s"] == pytest.approx(model["eps_s"], rel=1e-9)  # the same run in a worker
     assert runs["gravity_model"]["eps_s"] < 0.5 * runs["pd"]["eps_s"]  # the model holds the arm's weight
-    assert (tmp_path / "cmp" / "compare.png").is_file()
+    from scorbot_drake.views.studies import draw_study
+
+    assert draw_study(tmp_path / "cmp") == [tmp_path / "cmp" / "compare.png"]
 
 
 def test_registering_a_kind_twice_replaces_it_and_bad_kinds_are_refused():
@@ -250,7 +254,7 @@ def test_a_run_with_a_kind_of_ones_own_is_drawn_later_by_a_fresh_process(tmp_pat
     import sys
 
     s = _yaml(tmp_path, "base: tuned\nsurface: !Level {height: 0.01}\n")
-    assert scorbot_drake.runs.simulate(s, duration=0.1, out_dir=tmp_path / "run")["status"] == "completed"
+    assert scorbot_drake.simulate(s, duration=0.1, out_dir=tmp_path / "run")["status"] == "completed"
     r = subprocess.run([sys.executable, "-m", "scorbot_drake.cli", "plot", str(tmp_path / "run")], capture_output=True,
                        text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-1500:]

@@ -4,7 +4,7 @@ import numpy as np
 from numpy.testing import assert_allclose
 
 from scorbot_drake.station.friction import JointFriction
-from scorbot_drake.station.friction import DisturbanceConfig, JointFrictionConfig, Sinusoid
+from scorbot_drake.station.friction import DisturbanceConfig, JointFrictionConfig, DisturbanceTerm
 
 B = np.array([0.6, 0.8, 0.6, 0.15, 0.1])
 FC = np.array([0.4, 0.6, 0.4, 0.12, 0.08])
@@ -36,8 +36,8 @@ def test_coulomb_saturates_and_is_linear_near_zero():
 
 def test_disturbance_sum_of_sinusoids():
     dist = DisturbanceConfig(
-        sinusoids=[Sinusoid(joint=1, amplitude=0.5, frequency=2.0, phase=0.3), Sinusoid(joint=1, amplitude=0.2, frequency=5.0),
-                   Sinusoid(joint=3, amplitude=0.1, frequency=1.0)]
+        sinusoids=[DisturbanceTerm(joint=1, amplitude=0.5, frequency=2.0, phase=0.3), DisturbanceTerm(joint=1, amplitude=0.2, frequency=5.0),
+                   DisturbanceTerm(joint=3, amplitude=0.1, frequency=1.0)]
     )
     t = 0.37
     gf, _ = eval_ports(JointFriction(JointFrictionConfig(), dist), np.zeros(5), t)

@@ -24,7 +24,7 @@ import pytest
 from pydrake.common.yaml import yaml_dump, yaml_load_data
 
 from scorbot_drake.runs.checkpoint import check_loop_stability
-from scorbot_drake.task.reference import validate_reference
+from scorbot_drake.task.validation import validate_reference
 from scorbot_drake.common.resources import scenario_dir
 from scorbot_drake.scenario.schema import load_scenario
 from scorbot_drake.common.checks import ScenarioError
@@ -166,7 +166,7 @@ def test_every_mutant_runs_or_ends_in_one_line_naming_the_problem(mutants):
         assert "\n" not in message, f"{path.name} ({kind}): not one line:\n{message}"
         assert NAMES_SOMETHING.search(message), f"{path.name} ({kind}): names nothing: {message}"
         outcomes.setdefault(kind, []).append("refused")
-    assert len(mutants) >= 200
+    assert len({path.read_text() for _, path in mutants}) >= 0.6 * N  # mostly different files (176 of 240 here)
     for kind in ("wrong_type", "unknown_key", "non_finite", "broken_yaml", "base_loop"):
         assert outcomes[kind].count("refused") >= 0.8 * len(outcomes[kind]), (kind, outcomes[kind])
     assert 10 <= len(loadable) < len(mutants)  # some mutants are fine (a missing key keeps its default)

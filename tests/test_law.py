@@ -1,5 +1,5 @@
-"""The compiled kernels pinned to the readable law (scorbot_drake/law.py), at random inputs:
-hybrid.py's `_law_signals` (P-11..P-14, P-24), `_law_step` (P-17) and force integral, neural.py's
+"""The compiled kernels pinned to the readable law (scorbot_drake/control/law.py), at random inputs:
+law_kernel.py's `law_signals` (P-11..P-14, P-24), `law_step` (P-17) and force integral, networks.py's
 networks (P-19) and adaptation (P-23); and the Compensator base class, whose evaluate() is
 derived from output() and derivative() and the other way round.
 """
@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from scorbot_drake.control import hybrid
+from scorbot_drake.control import law_kernel
 from scorbot_drake.control import law
-from scorbot_drake.control.hybrid import SIGNALS, Compensator, ControlSignals, NoCompensator
+from scorbot_drake.control.law_kernel import SIGNALS
+from scorbot_drake.control import Compensator, ControlSignals, NoCompensator
 from scorbot_drake.common.ports import DIAGNOSTICS
-from scorbot_drake.control.neural import NeuralCompensator, NeuralForceCompensator, _adaptation, _hidden, _segment_dot
+from scorbot_drake.control.networks import adaptation, hidden_layer, segment_dot
+from scorbot_drake.control.neural import NeuralCompensator, NeuralForceCompensator
 from scorbot_drake.common.ports import REFERENCE
 from scorbot_drake.scenario.schema import load_scenario
 from scorbot_drake.common.ports import READING
@@ -38,8 +40,8 @@ def law_signals(x, reading, reference, kin, gains):
 
 def kernel_signals(x, reading, reference, kin, gains):
     p = np.full(SIGNALS.size, np.nan)
-    hybrid._law_signals(x, reading, reference, hybrid._INPUT_OFFSETS, hybrid.THETA1, kin["L"], kin["J_h"], kin["J_b"],
-                        gains["Lambda"], gains["K_D"], gains["K_F"], p)
+    law_kernel.law_signals(x, reading, reference, law_kernel.INPUT_OFFSETS, law_kernel.THETA1, kin["L"], kin["J_h"],
+                           kin["J_b"], gains["Lambda"], gains["K_D"], gains["K_F"], p)
     return p
 
 
@@ -68,7 +70,7 @@ def test_law_step_kernel_equals_the_law(seed, integral, saturate):
     f_hat = rng.normal(0, 2, 5)
     limits = np.abs(law.control(law_signals(*sample), f_hat, integral)["u"]) * [0.5, 2.0, 0.5, 2.0, 0.9]
     out = np.full(DIAGNOSTICS.size, np.nan)
-    hybrid._law_step(p, f_hat, sample[3]["J_h"], integral, limits, saturate, seed % 2 == 1, out)
+    law_kernel.law_step(p, f_hat, sample[3]["J_h"], integral, limits, saturate, seed % 2 == 1, out)
     want = law.control(law_signals(*sample), f_hat, integral, limits if saturate else None)
     got = DIAGNOSTICS.split(out)
     assert_allclose(got["actuation"], want["u"], **TIGHT)
@@ -87,7 +89,7 @@ def test_law_step_lets_a_nan_through():
     f_hat = np.array([np.nan, 0.0, 0.0, 0.0, 1e6])
     limits = np.nan_to_num(np.abs(law.control(law_signals(*sample), np.zeros(5))["u"])) + 1.0
     out = np.empty(DIAGNOSTICS.size)
-    hybrid._law_step(kernel_signals(*sample), f_hat, sample[3]["J_h"], 0.0, limits, True, False, out)
+    law_kernel.law_step(kernel_signals(*sample), f_hat, sample[3]["J_h"], 0.0, limits, True, False, out)
     want = law.control(law_signals(*sample), f_hat, 0.0, limits)
     assert np.isnan(out[DIAGNOSTICS["actuation"]][0]) and np.isnan(want["u"][0])
     assert_allclose(out[DIAGNOSTICS["saturated"]], want["saturated"], atol=0)
@@ -101,7 +103,7 @@ def test_law_step_lets_a_nan_through():
 @pytest.mark.parametrize("limit", [0.0, 4.0])
 def test_force_integral_equals_the_law(state, lambda_err, fault, limit):
     """K_I = 20: K_I x = 0.4 (not clamped), +-6 (clamped at +-4 when limit = 4), 2."""
-    got = hybrid._integral_term(20.0, limit, state, lambda_err, fault)
+    got = law_kernel.integral_term(20.0, limit, state, lambda_err, fault)
     term, rate = law.force_integral(state, lambda_err, 20.0, limit, fault)
     assert got[0] == term
     assert (lambda_err if got[1] else 0.0) == rate
@@ -128,10 +130,10 @@ def test_network_kernels_equal_the_law(neural_config, inputs, seed):
     assert_allclose(comp.hidden_outputs(x), np.concatenate(sigma), **TIGHT)
     assert_allclose(comp.f_hat(W, x), f_hat, **TIGHT)
     joint = np.repeat(np.arange(5), comp.hidden)
-    assert_allclose(_segment_dot(W, _hidden(x, comp._D_x, comp._b), joint, 5), f_hat, **TIGHT)
+    assert_allclose(segment_dot(W, hidden_layer(x, comp._D_x, comp._b), joint, 5), f_hat, **TIGHT)
     L_s = rng.normal(0, 1, 5)
     want = law.weights_dot(comp.split(W), sigma, L_s, 2.5, 0.3)
-    assert_allclose(_adaptation(W, np.concatenate(sigma), L_s, joint, 2.5, 0.3, np.linalg.norm(L_s)), want, **TIGHT)
+    assert_allclose(adaptation(W, np.concatenate(sigma), L_s, joint, 2.5, 0.3, np.linalg.norm(L_s)), want, **TIGHT)
 
 
 def control_signals(rng):
@@ -222,8 +224,7 @@ def test_a_controller_around_either_way(cls):
     """In the controller: f_hat in u and the state's derivative, the law's, both ways."""
     from conftest import distinct_gains, fix_controller_inputs
 
-    from scorbot_drake.control.registry import effort_limits
-    from scorbot_drake.control.hybrid import HybridForceController
+    from scorbot_drake.control import HybridForceController, effort_limits
     from scorbot_drake.model.kinematics import ConstraintKinematics
     from scorbot_drake.task.reference import initial_state
 

@@ -1,6 +1,7 @@
-"""NeuralHybridController alone: fixed inputs on a context, outputs and time derivatives checked
-against the paper's formulas (P-17, P-19, P-23, P-24) of scorbot_drake/law.py, computed from
-their parts one network at a time (tests/test_law.py pins the kernels to the same law).
+"""The hybrid controller with the neural compensator (`neural`) alone: fixed inputs on a
+context, outputs and time derivatives checked against the paper's formulas (P-17, P-19, P-23,
+P-24) of scorbot_drake/control/law.py, computed from their parts one network at a time
+(tests/test_law.py pins the kernels to the same law).
 
 Gains are set apart from the paper's (and from each other) so that a swapped gain or sign shows.
 """
@@ -60,7 +61,7 @@ def fix_inputs(ctrl, ctx, rng, q, qdot=None, e=None, edot=None, lam=7.0, lam_d=1
 
 
 def by_hand(s, kin, comp: NeuralCompensator, values, W):
-    """The law (scorbot_drake/law.py), one network at a time."""
+    """The law (scorbot_drake/control/law.py), one network at a time."""
     q, qdot = values["plant_state"][:5], values["plant_state"][5:]
     k = kin.evaluate(q)
     c = s.controller

@@ -1,4 +1,4 @@
-"""The neural_force controller (scorbot_drake/neural.py, NeuralForceCompensator): the paper's
+"""The neural_force controller (scorbot_drake/control/neural.py, NeuralForceCompensator): the paper's
 networks with a law that also learns from the force error,
 
     W_j_dot = F_W sigma_j r_j - k_W F_W ||r|| W_j,   r = L s - k_lambda J_h^T lambda_err.

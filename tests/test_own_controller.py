@@ -68,19 +68,21 @@ def test_a_plain_controller_runs_through_simulate_plot_and_report(tmp_path, caps
 
 
 def test_a_plain_controller_runs_in_compare_beside_neural(tmp_path):
-    result = scorbot_drake.runs.compare("paper", tmp_path / "cmp", controllers=["neural", SPEC], duration=DURATION, workers=2)
+    result = scorbot_drake.compare("paper", tmp_path / "cmp", controllers=["neural", SPEC], duration=DURATION, workers=2)
     runs = [r for c in result["controllers"].values() for r in c["runs"]]
     assert {r["status"] for r in runs} == {"completed"} and len(runs) == 2
     assert all(math.isfinite(r["eps_s"]) and math.isfinite(r["eps_lambda"]) for r in runs)
     from scorbot_drake.views.report import write_report
 
-    assert (tmp_path / "cmp" / "compare.png").is_file()
+    from scorbot_drake.views.studies import draw_study
+
+    assert draw_study(tmp_path / "cmp") == [tmp_path / "cmp" / "compare.png"]
     assert write_report(tmp_path / "cmp").is_file()  # one replay per controller, the plain one's too
 
 
 def test_the_station_figures_are_the_laws_own_for_the_papers_controller(tmp_path):
     s = scorbot_drake.load_scenario("paper")
-    m = scorbot_drake.runs.simulate(s, controller="neural", duration=DURATION, out_dir=tmp_path)
+    m = scorbot_drake.simulate(s, controller="neural", duration=DURATION, out_dir=tmp_path)
     log = load_run(tmp_path)
     L_s_norm, lambda_err = station_errors(log, s)
     np.testing.assert_array_equal(L_s_norm, log["controller.L_s_norm"].ravel())

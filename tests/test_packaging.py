@@ -47,6 +47,9 @@ def test_wheel_carries_the_model_and_the_scenarios_and_builds_without_warnings(w
     names = set(zipfile.ZipFile(path).namelist())
     assert {"scorbot_drake/models/scorbot.urdf", "scorbot_drake/models/tip_pad.obj",
             "scorbot_drake/scenarios/paper.yaml", "scorbot_drake/scenarios/ball.yaml"} <= names
+    modules = {p.relative_to(REPO).as_posix() for p in (REPO / "scorbot_drake").rglob("*.py")
+               if "__pycache__" not in p.parts}
+    assert modules - names == set()  # every layer folder's modules (pyproject lists the folders)
     assert "Deprecat" not in output, output[-2000:]
 
 

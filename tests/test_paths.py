@@ -1,4 +1,4 @@
-"""Task paths and force profiles (scorbot_drake.task.paths).
+"""Task paths and force profiles (scorbot_drake.task: curves, polyline, force_profiles).
 
 Pinned: every curve's c' and c'' equal central finite differences of c and c' (h = 1e-5, to 1e-6
 of their scale; the differences' own error is ~1e-9 of it), also at psi = 0 and round every blend's
@@ -19,16 +19,9 @@ import math
 import numpy as np
 import pytest
 
-from scorbot_drake.task.paths import (
-    CircleCurve,
-    FigureEightCurve,
-    ForceProfile,
-    OscillationCurve,
-    PolylineCurve,
-    RampHoldProfile,
-    SinusoidProfile,
-    StepsProfile,
-)
+from scorbot_drake.task.curves import CircleCurve, FigureEightCurve, OscillationCurve
+from scorbot_drake.task.force_profiles import ForceProfile, RampHoldProfile, SinusoidProfile, StepsProfile
+from scorbot_drake.task.polyline import PolylineCurve
 
 TWO_PI = 2.0 * math.pi
 H = 1e-5  # finite-difference step in psi

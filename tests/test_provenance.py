@@ -197,8 +197,7 @@ def test_a_folder_without_room_for_the_log_is_refused_before_the_run(tmp_path):
 
 
 _RAISING = textwrap.dedent('''
-    from scorbot_drake.control.registry import effort_limits
-    from scorbot_drake.control.hybrid import Compensator, HybridForceController
+    from scorbot_drake.control import Compensator, HybridForceController, effort_limits
 
 
     class Buggy(Compensator):

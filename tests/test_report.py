@@ -40,7 +40,8 @@ def test_report_is_one_self_contained_file(paper_report):
     page = paper_report.read_text()
     assert page.count("<iframe") == 1 and "data:image/png;base64," in page
     assert not re.search(r"""(src|href)\s*=\s*["']?https?:""", page)  # nothing fetched from the network
-    assert "0.0363" in page and "0.0667" in page  # the paper's figures beside the run's
+    # 1.5 s of the paper's 21 s task: the paper's figures are not its yardstick, and the page says why
+    assert "0.0363 (neural)" not in page and "not shown: the first 1.5 s of the task&#x27;s 21 s" in page
     assert "eps_s" in page and "scenario" in page
     assert paper_report.stat().st_size < 10e6
 
@@ -114,3 +115,16 @@ def test_a_comparison_report_holds_every_run_with_one_replay_per_controller(tmp_
     assert page.count("<section>") == 3  # the comparison, then each run
     assert page.count("<iframe") == 2
     assert "neural" in page and "pd" in page
+
+
+def test_the_metrics_table_sets_the_papers_figures_beside_the_papers_task_run_whole_only():
+    from scorbot_drake.views.report import _metrics_table
+
+    whole = {"controller": "neural", "status": "completed", "eps_s": 0.0635, "eps_lambda": 5.937,
+             "paper_figures_apply": True}
+    assert "0.0363 (neural)" in _metrics_table(whole) and "0.0667 (neural)" in _metrics_table(whole)
+    short = dict(whole, paper_figures_apply=False, paper_figures_note="the first 3 s of the task's 21 s",
+                 figures_absent={"mean_T_over_lambda_sliding": "no sample slides in contact"})
+    table = _metrics_table(short)
+    assert "0.0363" not in table and "not shown: the first 3 s of the task&#x27;s 21 s" in table
+    assert "mean_T_over_lambda_sliding: no sample slides in contact" in table and "nan" not in table.lower()

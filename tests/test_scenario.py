@@ -4,10 +4,12 @@ import pytest
 
 import warnings
 
-from scorbot_drake.task.paths import Circle, FigureEight, Steps
+from scorbot_drake.task.paths import Circle, FigureEight
+from scorbot_drake.task.force_profiles import Steps
 from scorbot_drake.scenario.schema import Scenario, available_scenarios, dump_scenario, load_scenario
 from scorbot_drake.common.checks import ScenarioError
-from scorbot_drake.model.surfaces import Sphere, Table
+from scorbot_drake.model.surfaces.sphere import Sphere
+from scorbot_drake.model.surfaces.plane import Table
 from scorbot_drake.model.world import Ball, Pad
 
 
@@ -217,7 +219,7 @@ def test_a_flat_file_keeps_its_defaults_and_has_its_typos_refused(tmp_path):
 
 def test_a_field_that_a_config_does_not_have_cannot_be_set():
     s = Scenario()
-    with pytest.raises(AttributeError, match=r"TaskConfig has no field 'radius'.*task\.path"):
+    with pytest.raises(AttributeError, match=r"TaskConfig has no field 'radius' \(its fields: path, "):
         s.task.radius = 0.1
     with pytest.raises(AttributeError, match=r"Table has no field 'kind'"):
         s.surface.kind = "sphere"

@@ -128,3 +128,27 @@ def test_a_controller_missing_ports_is_refused_by_name(paper):
     assert "the output actuation (5)" in msg and "lambda, F_E, theta1d, lambda_d" in msg
     with pytest.raises(ValueError, match=r"output 'actuation'"):
         build_diagram(paper, OldController(actuation=False))
+
+
+def test_a_phased_task_builds_its_controller_phased_and_refuses_one_that_is_not(paper):
+    """The hybrid law reads its `mode` input only when built with phased=True: a named
+    controller is built so where the station wires the phases (a task with an approach, its
+    sensor and reference in), and a controller given as a system must say it is."""
+    from scorbot_drake.control import HybridForceController, NoCompensator, effort_limits
+    from scorbot_drake.model.kinematics import ConstraintKinematics
+
+    touchdown = load_scenario("touchdown")
+    assert build_diagram(touchdown, "pd").controller.phased
+    assert not build_diagram(paper, "pd").controller.phased
+    assert not build_diagram(touchdown, "pd", parts=StationParts(sensor=False)).controller.phased
+    kin = ConstraintKinematics.from_scenario(touchdown)
+
+    def own(phased):
+        return HybridForceController(kin, touchdown.controller, NoCompensator(), effort_limits(kin.plant), phased=phased)
+
+    assert build_diagram(touchdown, own(True)).controller.phased
+    with pytest.raises(ValueError, match=r"phased=True"):
+        build_diagram(touchdown, own(False))
+    with pytest.raises(ValueError, match=r"no phases to wire"):
+        build_diagram(paper, HybridForceController(kin, paper.controller, NoCompensator(), effort_limits(kin.plant),
+                                                   phased=True))

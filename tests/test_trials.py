@@ -39,7 +39,10 @@ def test_landing_figures_are_their_definitions():
     assert m["eps_lambda_after_landing"] == rms(lam_err[after])
     assert m["landing_share_of_eps_lambda"] == pytest.approx(np.sum(lam_err[~after] ** 2) / np.sum(lam_err**2))
     never = landing_figures(t, np.zeros_like(t), L_s, lam_err)  # no contact: no landing to speak of
-    assert list(never) == ["first_contact_time"] and np.isnan(never["first_contact_time"])
+    assert list(never) == ["figures_absent"]  # none of the four, each with why
+    assert set(never["figures_absent"]) == {"first_contact_time", "eps_s_after_landing", "eps_lambda_after_landing",
+                                            "landing_share_of_eps_lambda"}
+    assert never["figures_absent"]["first_contact_time"] == "no contact: lambda never rose above 0.5 N"
 
 
 def test_the_paper_run_lands_in_its_first_samples_and_the_landing_carries_its_share(tmp_path):
@@ -99,7 +102,9 @@ def test_trial_two_starts_from_what_trial_one_learned(tmp_path):
     summary = json.loads((out / "trials.json").read_text())
     assert [r["trial"] for r in summary["trials"]] == [1, 2] and summary["first_start"] == "cold"
     assert summary["trials"][1]["eps_s"] == results[1]["eps_s"]
-    assert (out / "trials.png").stat().st_size > 10_000
+    from scorbot_drake.views.studies import draw_study
+
+    assert draw_study(out) == [out / "trials.png"] and (out / "trials.png").stat().st_size > 10_000
 
 
 def test_cli_trials_and_a_refused_warm_start(tmp_path, saved):

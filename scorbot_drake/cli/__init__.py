@@ -17,7 +17,7 @@ Commands:
   press   the arm held by a constant (statics) torque presses on the table; prints the
           measured force beside the commanded one.
   slide   the tip on the contact rig, pressed at 10 N and slid; prints T/N beside mu.
-  controllers  the controllers by name (registry.py), each with what its f_hat is.
+  controllers  the controllers by name (control/registry.py), each with what its f_hat is.
   keys    every scenario key with its type, default and meaning (docs/scenario.md).
 """
 

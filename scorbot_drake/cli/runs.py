@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 from pathlib import Path
 
 from ..common.paper import PAPER
-from ..control.registry import CONTROLLERS
+from ..control.registry import CONTROLLERS, default_controllers
 from ..scenario.schema import load_scenario, with_overrides
 from ..common.checks import ScenarioError
 
@@ -16,8 +15,8 @@ def _add_runs(sub) -> None:
     """simulate and compare."""
     s = sub.add_parser("simulate", help="run the closed loop on the task")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
-    s.add_argument("--controller", default="neural", help=f"{', '.join(CONTROLLERS)} (see `scorbot-drake "
-                   "controllers`) or FILE.py:FUNCTION for one's own")
+    s.add_argument("--controller", default=default_controllers("simulate")[0],
+                   help=f"{', '.join(CONTROLLERS)} (see `scorbot-drake controllers`) or FILE.py:FUNCTION for one's own")
     s.add_argument("--out", default=None, help="output folder for log.npz and metrics.json")
     s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -36,8 +35,9 @@ def _add_runs(sub) -> None:
     s = sub.add_parser("compare", help="the controllers side by side on the same task")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
     s.add_argument("--out", default="out/compare", help="output folder (default out/compare)")
-    s.add_argument("--controllers", nargs="+", default=["neural", "adaptive", "pd"],
-                   help=f"any of {', '.join(CONTROLLERS)} or FILE.py:FUNCTION (default: neural adaptive pd)")
+    s.add_argument("--controllers", nargs="+", default=list(default_controllers("compare")),
+                   help=f"any of {', '.join(CONTROLLERS)} or FILE.py:FUNCTION "
+                   f"(default: {' '.join(default_controllers('compare'))})")
     s.add_argument("--seeds", type=int, default=1, help="neural runs, one per seed of D (default 1)")
     s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
     s.add_argument("--workers", type=int, default=None, help="processes at once (default: the cores)")
@@ -55,6 +55,7 @@ def _cmd_simulate(args) -> int:
     from ..runs.simulate import simulate
 
     scenario = with_overrides(load_scenario(args.scenario), args.set)
+    _check_before_set_up(args)
     print(f"scenario {scenario.name}, controller {args.controller}" + (f", first {args.duration} s" if args.duration else ""))
     if args.trials != 1:
         return _cmd_trials(scenario, args)
@@ -69,7 +70,7 @@ def _cmd_simulate(args) -> int:
     try:
         m = simulate(scenario, controller=args.controller, out_dir=args.out, duration=args.duration,
                      progress=not args.quiet, meshcat=meshcat, learned_state=learned)
-        print(summary(m, papers_task=is_papers_task(scenario)))
+        print(summary(m))
         if not args.out:
             print("  nothing saved: give --out DIR for the log, the metrics, the figures and the report")
         elif not args.no_report and not m.get("write_failed"):
@@ -124,8 +125,9 @@ def _cmd_compare(args) -> int:
     from ..runs.compare import compare, print_progress
 
     scenario = with_overrides(load_scenario(args.scenario), args.set)
+    _check_before_set_up(args)
     print(f"scenario {scenario.name}: {', '.join(args.controllers)}"
-          + (f", the networks for {args.seeds} seeds" if args.seeds > 1 and ({"neural", "neural_force"} & set(args.controllers)) else "")
+          + (f", the networks for {args.seeds} seeds" if args.seeds > 1 and _seeds_networks(args.controllers) else "")
           + (f", first {args.duration} s" if args.duration else "") + f", out {args.out}")
     try:
         result = compare(scenario, args.out, controllers=args.controllers, seeds=args.seeds, duration=args.duration,
@@ -148,6 +150,23 @@ def _cmd_compare(args) -> int:
     return 0
 
 
+def _seeds_networks(controllers) -> bool:
+    """Whether `--seeds` steps the paper's networks' seed (controller.neural.seed, the registry's
+    seed_section) for one of the controllers."""
+    return any(getattr(CONTROLLERS.get(name), "seed_section", None) == "neural" for name in controllers)
+
+
+def _check_before_set_up(args) -> None:
+    """What the arguments alone can refuse, before any header or set-up: the run's length and
+    whether the output folder can be made and written (nothing is made here)."""
+    from ..runs.out_dir import check_out_dir
+
+    if args.duration is not None and not args.duration > 0:
+        raise ScenarioError(f"--duration {args.duration:g} is out of range: allowed a number > 0 [s]")
+    if args.out:
+        check_out_dir(Path(args.out), create=False)
+
+
 def _live_meshcat(scenario, args):
     """The Meshcat of `simulate --meshcat`, the run paced to real time unless --set gives a pace."""
     from ..station.visualizers import start_meshcat
@@ -164,7 +183,7 @@ def keep_open(meshcat) -> None:
 
 
 def _figure_drawers():
-    """The processes that draw the run's figures while it runs its loop (drawing.py), or None
+    """The processes that draw the run's figures while it runs its loop (views/drawing.py), or None
     where they cannot be started (the figures are then drawn after the loop, here)."""
     from ..views.drawing import FigureDrawers
 
@@ -203,45 +222,43 @@ def _note_failed_step(metrics_path: Path, step: str, reason: str) -> None:
         pass  # no metrics to note it in: the message above is all there is
 
 
-def is_papers_task(scenario) -> bool:
-    """The paper's task: its surface, tip and task as scenarios/paper.yaml has them (the gains
-    and the rest may differ), where the paper's figures are the ones to stand beside."""
-    paper = load_scenario("paper")
-
-    def section(x):
-        return type(x).__name__, dataclasses.asdict(x)
-
-    return all(section(getattr(scenario, k)) == section(getattr(paper, k)) for k in ("surface", "tip", "task"))
-
-
-def summary(m: dict, papers_task: bool = True) -> str:
+def summary(m: dict) -> str:
+    """The run's figures in a few lines; the paper's beside them only where they describe the run
+    (metrics paper_figures_apply: the paper's task run whole), and a figure the run has no
+    samples for left out, with why (metrics.json's figures_absent)."""
     offset = m.get("mean_lambda_err_after_ramp", 0.0) < -1.0  # (P-29)'s signature: the weight left to the force loop
     why = ("; ours is larger with the paper's gains: its law leaves the arm's weight along J_h^T to the force loop, "
            "docs/results.md") if offset else ""
     paper_s, paper_l = ("   (paper: " + ", ".join(f"{c} {f['eps_s']}" for c, f in PAPER.items()) + ")",
                         "       (paper: " + ", ".join(f"{c} {f['eps_lambda']}" for c, f in PAPER.items()) + f"{why})"
-                        ) if papers_task else ("", "")
-    lines = [
-        f"  status      {m['status']} at t = {m['stopped_at']:.3f} s" + (f" ({m['reason']})" if m["reason"] else ""),
-        f"  eps_s       {m.get('eps_s', float('nan')):.4f} rad/s{paper_s}",
-        f"  eps_lambda  {m.get('eps_lambda', float('nan')):.4f} N{paper_l}",
-        f"  max |lambda_err| after the ramp {m.get('max_abs_lambda_err_after_ramp', float('nan')):.4f} N, "
-        f"mean {m.get('mean_lambda_err_after_ramp', float('nan')):+.4f} N",
-        f"  T/lambda sliding {m.get('mean_T_over_lambda_sliding', float('nan')):.4f}",
-    ]
+                        ) if m.get("paper_figures_apply") else ("", "")
+    lines = [f"  status      {m['status']} at t = {m['stopped_at']:.3f} s" + (f" ({m['reason']})" if m["reason"] else "")]
+    if "eps_s" in m:
+        lines += [f"  eps_s       {m['eps_s']:.4f} rad/s{paper_s}", f"  eps_lambda  {m['eps_lambda']:.4f} N{paper_l}"]
+    if "max_abs_lambda_err_after_ramp" in m:
+        lines.append(f"  max |lambda_err| after the ramp {m['max_abs_lambda_err_after_ramp']:.4f} N, "
+                     f"mean {m['mean_lambda_err_after_ramp']:+.4f} N")
+    if "mean_T_over_lambda_sliding" in m:
+        lines.append(f"  T/lambda sliding {m['mean_T_over_lambda_sliding']:.4f}")
     if "tip_error_rms_after_ramps" in m:
         lines.append(f"  after the ramps: lambda_err RMS {m['rms_lambda_err_after_ramps']:.4f} N, max "
                      f"{m['max_abs_lambda_err_after_ramps']:.4f} N; tip error RMS "
                      f"{1e3 * m['tip_error_rms_after_ramps']:.3f} mm, max {1e3 * m['tip_error_max_after_ramps']:.3f} mm")
-    if "touchdown_overshoot" in m:  # a phased task (phases.py): its paper figures are the tracking phase's
-        lines.append(f"  touchdown at t = {m['touchdown_time']:.3f} s: overshoot {100 * m['touchdown_overshoot']:.1f}% of "
-                     f"lambda_d, within 10% after {m['touchdown_settle_time']:.3f} s"
+    if "touchdown_time" in m:  # a phased task (task/schedule.py): its paper figures are the tracking phase's
+        lines.append(f"  touchdown at t = {m['touchdown_time']:.3f} s: peak {m['touchdown_peak_force']:.2f} N against "
+                     f"lambda_d {m['touchdown_target_force']:.2f} N there (+{m['touchdown_excess_force']:.2f} N), within "
+                     f"10% of the held force after {m['touchdown_settle_time']:.3f} s"
                      + (f"; lift-off: the force gone {m['liftoff_time_to_zero_force']:.2f} s into the release, the "
                         f"tip {1e3 * m['final_tip_height']:.1f} mm above the surface at the end"
                         if "liftoff_time_to_zero_force" in m else ""))
     if "max_W_fro" in m:
         lines.append(f"  max ||W||_F {m['max_W_fro']:.4f}")
     lines.append(f"  wall {m['wall_time']:.1f} s, {m['real_time_factor']:.2f}x real time")
+    if m.get("paper_figures_note"):
+        lines.append(f"  the paper's figures: not shown, {m['paper_figures_note']}")
+    absent = sorted(set(m.get("figures_absent", {}).values()))
+    if absent:
+        lines.append(f"  not measured: {'; '.join(absent)} (metrics.json figures_absent)")
     if m.get("out_dir"):
         lines.append(f"  written: {m['out_dir']}/log.npz, {m['out_dir']}/metrics.json")
     return "\n".join(lines)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..control.registry import CONTROLLERS
+from ..control.registry import CONTROLLERS, default_controllers
 from ..scenario.schema import load_scenario
 from .runs import keep_open
 
@@ -28,8 +28,9 @@ def _add_studies(sub) -> None:
                    help="scenario fields to draw uniformly, e.g. table.mu=0.1:0.4 robot.mass_scale=0.8:1.2")
     s.add_argument("--samples", type=int, default=10, help="scenarios to draw (default 10)")
     s.add_argument("--out", default="out/sweep", help="output folder (default out/sweep); a sweep resumes there")
-    s.add_argument("--controllers", nargs="+", default=["neural", "adaptive"],
-                   help=f"any of {', '.join(CONTROLLERS)} or FILE.py:FUNCTION (default: neural adaptive)")
+    s.add_argument("--controllers", nargs="+", default=list(default_controllers("sweep")),
+                   help=f"any of {', '.join(CONTROLLERS)} or FILE.py:FUNCTION "
+                   f"(default: {' '.join(default_controllers('sweep'))})")
     s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
     s.add_argument("--address", default=None, help="a Dask scheduler, tcp://host:8786 (default: the local cores)")
     s.add_argument("--workers", type=int, default=None, help="local processes at once (default: the cores)")
@@ -71,7 +72,7 @@ def _cmd_replay(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from ..runs.sweep import sweep
+    from ..runs.sweep import HEAD_TO_HEAD, sweep
 
     scenario = load_scenario(args.scenario)
 
@@ -97,8 +98,9 @@ def _cmd_sweep(args) -> int:
         eps = c.get("eps_s")
         print(f"  {name:9s} {c['completed']}/{c['runs']} completed" + (f", eps_s median {eps['median']:.4f} "
               f"(p25 {eps['p25']:.4f}, p75 {eps['p75']:.4f})" if eps else ""))
-    if "neural_wins_eps_s" in summary:
-        w = summary["neural_wins_eps_s"]
-        print(f"  neural has the lower eps_s on {w['neural_lower']} of {w['samples_with_both']} samples")
+    ours = HEAD_TO_HEAD[0]
+    if f"{ours}_wins_eps_s" in summary:
+        w = summary[f"{ours}_wins_eps_s"]
+        print(f"  {ours} has the lower eps_s on {w[f'{ours}_lower']} of {w['samples_with_both']} samples")
     print(f"  wrote {args.out}/rows.csv, summary.json, summary.png")
     return 0

@@ -52,7 +52,7 @@ def _cmd_plot(args) -> int:
 
 def _cmd_reference(args) -> int:
     from ..views.plots import plot_reference
-    from ..task.reference import validate_reference, write_reference
+    from ..task.validation import validate_reference, write_reference
 
     scenario = load_scenario(args.scenario)
     if not args.out and not args.plot:

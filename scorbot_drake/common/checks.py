@@ -74,6 +74,20 @@ def integer(value, key, lo: int, hi: int | None = None) -> None:
     require(ok, key, f"an integer {lo} to {hi}" if hi is not None else f"an integer >= {lo}", value)
 
 
+def built(key: str, config_object, make):
+    """make(), its refusal of the arguments (a ValueError) raised again as a ScenarioError named
+    by the scenario key and the config's YAML tag: `task.path.radius = -1 is out of range ...
+    (!Circle)` when the message starts with a field of the config, else `task.path !Polyline: ...`."""
+    try:
+        return make()
+    except ValueError as e:
+        message, tag = str(e), type(config_object).__name__
+        field_name = message.split(" ", 1)[0].split("[", 1)[0]
+        if field_name in config_object.__dataclass_fields__:
+            raise ScenarioError(f"{key}.{message} (!{tag})") from None
+        raise ScenarioError(f"{key} !{tag}: {message}") from None
+
+
 def config(cls):
     """`dataclasses.dataclass`, with each field's type resolved from its annotation, so that a
     config class in a module with `from __future__ import annotations` still gives Drake's YAML

@@ -31,7 +31,7 @@ v1 = (qdot + qr_dot) / 2 and v2 = (qdot - qr_dot) / 2:
     ID(q, v1, qr_ddot; gravity) - ID(q, v2, 0) = M qr_ddot + C(q, qdot) qr_dot + G(q).
 
 `Regressor.links` evaluates it by a compiled Newton-Euler regressor over the plant's own joint
-axes and body frames (scorbot_drake/regressor_kernel.py); `Regressor.links_autodiff` is the same
+axes and body frames (scorbot_drake/control/regressor.py); `Regressor.links_autodiff` is the same
 Y from Drake's CalcInverseDynamics on an AutoDiffXd copy of the arm plant, the reference the
 tests hold the compiled one to.
 """
@@ -52,10 +52,11 @@ from pydrake.multibody.tree import (
     UnitInertia_,
 )
 
-from .hybrid import THETA1, Compensator, ControlSignals, HybridForceController
+from .law_kernel import THETA1
+from .compensator import Compensator, ControlSignals
 from ..model.kinematics import ConstraintKinematics
 from ..common.arm import NUM_JOINTS
-from ..common.checks import config, check_finite, learning_gain, nonneg
+from ..common.checks import config, check_finite, nonneg
 from .regressor import ChainRegressor, christoffel_regressor
 from ..common.arm import FLANGE_BODY, JOINT_NAMES, TOOL_BODY
 
@@ -71,21 +72,6 @@ class AdaptiveConfig:
     def check(self, key: str = "controller.adaptive") -> None:
         nonneg(self.Gamma, f"{key}.Gamma")
         check_finite(self.initial_fraction, f"{key}.initial_fraction")
-
-
-@config
-class AdaptiveForceConfig:
-    """The adaptive_force controller: the model-based compensator (controller.adaptive) adapted by
-    a_hat_dot = Gamma Y^T r with the force-aware r = L s - k_lambda J_h^T lambda_err."""
-
-    k_lambda: float = 0.1
-    """The force error's weight in the adaptation [(rad/s) / (N m)]; 0 is adaptive's own law.
-    Above STABLE_K_LAMBDA a warning (docs/adaptive.md gives the range measured)."""
-
-    STABLE_K_LAMBDA = 0.3  # the largest found stable: benchmarks/force_aware.py
-
-    def check(self, key: str = "controller.adaptive_force") -> None:
-        learning_gain(self.k_lambda, f"{key}.k_lambda", self.STABLE_K_LAMBDA, "docs/adaptive.md")
 
 
 LINK_BODIES = ("turret", "upper_arm", "forearm", "wrist_pitch_link", FLANGE_BODY)
@@ -224,7 +210,7 @@ class Regressor:
 
     def links(self, q, qdot, qr_dot, qr_ddot) -> np.ndarray:
         """Y_links (5 x 50): Y_links a_links = M qr_ddot + C(q, qdot) qr_dot + G(q), the reflected
-        inertia left out; by the compiled Newton-Euler regressor (scorbot_drake/regressor_kernel.py)."""
+        inertia left out; by the compiled Newton-Euler regressor (scorbot_drake/control/regressor.py)."""
         return self._chain.christoffel(q, qdot, qr_dot, qr_ddot)
 
     def links_autodiff(self, q, qdot, qr_dot, qr_ddot) -> np.ndarray:
@@ -255,7 +241,7 @@ class Regressor:
         return self.compute(q, qdot, qr_dot, qr_ddot) @ np.asarray(a, float) + self.known_torque(qr_ddot)
 
 
-# --- the compensator and the controller ------------------------------------------------------
+# --- the compensator ---------------------------------------------------------------------------
 
 
 @njit(cache=True)
@@ -319,18 +305,3 @@ class AdaptiveCompensator(Compensator):
 
     def _features(self, sig: ControlSignals, kinematics: ConstraintKinematics):
         return sig.features if sig.features is not None else self.features(sig, kinematics)
-
-
-class AdaptiveHybridController(HybridForceController):
-    """The hybrid law (P-17) with the adaptive model-based compensator (SPEC section 5).
-
-    Its continuous state is a_hat (55 parameters, `parameter_names()`), then int lambda_err if
-    K_I > 0. a_true comes from the controller's own arm plant (the plant's URDF) and `viscous`
-    (the scenario's joint_friction.viscous).
-    """
-
-    def __init__(self, kinematics: ConstraintKinematics, config, effort_limits, viscous,
-                 profile: bool = False, k_lambda: float = 0.0):
-        compensator = AdaptiveCompensator(Regressor(kinematics.plant), config.adaptive, viscous, k_lambda)
-        super().__init__(kinematics, config, compensator, effort_limits, profile)
-

@@ -1,7 +1,7 @@
 """Two more compensators of the one hybrid law (P-17): Gaussian RBF networks, and a two-layer
-network with both layers tuned. Each is a `hybrid.Compensator`, with its controller class and its
-config (RBFConfig, TwoLayerConfig) in this module (derivation and measurements:
-docs/compensators.md).
+network with both layers tuned. Each is a `Compensator` (compensator.py), with its config
+(RBFConfig, TwoLayerConfig) in this module; the registry builds the law around it (derivation
+and measurements: docs/compensators.md).
 
 Notation: x = [e, edot, theta1d, theta1d_dot, theta1d_ddot] (20, sig.x; theta1 = (q1, q3, q4,
 q5)), r = L s (5, the reduced-coordinate error the law (P-17) feeds back; Lewis et al.'s r),
@@ -66,16 +66,17 @@ from dataclasses import field
 
 import numpy as np
 
-from .hybrid import Compensator, ControlSignals, HybridForceController
+from .compensator import Compensator, ControlSignals
 from ..model.kinematics import ConstraintKinematics
-from .neural import ED, ONE, PAPER_INPUTS, TD, E, _adaptation, _segment_dot
+from .networks import adaptation, segment_dot
+from .neural import ED, ONE, PAPER_INPUTS, TD, E
 from ..common.arm import NUM_JOINTS
-from ..common.checks import config, integer, learning_gain, nonneg, positive, require
+from ..common.checks import config, integer, nonneg, positive, require
 
 
 @config
 class RBFConfig:
-    """The rbf controller (scorbot_drake/compensators.py): one Gaussian radial-basis network per
+    """The rbf controller (scorbot_drake/control/compensators.py): one Gaussian radial-basis network per
     joint, f_hat_j = W_j^T phi_j(x_j), on the paper's inputs x_j (neural.PAPER_INPUTS), with
     fixed centres spread over the box the task's reference spans and W_j adapted by (P-23)."""
 
@@ -109,23 +110,8 @@ class RBFConfig:
 
 
 @config
-class RBFForceConfig:
-    """The rbf_force controller: the rbf networks (controller.rbf) adapted by the force-aware
-    r = L s - k_lambda J_h^T lambda_err in place of L s (ControlSignals.learning_signal)."""
-
-    k_lambda: float = 0.1
-    """The force error's weight in the adaptation [(rad/s) / (N m)]; 0 is rbf's own law. Above
-    STABLE_K_LAMBDA a warning (docs/compensators.md gives the range measured)."""
-
-    STABLE_K_LAMBDA = 0.8  # the largest found stable: benchmarks/force_aware.py
-
-    def check(self, key: str = "controller.rbf_force") -> None:
-        learning_gain(self.k_lambda, f"{key}.k_lambda", self.STABLE_K_LAMBDA, "docs/compensators.md")
-
-
-@config
 class TwoLayerConfig:
-    """The two_layer controller (scorbot_drake/compensators.py): one network for all joints,
+    """The two_layer controller (scorbot_drake/control/compensators.py): one network for all joints,
     f_hat = W^T sigma(V^T xbar), both layers tuned by the law of Lewis, Yesildirek and Liu
     (IEEE Trans. Neural Networks 7(2), 1996) with L s in place of their r."""
 
@@ -148,21 +134,6 @@ class TwoLayerConfig:
         positive(self.V_init, f"{key}.V_init")
         for name in ("F", "G", "kappa"):
             nonneg(getattr(self, name), f"{key}.{name}")
-
-
-@config
-class TwoLayerForceConfig:
-    """The two_layer_force controller: the two-layer network (controller.two_layer) tuned with the
-    force-aware r = L s - k_lambda J_h^T lambda_err in place of L s (its e-modification on ||r||)."""
-
-    k_lambda: float = 0.3
-    """The force error's weight in the tuning [(rad/s) / (N m)]; 0 is two_layer's own law. Above
-    STABLE_K_LAMBDA a warning (docs/compensators.md gives the range measured)."""
-
-    STABLE_K_LAMBDA = 2.0  # the largest found stable: benchmarks/force_aware.py
-
-    def check(self, key: str = "controller.two_layer_force") -> None:
-        learning_gain(self.k_lambda, f"{key}.k_lambda", self.STABLE_K_LAMBDA, "docs/compensators.md")
 
 
 RBF_INPUTS = [[i for i in ix if i != ONE] for ix in PAPER_INPUTS]
@@ -283,30 +254,17 @@ class RBFCompensator(Compensator):
         return sig.features if sig.features is not None else self.basis(sig.x)
 
     def output(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
-        """f_hat_j = W_j^T phi_j (the networks' segment sum, neural.py)."""
-        return _segment_dot(state, self._phi(sig), self._joint, NUM_JOINTS)
+        """f_hat_j = W_j^T phi_j (the networks' segment sum, networks.py)."""
+        return segment_dot(state, self._phi(sig), self._joint, NUM_JOINTS)
 
     def derivative(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
-        """W_j_dot = F_W phi_j r_j - k_W F_W ||r|| W_j ((P-23)'s kernel, neural.py), r = L s, or
+        """W_j_dot = F_W phi_j r_j - k_W F_W ||r|| W_j ((P-23)'s kernel, networks.py), r = L s, or
         with k_lambda the force-aware r = L s - k_lambda J_h^T lambda_err (ControlSignals)."""
         r, r_norm = sig.learning_signal(self.k_lambda)
-        return _adaptation(state, self._phi(sig), r, self._joint, self.F_W, self.k_W, r_norm)
+        return adaptation(state, self._phi(sig), r, self._joint, self.F_W, self.k_W, r_norm)
 
     def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
         return self.output(state, sig, kinematics), self.derivative(state, sig, kinematics)
-
-
-class RBFHybridController(HybridForceController):
-    """The hybrid law (P-17) with the RBF compensator. reference_range: (min, max) of the
-    reference parts of x (`reference_ranges(scenario)`; make_controller passes it)."""
-
-    def __init__(self, kinematics: ConstraintKinematics, config, effort_limits, profile: bool = False,
-                 reference_range=None, k_lambda: float = 0.0):
-        if reference_range is None:
-            raise ValueError("RBFHybridController places its centres over the task's reference: pass "
-                             "reference_range=compensators.reference_ranges(scenario) (make_controller does)")
-        super().__init__(kinematics, config, RBFCompensator(config.rbf, *reference_range, k_lambda), effort_limits,
-                         profile)
 
 
 # --- two_layer ---------------------------------------------------------------------------------
@@ -315,7 +273,7 @@ class RBFHybridController(HybridForceController):
 class TwoLayerCompensator(Compensator):
     """f_hat = W^T [1; sigma(V^T xbar)], W and V tuned by Lewis, Yesildirek and Liu's law.
 
-    seed: of V(0) (TwoLayerHybridController passes controller.two_layer.seed).
+    seed: of V(0) (the registry passes controller.two_layer.seed).
     """
 
     def __init__(self, config: TwoLayerConfig, seed: int, k_lambda: float = 0.0):
@@ -375,12 +333,3 @@ class TwoLayerCompensator(Compensator):
 
     def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
         return self.output(state, sig, kinematics), self.derivative(state, sig, kinematics)
-
-
-class TwoLayerHybridController(HybridForceController):
-    """The hybrid law (P-17) with the two-layer network of Lewis, Yesildirek and Liu."""
-
-    def __init__(self, kinematics: ConstraintKinematics, config, effort_limits, profile: bool = False,
-                 k_lambda: float = 0.0):
-        comp = TwoLayerCompensator(config.two_layer, config.two_layer.seed, k_lambda)
-        super().__init__(kinematics, config, comp, effort_limits, profile)

@@ -1,6 +1,6 @@
 """The paper's law in plain numpy, written to be read: the reference the compiled kernels are
-pinned to (tests/test_law.py). Nothing in the simulation calls it; hybrid.py and neural.py do
-the same work in numba (SPEC section 4; P-xx are the paper's equation numbers).
+pinned to (tests/test_law.py). Nothing in the simulation calls it; law_kernel.py and networks.py
+do the same work in numba (SPEC section 4; P-xx are the paper's equation numbers).
 
     e = theta1d - theta1,  s = edot + Lambda e,  lambda_err = lambda_d - lambda   (P-11..P-14)
     u = f_hat + K_D L s - J_h^T (lambda_d + K_F lambda_err [+ K_I int lambda_err]) + nu   (P-17)
@@ -8,7 +8,7 @@ the same work in numba (SPEC section 4; P-xx are the paper's equation numbers).
     f_hat_j = W_j^T sigma(D_j^T x_j)                                                  (P-19)
     W_j_dot = F_W sigma_j (L s)_j - k_W F_W ||L s|| W_j                               (P-23)
 
-Signals go by the names of hybrid.SIGNALS and hybrid.DIAGNOSTICS.
+Signals go by the names of law_kernel.SIGNALS and ports.DIAGNOSTICS.
 """
 
 import numpy as np

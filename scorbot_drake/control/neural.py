@@ -1,4 +1,4 @@
-"""The neural compensator and the paper's controller, NeuralHybridController.
+"""The neural compensator of the paper's controller (`neural`: the hybrid law (P-17) around it).
 
 One single-output network per joint j (P-18, P-19):
 
@@ -34,13 +34,14 @@ from __future__ import annotations
 from dataclasses import field
 
 import numpy as np
-from numba import njit
 
-from .hybrid import SIGNALS, X, Compensator, ControlSignals, HybridForceController
+from .law_kernel import SIGNALS, X
+from .networks import adaptation, hidden_layer, segment_dot
+from .compensator import Compensator, ControlSignals
 from ..model.kinematics import ConstraintKinematics
 from ..common.arm import THETA1_INDEX
 from ..common.arm import NUM_JOINTS
-from ..common.checks import config, integer, learning_gain, nonneg, one_of, require
+from ..common.checks import config, integer, nonneg, one_of, require
 
 
 @config
@@ -68,21 +69,6 @@ class NeuralConfig:
         nonneg(self.k_W, f"{key}.k_W")
 
 
-@config
-class NeuralForceConfig:
-    """The neural_force controller: the paper's networks (controller.neural) adapted by
-    r = L s - k_lambda J_h^T lambda_err instead of L s (scorbot_drake/neural.py)."""
-
-    k_lambda: float = 5.0
-    """The force error's weight in the adaptation [(rad/s) / (N m)]; 0 is the paper's law.
-    Above STABLE_K_LAMBDA a warning (docs/neural.md gives the range measured)."""
-
-    STABLE_K_LAMBDA = 7.0  # the largest found stable: benchmarks/force_aware.py
-
-    def check(self, key: str = "controller.neural_force") -> None:
-        learning_gain(self.k_lambda, f"{key}.k_lambda", self.STABLE_K_LAMBDA, "docs/neural.md")
-
-
 # Offsets of the blocks of x in SIGNALS, the constant 1 after x, and the place of each theta1
 # joint (q1, q3, q4, q5) within a block.
 E, ED, TD, TDD, TDDD = (SIGNALS.start(name) for name in ("e", "edot", "theta1d", "theta1d_dot", "theta1d_ddot"))
@@ -102,39 +88,6 @@ FULL_INPUTS = [list(range(ONE + 1))] * NUM_JOINTS
 
 def sigmoid(z):
     return 1.0 / (1.0 + np.exp(-z))
-
-
-@njit(cache=True)
-def _hidden(x, D_x, b):
-    """sigma(D_x^T x + b): the hidden outputs of every network."""
-    out = b.copy()
-    for i in range(x.shape[0]):
-        xi = x[i]
-        if xi != 0.0:
-            for h in range(out.shape[0]):
-                out[h] += xi * D_x[i, h]
-    for h in range(out.shape[0]):
-        out[h] = 1.0 / (1.0 + np.exp(-out[h]))
-    return out
-
-
-@njit(cache=True)
-def _segment_dot(W, sigma, joint_of_neuron, n_out):
-    """f_hat_j = sum of W sigma over network j's neurons (P-19)."""
-    out = np.zeros(n_out)
-    for h in range(W.shape[0]):
-        out[joint_of_neuron[h]] += W[h] * sigma[h]
-    return out
-
-
-@njit(cache=True)
-def _adaptation(W, sigma, L_s, joint_of_neuron, F_W, k_W, L_s_norm):
-    """W_dot = F_W sigma (L s)_j - k_W F_W ||L s|| W, neuron by neuron (P-23)."""
-    out = np.empty(W.shape[0])
-    leak = k_W * L_s_norm
-    for h in range(W.shape[0]):
-        out[h] = F_W * (sigma[h] * L_s[joint_of_neuron[h]] - leak * W[h])
-    return out
 
 
 class NeuralCompensator(Compensator):
@@ -171,23 +124,23 @@ class NeuralCompensator(Compensator):
 
     def hidden_outputs(self, x: np.ndarray) -> np.ndarray:
         """sigma(D_j^T x_j) of every network, stacked (one entry per hidden neuron)."""
-        return _hidden(np.asarray(x, float), self._D_x, self._b)
+        return hidden_layer(np.asarray(x, float), self._D_x, self._b)
 
     def f_hat(self, W_flat: np.ndarray, x: np.ndarray) -> np.ndarray:
         """f_hat_j = W_j^T sigma(D_j^T x_j) (P-19)."""
-        return _segment_dot(np.asarray(W_flat, float), self.hidden_outputs(x), self._joint_of_neuron, NUM_JOINTS)
+        return segment_dot(np.asarray(W_flat, float), self.hidden_outputs(x), self._joint_of_neuron, NUM_JOINTS)
 
     def features(self, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
         """sigma, the hidden outputs: they do not depend on W (once per sample)."""
-        return _hidden(sig.x, self._D_x, self._b)
+        return hidden_layer(sig.x, self._D_x, self._b)
 
     def output(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
         """f_hat_j = W_j^T sigma_j (P-19), every network at once."""
-        return _segment_dot(state, self._sigma(sig), self._joint_of_neuron, NUM_JOINTS)
+        return segment_dot(state, self._sigma(sig), self._joint_of_neuron, NUM_JOINTS)
 
     def derivative(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
         """W_j_dot = F_W sigma_j (L s)_j - k_W F_W ||L s|| W_j (P-23)."""
-        return _adaptation(state, self._sigma(sig), sig.L_s, self._joint_of_neuron, self.F_W, self.k_W, sig.L_s_norm)
+        return adaptation(state, self._sigma(sig), sig.L_s, self._joint_of_neuron, self.F_W, self.k_W, sig.L_s_norm)
 
     def evaluate(self, state, sig: ControlSignals, kinematics: ConstraintKinematics):
         return self.output(state, sig, kinematics), self.derivative(state, sig, kinematics)
@@ -212,22 +165,4 @@ class NeuralForceCompensator(NeuralCompensator):
     def derivative(self, state, sig: ControlSignals, kinematics: ConstraintKinematics) -> np.ndarray:
         """(P-23)'s kernel with r in place of L s."""
         r, r_norm = sig.learning_signal(self.k_lambda)
-        return _adaptation(state, self._sigma(sig), r, self._joint_of_neuron, self.F_W, self.k_W, r_norm)
-
-
-class NeuralHybridController(HybridForceController):
-    """The paper's controller: the hybrid law (P-17) with the neural compensator (P-18..P-23).
-
-    Its continuous state is the stacked weights W (69 of them with the paper's sizes).
-    """
-
-    def __init__(self, kinematics: ConstraintKinematics, config, effort_limits, profile: bool = False):
-        super().__init__(kinematics, config, NeuralCompensator(config.neural), effort_limits, profile)
-
-
-class NeuralForceHybridController(HybridForceController):
-    """The hybrid law (P-17) with the paper's networks adapted by NeuralForceCompensator's law."""
-
-    def __init__(self, kinematics: ConstraintKinematics, config, effort_limits, profile: bool = False):
-        super().__init__(kinematics, config, NeuralForceCompensator(config.neural, config.neural_force.k_lambda),
-                         effort_limits, profile)
+        return adaptation(state, self._sigma(sig), r, self._joint_of_neuron, self.F_W, self.k_W, r_norm)

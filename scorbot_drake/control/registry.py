@@ -1,9 +1,12 @@
 """The controllers by name, and the one place a new one is added.
 
-Every controller is the hybrid law (P-17) around its own compensator f_hat (hybrid.py). An entry
-says how to build it from a scenario, which section of `controller:` configures it, whether its
-random parts are stepped per seed by `compare --seeds`, its colour in the plots, and a line for
-the docs and the command line; the CLI, compare, sweep, the plots and README's list read it.
+Every controller is the hybrid law (P-17) around its own compensator f_hat (hybrid.py): an entry
+gives the compensator of a scenario, and `make_controller` builds the one HybridForceController
+around it. An entry also says which section of `controller:` configures it, whether its random
+parts are stepped per seed by `compare --seeds`, its colour and its place in the plots, the
+studies that run it by default, and a line for the docs and the command line; the CLI, compare,
+sweep, the plots and README's list read it. The force-aware sections share ForceAwareConfig,
+each with its own default and bound (FORCE_AWARE).
 
 A built-in controller is its module plus one `Entry` in `BUILTIN` below (its config section then
 joins `ControllerConfig` by itself). A controller of one's own is registered at run time:
@@ -18,6 +21,7 @@ kinematics) returning the LeafSystem (ports `plant_state`, `sensor_reading`, `re
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,15 +31,15 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from ..common import plugins
-from .adaptive import AdaptiveConfig, AdaptiveForceConfig, AdaptiveHybridController
+from .adaptive import AdaptiveCompensator, AdaptiveConfig, Regressor
 from ..common.arm import NUM_JOINTS
-from ..common.checks import ScenarioError, config, nonneg, one_of, positive, vector
-from .compensators import (RBFConfig, RBFForceConfig, RBFHybridController, TwoLayerConfig, TwoLayerForceConfig,
-                           TwoLayerHybridController, reference_ranges)
-from .hybrid import HybridForceController, NoCompensator
+from ..common.checks import ScenarioError, config, learning_gain, nonneg, one_of, positive, vector
+from .compensators import RBFCompensator, RBFConfig, TwoLayerCompensator, TwoLayerConfig, reference_ranges
+from .hybrid import HybridForceController
+from .compensator import NoCompensator
 from ..model.kinematics import ConstraintKinematics
-from .neural import NeuralConfig, NeuralForceConfig, NeuralForceHybridController, NeuralHybridController
-from ..task.phases import FreeSpaceConfig
+from .neural import NeuralCompensator, NeuralConfig, NeuralForceCompensator
+from .mode_switch import FreeSpaceConfig
 
 
 def effort_limits(plant) -> np.ndarray:
@@ -44,10 +48,12 @@ def effort_limits(plant) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Entry:
-    """One controller: build(scenario, kinematics, effort_limits, profile) -> LeafSystem."""
+    """One controller: the hybrid law (P-17) around compensator(scenario, kinematics), or for one
+    not built around it, build(scenario, kinematics, effort_limits, profile) -> LeafSystem."""
 
     name: str
-    build: Callable
+    compensator: Callable | None = None
+    """compensator(scenario, kinematics) -> its Compensator (hybrid.py builds the law around it)."""
     summary: str = ""
     section: str | None = None
     """Its section of `controller:` (e.g. "neural" for controller.neural), or None."""
@@ -56,49 +62,98 @@ class Entry:
     seed_section: str | None = None
     """The section whose `seed` `compare --seeds N` steps (None: no random parts)."""
     color: str | None = None
+    build: Callable | None = None
+    """build(scenario, kinematics, effort_limits, profile) -> LeafSystem, in place of compensator."""
+    default_in: tuple[str, ...] = ()
+    """The studies that run it when none are named: "simulate", "compare", "sweep"."""
+    plot_zorder: float = 2.5
+    """Its lines' place in the comparison overlay, the higher on top (the paper's controller)."""
+    plot_alpha: float | None = None
+    """Its lines' opacity there (None: a controller's first run opaque, further seeds faded)."""
+
+    def make(self, scenario, kinematics, profile: bool = False, phased: bool = False):
+        """The controller for scenario; phased: the station wires the `mode` input (mode_switch.py)."""
+        limits = effort_limits(kinematics.plant)
+        if self.build is not None:
+            return self.build(scenario, kinematics, limits, profile)
+        return HybridForceController(kinematics, scenario.controller, self.compensator(scenario, kinematics), limits,
+                                     profile, phased)
 
 
-def _hybrid(make_compensator):
-    def build(scenario, kinematics, limits, profile=False):
-        return HybridForceController(kinematics, scenario.controller, make_compensator(scenario, kinematics), limits,
-                                     profile)
-    return build
+def _adaptive(s, k, k_lambda: float = 0.0) -> AdaptiveCompensator:
+    """The model-based compensator: a_true from the controller's own arm plant (the plant's URDF)
+    and the scenario's joint_friction.viscous."""
+    return AdaptiveCompensator(Regressor(k.plant), s.controller.adaptive, s.joint_friction.viscous, k_lambda)
+
+
+@config
+class ForceAwareConfig:
+    """A learning compensator adapted by the force-aware r = L s - k_lambda J_h^T lambda_err in
+    place of L s (ControlSignals.learning_signal; ours): the section of neural_force (the paper's
+    networks, controller.neural), rbf_force (controller.rbf), two_layer_force (controller.two_layer,
+    its e-modification on ||r|| too) and adaptive_force (controller.adaptive, a_hat_dot = Gamma Y^T r)."""
+
+    k_lambda: float = 0.0
+    """The force error's weight in the learning [(rad/s) / (N m)]; 0 is the compensator's own law.
+    Each section has its own default and its own largest value found stable, above which a warning
+    (registry.FORCE_AWARE; the ranges measured: docs/neural.md, docs/compensators.md, docs/adaptive.md)."""
+
+    def check(self, key: str) -> None:
+        """key: controller.SECTION, whose bound (FORCE_AWARE[SECTION]) the warning reads."""
+        bound = FORCE_AWARE[key.rpartition(".")[2]]
+        learning_gain(self.k_lambda, f"{key}.k_lambda", bound.stable_k_lambda, bound.measured)
+
+
+@dataclass(frozen=True)
+class ForceAware:
+    """A force-aware section's k_lambda: its default, the largest value found stable on the paper
+    preset (benchmarks/force_aware.py; above it a warning) and the page giving the range measured."""
+
+    k_lambda: float
+    stable_k_lambda: float
+    measured: str
+
+
+FORCE_AWARE = {
+    "neural_force": ForceAware(5.0, 7.0, "docs/neural.md"),
+    "rbf_force": ForceAware(0.1, 0.8, "docs/compensators.md"),
+    "two_layer_force": ForceAware(0.3, 2.0, "docs/compensators.md"),
+    "adaptive_force": ForceAware(0.1, 0.3, "docs/adaptive.md"),
+}
+"""The sections of ForceAwareConfig, by name."""
 
 
 BUILTIN = [
-    Entry("neural", lambda s, k, lim, prof: NeuralHybridController(k, s.controller, lim, prof),
-          "the paper's: per-joint neural networks adapted by (P-23)", "neural", NeuralConfig, "neural", "tab:blue"),
-    Entry("adaptive", lambda s, k, lim, prof: AdaptiveHybridController(k, s.controller, lim, s.joint_friction.viscous,
-                                                                        prof),
+    Entry("neural", lambda s, k: NeuralCompensator(s.controller.neural),
+          "the paper's: per-joint neural networks adapted by (P-23)", "neural", NeuralConfig, "neural", "tab:blue",
+          default_in=("simulate", "compare", "sweep"), plot_zorder=3),
+    Entry("adaptive", _adaptive,
           "model-based: f_hat = Y a_hat, a_hat_dot = Gamma Y^T L s (SPEC section 5)", "adaptive", AdaptiveConfig,
-          None, "tab:orange"),
-    Entry("pd", _hybrid(lambda s, k: NoCompensator()), "the baseline: f_hat = 0 (hybrid PD with force feedback)",
-          color="tab:green"),
-    Entry("neural_force", lambda s, k, lim, prof: NeuralForceHybridController(k, s.controller, lim, prof),
+          None, "tab:orange", default_in=("compare", "sweep"), plot_zorder=2),
+    Entry("pd", lambda s, k: NoCompensator(), "the baseline: f_hat = 0 (hybrid PD with force feedback)",
+          color="tab:green", default_in=("compare",), plot_zorder=1, plot_alpha=0.5),
+    Entry("neural_force", lambda s, k: NeuralForceCompensator(s.controller.neural, s.controller.neural_force.k_lambda),
           "the paper's networks adapted by r = L s - k_lambda J_h^T lambda_err (ours)", "neural_force",
-          NeuralForceConfig, "neural", "tab:red"),
-    Entry("rbf", lambda s, k, lim, prof: RBFHybridController(k, s.controller, lim, prof,
-                                                              reference_range=reference_ranges(s, k)),
+          ForceAwareConfig, "neural", "tab:red", plot_zorder=2.8),
+    Entry("rbf", lambda s, k: RBFCompensator(s.controller.rbf, *reference_ranges(s, k)),
           "Gaussian RBF networks per joint over the reference's range, adapted by (P-23)", "rbf", RBFConfig, None,
           "tab:purple"),
-    Entry("two_layer", lambda s, k, lim, prof: TwoLayerHybridController(k, s.controller, lim, prof),
+    Entry("two_layer", lambda s, k: TwoLayerCompensator(s.controller.two_layer, s.controller.two_layer.seed),
           "one two-layer network, both layers tuned (Lewis, Yesildirek and Liu 1996)", "two_layer", TwoLayerConfig,
           "two_layer", "tab:brown"),
     # The force-aware learning signal r = L s - k_lambda J_h^T lambda_err for the other learning
     # compensators (neural_force above is the paper's networks'): each its own section with k_lambda.
-    Entry("rbf_force", lambda s, k, lim, prof: RBFHybridController(k, s.controller, lim, prof,
-                                                                    reference_range=reference_ranges(s, k),
-                                                                    k_lambda=s.controller.rbf_force.k_lambda),
-          "the rbf networks adapted by r = L s - k_lambda J_h^T lambda_err (ours)", "rbf_force", RBFForceConfig,
+    Entry("rbf_force", lambda s, k: RBFCompensator(s.controller.rbf, *reference_ranges(s, k),
+                                                   s.controller.rbf_force.k_lambda),
+          "the rbf networks adapted by r = L s - k_lambda J_h^T lambda_err (ours)", "rbf_force", ForceAwareConfig,
           None, "tab:pink"),
-    Entry("two_layer_force", lambda s, k, lim, prof: TwoLayerHybridController(
-              k, s.controller, lim, prof, k_lambda=s.controller.two_layer_force.k_lambda),
+    Entry("two_layer_force", lambda s, k: TwoLayerCompensator(s.controller.two_layer, s.controller.two_layer.seed,
+                                                              s.controller.two_layer_force.k_lambda),
           "the two-layer network tuned with r = L s - k_lambda J_h^T lambda_err (ours)", "two_layer_force",
-          TwoLayerForceConfig, "two_layer", "tab:olive"),
-    Entry("adaptive_force", lambda s, k, lim, prof: AdaptiveHybridController(
-              k, s.controller, lim, s.joint_friction.viscous, prof, k_lambda=s.controller.adaptive_force.k_lambda),
+          ForceAwareConfig, "two_layer", "tab:olive"),
+    Entry("adaptive_force", lambda s, k: _adaptive(s, k, s.controller.adaptive_force.k_lambda),
           "model-based, a_hat_dot = Gamma Y^T (L s - k_lambda J_h^T lambda_err) (ours)", "adaptive_force",
-          AdaptiveForceConfig, None, "tab:cyan"),
+          ForceAwareConfig, None, "tab:cyan"),
 ]
 CONTROLLERS: dict[str, Entry] = {e.name: e for e in BUILTIN}
 SPARE_COLORS = ["tab:gray", "black", "gold", "navy", "teal", "crimson", "darkgreen", "slateblue"]
@@ -107,6 +162,12 @@ SPARE_COLORS = ["tab:gray", "black", "gold", "navy", "teal", "crimson", "darkgre
 
 def controller_names() -> tuple[str, ...]:
     return tuple(CONTROLLERS)
+
+
+def default_controllers(study: str) -> tuple[str, ...]:
+    """The controllers a study runs when none are named ("simulate", "compare", "sweep"), in
+    the registry's order."""
+    return tuple(e.name for e in CONTROLLERS.values() if study in e.default_in)
 
 
 def register_controller(name: str, build: Callable | None = None, *, compensator: Callable | None = None,
@@ -118,10 +179,9 @@ def register_controller(name: str, build: Callable | None = None, *, compensator
         raise ScenarioError(f"controller name {name!r}: allowed a Python identifier")
     if (build is None) == (compensator is None):
         raise ScenarioError(f"controller '{name}': give build= or compensator=, one of them")
-    build = build or _hybrid(compensator)
     used = {e.color for e in CONTROLLERS.values()}
     color = color or next((c for c in SPARE_COLORS if c not in used), "black")
-    entry = Entry(name, build, summary, None, None, seed_section, color)
+    entry = Entry(name, compensator, summary, None, None, seed_section, color, build)
     CONTROLLERS[name] = entry
     plugins.remember(build if compensator is None else compensator)
     return entry
@@ -148,7 +208,7 @@ class HybridGains:
     saturate: bool = True
     """Clamp u at the actuators' effort limits (the URDF's), and report it."""
     free_space: FreeSpaceConfig = field(default_factory=FreeSpaceConfig)
-    """The joint-space law off the surface, in the approach and the lift-off (phases.py)."""
+    """The joint-space law off the surface, in the approach and the lift-off (task/schedule.py)."""
     sensor_fault: str = "stop"
     """When lambda or F_E is not finite: "stop" (an error naming the port and the time) or "hold"
     (hold the last finite reading, freeze the adaptation and the force integral until the sensor
@@ -166,8 +226,18 @@ class HybridGains:
 
 
 SECTIONS = {e.section: e.config for e in BUILTIN if e.section}
+
+
+def _section_default(section: str, cls: type) -> Callable:
+    """What builds a section's default: its class, with a force-aware section's own k_lambda."""
+    if section in FORCE_AWARE:
+        return functools.partial(cls, k_lambda=FORCE_AWARE[section].k_lambda)
+    return cls
+
+
 ControllerConfig = dataclasses.make_dataclass(
-    "ControllerConfig", [(name, cls, field(default_factory=cls)) for name, cls in SECTIONS.items()],
+    "ControllerConfig", [(name, cls, field(default_factory=_section_default(name, cls)))
+                         for name, cls in SECTIONS.items()],
     bases=(HybridGains,), namespace={"__doc__": HybridGains.__doc__ + " One section per controller that has a "
                                      "config (registry.BUILTIN)."})
 ControllerConfig.__module__ = __name__
@@ -215,13 +285,14 @@ def load_factory(spec: str):
     return factory
 
 
-def make_controller(scenario, name: str = "neural", kinematics=None, profile: bool = False):
+def make_controller(scenario, name: str = "neural", kinematics=None, profile: bool = False, phased: bool = False):
     """The named controller for scenario, with its own plant and kinematics; profile=True times
-    a built-in controller's callbacks into its `stats` (profiling.CallStats)."""
+    a built-in controller's callbacks into its `stats` (profiling.CallStats); phased=True: the
+    hybrid law reads its `mode` input, which the station wires in a phased task (mode_switch.py)."""
     check_controller_spec(name)
     kinematics = kinematics or ConstraintKinematics.from_scenario(scenario)
     if name in CONTROLLERS:
-        return CONTROLLERS[name].build(scenario, kinematics, effort_limits(kinematics.plant), profile)
+        return CONTROLLERS[name].make(scenario, kinematics, profile, phased)
     controller = load_factory(name)(scenario, kinematics)
     if not isinstance(controller, LeafSystem):
         raise ScenarioError(f"controller '{name}' returned {type(controller).__name__}, not a LeafSystem")

@@ -3,7 +3,7 @@
     tau = Y_id(q, v, vdot; a_0) pi,   pi = [pi_1 .. pi_n], pi_i = [m, m c (3), Ixx, Iyy, Izz, Ixy, Ixz, Iyz]
 
 each link's 10 parameters in its body frame B_i about its origin (Drake's form of a spatial
-inertia, scorbot_drake/adaptive.py). The recursion is Newton-Euler's (Lynch and Park, "Modern
+inertia, scorbot_drake/control/adaptive.py). The recursion is Newton-Euler's (Lynch and Park, "Modern
 Robotics", 2017, section 8.3; Atkeson, An and Hollerbach, "Estimation of inertial parameters of
 manipulator loads and links", IJRR 1986, for the regressor form):
 
@@ -19,7 +19,7 @@ manipulator loads and links", IJRR 1986, for the regressor form):
 - joint j's torque is its screw in B_i dotted with every outboard link's wrench.
 
 `ChainRegressor` takes the chain from the Drake plant (the joints' axes and points at q = 0 as
-in scorbot_drake/screw.py, and each link's body pose at q = 0), so it is the URDF's; the tests
+in scorbot_drake/model/screw.py, and each link's body pose at q = 0), so it is the URDF's; the tests
 hold Y pi to Drake's CalcInverseDynamics.
 """
 

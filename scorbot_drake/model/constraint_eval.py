@@ -1,10 +1,10 @@
 """The constraint kinematics at one q (SPEC section 3): h, J_h, L (P-7), J_b and the pose of D.
 
 `ConstraintEval` holds them; the compiled kernels here fill it from the arm's screw chain
-(scorbot_drake/screw.py): the general form, given the surface normal g at D, and the fast path
+(scorbot_drake/model/screw.py): the general form, given the surface normal g at D, and the fast path
 of a plane (h and g in closed form); a batch form gives h and dh/dq2 at many q.
 `ConstraintEvaluator` runs them at q and keeps the last; `ConstraintKinematics`
-(scorbot_drake/kinematics.py) is that evaluator with the second order, Omega and the task's IK.
+(scorbot_drake/model/kinematics.py) is that evaluator with the second order, Omega and the task's IK.
 
 - J_h = g^T J_D (1x5), g = grad phi(p_D).
 - L (5x4): identity rows for theta1 = (q1, q3, q4, q5), row dOmega/dtheta1 = -(dh/dq2)^-1 dh/dtheta1
@@ -24,7 +24,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from ..common.arm import JOINT_NAMES, THETA1_INDEX, TOOL_TIP_FRAME
 from .kinematics_drake import DrakeKinematics
 from .screw import ScrewChain, express_in, forward
-from .surfaces import PlaneSurface, Surface
+from .surfaces.plane import PlaneSurface
+from .surfaces.base import Surface
 
 THETA2_INDEX = 1
 """Position of theta2 = q2, the dependent shoulder joint."""

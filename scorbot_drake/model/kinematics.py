@@ -1,20 +1,20 @@
 """Constraint-space kinematics of the tool on a contact surface (SPEC section 3).
 
 Everything comes from an arm plant from `world.make_arm_plant`: the pose, the Jacobians and the
-bias acceleration of D in closed form from the plant's own joint axes (scorbot_drake/screw.py,
-compiled), held by the tests to Drake's own calls (scorbot_drake/kinematics_drake.py). None of it
+bias acceleration of D in closed form from the plant's own joint axes (scorbot_drake/model/screw.py,
+compiled), held by the tests to Drake's own calls (scorbot_drake/model/kinematics_drake.py). None of it
 can drift from the URDF. `ConstraintKinematics` composes:
 
-- the evaluation at q (scorbot_drake/constraint_eval.py): h(q) = phi(p_D(q)) = 0 (m1 = 1), phi the
-  signed distance of the surface D runs on (scorbot_drake/surfaces.py; the table's plane in the
+- the evaluation at q (scorbot_drake/model/constraint_eval.py): h(q) = phi(p_D(q)) = 0 (m1 = 1), phi the
+  signed distance of the surface D runs on (scorbot_drake/model/surfaces/; the table's plane in the
   paper, h = z_D - z_table), J_h = g^T J_D, L with J_h L = 0 and qdot = L theta1dot (P-7), J_b;
   a plane by its fast path;
-- the second order (scorbot_drake/constraint_rates.py): Jdot_h, Ldot and Ldot w for
+- the second order (scorbot_drake/model/constraint_rates.py): Jdot_h, Ldot and Ldot w for
   qddot = L theta1ddot + Ldot theta1dot (P-8), the surface's curvature included;
 - the dependent coordinate theta2 = q2 = Omega(theta1) by Newton on h = 0 (`newton_omega`). The
   shoulder stays the dependent joint on every surface: `validate_reference` refuses a task where
   |dh/dq2| falls below MIN_DH_DQ2;
-- the task's IK (scorbot_drake/task_ik.py, `kinematics.task`; the methods of the same names here
+- the task's IK (scorbot_drake/model/task_ik.py, `kinematics.task`; the methods of the same names here
   forward to it).
 
 L is evaluated at whatever q it is given (a measured q slightly off the surface as well).
@@ -32,7 +32,7 @@ from .constraint_eval import (
     ConstraintEval, ConstraintEvaluator, q_of,
 )
 from .constraint_rates import curvature_term, jdot_h, ldot_of, ldot_times, ldot_times_plane, point_biases
-from .surfaces import Surface, point_D_surface
+from .surfaces.base import Surface, point_D_surface
 from .world import tip_frame_name
 from ..common.arm import TOOL_TIP_FRAME
 
@@ -83,6 +83,11 @@ class ConstraintKinematics(ConstraintEvaluator):
         from .world import make_arm_plant
 
         return cls(make_arm_plant(scenario), point_D_surface(scenario), tip_frame_name(scenario))
+
+    @property
+    def plane_normal(self) -> np.ndarray | None:
+        """The unit normal of the surface when it is a plane (read-only), None on a curved one."""
+        return self._plane_normal
 
     # --- the second order (constraint_rates.py) --------------------------------------------------
 
@@ -142,7 +147,7 @@ class ConstraintKinematics(ConstraintEvaluator):
         """The full q on the surface: (theta1, Omega(theta1))."""
         return q_of(theta1, self.omega(theta1, q2_guess))
 
-    # --- the task's IK (scorbot_drake/task_ik.py; these forward to it) ----------------------------
+    # --- the task's IK (scorbot_drake/model/task_ik.py; these forward to it) ----------------------------
 
     @property
     def task(self):

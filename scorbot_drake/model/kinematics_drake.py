@@ -1,6 +1,6 @@
 """Drake's own computation of point D's kinematics: the reference the closed form is pinned to.
 
-`ConstraintKinematics.evaluate_with_drake` and `bias_D_with_drake` (scorbot_drake/kinematics.py)
+`ConstraintKinematics.evaluate_with_drake` and `bias_D_with_drake` (scorbot_drake/model/kinematics.py)
 call it; tests/test_kinematics.py holds the compiled screw chain to it at random q.
 """
 

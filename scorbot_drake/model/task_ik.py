@@ -7,7 +7,7 @@ direction of D from the base axis; -pi/2 points it down), elbow up (q3 < 0), rol
 exact time derivatives, in closed form for many samples at once (`task_motion_many`; the paper's
 tool-down case on the table is `tool_down_motion_many`), held by the tests to the same through
 the Jacobian of the task map (`task_motion_by_jacobian`). What the reference
-(scorbot_drake/reference.py) turns a path into joints with.
+(scorbot_drake/task/reference.py) turns a path into joints with.
 """
 
 from __future__ import annotations
@@ -60,16 +60,33 @@ def closed_form_ik(g: DHGeometry, p, gamma: float, q5: float) -> np.ndarray:
     w = z - g.d5 * math.sin(gamma) - g.d1
     c3 = (u * u + w * w - g.a2**2 - g.a3**2) / (2 * g.a2 * g.a3)
     if not -1.0 <= c3 <= 1.0:
-        dist = math.hypot(u, w)
-        raise ValueError(
-            f"point (x, y, z) = ({x:.4f}, {y:.4f}, {z:.4f}) m is out of reach with the tool at pitch "
-            f"{math.degrees(gamma):.1f} deg: the wrist would be {dist:.4f} m from the shoulder, the "
-            f"arm reaches {abs(g.a2 - g.a3):.4f} to {g.a2 + g.a3:.4f} m (tip radius {r:.4f} m)"
-        )
+        raise ValueError(_out_of_reach(g, (x, y, z), gamma, u, w))
     q3 = -math.acos(c3)
     q2 = math.atan2(w, u) - math.atan2(g.a3 * math.sin(q3), g.a2 + g.a3 * math.cos(q3))
     q4 = gamma - q2 - q3
     return np.array([math.atan2(y, x), q2, q3, q4, float(q5)])
+
+
+def _out_of_reach(g: DHGeometry, p, gamma: float, u: float, w: float) -> str:
+    """Why point p is out of reach, measured from the shoulder joint (the wrist point sits d5 back
+    along the tool's axis; the upper arm and the forearm reach |a2 - a3| to a2 + a3 from the
+    shoulder), and the nearest point within reach at the same height, in the same direction from
+    the base axis, with the same tool pitch (none when that height itself is out of reach)."""
+    x, y, z = p
+    near, far = abs(g.a2 - g.a3), g.a2 + g.a3
+    why = (f"point (x, y, z) = ({x:.4f}, {y:.4f}, {z:.4f}) m is out of reach with the tool at pitch "
+           f"{math.degrees(gamma):.1f} deg: its wrist point would be {math.hypot(u, w):.4f} m from the shoulder "
+           f"joint ({g.a1:.3f} m out from the base axis, {g.d1:.3f} m above the base), and the arm reaches "
+           f"{near:.4f} to {far:.4f} m from there")
+    if abs(w) >= far:
+        return why + f"; no point at z = {z:.4f} m is within reach with that pitch"
+    margin = 1e-4  # inside the reach by 0.1 mm, so that the point printed is one the arm reaches
+    u_n = math.sqrt(far**2 - w**2) - margin if math.hypot(u, w) > far else \
+        math.copysign(math.sqrt(max(near**2 - w**2, 0.0)) + margin, u)
+    r_n = u_n + g.d5 * math.cos(gamma) + g.a1
+    q1 = math.atan2(y, x)
+    return why + (f"; the nearest point within reach at that height is ({r_n * math.cos(q1):.4f}, "
+                  f"{r_n * math.sin(q1):.4f}, {z:.4f}) m, {r_n:.4f} m from the base axis")
 
 
 def closed_form_motion_many(g: DHGeometry, p, p_dot, p_ddot, gamma, q5):

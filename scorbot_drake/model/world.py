@@ -15,7 +15,7 @@ The contact (SPEC section 2; the design's reasons and measurements: docs/world.m
 Only the pad carries collision geometry on the arm.
 
 A task on another surface (`surface: !Sphere {...}`, `!Plane`, `!Cylinder`;
-scorbot_drake/surfaces.py) adds that surface's solid as one more compliant hydroelastic geometry
+scorbot_drake/model/surfaces/) adds that surface's solid as one more compliant hydroelastic geometry
 beside the table, of its own modulus, mu and dissipation; the tip then takes the surface's mu. A
 ball tip (`tip: !Ball {...}`) takes the pad's place on the tool: a sphere whose lowest point, with
 the tool pointing down, is where the pad's face was, and point D is its centre (frame
@@ -51,7 +51,7 @@ from ..common.arm import (
 )
 from ..common.checks import between, check_finite, config, nonneg, positive, require, vector
 from ..common.resources import MODEL_URL, add_package, resolve
-from .surfaces import Body, Material
+from .surfaces.base import Body, Material
 
 
 @config

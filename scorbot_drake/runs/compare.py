@@ -10,7 +10,9 @@ its own process (as many at once as `workers`, by default the machine's cores). 
     out_dir/compare.json                       per controller: each run's figures, and their
                                                mean, spread, min and max over the seeds
     out_dir/compare.md                         the table, the paper's numbers beside ours
-    out_dir/compare.png                        ||L s|| and lambda_err over time, overlaid
+
+and views/studies.py draws out_dir/compare.png from them (||L s|| and lambda_err over time,
+overlaid; the command line draws it after the runs).
 
 A run that fails (the plain PD may, with some gains) is reported with the time and the reason it
 stopped; the others still finish. An interrupted comparison (Ctrl-C) writes the table of what it
@@ -33,17 +35,18 @@ import numpy as np
 
 from ..common import plugins
 from ..common.paper import PAPER
-from ..control.registry import CONTROLLERS, check_controller_spec, short_name
+from .paper_task import paper_figures_note
+from ..control.registry import CONTROLLERS, check_controller_spec, default_controllers, short_name
 from ..scenario.schema import Scenario, dump_scenario, load_scenario, scenario_from_text
 from ..common.checks import ScenarioError
 from .locks import FolderLock
 from .provenance import claim_folder, fingerprint, provenance
-from .simulate import check_out_dir
+from .out_dir import check_out_dir
 
 FIGURES = ("eps_s", "eps_lambda", "max_abs_lambda_err_after_ramp", "mean_lambda_err_after_ramp", "wall_time")
 """The per-run figures compare.json keeps and summarises."""
 
-DEFAULT_CONTROLLERS = ("neural", "adaptive", "pd")
+DEFAULT_CONTROLLERS = default_controllers("compare")
 OUTPUTS = ("compare.json", "compare.md", "compare.png", "report.html", "runs")
 """What a comparison writes in its folder (what --fresh clears)."""
 
@@ -59,7 +62,7 @@ class Job:
     trials: int = 1
     """Trials of the task, each from the last one's learned state (trials.py); 1: one cold run."""
     plugin_files: list = field(default_factory=plugins.modules)
-    """(name, file) of the modules that registered components outside the package (plugins.py),
+    """(name, file) of the modules that registered components outside the package (common/plugins.py),
     loaded first."""
 
 
@@ -174,6 +177,8 @@ def table_markdown(result: dict) -> str:
         "mean lambda_err after ramp | wall [s] | status |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
+    if result.get("paper_figures_note"):
+        lines[2] += f" The paper's figures are not shown: {result['paper_figures_note']}."
     trials = result.get("trials", 1)
     if trials > 1:  # the paper's protocol (trial 1, cold) in the columns above; the last trial's beside
         lines[2] += (f" Trial 1 starts cold, the paper's protocol; trial {trials} from what trial {trials - 1} "
@@ -182,7 +187,7 @@ def table_markdown(result: dict) -> str:
         lines[5] += "---|---|"
     for name, c in result["controllers"].items():
         st = c["summary"]
-        paper = PAPER.get(name, {})
+        paper = (result.get("paper") or {}).get(name, {})
         statuses = [r["status"] if r["status"] == "completed" else f"{r['status']} at t = {r['stopped_at']:.3f} s: {r['reason']}"
                     for r in c["runs"]]
         status = "completed" if all(s == "completed" for s in statuses) else "; ".join(statuses)
@@ -218,7 +223,7 @@ def compare(
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     controllers, workers = _checked_arguments(controllers, seeds, duration, workers)
-    from ..task.reference import validate_reference
+    from ..task.validation import validate_reference
 
     validate_reference(scenario)  # refuse a bad task once, before any process starts
     out_dir = Path(out_dir)
@@ -296,14 +301,18 @@ def _result(scenario: Scenario, jobs: list[Job], results: dict[str, dict], seeds
     """What compare.json holds: per controller, its runs' figures and their summary."""
     from ..task.reference import run_duration
 
+    whole = run_duration(scenario) if duration is None else float(duration)
+    note = paper_figures_note(scenario, whole)
     result = {
         "scenario": scenario.name,
-        "duration": run_duration(scenario) if duration is None else float(duration),
+        "duration": whole,
         "seeds": seeds,
         "trials": trials,
-        "paper": PAPER,
+        "paper": PAPER if note is None else None,  # only beside the paper's task run whole (paper_task.py)
         "controllers": {},
     }
+    if note:
+        result["paper_figures_note"] = note
     for name in dict.fromkeys(j.controller for j in jobs):
         runs = [_compact(results[j.label]) for j in jobs if j.controller == name]
         key = name if name in CONTROLLERS else short_name(name)

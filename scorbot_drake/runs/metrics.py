@@ -11,18 +11,22 @@ largest |lambda_err| and the tip error |p_D(q) - p_D(q_d)| (RMS and largest), po
 task's kinematics, with its part in the surface's tangent plane (RMS) and its mean sink along the
 normal (how deep the contact lets D sit below the surface it is asked to run on). The landing:
 the first contact (lambda above 0.5 N), eps_s and eps_lambda from 0.2 s after it on, and the
-share of the summed squared force error the first contact's transient carries.
+share of the summed squared force error the first contact's transient carries. A phased task
+(task/schedule.py) adds the touchdown's figures, its peak force, overshoot and settling time,
+and the lift-off's time to no force (`touchdown_figures`).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from ..common.arm import NUM_JOINTS, THETA1_INDEX
 from ..model.kinematics import ConstraintKinematics
-from ..task.phases import touchdown_figures
 from ..task.reference import TaskReference, task_plan
 from ..task.config import path_angle
+from ..task.schedule import Schedule
 from ..scenario.schema import Scenario
 
 
@@ -74,59 +78,114 @@ LANDING = 0.2
 def landing_figures(t, lam, L_s_norm, lam_err) -> dict:
     """The first contact (lambda above CONTACT_FORCE), eps_s and eps_lambda after the landing
     (LANDING past it), and the landing's share of the summed squared force error."""
+    keys = ("first_contact_time", "eps_s_after_landing", "eps_lambda_after_landing", "landing_share_of_eps_lambda")
     touching = np.flatnonzero(lam > CONTACT_FORCE)
     if not touching.size:
-        return {"first_contact_time": float("nan")}
+        return {"figures_absent": dict.fromkeys(keys, f"no contact: lambda never rose above {CONTACT_FORCE} N")}
     t_c = float(t[touching[0]])
     after = t > t_c + LANDING
     total = float(np.sum(lam_err**2))
-    return {"first_contact_time": t_c, "eps_s_after_landing": rms(L_s_norm[after]),
-            "eps_lambda_after_landing": rms(lam_err[after]),
-            "landing_share_of_eps_lambda": float(np.sum(lam_err[~after] ** 2) / total) if total > 0 else 0.0}
+    out = {"first_contact_time": t_c,
+           "landing_share_of_eps_lambda": float(np.sum(lam_err[~after] ** 2) / total) if total > 0 else 0.0}
+    if after.any():
+        out.update(eps_s_after_landing=rms(L_s_norm[after]), eps_lambda_after_landing=rms(lam_err[after]))
+    else:
+        out["figures_absent"] = dict.fromkeys(keys[1:3], f"the run ends within {LANDING:g} s of the first contact")
+    return out
+
+
+def touchdown_figures(t, lam, lam_d, plan: Schedule, contact_force: float, ramp_time: float) -> dict:
+    """The touchdown, measured against its own target: the force lambda_d asks at the first contact
+    (the guard's, touchdown_target_force), the touch's peak force and its excess over lambda_d in
+    the landing (LANDING past the first contact), the overshoot (that excess over the target), and
+    the time from the first contact until lambda stays within 10% of the first held level of
+    lambda_d (its value ramp_time into the tracking) for as long as lambda_d holds that level. The
+    lift-off: the time from the release's start to no force, absent if it never came (with why in
+    figures_absent)."""
+    out, absent = {}, {}
+    touching = np.flatnonzero((lam > contact_force) & (t <= plan.t_track_end))
+    if touching.size:
+        k_c = touching[0]
+        t_c, target = float(t[k_c]), float(lam_d[k_c])
+        landing = (t >= t_c) & (t <= t_c + LANDING)
+        excess = max(0.0, float(np.max(lam[landing] - lam_d[landing])))
+        out.update(touchdown_time=t_c, touchdown_target_force=target,
+                   touchdown_peak_force=float(np.max(lam[landing])), touchdown_excess_force=excess)
+        if target > 0:
+            out["touchdown_overshoot"] = excess / target
+        else:
+            absent["touchdown_overshoot"] = "lambda_d is 0 at the first contact: no target to measure it against"
+        t_level = plan.t_touch + ramp_time
+        k_level = min(int(np.searchsorted(t, t_level - 1e-9)), t.size - 1)
+        level = float(lam_d[k_level])  # the first held level: the ramp's end
+        moved = np.flatnonzero((t > t[k_level]) & (np.abs(lam_d - level) > 1e-9 * max(1.0, level)))
+        t_hold_end = min(float(t[moved[0]]) if moved.size else math.inf, plan.t_track_end)
+        hold = (t >= t_c) & (t < t_hold_end)
+        off = hold & (np.abs(lam - lam_d) > 0.1 * level)
+        out["touchdown_settle_time"] = (float(t[np.flatnonzero(off)[-1]]) if off.any() else t_c) - t_c
+    if plan.lift > 0:  # from the release's start (lambda_d ramped down) to no force
+        free = np.flatnonzero((t >= plan.t_track_end) & (lam <= 0.05))
+        if free.size:
+            out["liftoff_time_to_zero_force"] = float(t[free[0]] - plan.t_track_end)
+        else:
+            absent["liftoff_time_to_zero_force"] = "the force never fell to zero after the release began"
+    if absent:
+        out["figures_absent"] = absent
+    return out
+
+
+def _merged_absent(m: dict, new: dict) -> dict:
+    """new, its figures_absent merged into m's (a figure without samples is absent, with why)."""
+    absent = {**m.get("figures_absent", {}), **new.pop("figures_absent", {})}
+    if absent:
+        new["figures_absent"] = absent
+    return new
 
 
 def compute_metrics(log: dict, scenario: Scenario) -> dict:
-    """The figures of merit of a run's log (the module's docstring). A phased task (phases.py):
+    """The figures of merit of a run's log (the module's docstring). A phased task (schedule.py):
     the paper's figures over its tracking phase, its time counted from the tracking's start, and
     beside them the touchdown's and the lift-off's figures."""
     plan = task_plan(scenario)
     if not plan.phased:
-        return _figures(log, scenario)
+        return _finished(_figures(log, scenario))
     t = log["t"]
     n = t.size
     on = (t >= plan.t_touch) & (t <= plan.t_track_end)
     tracking = {k: (v[on] if isinstance(v, np.ndarray) and v.ndim and len(v) == n else v) for k, v in log.items()}
     tracking["t"] = t[on] - plan.t_touch
-    m = _figures(tracking, scenario) if on.any() else {}
+    m = _figures(tracking, scenario) if on.any() else {"figures_absent": dict.fromkeys(
+        ("eps_s", "eps_lambda"), f"the run ends before the tracking begins (t = {plan.t_touch:.3f} s)")}
     lam, lam_d = log["lambda"].ravel(), log["reference.lambda_d"].ravel()
-    m.update(landing_figures(t, lam, *tracking_errors(log, scenario)[:2]))
-    m.update(touchdown_figures(t, lam, lam_d, plan, CONTACT_FORCE))
+    m.update(_merged_absent(m, landing_figures(t, lam, *tracking_errors(log, scenario)[:2])))
+    m.update(_merged_absent(m, touchdown_figures(t, lam, lam_d, plan, CONTACT_FORCE,
+                                                 scenario.task.force_profile.ramp_time)))
     kin = ConstraintKinematics.from_scenario(scenario)
     m["final_tip_height"] = float(kin.evaluate(np.ascontiguousarray(log["plant_state"][-1, :NUM_JOINTS])).h)
     m["tracking_phase"] = [plan.t_touch, plan.t_track_end]
+    return _finished(m)
+
+
+def _finished(m: dict) -> dict:
+    """m without a NaN anywhere at its top level (a figure with no samples is absent, and
+    figures_absent says why), and figures_absent naming only what is absent."""
+    absent = dict(m.pop("figures_absent", {}))
+    for key, value in list(m.items()):
+        if isinstance(value, float) and math.isnan(value):
+            del m[key]
+            absent.setdefault(key, "the run has no samples for it")
+    absent = {k: why for k, why in absent.items() if k not in m}
+    if absent:
+        m["figures_absent"] = absent
     return m
 
 
-def _figures(log: dict, scenario: Scenario) -> dict:
+def _tip_and_sliding(log: dict, scenario: Scenario, task, lam, lam_err) -> tuple[dict, dict]:
+    """The figures after the ramps (the force error, the tip error |p_D(q) - p_D(q_d)| and its
+    parts) and T / lambda while sliding; with figures_absent's entries for those the run has no
+    samples for."""
     t = log["t"]
-    L_s_norm, lam_err, source = tracking_errors(log, scenario)
-    lam = log["lambda"].ravel()
-    task = scenario.task
-    after_ramp = t > task.force_ramp_time
-    m = {
-        "eps_s": rms(L_s_norm),
-        "eps_lambda": rms(lam_err),
-        "max_abs_lambda_err_after_ramp": float(np.max(np.abs(lam_err[after_ramp]))) if after_ramp.any() else float("nan"),
-        "mean_lambda_err_after_ramp": float(np.mean(lam_err[after_ramp])) if after_ramp.any() else float("nan"),
-        "samples": int(t.size),
-        "errors_from": source,
-        **landing_figures(t, lam, L_s_norm, lam_err),
-    }
-    if "controller.compensator_state" in log and log["controller.compensator_state"].shape[1]:
-        W = log["controller.compensator_state"]
-        m["max_W_fro"] = float(np.max(np.linalg.norm(W, axis=1)))
-        m["final_W_fro"] = float(np.linalg.norm(W[-1]))
-    task = TaskReference.timed(scenario)
+    m, absent = {}, {}
     p_D, p_D_d, normals = tip_points(log, scenario, with_normals=True)
     e = p_D - p_D_d
     tip_error = np.linalg.norm(e, axis=1)
@@ -141,10 +200,51 @@ def _figures(log: dict, scenario: Scenario) -> dict:
         m["tip_error_max_after_ramps"] = float(np.max(tip_error[after_ramps]))
         m["tip_error_tangential_rms_after_ramps"] = rms(tip_error_tangential[after_ramps])
         m["tip_sink_mean_after_ramps"] = float(-np.mean(e_n[after_ramps]))
+    else:
+        for key in ("rms_lambda_err_after_ramps", "max_abs_lambda_err_after_ramps", "tip_error_rms_after_ramps",
+                    "tip_error_max_after_ramps", "tip_error_tangential_rms_after_ramps", "tip_sink_mean_after_ramps"):
+            absent[key] = (f"the run ends before the path's and the force's ramps do "
+                           f"(t = {max(task.ramp_time, task.force_ramp_time):g} s)")
     sliding = (speed > 0.5 * speed.max()) & (lam > 1.0) if speed.size and speed.max() > 0 else np.zeros(t.size, bool)
     T = np.linalg.norm(log["F_E"][:, 3:], axis=1)
-    m["mean_T_over_lambda_sliding"] = float(np.mean(T[sliding] / lam[sliding])) if sliding.any() else float("nan")
-    m["min_lambda_after_ramp"] = float(np.min(lam[after_ramp])) if after_ramp.any() else float("nan")
+    if sliding.any():
+        m["mean_T_over_lambda_sliding"] = float(np.mean(T[sliding] / lam[sliding]))
+    else:
+        absent["mean_T_over_lambda_sliding"] = "no sample slides in contact (D's desired speed above half its peak, lambda > 1 N)"
+    return m, absent
+
+
+def _figures(log: dict, scenario: Scenario) -> dict:
+    t = log["t"]
+    L_s_norm, lam_err, source = tracking_errors(log, scenario)
+    lam = log["lambda"].ravel()
+    task = scenario.task
+    after_ramp = t > task.force_ramp_time
+    absent = {}
+    m = {
+        "eps_s": rms(L_s_norm),
+        "eps_lambda": rms(lam_err),
+        "samples": int(t.size),
+        "errors_from": source,
+    }
+    landing = landing_figures(t, lam, L_s_norm, lam_err)
+    absent.update(landing.pop("figures_absent", {}))
+    m.update(landing)
+    if after_ramp.any():
+        m["max_abs_lambda_err_after_ramp"] = float(np.max(np.abs(lam_err[after_ramp])))
+        m["mean_lambda_err_after_ramp"] = float(np.mean(lam_err[after_ramp]))
+        m["min_lambda_after_ramp"] = float(np.min(lam[after_ramp]))
+    else:
+        for key in ("max_abs_lambda_err_after_ramp", "mean_lambda_err_after_ramp", "min_lambda_after_ramp"):
+            absent[key] = f"the run ends before the force ramp does (t = {task.force_ramp_time:g} s)"
+    if "controller.compensator_state" in log and log["controller.compensator_state"].shape[1]:
+        W = log["controller.compensator_state"]
+        m["max_W_fro"] = float(np.max(np.linalg.norm(W, axis=1)))
+        m["final_W_fro"] = float(np.linalg.norm(W[-1]))
+    task = TaskReference.timed(scenario)
+    tip, tip_absent = _tip_and_sliding(log, scenario, task, lam, lam_err)
+    m.update(tip)
+    absent.update(tip_absent)
     # Per lap (the time of lap k is when psi passes 2 pi k).
     psi = path_angle(t, task)[0]  # on the array at once
     laps = []
@@ -155,4 +255,6 @@ def _figures(log: dict, scenario: Scenario) -> dict:
     m["laps"] = laps
     if "controller.saturated" in log:
         m["saturated_fraction"] = float(np.mean(log["controller.saturated"].any(axis=1)))
+    if absent:
+        m["figures_absent"] = absent
     return m

@@ -1,7 +1,7 @@
 """A closed-loop run: build, simulate headless, log at the plant step, write the results.
 
 `simulate(scenario, controller="neural", out_dir=None)` runs the task and returns the metrics
-(scorbot_drake/metrics.py). With out_dir it writes out_dir/log.npz (every logged signal, named
+(scorbot_drake/runs/metrics.py). With out_dir it writes out_dir/log.npz (every logged signal, named
 as the diagram's exported ports, plus t) and out_dir/metrics.json. A run that fails (a solver
 failure, a non-finite signal) or is interrupted (Ctrl-C) still writes the log it had, and its
 metrics say where it stopped and why (status, stopped_at, reason).
@@ -12,9 +12,7 @@ from __future__ import annotations
 import contextlib
 import json
 import shutil
-import signal
 import sys
-import threading
 import time
 import traceback
 from pathlib import Path
@@ -22,15 +20,19 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
+from .stops import StopRequest, stopped_by
 from .checkpoint import (Checkpointer, RunChecks, WriteError, atomic_savez, atomic_write_text, check_loop_stability,
                          rewrite_in_place)
 from ..station.builder import Station, build_diagram
 from ..station.faults import scheduled_changes
 from ..model.world import contact_mu, scale_arm_masses
 from .metrics import compute_metrics
-from ..task.reference import TaskReference, initial_state, run_duration, validate_reference
+from .paper_task import paper_figures_note
+from ..task.reference import TaskReference, initial_state, run_duration
+from ..task.validation import validate_reference
 from ..common import plugins
 from .locks import FolderLock
+from .out_dir import check_out_dir, folders_to_make, remove_if_empty
 from .provenance import provenance
 from ..control.registry import check_controller_spec
 from ..scenario.schema import Scenario, dump_scenario, load_scenario, validate
@@ -65,17 +67,6 @@ def check_room(out_dir: Path, station: Station, scenario: Scenario, t_end: float
         raise ScenarioError(f"output folder '{out_dir}' has {free / 1e6:.1f} MB free, and this run's log needs about "
                             f"{need / 1e6:.1f} MB: free some room, or shorten the run (--duration) or log less often "
                             "(log_period)")
-
-
-def check_out_dir(out_dir: Path) -> None:
-    """Makes out_dir and checks it can be written, before any run; a ScenarioError if not."""
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        probe = out_dir / ".write_test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as e:
-        raise ScenarioError(f"output folder '{out_dir}' cannot be written: {e.strerror or e}") from None
 
 
 def collect_log(station: Station, context, t_stop: float | None = None, start: int = 0) -> dict:
@@ -147,10 +138,6 @@ def start_learned(station: Station, context, state) -> None:
     mine.SetFromVector(state)
 
 
-STOP_SIGNALS = {signal.SIGINT: "the user (Ctrl-C)", signal.SIGTERM: "SIGTERM", signal.SIGHUP: "SIGHUP"}
-"""The signals that stop a run as Ctrl-C does: the log and metrics are written, status interrupted."""
-
-
 def simulate(
     scenario: Scenario | str,
     controller="neural",
@@ -170,7 +157,7 @@ def simulate(
     an earlier run's (`prepare`); metrics["start"] says "learned" then, "cold" otherwise.
 
     With out_dir, the log is checkpointed there every `checkpoint_period` of simulated time
-    (scorbot_drake/checkpoint.py), so a run that is killed leaves its log up to the last
+    (scorbot_drake/runs/checkpoint.py), so a run that is killed leaves its log up to the last
     checkpoint; SIGINT, SIGTERM and SIGHUP stop it with its log and metrics written and status
     "interrupted" naming the signal; a run that goes wrong (checks.*) stops with status "failed"."""
     scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else validate(scenario)  # changed in code too
@@ -178,10 +165,16 @@ def simulate(
     if isinstance(controller, str):
         check_controller_spec(controller)  # before the output folder is made
     out_path = Path(out_dir) if out_dir is not None else None
+    made = folders_to_make(out_path) if out_path is not None else []
     if out_path is not None:
         check_out_dir(out_path)
-    with FolderLock(out_path, "run") if out_path is not None else contextlib.nullcontext():
-        return _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_period, meshcat, learned_state)
+    try:
+        with FolderLock(out_path, "run") if out_path is not None else contextlib.nullcontext():
+            return _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_period, meshcat,
+                        learned_state)
+    except ScenarioError:  # refused before it ran (a task out of reach, say): no empty folder left behind
+        remove_if_empty(made)
+        raise
 
 
 def _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_period, meshcat, learned_state) -> dict:
@@ -191,14 +184,14 @@ def _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_peri
                controller_spec=controller, start_kind="cold" if learned_state is None else "learned")
     stream = sys.stderr if progress else None
     run.start()
-    stop = _StopRequest()
+    stop = StopRequest()
     stop.install()
     changes = scheduled_changes(scenario, run.station)  # faults that change the plant mid-run
     trace = None
     try:
         status, reason = run.advance(changes, stop, chunk, checkpoint_period, stream)
     except (KeyboardInterrupt, Exception) as e:  # a solver failure or a non-finite signal: keep what we have
-        status, reason = _stopped_by(e, stop.requested)
+        status, reason = stopped_by(e, stop.requested)
         trace = "".join(traceback.format_exception(e))
     finally:
         stop.restore()
@@ -220,55 +213,6 @@ def _run_length(scenario: Scenario, duration: float | None) -> float:
     if not t_end > 0:
         raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
     return t_end
-
-
-class _StopRequest:
-    """The stop signal (STOP_SIGNALS) that came during a run, read by the loop between chunks."""
-
-    def __init__(self):
-        self.requested = None  # what stopped the run, as STOP_SIGNALS names it
-        self._previous = {}
-
-    def install(self) -> None:
-        """Catches STOP_SIGNALS instead of their handlers (only the main thread can)."""
-        if threading.current_thread() is threading.main_thread():
-            self._previous = {sig: signal.signal(sig, self._on_signal) for sig in STOP_SIGNALS}
-
-    def _on_signal(self, signum, frame) -> None:
-        """Sets the flag, so that the signal never travels through Drake's C++; a second raises."""
-        if self.requested:
-            raise KeyboardInterrupt
-        self.requested = STOP_SIGNALS.get(signum, f"signal {signum}")
-
-    def restore(self) -> None:
-        """Gives the signals back to the handlers they had before `install`."""
-        for sig, handler in self._previous.items():
-            signal.signal(sig, handler)
-
-
-def _stopped_by(error: BaseException, requested: str | None) -> tuple[str, str]:
-    """(status, reason) of a run that an exception ended: interrupted by a signal, or failed."""
-    if isinstance(error, KeyboardInterrupt):
-        return "interrupted", f"interrupted by {requested or STOP_SIGNALS[signal.SIGINT]}"
-    if requested:
-        return "interrupted", f"interrupted by {requested}"
-    if isinstance(error, WriteError):
-        return "failed", str(error)
-    text = str(error).strip().splitlines()[0] if str(error).strip() else ""
-    return "failed", f"{type(error).__name__}: {text}{raised_where(error)}"
-
-
-PACKAGE_DIR = Path(__file__).resolve().parent
-
-
-def raised_where(error: BaseException) -> str:
-    """' (raised in FILE, line N, in FUNCTION)': the innermost frame of the traceback that is
-    neither the package's nor an installed library's (a controller or compensator of one's own),
-    or '' when there is none."""
-    own = [f for f in traceback.extract_tb(error.__traceback__)
-           if not Path(f.filename).resolve().is_relative_to(PACKAGE_DIR) and "site-packages" not in f.filename
-           and not f.filename.startswith("<")]
-    return f" (raised in {own[-1].filename}, line {own[-1].lineno}, in {own[-1].name})" if own else ""
 
 
 class _Run:
@@ -299,7 +243,7 @@ class _Run:
         self.wall0 = time.perf_counter()
         self.simulator.Initialize()
 
-    def advance(self, changes: list, stop: _StopRequest, chunk: float, checkpoint_period: float,
+    def advance(self, changes: list, stop: StopRequest, chunk: float, checkpoint_period: float,
                 stream) -> tuple[str, str]:
         """Advances to t_end in chunks; ("failed", problem) when the checks find one, else
         ("completed", ""). stream: where the progress bar goes, or None."""
@@ -360,6 +304,10 @@ class _Run:
             metrics.update(compute_metrics(log, self.scenario))
         else:
             log["t"] = np.zeros(0)
+        note = paper_figures_note(self.scenario, t_stop, status)
+        metrics["paper_figures_apply"] = note is None  # the paper's Table beside this run (paper_task.py)
+        if note:
+            metrics["paper_figures_note"] = note
         log.update(self.meta)
         log["meta.learned_state"] = learned_state(self.station, self.context)  # a later run may start from it
         if self.out_path is not None:

@@ -42,15 +42,18 @@ import numpy as np
 from .compare import Job, run_job
 from .locks import FolderLock
 from .provenance import claim_folder, fingerprint, provenance
-from ..control.registry import check_controller_spec
+from ..control.registry import check_controller_spec, default_controllers
 from ..scenario.schema import Scenario, dump_scenario, former_key, load_scenario, validate
 from ..common.checks import ScenarioError
-from .simulate import check_out_dir
+from .out_dir import check_out_dir
 
 FIGURES = ("eps_s", "eps_lambda", "max_abs_lambda_err_after_ramp", "wall_time")
 COLUMNS_END = ("status", "stopped_at", *FIGURES, "reason")
 OUTPUTS = ("rows.csv", "summary.json", "summary.png")
 """What a sweep writes in its folder (what --fresh clears)."""
+HEAD_TO_HEAD = default_controllers("sweep")[:2]
+"""The two controllers set against each other sample by sample, the sweep's own two (the paper's
+controller and the model-based one, registry.default_controllers): the first's wins, a scatter."""
 
 
 @dataclass(frozen=True)
@@ -138,7 +141,7 @@ def sweep(
     varies: list[str | Vary],
     samples: int,
     out_dir,
-    controllers=("neural", "adaptive"),
+    controllers=default_controllers("sweep"),
     duration: float | None = None,
     address: str | None = None,
     workers: int | None = None,
@@ -157,7 +160,7 @@ def sweep(
     varies = _checked_arguments(scenario, varies, samples, controllers, duration)
     out_dir = Path(out_dir)
     check_out_dir(out_dir)
-    from ..task.reference import validate_reference
+    from ..task.validation import validate_reference
 
     validate_reference(scenario)  # the base task, once, before any process starts (each run checks its own)
     drawn = draw(scenario, varies, samples, seed)
@@ -331,16 +334,17 @@ def summarise(rows: list[dict], keys: list[str], controllers: list[str], name: s
                 entry[key] = _stats(x)
         out["controllers"][c] = entry
         figures[c] = {int(r["sample"]): float(r["eps_s"]) for r in ok}
-    if "neural" in figures and "adaptive" in figures:
-        both = sorted(set(figures["neural"]) & set(figures["adaptive"]))
-        wins = sum(figures["neural"][i] < figures["adaptive"][i] for i in both)
-        out["neural_wins_eps_s"] = {"samples_with_both": len(both), "neural_lower": wins,
-                                    "fraction": wins / len(both) if both else float("nan")}
+    ours, theirs = HEAD_TO_HEAD
+    if ours in figures and theirs in figures:
+        both = sorted(set(figures[ours]) & set(figures[theirs]))
+        wins = sum(figures[ours][i] < figures[theirs][i] for i in both)
+        out[f"{ours}_wins_eps_s"] = {"samples_with_both": len(both), f"{ours}_lower": wins,
+                                     "fraction": wins / len(both) if both else float("nan")}
     return out
 
 
 def plot_summary(rows: list[dict], controllers: list[str], png) -> Path:
-    """eps_s and eps_lambda per controller (box plots), and neural against adaptive per sample."""
+    """eps_s and eps_lambda per controller (box plots), and HEAD_TO_HEAD's two per sample."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -359,18 +363,19 @@ def plot_summary(rows: list[dict], controllers: list[str], png) -> Path:
         ax.grid(True, alpha=0.3)
     by = {ctl: {int(r["sample"]): float(r["eps_s"]) for r in rows if r["controller"] == ctl and r["status"] == "completed"}
           for ctl in controllers}
-    if "neural" in by and "adaptive" in by:
-        both = sorted(set(by["neural"]) & set(by["adaptive"]))
-        x = [by["adaptive"][i] for i in both]
-        y = [by["neural"][i] for i in both]
+    ours, theirs = HEAD_TO_HEAD
+    if ours in by and theirs in by:
+        both = sorted(set(by[ours]) & set(by[theirs]))
+        x = [by[theirs][i] for i in both]
+        y = [by[ours][i] for i in both]
         c.scatter(x, y, s=18)
         if both:
             hi = max(max(x), max(y)) * 1.05
             c.plot([0, hi], [0, hi], "k--", lw=0.8, label="equal")
             c.legend(loc="upper left", fontsize="small")
-        c.set_xlabel("adaptive eps_s [rad/s]")
-        c.set_ylabel("neural eps_s [rad/s]")
-        c.set_title("per sample (below the line: neural better)", loc="left", fontsize="medium")
+        c.set_xlabel(f"{theirs} eps_s [rad/s]")
+        c.set_ylabel(f"{ours} eps_s [rad/s]")
+        c.set_title(f"per sample (below the line: {ours} better)", loc="left", fontsize="medium")
         c.grid(True, alpha=0.3)
     png = Path(png)
     fig.savefig(png, dpi=110)

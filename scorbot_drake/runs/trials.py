@@ -122,5 +122,6 @@ def write_trials(root: Path, scenario: Scenario, controller: str, results: list[
     """out_dir/trials.json (views/studies.py draws its learning curve, trials.png)."""
     summary = {"scenario": scenario.name, "controller": controller,
                "first_start": str(warm_start) if warm_start is not None else "cold",
+               "paper_figures_apply": bool(results and results[0].get("paper_figures_apply")),
                "trials": [_trial_row(m["trial"], m) for m in results]}
     (root / "trials.json").write_text(json.dumps(summary, indent=2) + "\n")

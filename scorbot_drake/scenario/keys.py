@@ -94,7 +94,7 @@ def reference_markdown() -> str:
     s = Scenario()
     head = ["# Scenario keys", "",
             "Every key a scenario file may set, with its type, default (the paper preset) and meaning, written from",
-            "the config classes by `scorbot-drake keys` (scorbot_drake/keys.py). A key a file leaves out keeps its",
+            "the config classes by `scorbot-drake keys` (scorbot_drake/scenario/keys.py). A key a file leaves out keeps its",
             "default, or the value of the scenario its `base:` names. A tagged section names its kind with a YAML",
             "tag, `surface: !Sphere {center: [0.35, 0.0, 0.08], radius: 0.08}`, and allows only that kind's keys.",
             "`plant` and `simulator` are Drake's own MultibodyPlantConfig and SimulatorConfig.", "",

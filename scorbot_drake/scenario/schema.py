@@ -2,10 +2,11 @@
 
 `Scenario` embeds Drake's own `MultibodyPlantConfig` and `SimulatorConfig` beside the configs of
 the project's components, each defined beside its component and checking its own keys: the
-robot and table (world.py), joint friction and disturbance (friction.py), the tip (world.py:
-`!Pad`, `!Ball`), the contact surface (surfaces.py: `!Table`, `!Plane`, `!Sphere`, `!Cylinder`),
-the sensor, the task (task.py, with its path and force profile from paths.py), the controller
-(registry.py: the law's gains and one section per controller), faults and hardware.
+robot and table (model/world.py), joint friction and disturbance (station/friction.py), the tip (model/world.py:
+`!Pad`, `!Ball`), the contact surface (model/surfaces/: `!Table`, `!Plane`, `!Sphere`, `!Cylinder`),
+the sensor, the task (task/config.py, with its path from task/paths.py and its force profile from
+force_profiles.py), the controller (control/registry.py: the law's gains and one section per
+controller), faults and hardware.
 
 Files live in `scenarios/` (inside the package when it is installed from a wheel);
 `load_scenario("paper")` reads `scenarios/paper.yaml`, and any other path works too. Keys missing
@@ -30,9 +31,10 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 
 from . import legacy
-from ..task import paths
+from ..task import force_profiles, paths
 from ..common import plugins
 from ..model import surfaces
+from ..model.surfaces.plane import Table
 from ..model import world
 from ..common.checks import ScenarioError, check_yaml, config, nonneg, one_of, positive, tag_as_defaults, vector
 from ..station.faults import FaultsConfig
@@ -50,7 +52,7 @@ SCENARIO_DIR = scenario_dir()
 
 @config
 class ChecksConfig:
-    """What ends a run that goes wrong, with status "failed" (scorbot_drake/checkpoint.py)."""
+    """What ends a run that goes wrong, with status "failed" (scorbot_drake/runs/checkpoint.py)."""
 
     max_force: float = 0.0
     """The largest normal force [N] allowed after the force ramp; 0: 10 x the largest lambda_d."""
@@ -87,9 +89,9 @@ class Scenario:
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
     table: TableConfig = field(default_factory=TableConfig)
     tip: typing.Union[tuple(world.TIPS)] = field(default_factory=Pad)
-    """The tool's tip (world.py): the flat pad, or a ball whose centre is point D."""
-    surface: typing.Union[tuple(surfaces.SURFACES)] = field(default_factory=surfaces.Table)
-    """The task's contact surface (surfaces.py): the table's top, or a solid beside it."""
+    """The tool's tip (model/world.py): the flat pad, or a ball whose centre is point D."""
+    surface: typing.Union[tuple(surfaces.SURFACES)] = field(default_factory=Table)
+    """The task's contact surface (model/surfaces/): the table's top, or a solid beside it."""
     sensor: SensorConfig = field(default_factory=SensorConfig)
     task: TaskConfig = field(default_factory=TaskConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
@@ -123,22 +125,22 @@ def _register(kinds: list, cls, owner, field_name: str) -> type:
 
 
 def register_surface(cls):
-    """Makes a surface config class (check(key), build(scenario) -> surfaces.Surface; a subclass
+    """Makes a surface config class (check(key), build(scenario) -> a model.surfaces.base.Surface; a subclass
     of surfaces.Body to add a solid to the world) a kind of `surface:`, by its class name as the
     YAML tag. Usable as a decorator."""
     return _register(surfaces.SURFACES, cls, Scenario, "surface")
 
 
 def register_path(cls):
-    """Makes a path config class (build(key) -> paths.Curve, lap_period(lap_period, curve)) a kind
+    """Makes a path config class (build(key) -> curves.Curve, lap_period(lap_period, curve)) a kind
     of `task.path:`. Usable as a decorator."""
     return _register(paths.PATHS, cls, TaskConfig, "path")
 
 
 def register_force_profile(cls):
-    """Makes a force profile config class (a `ramp_time` field, build(key) -> paths.ForceProfile)
-    a kind of `task.force_profile:`. Usable as a decorator."""
-    return _register(paths.FORCE_PROFILES, cls, TaskConfig, "force_profile")
+    """Makes a force profile config class (a `ramp_time` field, build(key) ->
+    force_profiles.ForceProfile) a kind of `task.force_profile:`. Usable as a decorator."""
+    return _register(force_profiles.FORCE_PROFILES, cls, TaskConfig, "force_profile")
 
 
 # --- checks and loading ------------------------------------------------------------------------
@@ -205,7 +207,9 @@ def load_scenario(path_or_name: str | Path = "paper", _chain: tuple = ()) -> Sce
         data = yaml_load_data(path.read_text())
     except Exception as e:  # a YAML syntax error
         raise ScenarioError(f"{path}: not valid YAML: {e}") from None
-    data = {} if data is None else data
+    if data is None or data == {}:  # almost always a mistake: the defaults are asked for by name
+        raise ScenarioError(f"{path}: the file has no keys: write `base: paper` in it to run the paper's scenario, "
+                            "then the keys that differ")
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: the top level must be a mapping of keys, got {type(data).__name__}")
     defaults = Scenario()

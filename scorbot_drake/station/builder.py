@@ -42,11 +42,12 @@ from ..common.arm import NUM_JOINTS
 from .faults import ToolPush
 from .friction import JointFriction
 from .sampling import EncoderSampler, control_period
-from ..task.reference import ReferenceSource, TaskReference, initial_state
+from ..task.reference import TaskReference, initial_state
+from ..task.reference_source import ReferenceSource
 from ..common.ports import REFERENCE
 from .sensors import ForceTorqueSensor, SensorConditioning, add_force_torque_sensor
 from ..common.ports import READING
-from ..model.surfaces import point_D_surface
+from ..model.surfaces.base import point_D_surface
 from ..model.world import World, add_world, tip_frame_name
 
 CONTROLLER_INPUTS = ("plant_state", "sensor_reading", "reference")
@@ -190,7 +191,7 @@ def _add_station(builder, scenario, controller, log, task, parts, meshcat=None) 
     if isinstance(controller, str):
         from ..control.registry import make_controller  # the controllers: imported when named
 
-        controller = make_controller(scenario, controller, kinematics=task.kinematics)
+        controller = make_controller(scenario, controller, kinematics=task.kinematics, phased=_phased(task, parts))
     world = add_world(builder, scenario)
     plant, model = world.plant, world.model
     if controller is not None:
@@ -267,9 +268,18 @@ def _wire_controller(builder, scenario, world, sensor, controller, source, q0, p
         else:
             builder.Connect(feed, into[name])
     actuation = actuation_port(builder, controller) if parts.diagnostics else controller.GetOutputPort("actuation")
-    if source is not None and sensor is not None and source.reference.plan.phased:  # the whole task (phases.py)
+    if source is not None and sensor is not None and source.reference.plan.phased:  # the whole task (task/schedule.py)
         actuation = _add_phases(builder, scenario, world, sensor, controller, source, state, actuation)
+    elif getattr(controller, "phased", False):
+        raise ValueError("the controller was built with phased=True, but the station has no phases to wire its "
+                         "`mode` to (a task without an approach and a lift-off, or no sensor or reference)")
     builder.Connect(actuation, actuation_in)
+
+
+def _phased(task: TaskReference, parts: StationParts) -> bool:
+    """Whether the station wires a phased task's mode switch (control/mode_switch.py) into the
+    controller: the task has an approach or a lift-off, and the sensor and the reference are in."""
+    return bool(parts.sensor and parts.reference and task.plan.phased)
 
 
 def _add_phases(builder, scenario, world, sensor, controller, source, state, actuation):
@@ -277,7 +287,7 @@ def _add_phases(builder, scenario, world, sensor, controller, source, state, act
     plant; returns the port that drives the plant."""
     from pydrake.systems.primitives import ConstantVectorSource
 
-    from ..task.phases import FreeSpaceLaw, ModeSwitch
+    from ..control.mode_switch import FreeSpaceLaw, ModeSwitch
     from ..control.registry import effort_limits
 
     plan = source.reference.plan
@@ -285,8 +295,11 @@ def _add_phases(builder, scenario, world, sensor, controller, source, state, act
                                                               plan.t_touch + scenario.task.force_ramp_time))
     builder.Connect(sensor.GetOutputPort("lambda"), switch.get_input_port())
     if controller.HasInputPort("mode"):  # the hybrid law: no force error in free space
+        if getattr(controller, "phased", True) is False:
+            raise ValueError("the task is phased (an approach or a lift-off, control/mode_switch.py) and the "
+                             "controller reads its `mode` input only when built with phased=True: "
+                             "HybridForceController(..., phased=True), or name it (make_controller passes it)")
         builder.Connect(switch.GetOutputPort("mode"), controller.GetInputPort("mode"))
-        controller.phased = True
     law = builder.AddNamedSystem("free_space_law", FreeSpaceLaw(scenario.controller.free_space,
                                                                effort_limits(world.plant), scenario.controller.saturate))
     f_hat = controller.GetOutputPort("f_hat") if controller.HasOutputPort("f_hat") else \

@@ -4,7 +4,7 @@
 sensor reads the contact alone, as a hand lifting the arm would) over a window of time, on the
 plant's applied spatial force input: it lifts the tool off the table when it beats the pressing
 (a loss of contact for the controller to ride through). The sensor's dropout lives with the sensor
-(scorbot_drake/sensors.py), the controller's policy for it with the law (hybrid.py).
+(scorbot_drake/station/sensors.py), the controller's policy for it with the law (control/hybrid.py).
 
 `scheduled_changes`: changes of the world at a time of the run, applied by `simulate` between
 two steps: the table's friction coefficient (the geometries' proximity properties replaced in

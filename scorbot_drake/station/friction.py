@@ -41,7 +41,7 @@ class JointFrictionConfig:
 
 
 @config
-class Sinusoid:
+class DisturbanceTerm:
     """One term amplitude sin(2 pi frequency t + phase) of the disturbance on one joint."""
 
     joint: int = 0
@@ -64,7 +64,7 @@ class Sinusoid:
 class DisturbanceConfig:
     """The bounded disturbance tau_d(t): a sum of sinusoids, none by default."""
 
-    sinusoids: list[Sinusoid] = field(default_factory=list)
+    sinusoids: list[DisturbanceTerm] = field(default_factory=list)
 
     def check(self, key: str = "disturbance") -> None:
         for i, d in enumerate(self.sinusoids):

@@ -33,7 +33,7 @@ from ..common.checks import config, nonneg, require, vector
 
 @config
 class HardwareConfig:
-    """The controller as it would run on the arm (scorbot_drake/hardware.py); off by default."""
+    """The controller as it would run on the arm (scorbot_drake/station/sampling.py); off by default."""
 
     control_period: float = 0.0
     """T [s]: sample the controller's inputs and hold its torque every T (a multiple of the plant

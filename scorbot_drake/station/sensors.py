@@ -41,7 +41,7 @@ from ..common.checks import config, nonneg, require
 from ..common.layout import Layout
 from ..common.ports import READING
 from ..model.screw import ScrewChain, pose
-from ..model.surfaces import PlaneSurface
+from ..model.surfaces.plane import PlaneSurface
 
 
 @config
@@ -153,7 +153,7 @@ class ForceTorqueSensor(LeafSystem):
     """The ideal F/T sensor: the weld's reaction wrench turned into lambda and F_E.
 
     Inputs  `reaction_forces` (the plant's, a list of SpatialForce), `plant_state` (the arm's
-            [q; qdot], 10; the tool's pose at q from the plant's own screw axes, screw.py).
+            [q; qdot], 10; the tool's pose at q from the plant's own screw axes, model/screw.py).
     Output  `reading` (13): lambda (1), F_E (6, tool-tip frame, [moment; force]) and
             wrench_D_W (6, the whole tared environment wrench at D, world frame), in the order
             of READING: one callback per plant sample, what the controller and the logger read.

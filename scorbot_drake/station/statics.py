@@ -13,7 +13,7 @@ the contact settles, beside lambda, and the plant's cost per step.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
@@ -21,7 +21,7 @@ from pydrake.systems.analysis import Simulator
 
 from ..common.checks import ScenarioError
 from .builder import build_diagram
-from ..model.surfaces import Table
+from ..model.surfaces.plane import Table
 from ..model.world import Pad
 from ..common.arm import TOOL_TIP_FRAME
 
@@ -47,9 +47,6 @@ class PressResult:
     tip_z: float
     """Height of point D at the end (negative: sunk into the table) [m]."""
     us_per_step: float
-
-    def as_dict(self):
-        return asdict(self)
 
 
 def press(scenario, normal_force: float = 10.0, duration: float = 1.0, q0=None) -> PressResult:

@@ -1,8 +1,9 @@
 """The task's configuration and its timing laws (SPEC section 6; the paper's Section 4).
 
-`TaskConfig` is `scenario.task`: the path (a tagged config of scorbot_drake/paths.py, the paper's
-`!Circle` by default), the force profile (`!RampHold` by default), the laps and their timing, the
-tool's pitch mode and the roll.
+`TaskConfig` is `scenario.task`: the path (a tagged config of scorbot_drake/task/paths.py, the
+paper's `!Circle` by default), the force profile (force_profiles.py, `!RampHold` by default), the
+laps and their timing, the tool's pitch mode, the roll, and the phases before and after the
+tracking (schedule.py).
 
 - Path speed profile sigma(t): the quintic smoothstep s(u) = 10u^3 - 15u^4 + 6u^5 (C2) rises
   from 0 to 1 over [0, ramp_time], holds 1, falls over the last ramp_time:
@@ -23,7 +24,9 @@ from dataclasses import field
 import numpy as np
 
 from ..common.checks import ScenarioError, between, check_finite, config, one_of, positive
-from .paths import FORCE_PROFILES, PATHS, Circle, RampHold, clip01, smoothstep
+from .paths import PATHS, Circle
+from .force_profiles import FORCE_PROFILES, RampHold
+from .ramps import clip01, smoothstep
 
 PathConfig = typing.Union[tuple(PATHS)]
 ForceProfileConfig = typing.Union[tuple(FORCE_PROFILES)]
@@ -36,9 +39,9 @@ class TaskConfig:
     times, the tool's orientation, the roll and a force profile."""
 
     path: PathConfig = field(default_factory=Circle)
-    """`!Circle` (the paper's), `!FigureEight`, `!Oscillation`, `!Polyline` (scorbot_drake/paths.py)."""
+    """`!Circle` (the paper's), `!FigureEight`, `!Oscillation`, `!Polyline` (scorbot_drake/task/paths.py)."""
     force_profile: ForceProfileConfig = field(default_factory=RampHold)
-    """`!RampHold` (the paper's), `!Steps`, `!Sinusoid` (scorbot_drake/paths.py)."""
+    """`!RampHold` (the paper's), `!Steps`, `!Sinusoid` (scorbot_drake/task/force_profiles.py)."""
     laps: float = 2.0
     lap_period: float = 10.0
     """2 pi / omega [s]: the time of one lap at full path speed."""
@@ -60,10 +63,10 @@ class TaskConfig:
     """Roll cycles per lap."""
     approach_height: float = 0.0
     """[m] start this far above the path's first point along the surface normal, in free space,
-    and come down (scorbot_drake/phases.py); 0: start in contact (the paper's task)."""
+    and come down (scorbot_drake/task/schedule.py); 0: start in contact (the paper's task)."""
     approach_hold: float = 0.0
     """[s] the arm held at the approach height this long before it comes down, its compensator
-    learning to hold it in free space (a learning hold; phases.py)."""
+    learning to hold it in free space (a learning hold; schedule.py)."""
     approach_speed: float = 0.01
     """[m/s] the mean speed of the approach and of the lift-off (a quintic from rest to rest)."""
     touchdown_force: float = 1.0
@@ -89,7 +92,7 @@ class TaskConfig:
         curve = self.path.build(f"{key}.path")
         self.force_profile.build(f"{key}.force_profile")
         check_task_timing(timed_task(self, curve))
-        from .phases import check_task_phases
+        from .schedule import check_task_phases
 
         check_task_phases(self, key)
 

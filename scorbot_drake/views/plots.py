@@ -68,7 +68,7 @@ def _surface_grid(surface, p_path: np.ndarray, margin: float = 0.03):
 
 def surface_kind(scenario) -> str:
     """What the task's surface is called in titles ("table", "sphere", ...)."""
-    from ..model.surfaces import surface_from_config
+    from ..model.surfaces.base import surface_from_config
 
     return surface_from_config(scenario).kind
 
@@ -92,7 +92,7 @@ def color_of(name: str):
 def draw_surface_path(ax, scenario, p_D_d: np.ndarray, p_D: np.ndarray | None = None) -> None:
     """Draws on a 3D axes the task's surface, the desired path of the contact point (D, or for a
     ball tip the foot of D on the surface) and the run's, the start and a few surface normals."""
-    from ..model.surfaces import surface_from_config
+    from ..model.surfaces.base import surface_from_config
 
     surf = surface_from_config(scenario)
     rho = scenario.tip.rho
@@ -350,7 +350,16 @@ def errors_of(log) -> tuple[np.ndarray, np.ndarray]:
     return tracking_errors(log, scenario)[:2]
 
 
-COMPARE_ORDER = {"neural": 3, "neural_force": 2.8, "adaptive": 2, "pd": 1}  # the paper's controller on top
+def compare_style(name: str) -> dict:
+    """A controller's z-order in the comparison overlay, and its opacity if its own (registry
+    entries' plot_zorder, plot_alpha: the paper's controller on top, the baseline faded)."""
+    from ..control.registry import CONTROLLERS
+
+    entry = CONTROLLERS.get(name)
+    style = {"zorder": entry.plot_zorder if entry else 2.5}
+    if entry and entry.plot_alpha is not None:
+        style["alpha"] = entry.plot_alpha
+    return style
 
 
 def plot_compare(logs: dict, png_path) -> Path:
@@ -367,9 +376,7 @@ def plot_compare(logs: dict, png_path) -> Path:
         first = name not in seen
         seen.add(name)
         style = {"color": colors.setdefault(name, color_of(name) or _spare_color(colors)), "lw": 1.0 if first else 0.5,
-                 "alpha": 1.0 if first else 0.4, "zorder": COMPARE_ORDER.get(name, 2.5)}
-        if name == "pd":
-            style["alpha"] = 0.5
+                 "alpha": 1.0 if first else 0.4, **compare_style(name)}
         t = log["t"]
         L_s_norm, lambda_err = errors_of(log)
         a.plot(*drawn(t, L_s_norm), label=name if first else None, **style)

@@ -79,7 +79,7 @@ def record_replay(scenario, log: dict, meshcat, fps: float = 30.0) -> str:
     """Draws the world in meshcat and sets the recording of a logged run (the arm, the desired
     contact path, the contact force) playing in it, looped; returns the page as static HTML."""
     from ..runs.metrics import tip_points
-    from ..model.surfaces import surface_from_config
+    from ..model.surfaces.base import surface_from_config
 
     replay = _Replay(scenario, fps, meshcat)
     p_D, p_D_d, normals = tip_points(log, scenario, with_normals=True)
@@ -187,7 +187,7 @@ def _record_force(recording, frame: int, force: np.ndarray, where: np.ndarray) -
 
 
 def _provenance(record: dict | None) -> str:
-    """What made the result (provenance.py): versions, commit, host, the scenario's fingerprint."""
+    """What made the result (runs/provenance.py): versions, commit, host, the scenario's fingerprint."""
     if not record:
         return ""
     rows = "".join(f"<tr><td>{html.escape(str(k))}</td><td><code>{html.escape(str(v))}</code></td></tr>"
@@ -224,7 +224,7 @@ def _img(path: Path) -> str:
 
 def _metrics_table(metrics: dict) -> str:
     name = metrics.get("controller", "")
-    paper = PAPER.get(name)
+    paper = PAPER.get(name) if metrics.get("paper_figures_apply") else None  # only beside the paper's task, whole
     rows = ["<tr><th>figure</th><th>this run</th><th>paper (Gierlak 2012)</th></tr>"]
     for key, label, fmt in _METRIC_ROWS:
         if key not in metrics or metrics[key] is None:
@@ -237,6 +237,12 @@ def _metrics_table(metrics: dict) -> str:
         rows.append(f"<tr><td>{html.escape(label)}</td><td>{html.escape(text)}</td><td>{ref}</td></tr>")
     if metrics.get("reason"):
         rows.append(f"<tr><td>reason</td><td colspan=2>{html.escape(metrics['reason'])}</td></tr>")
+    for why in sorted(set(metrics.get("figures_absent", {}).values())):
+        keys = ", ".join(k for k, w in metrics["figures_absent"].items() if w == why)
+        rows.append(f"<tr><td>not measured</td><td colspan=2>{html.escape(keys)}: {html.escape(why)}</td></tr>")
+    if metrics.get("paper_figures_note"):
+        rows.append(f"<tr><td>the paper's figures</td><td colspan=2>not shown: {html.escape(metrics['paper_figures_note'])}"
+                    "</td></tr>")
     return "<table>" + "".join(rows) + "</table>"
 
 

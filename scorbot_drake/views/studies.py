@@ -30,7 +30,7 @@ def draw_study(out_dir) -> list[Path]:
 
 def plot_learning_curve(summary: dict, png_path) -> Path:
     """eps_s and eps_lambda per trial (the whole run) and per lap (RMS ||L s||, RMS lambda_err),
-    on log scales, the paper's figures dotted."""
+    on log scales, the paper's figures dotted where they apply (the paper's task run whole)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -49,8 +49,9 @@ def plot_learning_curve(summary: dict, png_path) -> Path:
                 ys.append(lap[lap_key])
         if xs:
             ax.plot(xs, ys, "s", ms=4, label=f"RMS per lap ({lap_key})")
-        name = summary["controller"] if summary["controller"] in PAPER else "neural"
-        ax.axhline(PAPER[name][whole], ls=":", color="k", lw=1, label=f"the paper's {name}: {PAPER[name][whole]}")
+        if summary.get("paper_figures_apply"):  # the paper's task run whole (runs/paper_task.py)
+            name = summary["controller"] if summary["controller"] in PAPER else "neural"
+            ax.axhline(PAPER[name][whole], ls=":", color="k", lw=1, label=f"the paper's {name}: {PAPER[name][whole]}")
         ax.set_yscale("log")
         ax.set_xlabel("trial")
         ax.set_xticks([r["trial"] for r in rows])

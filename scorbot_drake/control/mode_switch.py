@@ -1,28 +1,13 @@
-"""The whole task: an approach in free space, a guarded touchdown, the tracking, a lift-off.
-
-The scenario's task keys (all 0 or absent: the paper's task, which starts in contact, bit for
-bit the same):
-
-    task.approach_height [m]   start this far above the path's first point, along the normal
-    task.approach_hold   [s]   and hold there this long first (the networks learning to hold
-                               the arm, before it comes down)
-    task.approach_speed  [m/s] and come down at this mean speed (a quintic from rest to rest),
-                               the last 2 mm thirty times slower, to 1 mm below the surface
-                               (a guarded move: the touch at about 0.4 mm/s)
-    task.touchdown_force [N]   contact is the force above this (the guard)
-    task.retract_height  [m]   after the laps: lambda_d ramped down over the force ramp's time,
-                               then a lift-off along the normal to this height
-
-`Schedule` lays the phases out in time: the approach over [0, t_touch), the tracking (the task
-as it is without phases, shifted by t_touch) up to t_track_end, the force released over
-[t_track_end, t_lift), the lift over [t_lift, t_end].
+"""The contact mode of a phased task and the law off the surface (task/schedule.py lays the
+phases out: an approach in free space, a guarded touchdown, the tracking, a lift-off).
 
 **The mode.** Off the surface there is no constraint, and the hybrid law (P-17) is not the law:
 `ModeSwitch` holds `mode` (0 free space, 1 contact) as a discrete state, updated at every plant
 step with hysteresis on the sensor's lambda: free -> contact when lambda rises above
 touchdown_force, contact -> free when it stays below a quarter of it for RELEASE_TIME during the
-landing (the tool bounced off and stayed off), and at t_lift by the schedule. The switch is therefore a discrete event of the diagram,
-not a branch on a noisy signal. `FreeSpaceLaw` applies, in free space, the joint-space law
+landing (the tool bounced off and stayed off), and at t_lift by the schedule. The switch is
+therefore a discrete event of the diagram, not a branch on a noisy signal. `FreeSpaceLaw`
+applies, in free space, the joint-space law
 
     u = f_hat + K_D_free (qdot_d - qdot + Lambda_free (q_d - q))   over all five joints
 
@@ -44,16 +29,15 @@ learned the weight along J_h^T. The free-space law therefore has gains of its ow
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from ..common.arm import NUM_JOINTS
-from ..common.checks import config, nonneg, positive, vector
+from ..common.checks import config, positive, vector
 from ..common.layout import Layout
-from .paths import smoothstep
+from ..task.schedule import Schedule
 
 FREE, CONTACT = 0.0, 1.0
 RELEASE_FRACTION = 0.25
@@ -71,7 +55,7 @@ loop's support of the arm (its integral) passes to the free-space law's without 
 
 @config
 class FreeSpaceConfig:
-    """The joint-space law of the free-space phases (scorbot_drake/phases.py)."""
+    """The joint-space law of the free-space phases (scorbot_drake/control/mode_switch.py)."""
 
     K_D: list[float] = field(default_factory=lambda: [200.0, 400.0, 200.0, 20.0, 10.0])
     """diag(K_D) over all five joints [N m s/rad]."""
@@ -81,100 +65,6 @@ class FreeSpaceConfig:
     def check(self, key: str = "controller.free_space") -> None:
         vector(self.K_D, f"{key}.K_D", NUM_JOINTS, positive)
         vector(self.Lambda, f"{key}.Lambda", NUM_JOINTS, positive)
-
-
-@dataclass(frozen=True)
-class Schedule:
-    """The phases in time [s] (see the module's docstring); all zero but `tracking` without phases."""
-
-    approach: float
-    tracking: float
-    release: float
-    lift: float
-    approach_height: float = 0.0
-    retract_height: float = 0.0
-    touchdown_force: float = 0.0
-
-    @property
-    def phased(self) -> bool:
-        return self.approach > 0 or self.lift > 0
-
-    @property
-    def t_touch(self) -> float:
-        return self.approach
-
-    @property
-    def t_track_end(self) -> float:
-        return self.approach + self.tracking
-
-    @property
-    def t_lift(self) -> float:
-        return self.t_track_end + self.release
-
-    @property
-    def end(self) -> float:
-        return self.t_lift + self.lift
-
-
-STANDOFF = 0.002
-"""The approach's last stretch [m]: from this height (or half the approach height, if less) to
-half of it below the surface the tool comes down SLOWDOWN times slower, so that it touches at
-about 0.4 mm/s and presses until the guard trips (the overshoot of the touch follows its speed:
-docs/results.md)."""
-SLOWDOWN = 30.0
-
-
-def standoff(task) -> float:
-    return min(STANDOFF, task.approach_height / 2.0)
-
-
-def press_depth(task) -> float:
-    """How far below the surface the approach's reference ends: a guarded move presses on
-    until the guard trips (a free-space law that tracks well would otherwise just touch)."""
-    return standoff(task) / 2.0
-
-
-def schedule(task, tracking: float) -> Schedule:
-    """The phases of task, its tracking lasting `tracking` (reference_duration)."""
-    h, v = task.approach_height, task.approach_speed
-    slow = (standoff(task) + press_depth(task)) * SLOWDOWN / v
-    approach = task.approach_hold + (h - standoff(task)) / v + slow if h > 0 else 0.0
-    lift = task.retract_height / task.approach_speed if task.retract_height > 0 else 0.0
-    release = task.force_profile.ramp_time if lift > 0 else 0.0
-    return Schedule(approach, tracking, release, lift, task.approach_height, task.retract_height,
-                    task.touchdown_force)
-
-
-def check_task_phases(task, key: str = "task") -> None:
-    nonneg(task.approach_height, f"{key}.approach_height")
-    nonneg(task.approach_hold, f"{key}.approach_hold")
-    positive(task.approach_speed, f"{key}.approach_speed")
-    nonneg(task.touchdown_force, f"{key}.touchdown_force")
-    nonneg(task.retract_height, f"{key}.retract_height")
-    if task.approach_height > 0:
-        positive(task.touchdown_force, f"{key}.touchdown_force")
-
-
-def elevation(t, start: float, duration: float, height: float, rising: bool):
-    """(e, e_dot, e_ddot): D's height above the surface along its normal, a quintic from rest to
-    rest over [start, start + duration], from height to 0 (approach) or from 0 to height (lift)."""
-    s, ds, dds = smoothstep((np.asarray(t, float) - start) / duration)
-    sign = 1.0 if rising else -1.0
-    return (height * (s if rising else 1.0 - s), sign * height * ds / duration, sign * height * dds / duration**2)
-
-
-def approach_elevation(t, task):
-    """(e, e_dot, e_ddot) of the approach at t (a number or an array): held at approach_height
-    over the hold, a quintic down to the standoff at the mean approach_speed, then a quintic
-    SLOWDOWN times slower to press_depth below the surface."""
-    h, v, s_off, hold = task.approach_height, task.approach_speed, standoff(task), task.approach_hold
-    t1 = hold + (h - s_off) / v
-    depth = press_depth(task)
-    fast = elevation(t, hold, t1 - hold, h - s_off, False)
-    slow = elevation(t, t1, (s_off + depth) * SLOWDOWN / v, s_off + depth, False)
-    early = np.asarray(t) < t1
-    e, de, dde = (np.where(early, a, b) for a, b in zip((fast[0] + s_off, *fast[1:]), (slow[0] - depth, *slow[1:])))
-    return (float(e), float(de), float(dde)) if np.ndim(e) == 0 else (e, de, dde)
 
 
 class ModeSwitch(LeafSystem):
@@ -264,28 +154,3 @@ class FreeSpaceLaw(LeafSystem):
                                         for name in ("plant_state", "q_d", "qdot_d", "f_hat")))
         output.SetFromVector(free if blend <= 0.0 else blend * self._in["contact_actuation"].Eval(context)
                              + (1.0 - blend) * free)
-
-
-def touchdown_figures(t, lam, lam_d, plan: Schedule, contact_force: float) -> dict:
-    """The touchdown: the peak force from the first contact to 2 s into the tracking (the landing
-    and the force ramp), its overshoot (the largest lambda - lambda_d there, over the held
-    lambda_d), and the time from the first contact until lambda stays within 10% of the held
-    lambda_d of lambda_d; the lift-off: the time from the release's start to no force (NaN if it
-    never came)."""
-    out = {}
-    touching = np.flatnonzero((lam > contact_force) & (t <= plan.t_track_end))
-    if touching.size:
-        t_c = float(t[touching[0]])
-        hold = float(np.max(lam_d[(t >= plan.t_touch) & (t <= plan.t_track_end)]))
-        window = (t >= t_c) & (t <= max(t_c, plan.t_touch) + 2.0)  # the landing, the force ramp and a second
-        over = lam[window] - lam_d[window]
-        track = (t >= t_c) & (t <= plan.t_track_end)
-        off = track & (np.abs(lam - lam_d) > 0.1 * hold)
-        settled = float(t[np.flatnonzero(off)[-1]]) if off.any() else t_c
-        out.update(touchdown_time=t_c, touchdown_peak_force=float(np.max(lam[window])),
-                   touchdown_overshoot=max(0.0, float(np.max(over)) / hold) if hold > 0 else math.nan,
-                   touchdown_settle_time=settled - t_c)
-    if plan.lift > 0:  # from the release's start (lambda_d ramped down) to no force
-        free = np.flatnonzero((t >= plan.t_track_end) & (lam <= 0.05))
-        out["liftoff_time_to_zero_force"] = float(t[free[0]] - plan.t_track_end) if free.size else math.nan
-    return out

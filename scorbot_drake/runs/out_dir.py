@@ -1,0 +1,58 @@
+"""A run's output folder, checked before any work: made (or only checked that it can be), written
+to, and taken away again when a run refused before it started made it and left nothing in it.
+
+Every refusal is one ScenarioError naming the folder and what is wrong, in the project's words
+("cannot create the folder", "cannot write in the folder"), not the operating system's alone.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ..common.checks import ScenarioError
+
+
+def check_out_dir(out_dir, create: bool = True) -> None:
+    """Refuses an output folder that cannot be made or written; makes it with create (else only
+    checks, touching nothing: what the command line does before its set-up)."""
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ScenarioError(f"output folder '{out_dir}': cannot create the folder, a file of that name is there")
+    if not create:
+        if out_dir.is_dir():
+            if not os.access(out_dir, os.W_OK | os.X_OK):
+                raise ScenarioError(f"output folder '{out_dir}': cannot write in the folder (no permission)")
+            return
+        parent = next(p for p in out_dir.absolute().parents if p.exists())
+        if not parent.is_dir():
+            raise ScenarioError(f"output folder '{out_dir}': cannot create the folder, '{parent}' is a file")
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise ScenarioError(f"output folder '{out_dir}': cannot create the folder (no permission to write in "
+                                f"'{parent}')")
+        return
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ScenarioError(f"output folder '{out_dir}': cannot create the folder ({e.strerror or e})") from None
+    try:
+        probe = out_dir / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise ScenarioError(f"output folder '{out_dir}': cannot write in the folder ({e.strerror or e})") from None
+
+
+def remove_if_empty(made: list[Path]) -> None:
+    """Takes away the folders in made (deepest first) that hold nothing: what a refused run made."""
+    for folder in sorted(made, key=lambda p: len(p.parts), reverse=True):
+        try:
+            folder.rmdir()  # only an empty folder goes
+        except OSError:
+            return
+
+
+def folders_to_make(out_dir: Path) -> list[Path]:
+    """The folders that making out_dir would create (none when it exists)."""
+    out_dir = Path(out_dir).absolute()
+    return [p for p in (out_dir, *out_dir.parents) if not p.exists()]
