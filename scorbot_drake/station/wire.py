@@ -1,0 +1,133 @@
+"""The arm's wire interface: what crosses between the arm (simulated or real) and the controller,
+as LCM messages of the types Drake ships (docs/hardware-interface.md).
+
+    SCORBOT_STATUS        lcmt_panda_status, num_joints = 5     arm -> controller, every period
+    SCORBOT_FORCE_TORQUE  lcmt_force_torque                      arm -> controller, every period
+    SCORBOT_COMMAND       lcmt_panda_command, torque mode        controller -> arm, every period
+
+A suffix (`channels("_B")`) lets two arm and controller pairs share one network. Every field is
+in SI units: joint angles [rad] and velocities [rad/s] in the URDF's joint convention (SPEC
+section 1: q = 0 is the DH zero pose), torques [N m] at the joints, the wrist's wrench in the tool
+frame D [N, N m], utime the arm's sample time in microseconds (the sample k of period T is
+utime = k T 1e6, from 0).
+
+A command is applied only after `CommandGate` has checked it: its decoding, its joint count, its
+control mode, every torque finite and within the drive's limit, and its utime the one the arm
+waits for (neither older than the last applied, nor the same again). A command that fails is
+never applied; the gate counts it by reason and says in one line what was wrong.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+from drake import lcmt_force_torque, lcmt_panda_command, lcmt_panda_status
+
+from ..common.arm import JOINT_NAMES, NUM_JOINTS
+
+STATUS, FORCE_TORQUE, COMMAND = "SCORBOT_STATUS", "SCORBOT_FORCE_TORQUE", "SCORBOT_COMMAND"
+TORQUE_MODE = lcmt_panda_status.CONTROL_MODE_TORQUE
+"""lcmt_panda_command.control_mode_expected of a torque command (4)."""
+
+
+def channels(suffix: str = "") -> dict[str, str]:
+    """The three channels' names, each with suffix (two pairs on one network: "_A", "_B")."""
+    if not all(c.isalnum() or c in "_-" for c in suffix):
+        raise ValueError(f"channel suffix {suffix!r} is out of range: allowed letters, digits, '_' and '-'")
+    return {"status": STATUS + suffix, "force_torque": FORCE_TORQUE + suffix, "command": COMMAND + suffix}
+
+
+def utime_of(t: float) -> int:
+    """The utime [us] of sample time t [s], rounded to the microsecond."""
+    return int(round(t * 1e6))
+
+
+def status_message(t: float, q, v, tau_measured, tau_commanded) -> lcmt_panda_status:
+    """The arm's status at sample time t: q [rad], v [rad/s], the joint torques it measures and the
+    ones it applies [N m] (5 each)."""
+    msg = lcmt_panda_status()
+    msg.utime = msg.robot_utime = utime_of(t)
+    msg.num_joints = NUM_JOINTS
+    msg.joint_position = [float(x) for x in q]
+    msg.joint_velocity = [float(x) for x in v]
+    msg.joint_torque = [float(x) for x in tau_measured]
+    msg.joint_torque_desired = [float(x) for x in tau_commanded]
+    zeros = [0.0] * NUM_JOINTS
+    msg.joint_position_desired = msg.joint_velocity_desired = msg.joint_acceleration_desired = zeros
+    msg.joint_torque_external = zeros
+    msg.control_command_success_rate = 1.0
+    msg.control_mode = TORQUE_MODE
+    return msg
+
+
+def force_torque_message(t: float, wrench_D) -> lcmt_force_torque:
+    """The wrist sensor's tared wrench in the tool frame D at sample time t, wrench_D = [moment;
+    force] (6, N m and N, the order Drake's SpatialForce uses)."""
+    msg = lcmt_force_torque()
+    msg.timestamp = utime_of(t)
+    msg.tx, msg.ty, msg.tz, msg.fx, msg.fy, msg.fz = (float(x) for x in wrench_D)
+    return msg
+
+
+def wrench_of(msg: lcmt_force_torque) -> np.ndarray:
+    """[moment; force] (6) of a force-torque message."""
+    return np.array([msg.tx, msg.ty, msg.tz, msg.fx, msg.fy, msg.fz])
+
+
+def command_message(utime: int, tau) -> lcmt_panda_command:
+    """A torque command stamped with the utime of the status it answers."""
+    msg = lcmt_panda_command()
+    msg.utime = int(utime)
+    msg.num_joint_position = msg.num_joint_velocity = 0
+    msg.joint_position = msg.joint_velocity = []
+    msg.num_joint_torque = NUM_JOINTS
+    msg.joint_torque = [float(x) for x in tau]
+    msg.control_mode_expected = TORQUE_MODE
+    return msg
+
+
+@dataclass
+class CommandGate:
+    """Checks each command before the arm applies it (the module's docstring); keeps the count of
+    those it refused, by reason."""
+
+    effort_limits: np.ndarray
+    """The drives' torque limits [N m] (5)."""
+    last_utime: int | None = None
+    rejected: Counter = field(default_factory=Counter)
+
+    def check(self, data: bytes, expected_utime: int | None = None) -> tuple[np.ndarray | None, str | None]:
+        """(tau, None) for a command to apply, else (None, why): one line naming what was wrong.
+        expected_utime: the sample the arm waits for (lockstep), or None (the newest wins)."""
+        tau, why = self._check(data, expected_utime)
+        if why is not None:
+            self.rejected[why.split(":")[0]] += 1
+        return tau, why
+
+    def _check(self, data: bytes, expected: int | None):
+        try:
+            msg = lcmt_panda_command.decode(data)
+        except Exception as e:  # not the message at all
+            return None, f"undecodable: not an lcmt_panda_command ({type(e).__name__}: {e})"
+        if msg.num_joint_torque != NUM_JOINTS or len(msg.joint_torque) != NUM_JOINTS:
+            return None, f"joint count: {msg.num_joint_torque} torques, allowed {NUM_JOINTS}"
+        if msg.control_mode_expected != TORQUE_MODE:
+            return None, f"control mode: {msg.control_mode_expected}, allowed {TORQUE_MODE} (torque)"
+        tau = np.asarray(msg.joint_torque, float)
+        for i, (x, limit) in enumerate(zip(tau, self.effort_limits)):
+            if not math.isfinite(x):
+                return None, f"not finite: joint_torque[{i}] ({JOINT_NAMES[i]}) is {x}"
+            if abs(x) > limit:
+                return None, (f"over the limit: joint_torque[{i}] ({JOINT_NAMES[i]}) = {x:.3f} N m, allowed "
+                              f"|tau| <= {limit:.3f} N m (the drive's limit)")
+        if self.last_utime is not None and msg.utime == self.last_utime:
+            return None, f"repeated utime: {msg.utime} us is the last applied command's"
+        if self.last_utime is not None and msg.utime < self.last_utime:
+            return None, f"stale utime: {msg.utime} us is older than the last applied command's {self.last_utime} us"
+        if expected is not None and msg.utime != expected:
+            return None, f"unexpected utime: {msg.utime} us, the arm waits for the command of {expected} us"
+        self.last_utime = msg.utime
+        return tau, None
