@@ -1,0 +1,80 @@
+"""Two peers of the wire interface for tests across processes (tests/test_lcm_processes.py):
+
+    python tests/lcm_peers.py arm URL N         publishes N samples (force-torque, then status),
+                                                waits for each one's command through the gate,
+                                                prints a JSON summary
+    python tests/lcm_peers.py controller URL N  answers each status with a torque command; at
+                                                sample 3 it first sends a NaN command
+
+They read with the `lcm` package's LCM, whose subscriptions queue every message: Drake's DrakeLcm
+keeps the first pending message of a subscription and drops the rest (drake#15234), which loses a
+good command that follows a refused one in the same burst. Both end by themselves: the arm after N samples or 10 s without a command, the controller after
+N answers or 10 s without a status.
+"""
+
+import json
+import sys
+import time
+
+import numpy as np
+from drake import lcmt_panda_status
+import lcm
+
+from scorbot_drake.station.wire import CommandGate, channels, command_message, force_torque_message, status_message
+
+LIMITS = np.array([67.0, 54.0, 54.0, 13.0, 13.0])
+PERIOD = 0.001
+
+
+def arm(bus: lcm.LCM, n: int) -> dict:
+    ch, gate = channels(), CommandGate(LIMITS)
+    inbox, lines, rtt = [], [], []
+    bus.subscribe(ch["command"], lambda channel, data: inbox.append(data))
+    applied = []
+    for k in range(n):
+        t = k * PERIOD
+        q = np.array([0.01 * k, -0.1, -0.9, -0.5, 0.0])
+        status = status_message(t, q, np.zeros(5), np.zeros(5), np.zeros(5)).encode()
+        bus.publish(ch["force_torque"], force_torque_message(t, [0, 0, 0, 0, 0, -10.0]).encode())
+        t0 = time.perf_counter()
+        bus.publish(ch["status"], status)
+        tau, deadline = None, time.monotonic() + 10.0
+        while tau is None:
+            while not inbox:
+                if time.monotonic() > deadline:
+                    return {"applied": applied, "rejected": dict(gate.rejected), "lines": lines, "stopped": t}
+                if bus.handle_timeout(100) == 0 and k == 0:  # the controller may not listen yet
+                    bus.publish(ch["status"], status)
+            tau, why = gate.check(inbox.pop(0), expected_utime=round(t * 1e6))
+            if why:
+                lines.append(why)
+        rtt.append(time.perf_counter() - t0)
+        applied.append([round(t * 1e6), float(tau[0])])
+    return {"applied": applied, "rejected": dict(gate.rejected), "lines": lines,
+            "rtt_us": [float(np.percentile(rtt, p)) * 1e6 for p in (50, 99, 100)]}
+
+
+def controller(bus: lcm.LCM, n: int) -> dict:
+    ch, answered, inbox = channels(), [], []
+    bus.subscribe(ch["status"], lambda channel, data: inbox.append(data))
+    while len(answered) < n:
+        if not inbox and bus.handle_timeout(10_000) == 0:
+            break
+        while inbox:
+            s = lcmt_panda_status.decode(inbox.pop(0))
+            if answered and s.utime <= answered[-1]:  # a status sent again before this side listened
+                continue
+            tau = -np.asarray(s.joint_position)
+            if s.utime == 3000:  # a malformed command first: the arm must refuse it and wait
+                bad = tau.copy()
+                bad[1] = float("nan")
+                bus.publish(ch["command"], command_message(s.utime, bad).encode())
+            bus.publish(ch["command"], command_message(s.utime, tau).encode())
+            answered.append(s.utime)
+    return {"answered": len(answered)}
+
+
+if __name__ == "__main__":
+    role, url, count = sys.argv[1], sys.argv[2], int(sys.argv[3])
+    result = (arm if role == "arm" else controller)(lcm.LCM(url), count)
+    print(json.dumps(result))
