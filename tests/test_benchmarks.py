@@ -178,3 +178,17 @@ def test_benchmarks_import_one_another_without_a_circle():
 
     for name in sorted(graph):
         visit(name)
+
+
+def test_cold_cache_short_run(tmp_path):
+    """A fresh install (a wheel into a folder of its own, no numba cache) runs two simulations and
+    a comparison at once, each compiling and caching the kernels as it goes: none crashes, and the
+    cache is written (benchmarks/cold_cache.py; 20 tries by hand: docs/robustness.md)."""
+    out = tmp_path / "cold.json"
+    r = subprocess.run([sys.executable, str(REPO / "benchmarks" / "cold_cache.py"), "--tries", "1", "--out", str(out)],
+                       cwd=REPO, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    res = json.loads(out.read_text())
+    assert res["crashed"] == [] and res["failed"] == []
+    (row,) = res["tries"]
+    assert row["cache_files"] > 10 and set(row["processes"]) == {"simulate_a", "simulate_b", "compare"}

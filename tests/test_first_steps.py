@@ -150,9 +150,11 @@ def test_the_shipped_surface_scenarios_neither_warn_nor_touch_the_table():
     from scorbot_drake.task.validation import validate_reference
 
     with warnings.catch_warnings():
-        warnings.simplefilter("error")
+        warnings.simplefilter("error")  # a warning would fail here
         for name in ("incline", "pipe", "ball"):
-            validate_reference(load_scenario(name), dt=0.05)
+            s = load_scenario(name)
+            lowest = validate_reference(s, dt=0.05)["p_D_d"][:, 2] - s.tip.rho
+            assert lowest.min() > s.table.top_z + 0.01, name  # the tool stays 1 cm and more above the table
 
 
 def test_the_touchdown_figures_are_measured_against_the_force_at_touchdown_under_a_stepped_profile():
