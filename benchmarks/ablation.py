@@ -36,9 +36,8 @@ import argparse
 import statistics
 import sys
 
-import numpy as np
-
 import _harness
+import numpy as np
 from _harness import merge_into, record, simulator_of  # noqa: F401  (read from here too)
 
 
@@ -49,9 +48,12 @@ def build(scenario, controller_name: str, log: dict, out: set[str]):
     those pieces switched off; the ports they fed are fed by replays of log."""
     from pydrake.systems.framework import DiagramBuilder
 
-    from scorbot_drake.station.builder import CONTROLLER_INPUTS, StationParts, add_station
-    from scorbot_drake.common.ports import REFERENCE
-    from scorbot_drake.common.ports import READING
+    from scorbot_drake.common.ports import READING, REFERENCE
+    from scorbot_drake.station.builder import (
+        CONTROLLER_INPUTS,
+        StationParts,
+        add_station,
+    )
 
     if "floor" in out:
         diagram, world = _harness.replay_diagram(scenario, _harness.replay_of(log))

@@ -20,9 +20,8 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 import _harness  # the floor's diagram and the run it replays
+import numpy as np
 
 
 def run(replay: dict, megabytes: float, duration: float) -> dict:

@@ -29,8 +29,8 @@ def per_call(fn, n: int, repeats: int = 5) -> float:
 
 
 def kinematics_costs(scenario, n: int) -> dict[str, float]:
-    from scorbot_drake.model.kinematics import ConstraintKinematics
     from scorbot_drake.model.constraint_eval import theta1_of
+    from scorbot_drake.model.kinematics import ConstraintKinematics
 
     kin = ConstraintKinematics.from_scenario(scenario)
     q0 = kin.tool_down_ik(0.4, 0.0, 0.0)
@@ -49,12 +49,11 @@ def kinematics_costs(scenario, n: int) -> dict[str, float]:
 
 
 def adaptive_costs(scenario, n: int) -> dict[str, float]:
+    from scorbot_drake.common.ports import READING, REFERENCE
+    from scorbot_drake.control import ControlSignals
     from scorbot_drake.control.adaptive import AdaptiveCompensator, Regressor
     from scorbot_drake.control.law_kernel import THETA1
-    from scorbot_drake.control import ControlSignals
     from scorbot_drake.model.kinematics import ConstraintKinematics
-    from scorbot_drake.common.ports import REFERENCE
-    from scorbot_drake.common.ports import READING
 
     kin = ConstraintKinematics.from_scenario(scenario)
     reg = Regressor(kin.plant)

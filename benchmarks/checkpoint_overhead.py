@@ -18,8 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from scorbot_drake.scenario.schema import load_scenario
 from scorbot_drake.runs.simulate import simulate
+from scorbot_drake.scenario.schema import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -9,8 +9,8 @@ the normal force (10 N commanded), its minimum, and the plant cost per step, at 
 
 import copy
 
-from scorbot_drake.station.contact_rig import TipSpec, slide
 from scorbot_drake.scenario.schema import Scenario
+from scorbot_drake.station.contact_rig import TipSpec, slide
 
 
 def variant(approx="lagged", relaxation=0.0, table_E=1e7):

@@ -31,8 +31,8 @@ def one_run(job: tuple) -> dict:
     preset, controller, k_lambda, duration = job
     import warnings
 
-    from scorbot_drake.scenario.schema import load_scenario
     from scorbot_drake.runs.simulate import simulate
+    from scorbot_drake.scenario.schema import load_scenario
 
     scenario = load_scenario(preset)
     setattr(getattr(scenario.controller, controller), "k_lambda", float(k_lambda))

@@ -33,9 +33,8 @@ import argparse
 import statistics
 import sys
 
-import numpy as np
-
 import _harness
+import numpy as np
 from _harness import passes, run  # noqa: F401  (read from here too)
 
 

@@ -29,12 +29,11 @@ def main(argv=None) -> int:
     if args.duration <= 0:
         p.error("--duration must be > 0")
 
+    from pydrake.systems.framework import BasicVector
+
     from scorbot_drake import load_scenario
     from scorbot_drake.control.registry import make_controller
     from scorbot_drake.runs.simulate import prepare
-
-    from pydrake.systems.framework import BasicVector
-
     from scorbot_drake.station.sensors import ForceTorqueSensor
 
     scenario = load_scenario("paper")

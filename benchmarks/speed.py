@@ -89,8 +89,8 @@ def run_case(case: str, duration: float, replay_path: str, log_dir: str | None) 
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
     from scorbot_drake import load_scenario
-    from scorbot_drake.task.reference import initial_state
     from scorbot_drake.runs.simulate import prepare
+    from scorbot_drake.task.reference import initial_state
 
     scenario = load_scenario("paper")
     controller = None

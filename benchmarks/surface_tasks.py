@@ -102,10 +102,10 @@ def p29_on_path(scenario) -> dict:
 
 def run_one(job):
     name, which, duration, out_root = job
-    from scorbot_drake.views.plots import plot_path
     from scorbot_drake.runs.run_folder import load_run
-    from scorbot_drake.scenario.schema import load_scenario
     from scorbot_drake.runs.simulate import simulate
+    from scorbot_drake.scenario.schema import load_scenario
+    from scorbot_drake.views.plots import plot_path
 
     s = load_scenario(name)
     if which == "paper_gains":

@@ -12,10 +12,10 @@ times: [0, 5]}}`; docs/scenario.md lists every key.
 import argparse
 
 import scorbot_drake
-from scorbot_drake.task.paths import Circle
-from scorbot_drake.task.force_profiles import Steps
-from scorbot_drake.views.plots import plot_path
 from scorbot_drake.runs.run_folder import load_run
+from scorbot_drake.task.force_profiles import Steps
+from scorbot_drake.task.paths import Circle
+from scorbot_drake.views.plots import plot_path
 
 
 def main():

@@ -24,8 +24,7 @@ def fix_controller_inputs(ctrl, ctx, values: dict) -> None:
     reference's layouts; the entries the law does not read get distinct numbers)."""
     import numpy as np
 
-    from scorbot_drake.common.ports import REFERENCE
-    from scorbot_drake.common.ports import READING
+    from scorbot_drake.common.ports import READING, REFERENCE
 
     reading = READING.pack(**{"lambda": values["lambda"], "F_E": values["F_E"], "wrench_D_W": np.arange(6.0)})
     reference = REFERENCE.pack(theta1d=values["theta1d"], theta1d_dot=values["theta1d_dot"],

@@ -16,11 +16,17 @@ import json
 import sys
 import time
 
+import lcm
 import numpy as np
 from drake import lcmt_panda_status
-import lcm
 
-from scorbot_drake.station.wire import CommandGate, channels, command_message, force_torque_message, status_message
+from scorbot_drake.station.wire import (
+    CommandGate,
+    channels,
+    command_message,
+    force_torque_message,
+    status_message,
+)
 
 LIMITS = np.array([67.0, 54.0, 54.0, 13.0, 13.0])
 PERIOD = 0.001

@@ -25,7 +25,7 @@ from numpy.testing import assert_allclose
 from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import MultibodyForces, SpatialInertia
 
-from scorbot_drake.control import law
+from scorbot_drake.control import HybridForceController, law
 from scorbot_drake.control.adaptive import (
     LINK_BODIES,
     NUM_LINK_PARAMETERS,
@@ -38,12 +38,11 @@ from scorbot_drake.control.adaptive import (
     parameters_of,
     set_link_parameters,
 )
-from scorbot_drake.control import HybridForceController
 from scorbot_drake.control.registry import controller_names, make_controller
 from scorbot_drake.model.kinematics import ConstraintKinematics
-from scorbot_drake.task.reference import initial_state
-from scorbot_drake.scenario.schema import load_scenario
 from scorbot_drake.model.world import make_arm_plant
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.task.reference import initial_state
 
 THETA1 = [0, 2, 3, 4]
 GEAR = np.array([638.0, 511.0, 511.0, 126.0, 126.0])

@@ -11,7 +11,6 @@ Pinned, on the AST of every module (imports inside functions count too):
 import ast
 from pathlib import Path
 
-
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "scorbot_drake"
 LAYERS = ["common", "model", "task", "control", "station", "scenario", "runs", "views", "cli"]

@@ -12,8 +12,8 @@ tuned run are shared by the tests of this module (about a minute in all).
 import numpy as np
 import pytest
 
-from scorbot_drake.scenario.schema import load_scenario
 from scorbot_drake.runs.simulate import simulate
+from scorbot_drake.scenario.schema import load_scenario
 
 
 def window(log, key, t0, t1):

@@ -6,10 +6,10 @@ import json
 import numpy as np
 import pytest
 
-from scorbot_drake.runs.compare import compare, make_jobs, summarise, table_markdown
-from scorbot_drake.common.paper import PAPER
-from scorbot_drake.scenario.schema import load_scenario, scenario_from_text
 from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.common.paper import PAPER
+from scorbot_drake.runs.compare import compare, make_jobs, summarise, table_markdown
+from scorbot_drake.scenario.schema import load_scenario, scenario_from_text
 from scorbot_drake.views.studies import draw_study
 
 

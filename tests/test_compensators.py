@@ -15,16 +15,25 @@ import pytest
 from conftest import distinct_gains, fix_controller_inputs
 from numpy.testing import assert_allclose
 
-from scorbot_drake.control import law
-from scorbot_drake.runs.compare import SEEDED_CONTROLLERS, make_jobs
-from scorbot_drake.control.compensators import RBFCompensator, TwoLayerCompensator, reference_ranges
-from scorbot_drake.control.registry import FORCE_AWARE, ControllerConfig, controller_names, make_controller
-from scorbot_drake.model.kinematics import ConstraintKinematics
-from scorbot_drake.control.neural import PAPER_INPUTS
-from scorbot_drake.task.reference import TaskReference, initial_state
-from scorbot_drake.scenario.schema import load_scenario, scenario_from_text
 from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.control import law
+from scorbot_drake.control.compensators import (
+    RBFCompensator,
+    TwoLayerCompensator,
+    reference_ranges,
+)
+from scorbot_drake.control.neural import PAPER_INPUTS
+from scorbot_drake.control.registry import (
+    FORCE_AWARE,
+    ControllerConfig,
+    controller_names,
+    make_controller,
+)
+from scorbot_drake.model.kinematics import ConstraintKinematics
+from scorbot_drake.runs.compare import SEEDED_CONTROLLERS, make_jobs
 from scorbot_drake.runs.simulate import simulate
+from scorbot_drake.scenario.schema import load_scenario, scenario_from_text
+from scorbot_drake.task.reference import TaskReference, initial_state
 
 THETA1 = [0, 2, 3, 4]
 ONE = 20  # the constant 1 after the 20 entries of x in PAPER_INPUTS

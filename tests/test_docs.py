@@ -9,9 +9,9 @@ from pathlib import Path
 from pydrake.common.yaml import yaml_load_data
 
 from scorbot_drake.cli import main
-from scorbot_drake.scenario.keys import reference_markdown
-from scorbot_drake.control.registry import BUILTIN
 from scorbot_drake.common.resources import scenario_dir
+from scorbot_drake.control.registry import BUILTIN
+from scorbot_drake.scenario.keys import reference_markdown
 
 ROOT = Path(__file__).resolve().parent.parent
 

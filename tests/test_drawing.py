@@ -13,11 +13,11 @@ import filecmp
 import numpy as np
 import pytest
 
-from scorbot_drake.views.drawing import FigureDrawers
 from scorbot_drake.model.kinematics import ConstraintKinematics
-from scorbot_drake.views.plots import drawn, plot_run
-from scorbot_drake.scenario.schema import load_scenario
 from scorbot_drake.runs.simulate import simulate
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.views.drawing import FigureDrawers
+from scorbot_drake.views.plots import drawn, plot_run
 
 
 def test_drawn_keeps_each_stretchs_extremes_in_the_order_the_signal_meets_them():

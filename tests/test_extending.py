@@ -18,15 +18,15 @@ from pydrake.math import RigidTransform
 
 import scorbot_drake
 from scorbot_drake import load_scenario
-from scorbot_drake.task.reference import TaskReference
-from scorbot_drake.task.config import path_angle
 from scorbot_drake.common.checks import config, positive
 from scorbot_drake.control import Compensator
-from scorbot_drake.task.curves import Curve
-from scorbot_drake.task.force_profiles import ForceProfile
-from scorbot_drake.runs.run_folder import load_run
 from scorbot_drake.model.surfaces.base import Body, Surface
 from scorbot_drake.model.surfaces.sphere import Sphere
+from scorbot_drake.runs.run_folder import load_run
+from scorbot_drake.task.config import path_angle
+from scorbot_drake.task.curves import Curve
+from scorbot_drake.task.force_profiles import ForceProfile
+from scorbot_drake.task.reference import TaskReference
 
 DURATION = 1.0
 
@@ -238,8 +238,12 @@ scorbot_drake.register_surface(BigSphere)
 
 
 def test_a_kind_derived_from_a_built_in_one_keeps_its_kind_through_yaml():
-    from scorbot_drake.scenario.schema import Scenario, dump_scenario, scenario_from_text
     from scorbot_drake.model.surfaces import SURFACES
+    from scorbot_drake.scenario.schema import (
+        Scenario,
+        dump_scenario,
+        scenario_from_text,
+    )
 
     assert SURFACES.index(BigSphere) < SURFACES.index(Sphere) and SURFACES[0].__name__ == "Table"
     s = Scenario()

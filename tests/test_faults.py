@@ -104,9 +104,9 @@ def test_rougher_table_is_measured_and_cancelled(runs):
 
 
 def test_tool_push_alone_acts_in_its_window_on_the_wrist():
-    from scorbot_drake.station.faults import ToolPush
-    from scorbot_drake.model.world import make_arm_plant
     from scorbot_drake.common.arm import FLANGE_BODY
+    from scorbot_drake.model.world import make_arm_plant
+    from scorbot_drake.station.faults import ToolPush
 
     s = load_scenario("fault_push")
     plant = make_arm_plant(s)
@@ -149,9 +149,9 @@ def test_payload_is_felt_by_the_tared_sensor_and_taken_up(runs):
 
 
 def test_add_payload_puts_a_point_mass_at_the_tip():
-    from scorbot_drake.station.faults import add_payload
-    from scorbot_drake.model.world import make_arm_plant
     from scorbot_drake.common.arm import TOOL_BODY, TOOL_TIP_FRAME
+    from scorbot_drake.model.world import make_arm_plant
+    from scorbot_drake.station.faults import add_payload
 
     plant = make_arm_plant(load_scenario("paper"))
     ctx = plant.CreateDefaultContext()

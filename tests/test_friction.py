@@ -3,8 +3,12 @@
 import numpy as np
 from numpy.testing import assert_allclose
 
-from scorbot_drake.station.friction import JointFriction
-from scorbot_drake.station.friction import DisturbanceConfig, JointFrictionConfig, DisturbanceTerm
+from scorbot_drake.station.friction import (
+    DisturbanceConfig,
+    DisturbanceTerm,
+    JointFriction,
+    JointFrictionConfig,
+)
 
 B = np.array([0.6, 0.8, 0.6, 0.15, 0.1])
 FC = np.array([0.4, 0.6, 0.4, 0.12, 0.08])

@@ -23,11 +23,11 @@ from pathlib import Path
 import pytest
 from pydrake.common.yaml import yaml_dump, yaml_load_data
 
-from scorbot_drake.runs.checkpoint import check_loop_stability
-from scorbot_drake.task.validation import validate_reference
-from scorbot_drake.common.resources import scenario_dir
-from scorbot_drake.scenario.schema import load_scenario
 from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.common.resources import scenario_dir
+from scorbot_drake.runs.checkpoint import check_loop_stability
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.task.validation import validate_reference
 
 SEED = 2026
 BASES = ["paper", "tuned", "incline", "ball"]

@@ -11,12 +11,16 @@ from numpy.testing import assert_allclose
 from pydrake.systems.analysis import Simulator
 
 from scorbot_drake import load_scenario, simulate
-from scorbot_drake.station import sampling as hardware
-from scorbot_drake.station.sampling import EncoderSampler, count_sizes, quantise
-from scorbot_drake.station.sampling import HardwareConfig
 from scorbot_drake.common.checks import ScenarioError
 from scorbot_drake.control.registry import make_controller
 from scorbot_drake.runs.simulate import prepare
+from scorbot_drake.station import sampling as hardware
+from scorbot_drake.station.sampling import (
+    EncoderSampler,
+    HardwareConfig,
+    count_sizes,
+    quantise,
+)
 
 
 def test_count_sizes_are_the_specs_encoders():

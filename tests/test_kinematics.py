@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from scorbot_drake.model.kinematics import ConstraintKinematics
 from scorbot_drake.common.arm import THETA1_INDEX
 from scorbot_drake.model.constraint_eval import q_of, theta1_of
-from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.model.kinematics import ConstraintKinematics
 from scorbot_drake.model.world import make_arm_plant
+from scorbot_drake.scenario.schema import load_scenario
 
 # Generic poses (not tool down, so every entry of J_h is alive), inside the joint ranges.
 GENERIC_Q = [

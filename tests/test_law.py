@@ -8,16 +8,18 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from scorbot_drake.control import law_kernel
-from scorbot_drake.control import law
+from scorbot_drake.common.ports import DIAGNOSTICS, READING, REFERENCE
+from scorbot_drake.control import (
+    Compensator,
+    ControlSignals,
+    NoCompensator,
+    law,
+    law_kernel,
+)
 from scorbot_drake.control.law_kernel import SIGNALS
-from scorbot_drake.control import Compensator, ControlSignals, NoCompensator
-from scorbot_drake.common.ports import DIAGNOSTICS
 from scorbot_drake.control.networks import adaptation, hidden_layer, segment_dot
 from scorbot_drake.control.neural import NeuralCompensator, NeuralForceCompensator
-from scorbot_drake.common.ports import REFERENCE
 from scorbot_drake.scenario.schema import load_scenario
-from scorbot_drake.common.ports import READING
 
 TIGHT = dict(rtol=1e-12, atol=1e-13)
 

@@ -14,10 +14,14 @@ import pytest
 from numpy.testing import assert_allclose
 from pydrake.systems.framework import DiagramBuilder
 
-from scorbot_drake.common.resources import add_package
-from scorbot_drake.common.resources import model_dir
+from scorbot_drake.common.arm import (
+    JOINT_NAMES,
+    SENSOR_JOINT,
+    TIP_GEOMETRY,
+    TOOL_TIP_FRAME,
+)
+from scorbot_drake.common.resources import add_package, model_dir
 from scorbot_drake.model.world import add_world, make_arm_plant
-from scorbot_drake.common.arm import JOINT_NAMES, SENSOR_JOINT, TIP_GEOMETRY, TOOL_TIP_FRAME
 
 DH = [  # theta offset, d, a, alpha (SPEC section 1)
     (0.0, 0.349, 0.016, math.pi / 2),
@@ -99,8 +103,8 @@ def test_joints_limits_and_actuators(arm):
 
 
 def test_reflected_inertia_enters_the_mass_matrix(arm):
-    from pydrake.multibody.plant import MultibodyPlant
     from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
 
     plant, ctx = arm
     plant.SetPositions(ctx, np.zeros(5))

@@ -15,9 +15,9 @@ from conftest import distinct_gains, fix_controller_inputs
 from numpy.testing import assert_allclose
 
 from scorbot_drake.control import law
+from scorbot_drake.control.neural import NeuralCompensator
 from scorbot_drake.control.registry import make_controller
 from scorbot_drake.model.kinematics import ConstraintKinematics
-from scorbot_drake.control.neural import NeuralCompensator
 from scorbot_drake.task.reference import initial_state
 
 THETA1 = [0, 2, 3, 4]

@@ -15,12 +15,11 @@ import copy
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from test_neural import by_hand, fix_inputs, setup  # noqa: F401 (the module's fixture)
 
 from scorbot_drake.control.registry import make_controller
-from scorbot_drake.scenario.schema import load_scenario
 from scorbot_drake.runs.simulate import simulate
-
-from test_neural import by_hand, fix_inputs, setup  # noqa: F401 (the module's fixture)
+from scorbot_drake.scenario.schema import load_scenario
 
 
 @pytest.mark.parametrize("k_lambda", [0.0, 5.0])

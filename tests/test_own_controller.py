@@ -16,11 +16,10 @@ from pydrake.systems.framework import LeafSystem
 
 import scorbot_drake
 from scorbot_drake.cli import main
+from scorbot_drake.common.ports import READING, REFERENCE
 from scorbot_drake.runs.metrics import station_errors
-from scorbot_drake.views.plots import plot_run
 from scorbot_drake.runs.run_folder import load_run
-from scorbot_drake.common.ports import REFERENCE
-from scorbot_drake.common.ports import READING
+from scorbot_drake.views.plots import plot_run
 
 DURATION = 0.5
 
@@ -73,7 +72,6 @@ def test_a_plain_controller_runs_in_compare_beside_neural(tmp_path):
     assert {r["status"] for r in runs} == {"completed"} and len(runs) == 2
     assert all(math.isfinite(r["eps_s"]) and math.isfinite(r["eps_lambda"]) for r in runs)
     from scorbot_drake.views.report import write_report
-
     from scorbot_drake.views.studies import draw_study
 
     assert draw_study(tmp_path / "cmp") == [tmp_path / "cmp" / "compare.png"]
@@ -106,8 +104,8 @@ def test_a_report_that_fails_leaves_the_log_and_names_the_step(tmp_path, monkeyp
 
 
 def test_a_controller_of_ones_own_is_named_short_and_drawn_in_a_colour_of_its_own():
-    from scorbot_drake.views.plots import _spare_color, color_of
     from scorbot_drake.control.registry import CONTROLLERS, short_name
+    from scorbot_drake.views.plots import _spare_color, color_of
 
     assert short_name("/somewhere/own.py:make") == "own.make" and short_name("pkg.mod:build") == "pkg.mod.build"
     assert short_name("neural") == "neural"

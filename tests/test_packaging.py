@@ -22,12 +22,12 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-from scorbot_drake.station.builder import build_diagram
-from scorbot_drake.runs.metrics import compute_metrics
-from scorbot_drake.task.reference import initial_state
 from scorbot_drake.common.resources import data_root, resolve
-from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.runs.metrics import compute_metrics
 from scorbot_drake.runs.simulate import collect_log, simulate
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.station.builder import build_diagram
+from scorbot_drake.task.reference import initial_state
 
 REPO = Path(__file__).resolve().parent.parent
 

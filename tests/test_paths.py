@@ -20,7 +20,12 @@ import numpy as np
 import pytest
 
 from scorbot_drake.task.curves import CircleCurve, FigureEightCurve, OscillationCurve
-from scorbot_drake.task.force_profiles import ForceProfile, RampHoldProfile, SinusoidProfile, StepsProfile
+from scorbot_drake.task.force_profiles import (
+    ForceProfile,
+    RampHoldProfile,
+    SinusoidProfile,
+    StepsProfile,
+)
 from scorbot_drake.task.polyline import PolylineCurve
 
 TWO_PI = 2.0 * math.pi

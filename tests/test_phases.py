@@ -14,12 +14,21 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from scorbot_drake.control.mode_switch import BLEND_TIME, CONTACT, FREE, RELEASE_FRACTION, RELEASE_TIME, FreeSpaceConfig, FreeSpaceLaw, ModeSwitch
-from scorbot_drake.task.schedule import Schedule, schedule
-from scorbot_drake.task.reference import TaskReference
-from scorbot_drake.scenario.schema import load_scenario, with_overrides
 from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.control.mode_switch import (
+    BLEND_TIME,
+    CONTACT,
+    FREE,
+    RELEASE_FRACTION,
+    RELEASE_TIME,
+    FreeSpaceConfig,
+    FreeSpaceLaw,
+    ModeSwitch,
+)
 from scorbot_drake.runs.simulate import simulate
+from scorbot_drake.scenario.schema import load_scenario, with_overrides
+from scorbot_drake.task.reference import TaskReference
+from scorbot_drake.task.schedule import Schedule, schedule
 
 PLAN = Schedule(approach=3.0, tracking=21.0, release=1.0, lift=2.0, approach_height=0.02, retract_height=0.02,
                 touchdown_force=1.0)

@@ -22,11 +22,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from scorbot_drake.common.checks import ScenarioError
 from scorbot_drake.runs.locks import FolderLock
 from scorbot_drake.runs.provenance import fingerprint, provenance
-from scorbot_drake.scenario.schema import load_scenario, with_overrides
-from scorbot_drake.common.checks import ScenarioError
 from scorbot_drake.runs.simulate import simulate
+from scorbot_drake.scenario.schema import load_scenario, with_overrides
 
 CLI = [sys.executable, "-m", "scorbot_drake.cli"]
 REPO = Path(__file__).resolve().parent.parent

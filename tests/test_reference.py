@@ -18,14 +18,19 @@ import pytest
 from numpy.testing import assert_allclose
 from pydrake.systems.framework import DiagramBuilder
 
+from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.task.config import (
+    desired_force,
+    path_angle,
+    path_speed_profile,
+    reference_duration,
+)
 from scorbot_drake.task.paths import Circle
-from scorbot_drake.views.plots import plot_reference
 from scorbot_drake.task.reference import SAMPLE_KEYS, TaskReference, initial_state
 from scorbot_drake.task.reference_source import ReferenceSource
 from scorbot_drake.task.validation import validate_reference, write_reference
-from scorbot_drake.task.config import desired_force, path_angle, path_speed_profile, reference_duration
-from scorbot_drake.scenario.schema import load_scenario
-from scorbot_drake.common.checks import ScenarioError
+from scorbot_drake.views.plots import plot_reference
 
 
 @pytest.fixture(scope="module")

@@ -21,11 +21,11 @@ from pathlib import Path
 
 import pytest
 
+from scorbot_drake.common.checks import ScenarioError
 from scorbot_drake.runs.checkpoint import check_loop_stability
 from scorbot_drake.runs.run_folder import load_run
-from scorbot_drake.scenario.schema import load_scenario
-from scorbot_drake.common.checks import ScenarioError
 from scorbot_drake.runs.simulate import simulate
+from scorbot_drake.scenario.schema import load_scenario
 
 ENV = dict(os.environ, MPLBACKEND="Agg")
 

@@ -1,16 +1,21 @@
 """The scenario: the paper preset holds SPEC's numbers; bad files are refused by key and range."""
 
-import pytest
-
 import warnings
 
-from scorbot_drake.task.paths import Circle, FigureEight
-from scorbot_drake.task.force_profiles import Steps
-from scorbot_drake.scenario.schema import Scenario, available_scenarios, dump_scenario, load_scenario
+import pytest
+
 from scorbot_drake.common.checks import ScenarioError
-from scorbot_drake.model.surfaces.sphere import Sphere
 from scorbot_drake.model.surfaces.plane import Table
+from scorbot_drake.model.surfaces.sphere import Sphere
 from scorbot_drake.model.world import Ball, Pad
+from scorbot_drake.scenario.schema import (
+    Scenario,
+    available_scenarios,
+    dump_scenario,
+    load_scenario,
+)
+from scorbot_drake.task.force_profiles import Steps
+from scorbot_drake.task.paths import Circle, FigureEight
 
 
 def write(tmp_path, text):

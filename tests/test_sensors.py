@@ -9,17 +9,21 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.multibody.tree import JacobianWrtVariable
 
-from scorbot_drake.station.builder import build_diagram
-from scorbot_drake.scenario.schema import Scenario
-from scorbot_drake.station.sensors import SensorConfig
-from scorbot_drake.station.sensors import MEASUREMENT, ForceTorqueSensor, SensorConditioning
-from scorbot_drake.station.statics import hold_torque
-from scorbot_drake.model.world import add_world
 from scorbot_drake.common.arm import SENSOR_JOINT, TOOL_BODY, TOOL_TIP_FRAME
+from scorbot_drake.model.world import add_world
+from scorbot_drake.scenario.schema import Scenario
+from scorbot_drake.station.builder import build_diagram
+from scorbot_drake.station.sensors import (
+    MEASUREMENT,
+    ForceTorqueSensor,
+    SensorConditioning,
+    SensorConfig,
+)
+from scorbot_drake.station.statics import hold_torque
 
 G = 9.81
 

@@ -13,9 +13,13 @@ from numpy.testing import assert_array_equal
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from scorbot_drake import load_scenario
-from scorbot_drake.station.builder import CONTROLLER_INPUTS, StationParts, add_station, build_diagram
-from scorbot_drake.common.ports import REFERENCE
-from scorbot_drake.common.ports import READING
+from scorbot_drake.common.ports import READING, REFERENCE
+from scorbot_drake.station.builder import (
+    CONTROLLER_INPUTS,
+    StationParts,
+    add_station,
+    build_diagram,
+)
 
 
 def systems(station):
@@ -134,7 +138,11 @@ def test_a_phased_task_builds_its_controller_phased_and_refuses_one_that_is_not(
     """The hybrid law reads its `mode` input only when built with phased=True: a named
     controller is built so where the station wires the phases (a task with an approach, its
     sensor and reference in), and a controller given as a system must say it is."""
-    from scorbot_drake.control import HybridForceController, NoCompensator, effort_limits
+    from scorbot_drake.control import (
+        HybridForceController,
+        NoCompensator,
+        effort_limits,
+    )
     from scorbot_drake.model.kinematics import ConstraintKinematics
 
     touchdown = load_scenario("touchdown")

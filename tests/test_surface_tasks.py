@@ -16,18 +16,18 @@ import math
 import numpy as np
 import pytest
 
-from scorbot_drake.task.paths import Oscillation
-from scorbot_drake.task.force_profiles import Sinusoid, Steps
+from scorbot_drake.common.arm import TOOL_BODY
+from scorbot_drake.common.checks import ScenarioError
 from scorbot_drake.model.kinematics import ConstraintKinematics
+from scorbot_drake.model.surfaces.base import surface_from_config
+from scorbot_drake.model.world import add_world, contact_mu
+from scorbot_drake.runs.simulate import simulate
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.task.force_profiles import Sinusoid, Steps
+from scorbot_drake.task.paths import Oscillation
 from scorbot_drake.task.reference import TaskReference
 from scorbot_drake.task.tool_angles import tool_pitch_rates
 from scorbot_drake.task.validation import validate_reference
-from scorbot_drake.scenario.schema import load_scenario
-from scorbot_drake.common.checks import ScenarioError
-from scorbot_drake.runs.simulate import simulate
-from scorbot_drake.model.surfaces.base import surface_from_config
-from scorbot_drake.model.world import add_world, contact_mu
-from scorbot_drake.common.arm import TOOL_BODY
 
 SURFACE_SCENARIOS = ["table_square", "table_figure8", "incline", "pipe", "ball"]
 

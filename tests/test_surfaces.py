@@ -15,14 +15,14 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from scorbot_drake.model.kinematics import ConstraintKinematics
 from scorbot_drake.model.constraint_eval import theta1_of
-from scorbot_drake.task.tool_angles import tool_pitch_rates, base_angle_rates
-from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.model.kinematics import ConstraintKinematics
 from scorbot_drake.model.surfaces.cylinder import CylinderSurface
 from scorbot_drake.model.surfaces.plane import PlaneSurface
 from scorbot_drake.model.surfaces.sphere import SphereSurface
 from scorbot_drake.model.world import make_arm_plant
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.task.tool_angles import base_angle_rates, tool_pitch_rates
 
 TILT = math.radians(15.0)
 SURFACES = {

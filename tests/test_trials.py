@@ -16,12 +16,12 @@ import sys
 import numpy as np
 import pytest
 
+from scorbot_drake.common.checks import ScenarioError
 from scorbot_drake.runs.metrics import CONTACT_FORCE, LANDING, landing_figures, rms
 from scorbot_drake.runs.run_folder import load_run
-from scorbot_drake.scenario.schema import load_scenario
-from scorbot_drake.common.checks import ScenarioError
 from scorbot_drake.runs.simulate import simulate
 from scorbot_drake.runs.trials import learned_state_from, run_trials
+from scorbot_drake.scenario.schema import load_scenario
 
 CLI = [sys.executable, "-m", "scorbot_drake.cli"]
 

@@ -15,11 +15,11 @@ import sys
 
 import numpy as np
 import pytest
-
-from scorbot_drake.scenario.schema import load_scenario
-from scorbot_drake.runs.simulate import simulate
-from scorbot_drake.station.visualizers import frame_period
 from test_report import CHROMIUM, _pixels, needs_browser
+
+from scorbot_drake.runs.simulate import simulate
+from scorbot_drake.scenario.schema import load_scenario
+from scorbot_drake.station.visualizers import frame_period
 
 CLI = [sys.executable, "-m", "scorbot_drake.cli"]
 

@@ -17,7 +17,14 @@ from drake import lcmt_force_torque, lcmt_panda_command, lcmt_panda_status
 from pydrake.lcm import DrakeLcm
 
 from scorbot_drake.station.wire import (
-    TORQUE_MODE, CommandGate, channels, command_message, force_torque_message, status_message, utime_of, wrench_of,
+    TORQUE_MODE,
+    CommandGate,
+    channels,
+    command_message,
+    force_torque_message,
+    status_message,
+    utime_of,
+    wrench_of,
 )
 
 LIMITS = np.array([67.0, 54.0, 54.0, 13.0, 13.0])

@@ -28,8 +28,8 @@ import gc
 import sys
 import warnings
 
-from ..runs.checkpoint import WriteError
 from ..common.checks import ScenarioError
+from ..runs.checkpoint import WriteError
 from .runs import _add_runs
 from .studies import _add_studies
 from .tools import _add_tools

@@ -5,10 +5,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..common.checks import ScenarioError
 from ..common.paper import PAPER
 from ..control.registry import CONTROLLERS, default_controllers
 from ..scenario.schema import load_scenario, with_overrides
-from ..common.checks import ScenarioError
 
 
 def _add_runs(sub) -> None:

@@ -51,8 +51,8 @@ def _cmd_plot(args) -> int:
 
 
 def _cmd_reference(args) -> int:
-    from ..views.plots import plot_reference
     from ..task.validation import validate_reference, write_reference
+    from ..views.plots import plot_reference
 
     scenario = load_scenario(args.scenario)
     if not args.out and not args.plot:

@@ -52,13 +52,13 @@ from pydrake.multibody.tree import (
     UnitInertia_,
 )
 
-from .law_kernel import THETA1
-from .compensator import Compensator, ControlSignals
+from ..common.arm import FLANGE_BODY, JOINT_NAMES, NUM_JOINTS, TOOL_BODY
+from ..common.checks import check_finite, config, nonneg
 from ..model.kinematics import ConstraintKinematics
-from ..common.arm import NUM_JOINTS
-from ..common.checks import config, check_finite, nonneg
+from .compensator import Compensator, ControlSignals
+from .law_kernel import THETA1
 from .regressor import ChainRegressor, christoffel_regressor
-from ..common.arm import FLANGE_BODY, JOINT_NAMES, TOOL_BODY
+
 
 @config
 class AdaptiveConfig:

@@ -61,17 +61,16 @@ V(0) uniform in [-V_init, V_init], seeded with controller.two_layer.seed.
 from __future__ import annotations
 
 import math
-
 from dataclasses import field
 
 import numpy as np
 
-from .compensator import Compensator, ControlSignals
-from ..model.kinematics import ConstraintKinematics
-from .networks import adaptation, segment_dot
-from .neural import ED, ONE, PAPER_INPUTS, TD, E
 from ..common.arm import NUM_JOINTS
 from ..common.checks import config, integer, nonneg, positive, require
+from ..model.kinematics import ConstraintKinematics
+from .compensator import Compensator, ControlSignals
+from .networks import adaptation, segment_dot
+from .neural import ED, ONE, PAPER_INPUTS, TD, E
 
 
 @config

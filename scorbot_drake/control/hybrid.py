@@ -48,14 +48,27 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, ContinuousStateIndex, LeafSystem, ValueProducer
+from pydrake.systems.framework import (
+    BasicVector,
+    ContinuousStateIndex,
+    LeafSystem,
+    ValueProducer,
+)
 
 from ..common.arm import NUM_JOINTS
 from ..common.ports import DIAGNOSTICS, READING, REFERENCE
 from ..common.profiling import CallStats
 from ..model.kinematics import ConstraintKinematics
 from .compensator import Compensator, ControlSignals
-from .law_kernel import INPUTS, SENSED, SENSED_LAYOUT, first_not_finite, free_space_signals, integral_term, law_step
+from .law_kernel import (
+    INPUTS,
+    SENSED,
+    SENSED_LAYOUT,
+    first_not_finite,
+    free_space_signals,
+    integral_term,
+    law_step,
+)
 
 _EMPTY = np.zeros(0)
 

@@ -35,13 +35,12 @@ from dataclasses import field
 
 import numpy as np
 
+from ..common.arm import NUM_JOINTS, THETA1_INDEX
+from ..common.checks import config, integer, nonneg, one_of, require
+from ..model.kinematics import ConstraintKinematics
+from .compensator import Compensator, ControlSignals
 from .law_kernel import SIGNALS, X
 from .networks import adaptation, hidden_layer, segment_dot
-from .compensator import Compensator, ControlSignals
-from ..model.kinematics import ConstraintKinematics
-from ..common.arm import THETA1_INDEX
-from ..common.arm import NUM_JOINTS
-from ..common.checks import config, integer, nonneg, one_of, require
 
 
 @config

@@ -31,15 +31,29 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from ..common import plugins
-from .adaptive import AdaptiveCompensator, AdaptiveConfig, Regressor
 from ..common.arm import NUM_JOINTS
-from ..common.checks import ScenarioError, config, learning_gain, nonneg, one_of, positive, vector
-from .compensators import RBFCompensator, RBFConfig, TwoLayerCompensator, TwoLayerConfig, reference_ranges
-from .hybrid import HybridForceController
-from .compensator import NoCompensator
+from ..common.checks import (
+    ScenarioError,
+    config,
+    learning_gain,
+    nonneg,
+    one_of,
+    positive,
+    vector,
+)
 from ..model.kinematics import ConstraintKinematics
-from .neural import NeuralCompensator, NeuralConfig, NeuralForceCompensator
+from .adaptive import AdaptiveCompensator, AdaptiveConfig, Regressor
+from .compensator import NoCompensator
+from .compensators import (
+    RBFCompensator,
+    RBFConfig,
+    TwoLayerCompensator,
+    TwoLayerConfig,
+    reference_ranges,
+)
+from .hybrid import HybridForceController
 from .mode_switch import FreeSpaceConfig
+from .neural import NeuralCompensator, NeuralConfig, NeuralForceCompensator
 
 
 def effort_limits(plant) -> np.ndarray:

@@ -18,14 +18,13 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 from pydrake.math import RigidTransform, RotationMatrix
-
 from pydrake.multibody.plant import MultibodyPlant
 
 from ..common.arm import JOINT_NAMES, THETA1_INDEX, TOOL_TIP_FRAME
 from .kinematics_drake import DrakeKinematics
 from .screw import ScrewChain, express_in, forward
-from .surfaces.plane import PlaneSurface
 from .surfaces.base import Surface
+from .surfaces.plane import PlaneSurface
 
 THETA2_INDEX = 1
 """Position of theta2 = q2, the dependent shoulder joint."""

@@ -28,13 +28,22 @@ import math
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
+from ..common.arm import TOOL_TIP_FRAME
 from .constraint_eval import (
-    ConstraintEval, ConstraintEvaluator, q_of,
+    ConstraintEval,
+    ConstraintEvaluator,
+    q_of,
 )
-from .constraint_rates import curvature_term, jdot_h, ldot_of, ldot_times, ldot_times_plane, point_biases
+from .constraint_rates import (
+    curvature_term,
+    jdot_h,
+    ldot_of,
+    ldot_times,
+    ldot_times_plane,
+    point_biases,
+)
 from .surfaces.base import Surface, point_D_surface
 from .world import tip_frame_name
-from ..common.arm import TOOL_TIP_FRAME
 
 MIN_DH_DQ2 = 0.05
 """[m]: the smallest |dh/dq2| a task may reach (the shoulder's lever to the tip along the

@@ -30,8 +30,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.geometry import (
     AddCompliantHydroelasticProperties,
-    AddRigidHydroelasticProperties,
     AddContactMaterial,
+    AddRigidHydroelasticProperties,
     Box,
     ProximityProperties,
     Role,
@@ -46,10 +46,23 @@ from pydrake.multibody.tree import FixedOffsetFrame
 from pydrake.systems.framework import DiagramBuilder
 
 from ..common.arm import (
-    BALL_CENTER_FRAME, BASE_BODY, NUM_JOINTS, SURFACE_GEOMETRY,
-    TABLE_GEOMETRY, TOOL_BODY, TOOL_TIP_FRAME,
+    BALL_CENTER_FRAME,
+    BASE_BODY,
+    NUM_JOINTS,
+    SURFACE_GEOMETRY,
+    TABLE_GEOMETRY,
+    TOOL_BODY,
+    TOOL_TIP_FRAME,
 )
-from ..common.checks import between, check_finite, config, nonneg, positive, require, vector
+from ..common.checks import (
+    between,
+    check_finite,
+    config,
+    nonneg,
+    positive,
+    require,
+    vector,
+)
 from ..common.resources import MODEL_URL, add_package, resolve
 from .surfaces.base import Body, Material
 

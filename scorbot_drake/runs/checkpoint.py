@@ -126,8 +126,8 @@ class RunChecks:
     """Ends a run that goes wrong (see the module docstring): check(chunk) returns the reason, or ''."""
 
     def __init__(self, scenario):
-        from ..task.reference import TaskReference, task_plan
         from ..task.config import make_force_profile, reference_duration
+        from ..task.reference import TaskReference, task_plan
 
         profile = make_force_profile(scenario.task)
         T = reference_duration(TaskReference.timed(scenario))
@@ -186,9 +186,9 @@ def check_loop_stability(scenario, reference=None) -> None:
     must stay below 2 (I_j the joint's inertia at q(0), the mass matrix's diagonal, the rotor's
     reflected inertia included). Raises a ScenarioError naming the joint and the limit.
     reference: the scenario's TaskReference if one is at hand (its arm plant is then used)."""
-    from ..task.reference import TaskReference, initial_state
-    from ..common.checks import ScenarioError
     from ..common.arm import JOINT_NAMES
+    from ..common.checks import ScenarioError
+    from ..task.reference import TaskReference, initial_state
 
     reference = reference or TaskReference(scenario)
     plant = reference.kinematics.plant

@@ -34,14 +34,19 @@ from pathlib import Path
 import numpy as np
 
 from ..common import plugins
-from ..common.paper import PAPER
-from .paper_task import paper_figures_note
-from ..control.registry import CONTROLLERS, check_controller_spec, default_controllers, short_name
-from ..scenario.schema import Scenario, dump_scenario, load_scenario, scenario_from_text
 from ..common.checks import ScenarioError
+from ..common.paper import PAPER
+from ..control.registry import (
+    CONTROLLERS,
+    check_controller_spec,
+    default_controllers,
+    short_name,
+)
+from ..scenario.schema import Scenario, dump_scenario, load_scenario, scenario_from_text
 from .locks import FolderLock
-from .provenance import claim_folder, fingerprint, provenance
 from .out_dir import check_out_dir
+from .paper_task import paper_figures_note
+from .provenance import claim_folder, fingerprint, provenance
 
 FIGURES = ("eps_s", "eps_lambda", "max_abs_lambda_err_after_ramp", "mean_lambda_err_after_ramp", "wall_time")
 """The per-run figures compare.json keeps and summarises."""

@@ -24,10 +24,10 @@ import numpy as np
 
 from ..common.arm import NUM_JOINTS, THETA1_INDEX
 from ..model.kinematics import ConstraintKinematics
-from ..task.reference import TaskReference, task_plan
-from ..task.config import path_angle
-from ..task.schedule import Schedule
 from ..scenario.schema import Scenario
+from ..task.config import path_angle
+from ..task.reference import TaskReference, task_plan
+from ..task.schedule import Schedule
 
 
 def rms(x) -> float:

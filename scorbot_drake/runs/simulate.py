@@ -20,23 +20,30 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-from .stops import StopRequest, stopped_by
-from .checkpoint import (Checkpointer, RunChecks, WriteError, atomic_savez, atomic_write_text, check_loop_stability,
-                         rewrite_in_place)
+from ..common import plugins
+from ..common.checks import ScenarioError
+from ..control.registry import check_controller_spec
+from ..model.world import contact_mu, scale_arm_masses
+from ..scenario.schema import Scenario, dump_scenario, load_scenario, validate
 from ..station.builder import Station, build_diagram
 from ..station.faults import scheduled_changes
-from ..model.world import contact_mu, scale_arm_masses
-from .metrics import compute_metrics
-from .paper_task import paper_figures_note
 from ..task.reference import TaskReference, initial_state, run_duration
 from ..task.validation import validate_reference
-from ..common import plugins
+from .checkpoint import (
+    Checkpointer,
+    RunChecks,
+    WriteError,
+    atomic_savez,
+    atomic_write_text,
+    check_loop_stability,
+    rewrite_in_place,
+)
 from .locks import FolderLock
+from .metrics import compute_metrics
 from .out_dir import check_out_dir, folders_to_make, remove_if_empty
+from .paper_task import paper_figures_note
 from .provenance import provenance
-from ..control.registry import check_controller_spec
-from ..scenario.schema import Scenario, dump_scenario, load_scenario, validate
-from ..common.checks import ScenarioError
+from .stops import StopRequest, stopped_by
 
 
 def _progress(t: float, t_end: float, wall: float, stream) -> None:

@@ -39,13 +39,19 @@ from pathlib import Path
 
 import numpy as np
 
+from ..common.checks import ScenarioError
+from ..control.registry import check_controller_spec, default_controllers
+from ..scenario.schema import (
+    Scenario,
+    dump_scenario,
+    former_key,
+    load_scenario,
+    validate,
+)
 from .compare import Job, run_job
 from .locks import FolderLock
-from .provenance import claim_folder, fingerprint, provenance
-from ..control.registry import check_controller_spec, default_controllers
-from ..scenario.schema import Scenario, dump_scenario, former_key, load_scenario, validate
-from ..common.checks import ScenarioError
 from .out_dir import check_out_dir
+from .provenance import claim_folder, fingerprint, provenance
 
 FIGURES = ("eps_s", "eps_lambda", "max_abs_lambda_err_after_ramp", "wall_time")
 COLUMNS_END = ("status", "stopped_at", *FIGURES, "reason")
@@ -288,7 +294,8 @@ def _run_locally(jobs: list[Job], workers: int | None, record) -> None:
 
 def _run_on_dask(address: str, jobs: list[Job], record) -> None:
     try:
-        from distributed import Client, as_completed as dask_completed
+        from distributed import Client
+        from distributed import as_completed as dask_completed
     except ImportError:
         raise ScenarioError("--address needs Dask: pip install 'dask[distributed]'") from None
     try:

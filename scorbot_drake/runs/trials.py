@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..scenario.schema import Scenario, load_scenario
 from ..common.checks import ScenarioError
+from ..scenario.schema import Scenario, load_scenario
 from .run_folder import load_run, logged_scenario
 
 TASK_SECTIONS = ("task", "surface", "tip")

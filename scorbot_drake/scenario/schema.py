@@ -26,25 +26,38 @@ import warnings
 from dataclasses import field
 from pathlib import Path
 
-from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load_data, yaml_load_typed
+from pydrake.common.yaml import (
+    yaml_dump,
+    yaml_dump_typed,
+    yaml_load_data,
+    yaml_load_typed,
+)
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 
-from . import legacy
-from ..task import force_profiles, paths
 from ..common import plugins
-from ..model import surfaces
+from ..common.checks import (
+    ScenarioError,
+    check_yaml,
+    config,
+    nonneg,
+    one_of,
+    positive,
+    tag_as_defaults,
+    vector,
+)
+from ..common.resources import resolve, scenario_dir
+from ..control.registry import ControllerConfig
+from ..model import surfaces, world
 from ..model.surfaces.plane import Table
-from ..model import world
-from ..common.checks import ScenarioError, check_yaml, config, nonneg, one_of, positive, tag_as_defaults, vector
+from ..model.world import Pad, RobotConfig, TableConfig
 from ..station.faults import FaultsConfig
 from ..station.friction import DisturbanceConfig, JointFrictionConfig
 from ..station.sampling import HardwareConfig
-from ..control.registry import ControllerConfig
-from ..common.resources import resolve, scenario_dir
 from ..station.sensors import SensorConfig
+from ..task import force_profiles, paths
 from ..task.config import TaskConfig
-from ..model.world import Pad, RobotConfig, TableConfig
+from . import legacy
 
 SCENARIO_DIR = scenario_dir()
 """The shipped scenarios (common/resources.py: the repository's, or the installed package's)."""

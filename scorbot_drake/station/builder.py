@@ -34,21 +34,32 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from pydrake.systems.framework import Diagram, DiagramBuilder, InputPort, LeafSystem, OutputPort, PortDataType
 import numpy as np
-from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, Multiplexer, ZeroOrderHold
+from pydrake.systems.framework import (
+    Diagram,
+    DiagramBuilder,
+    InputPort,
+    LeafSystem,
+    OutputPort,
+    PortDataType,
+)
+from pydrake.systems.primitives import (
+    Demultiplexer,
+    LogVectorOutput,
+    Multiplexer,
+    ZeroOrderHold,
+)
 
 from ..common.arm import NUM_JOINTS
+from ..common.ports import READING, REFERENCE
+from ..model.surfaces.base import point_D_surface
+from ..model.world import World, add_world, tip_frame_name
+from ..task.reference import TaskReference, initial_state
+from ..task.reference_source import ReferenceSource
 from .faults import ToolPush
 from .friction import JointFriction
 from .sampling import EncoderSampler, control_period
-from ..task.reference import TaskReference, initial_state
-from ..task.reference_source import ReferenceSource
-from ..common.ports import REFERENCE
 from .sensors import ForceTorqueSensor, SensorConditioning, add_force_torque_sensor
-from ..common.ports import READING
-from ..model.surfaces.base import point_D_surface
-from ..model.world import World, add_world, tip_frame_name
 
 CONTROLLER_INPUTS = ("plant_state", "sensor_reading", "reference")
 """The controller input ports the station wires, in order."""
@@ -189,7 +200,9 @@ def _warn_mass_scale(scenario) -> None:
 def _add_station(builder, scenario, controller, log, task, parts, meshcat=None) -> Station:
     task = task or TaskReference(scenario)
     if isinstance(controller, str):
-        from ..control.registry import make_controller  # the controllers: imported when named
+        from ..control.registry import (
+            make_controller,  # the controllers: imported when named
+        )
 
         controller = make_controller(scenario, controller, kinematics=task.kinematics, phased=_phased(task, parts))
     world = add_world(builder, scenario)

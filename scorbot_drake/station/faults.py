@@ -24,7 +24,15 @@ from pydrake.multibody.tree import SpatialInertia, UnitInertia
 from pydrake.systems.framework import LeafSystem
 
 from ..common.arm import FLANGE_BODY, TOOL_BODY, TOOL_TIP_FRAME
-from ..common.checks import config, between, check_finite, finite, nonneg, positive, require
+from ..common.checks import (
+    between,
+    check_finite,
+    config,
+    finite,
+    nonneg,
+    positive,
+    require,
+)
 
 
 @config

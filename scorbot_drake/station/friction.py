@@ -20,7 +20,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, SymbolicVectorSystem
 
 from ..common.arm import NUM_JOINTS
-from ..common.checks import config, check_finite, nonneg, positive, require, vector
+from ..common.checks import check_finite, config, nonneg, positive, require, vector
 
 
 @config

@@ -19,11 +19,11 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 
+from ..common.arm import TOOL_TIP_FRAME
 from ..common.checks import ScenarioError
-from .builder import build_diagram
 from ..model.surfaces.plane import Table
 from ..model.world import Pad
-from ..common.arm import TOOL_TIP_FRAME
+from .builder import build_diagram
 
 
 def hold_torque(plant, plant_context, normal_force: float) -> np.ndarray:

@@ -23,9 +23,16 @@ from dataclasses import field
 
 import numpy as np
 
-from ..common.checks import ScenarioError, between, check_finite, config, one_of, positive
-from .paths import PATHS, Circle
+from ..common.checks import (
+    ScenarioError,
+    between,
+    check_finite,
+    config,
+    one_of,
+    positive,
+)
 from .force_profiles import FORCE_PROFILES, RampHold
+from .paths import PATHS, Circle
 from .ramps import clip01, smoothstep
 
 PathConfig = typing.Union[tuple(PATHS)]

@@ -18,8 +18,8 @@ import numpy as np
 
 from ..common.arm import THETA1_INDEX
 from ..common.checks import ScenarioError
-from .schedule import approach_elevation, elevation
 from .ramps import smoothstep
+from .schedule import approach_elevation, elevation
 from .tracking import tracking_samples
 
 

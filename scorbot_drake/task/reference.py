@@ -43,7 +43,14 @@ from ..common.arm import THETA1_INDEX
 from ..common.checks import ScenarioError
 from ..model.kinematics import ConstraintKinematics
 from ..model.surfaces.base import surface_from_config
-from .config import TaskConfig, check_task_timing, make_curve, make_force_profile, reference_duration, timed_task
+from .config import (
+    TaskConfig,
+    check_task_timing,
+    make_curve,
+    make_force_profile,
+    reference_duration,
+    timed_task,
+)
 from .phased import phased_samples, tracking_ends
 from .schedule import schedule
 from .tracking import tracking_samples

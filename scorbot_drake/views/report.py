@@ -25,6 +25,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+
 from ..common.paper import PAPER
 from ..station.visualizers import FORCE_SCALE
 
@@ -78,8 +79,8 @@ def replay_html(scenario, log: dict, fps: float = 30.0) -> str:
 def record_replay(scenario, log: dict, meshcat, fps: float = 30.0) -> str:
     """Draws the world in meshcat and sets the recording of a logged run (the arm, the desired
     contact path, the contact force) playing in it, looped; returns the page as static HTML."""
-    from ..runs.metrics import tip_points
     from ..model.surfaces.base import surface_from_config
+    from ..runs.metrics import tip_points
 
     replay = _Replay(scenario, fps, meshcat)
     p_D, p_D_d, normals = tip_points(log, scenario, with_normals=True)
@@ -257,7 +258,7 @@ def run_section(run_dir: Path, replay: bool = True, title: str | None = None, fi
     """The HTML of one run folder (as simulate writes it): metrics, figures, replay, scenario.
     figures: the run's figures being drawn elsewhere (`drawing.PendingFigures`), waited for after
     the replay is built; without it, the folder's own, drawn here if it has none."""
-    from ..runs.run_folder import logged_scenario, load_run
+    from ..runs.run_folder import load_run, logged_scenario
     from ..scenario.schema import scenario_from_text
 
     run_dir = Path(run_dir)

@@ -19,7 +19,6 @@ import sys
 from pathlib import Path
 
 
-
 def replay_run(run_dir, meshcat, fps: float = 30.0) -> float:
     """Plays the saved run in run_dir (simulate's --out) in meshcat, looped; returns its
     length in simulated seconds."""
