@@ -14,6 +14,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from scorbot_drake.common.arm import SENSOR_JOINT, TOOL_BODY, TOOL_TIP_FRAME
+from scorbot_drake.common.ports import READING
 from scorbot_drake.model.world import add_world
 from scorbot_drake.scenario.schema import Scenario
 from scorbot_drake.station.builder import build_diagram
@@ -212,3 +213,27 @@ def test_sensor_matches_contact_results_sliding(paper):
 
     run_arm(paper, 0.05, 0.2, check, push_x=2.5)
     assert len(seen_sliding) >= 5
+
+
+@pytest.mark.parametrize("q", [(0.0, -0.065, -0.967, -0.539, 0.0), (0.3, -0.2, 0.9, 1.1, 0.7)])
+def test_the_wrench_split_at_a_given_pose_is_the_sensors_formula_there(world, q):
+    """WrenchSplit (the hardware mode's, before the controller): from a wrench at D in D and the
+    joint angles it is given (the encoders'), lambda = f . (R_WD^T z_W), F_E = w less lambda n on
+    its force, wrench_D_W = w in W, with R_WD from Drake's own kinematics at those angles."""
+    from scorbot_drake.station.sensors import ForceTorqueSensor
+    from scorbot_drake.station.wrench_split import WrenchSplit
+
+    split = WrenchSplit(ForceTorqueSensor(world.plant))
+    ctx = split.CreateDefaultContext()
+    w = np.array([0.02, -0.03, 0.01, 1.5, -2.0, -9.0])  # [moment; force] at D in D
+    split.GetInputPort("wrench_D").FixValue(ctx, w)
+    split.GetInputPort("plant_state").FixValue(ctx, np.concatenate([q, np.full(5, 0.3)]))
+    reading = READING.split(split.GetOutputPort("reading").Eval(ctx))
+    pc = world.plant.CreateDefaultContext()
+    world.plant.SetPositions(pc, q)
+    R = world.plant.GetFrameByName(TOOL_TIP_FRAME).CalcPoseInWorld(pc).rotation().matrix()
+    n_D = R.T @ np.array([0.0, 0.0, 1.0])
+    lam = w[3:] @ n_D
+    assert_allclose(reading["lambda"], [lam], atol=1e-12)
+    assert_allclose(reading["F_E"], np.concatenate([w[:3], w[3:] - lam * n_D]), atol=1e-12)
+    assert_allclose(reading["wrench_D_W"], np.concatenate([R @ w[:3], R @ w[3:]]), atol=1e-12)

@@ -100,7 +100,8 @@ def test_add_station_leaves_the_open_ports_to_the_caller(paper):
 def test_hardware_mode_holds_what_replaces_the_sensor():
     s = load_scenario("hardware")
     station = build_diagram(s, "pd", parts=StationParts(sensor=False))
-    assert {"encoders", "hold_reading", "hold_actuation"} <= systems(station)
+    assert {"encoders", "hold_reading", "hold_actuation"} <= systems(station)  # a reading fed from outside
+    assert {"encoders", "hold_wrench", "wrench_split", "hold_actuation"} <= systems(build_diagram(s, "pd"))
     assert inputs(station) == {"sensor_reading": READING.size}
     unwired = build_diagram(s, "pd", parts=StationParts(unwired=("plant_state",)))
     assert "encoders" not in systems(unwired) and inputs(unwired) == {"plant_state": 10}

@@ -4,7 +4,7 @@ Systems: `plant`, `scene_graph`, `joint_friction`, `ft_sensor` (with sensor nois
 a dropout, the SensorConditioning after the ideal `ft_sensor_ideal`), `tool_push` with a push
 fault; with a controller also `controller`, `reference` and `controller_actuation` (the C++
 slice of its packed diagnostics that the plant reads); in the hardware mode `encoders`,
-`hold_reading` and `hold_actuation`; with log=True `log_signals` (the Multiplexer in front of the
+`hold_wrench`, `wrench_split` and `hold_actuation`; with log=True `log_signals` (the Multiplexer in front of the
 one logger, `log`).
 
 Outputs: `plant_state`, `contact_results`, `lambda`, `F_E`, `wrench_D_W` (all three packed,
@@ -13,10 +13,11 @@ Outputs: `plant_state`, `contact_results`, `lambda`, `F_E`, `wrench_D_W` (all th
 reference's (`reference.q_d`, ..., packed `reference.samples`). Inputs: the ports the station
 leaves open, `actuation` without a controller, and those of the pieces StationParts leaves out.
 
-The hardware mode (`hardware.control_period` T > 0; the systems are in hardware.py): the
-controller reads the encoders' `plant_state`, a zero-order hold of the sensor's reading and the
-reference sampled at t_k (lead 0), and its torque reaches the plant through a zero-order hold,
-one sample late.
+The hardware mode (`hardware.control_period` T > 0; the systems are in sampling.py): the
+controller reads the encoders' `plant_state`, the sensor's wrench at D in D held at t_k and split
+into lambda and F_E at the encoders' pose (wrench_split.py: the pose a real controller knows),
+and the reference sampled at t_k (lead 0); its torque reaches the plant through a zero-order
+hold, one sample late.
 
 `build_diagram` builds the station; `add_station` wires the same into a builder of one's own and
 leaves the open ports (Station.inputs) to be fed, as the benchmarks feed their replays.
@@ -60,6 +61,7 @@ from .faults import ToolPush
 from .friction import JointFriction
 from .sampling import EncoderSampler, control_period
 from .sensors import ForceTorqueSensor, SensorConditioning, add_force_torque_sensor
+from .wrench_split import WrenchSplit
 
 CONTROLLER_INPUTS = ("plant_state", "sensor_reading", "reference")
 """The controller input ports the station wires, in order."""
@@ -268,10 +270,18 @@ def _wire_controller(builder, scenario, world, sensor, controller, source, q0, p
             encoders = builder.AddNamedSystem("encoders", EncoderSampler(scenario.hardware, q0, T))
             builder.Connect(state, encoders.get_input_port())
             state = encoders.get_output_port()
-        if "sensor_reading" not in parts.unwired:
+        if "sensor_reading" not in parts.unwired and sensor is None:  # a reading fed from outside, held
             hold = builder.AddNamedSystem("hold_reading", ZeroOrderHold(T, READING.size))
             builder.Connect(hold.get_output_port(), into["sensor_reading"])
             into["sensor_reading"] = hold.get_input_port()
+        elif "sensor_reading" not in parts.unwired:  # the sensor's wrench held, split at the encoders' pose
+            hold = builder.AddNamedSystem("hold_wrench", ZeroOrderHold(T, 6))
+            ideal = sensor if isinstance(sensor, ForceTorqueSensor) else builder.GetSubsystemByName("ft_sensor_ideal")
+            split = builder.AddNamedSystem("wrench_split", WrenchSplit(ideal))
+            builder.Connect(hold.get_output_port(), split.GetInputPort("wrench_D"))
+            builder.Connect(state, split.GetInputPort("plant_state"))
+            builder.Connect(split.GetOutputPort("reading"), into["sensor_reading"])
+            into["sensor_reading"], reading = hold.get_input_port(), sensor.GetOutputPort("wrench_D")
         hold_u = builder.AddNamedSystem("hold_actuation", ZeroOrderHold(T, NUM_JOINTS))
         builder.Connect(hold_u.get_output_port(), actuation_in)
         actuation_in = hold_u.get_input_port()

@@ -8,8 +8,9 @@ real controller has:
   (SPEC section 1: 141.89 counts per degree at the base, 113.51 at the shoulder and elbow,
   27.90 at the wrist) and the velocities by the backward difference of two quantised samples,
   optionally low-passed (first order, `velocity_cutoff`); held until the next sample;
-- a zero-order hold (Drake's) on the sensor's reading (lambda, F_E), sampled at t_k (the F/T
-  sensor's own noise and low-pass are `sensor.*` of the scenario);
+- a zero-order hold (Drake's) on the sensor's wrench at D in D, sampled at t_k (the F/T sensor's
+  own noise and low-pass are `sensor.*` of the scenario), split into lambda and F_E at the
+  encoders' pose (wrench_split.py), as a real controller can only do;
 - a zero-order hold on u: the torque computed from the samples of t_k is applied from t_k+1 on
   (one sample of computation delay); over the first sample the arm gets no torque;
 - the reference sampled at t_k as well (ReferenceSource with lead 0).

@@ -201,8 +201,9 @@ class ForceTorqueSensor(LeafSystem):
         _outputs_of_reading(self, self.CalcReading, source)
         self.DeclareVectorOutputPort(name="measurement", size=MEASUREMENT.size, calc=self.CalcMeasurement,
                                      prerequisites_of_calc=source)
+        self.DeclareVectorOutputPort(name="wrench_D", size=6, prerequisites_of_calc=source,  # what the wire carries
+                                     calc=lambda c, out: out.SetFromVector(self._measure(c)[0]))
 
-    # -- the measurement ---------------------------------------------------------------------
     def raw_wrench_D_D(self, context) -> np.ndarray:
         """The tared environment wrench on the tool at D, in the tool-tip frame, [moment; force].
 
@@ -214,6 +215,12 @@ class ForceTorqueSensor(LeafSystem):
         [tau_J; f_J; f_g] to the result is linear and constant, built once (`_reading_map`).
         """
         return self._measure(context)[0]
+
+    def pose_and_normal(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """(R_WD, n_W) at joint angles q (the encoders', say): D's orientation, the normal at D."""
+        c = self._chain
+        R_WD, p_WD = pose(np.ascontiguousarray(q, dtype=float), c.axes, c.points, c.R_M, c.p_M)
+        return R_WD, (self._n_const if self._n_const is not None else self._surface.gradient(p_WD))
 
     def tool_pose(self, context) -> RigidTransform:
         """X_WD, the tool-tip frame's pose at the measured q."""
@@ -310,6 +317,8 @@ class SensorConditioning(LeafSystem):
         else:
             self._fault_index = None
         _outputs_of_reading(self, self.CalcReading, source)
+        self.DeclareVectorOutputPort(name="wrench_D", size=6, calc=lambda c, out: out.SetFromVector(self._measured(c)[0]),
+                                     prerequisites_of_calc=source)
 
     def _raw(self, context):
         m = MEASUREMENT.split(self._measurement.Eval(context))
