@@ -30,18 +30,18 @@ import warnings
 
 from ..common.checks import ScenarioError
 from ..runs.checkpoint import WriteError
-from .runs import _add_runs
-from .studies import _add_studies
-from .tools import _add_tools
+from .runs import add_run_commands
+from .studies import add_study_commands
+from .tools import add_tool_commands
 
 
 def make_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="scorbot-drake", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"scorbot-drake {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
-    _add_runs(sub)
-    _add_studies(sub)
-    _add_tools(sub)
+    add_run_commands(sub)
+    add_study_commands(sub)
+    add_tool_commands(sub)
     return p
 
 

@@ -11,7 +11,7 @@ from ..control.registry import CONTROLLERS, default_controllers
 from ..scenario.schema import load_scenario, with_overrides
 
 
-def _add_runs(sub) -> None:
+def add_run_commands(sub) -> None:
     """simulate and compare."""
     s = sub.add_parser("simulate", help="run the closed loop on the task")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")

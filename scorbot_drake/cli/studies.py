@@ -10,7 +10,7 @@ from ..scenario.schema import load_scenario
 from .runs import keep_open
 
 
-def _add_studies(sub) -> None:
+def add_study_commands(sub) -> None:
     """report and sweep."""
     s = sub.add_parser("report", help="DIR/report.html: one offline page with a run's (or a comparison's) "
                        "figures, metrics and 3D replay")

@@ -9,7 +9,7 @@ from ..control.registry import CONTROLLERS
 from ..scenario.schema import load_scenario
 
 
-def _add_tools(sub) -> None:
+def add_tool_commands(sub) -> None:
     """plot, reference, press, slide, controllers, keys."""
     s = sub.add_parser("plot", help="Figs. 4 to 6 of a run")
     s.add_argument("run_dir", help="the --out folder of a simulate run")

@@ -159,6 +159,11 @@ class ConstraintEvaluator:
         self._last_key: bytes | None = None  # the bytes of _last.q
 
     @property
+    def chain(self) -> ScrewChain:
+        """The arm's compiled screw chain to D (`positions(q)` gives D at many q at once)."""
+        return self._chain
+
+    @property
     def plant(self) -> MultibodyPlant:
         return self._plant
 

@@ -39,7 +39,7 @@ def tip_points(log: dict, scenario: Scenario, with_normals: bool = False):
     """(p_D, p_D_d) (n x 3): point D at the logged q and at the logged q_d, in the world; with
     with_normals also the surface normal at each p_D_d."""
     kin = ConstraintKinematics.from_scenario(scenario)
-    chain = kin._chain
+    chain = kin.chain
     q, q_d = log["plant_state"][:, :5], log["reference.q_d"]
     p_D, p_D_d = chain.positions(q), chain.positions(q_d)
     if not with_normals:
@@ -134,14 +134,6 @@ def touchdown_figures(t, lam, lam_d, plan: Schedule, contact_force: float, ramp_
     return out
 
 
-def _merged_absent(m: dict, new: dict) -> dict:
-    """new, its figures_absent merged into m's (a figure without samples is absent, with why)."""
-    absent = {**m.get("figures_absent", {}), **new.pop("figures_absent", {})}
-    if absent:
-        new["figures_absent"] = absent
-    return new
-
-
 def compute_metrics(log: dict, scenario: Scenario) -> dict:
     """The figures of merit of a run's log (the module's docstring). A phased task (schedule.py):
     the paper's figures over its tracking phase, its time counted from the tracking's start, and
@@ -157,9 +149,12 @@ def compute_metrics(log: dict, scenario: Scenario) -> dict:
     m = _figures(tracking, scenario) if on.any() else {"figures_absent": dict.fromkeys(
         ("eps_s", "eps_lambda"), f"the run ends before the tracking begins (t = {plan.t_touch:.3f} s)")}
     lam, lam_d = log["lambda"].ravel(), log["reference.lambda_d"].ravel()
-    m.update(_merged_absent(m, landing_figures(t, lam, *tracking_errors(log, scenario)[:2])))
-    m.update(_merged_absent(m, touchdown_figures(t, lam, lam_d, plan, CONTACT_FORCE,
-                                                 scenario.task.force_profile.ramp_time)))
+    absent = m.pop("figures_absent", {})
+    for part in (landing_figures(t, lam, *tracking_errors(log, scenario)[:2]),
+                 touchdown_figures(t, lam, lam_d, plan, CONTACT_FORCE, scenario.task.force_profile.ramp_time)):
+        absent.update(part.pop("figures_absent", {}))
+        m.update(part)
+    m["figures_absent"] = absent
     kin = ConstraintKinematics.from_scenario(scenario)
     m["final_tip_height"] = float(kin.evaluate(np.ascontiguousarray(log["plant_state"][-1, :NUM_JOINTS])).h)
     m["tracking_phase"] = [plan.t_touch, plan.t_track_end]

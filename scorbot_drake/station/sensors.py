@@ -68,7 +68,7 @@ class SensorConfig:
         require(self.dropout_mode in ("nan", "freeze"), f"{key}.dropout_mode", "'nan' or 'freeze'", self.dropout_mode)
 
 
-# Where _pack_reading writes each signal (module constants: compiled into the kernel). F_E and
+# Where pack_reading writes each signal (module constants: compiled into the kernel). F_E and
 # wrench_D_W are [moment; force], the force 3 entries after the moment.
 _LAMBDA = READING.start("lambda")
 _F_E = READING.start("F_E")
@@ -104,13 +104,13 @@ def _measure_at(x, F_J, axes, points, R_M, p_M, map_J, map_g, weight_W):
 @njit(cache=True)
 def _reading_at(x, F_J, axes, points, R_M, p_M, map_J, map_g, weight_W, n_W, out):
     """The reading (READING) into out from the plant state x, the weld's reaction F_J and the
-    surface normal n_W at D: `_measure_at`, then `_pack_reading`, in one call."""
+    surface normal n_W at D: `_measure_at`, then `pack_reading`, in one call."""
     R_WD, _ = pose(x[: axes.shape[0]], axes, points, R_M, p_M)
-    _pack_reading(_raw_wrench(F_J, R_WD, map_J, map_g, weight_W), R_WD, n_W, out)
+    pack_reading(_raw_wrench(F_J, R_WD, map_J, map_g, weight_W), R_WD, n_W, out)
 
 
 @njit(cache=True)
-def _pack_reading(w, R_WD, n_W, out):
+def pack_reading(w, R_WD, n_W, out):
     """out = [lambda; F_E; wrench_D_W] (READING) of the wrench w at D in D: lambda = f . n with
     n in D = R_WD^T n_W; F_E = w less lambda n on its force; wrench_D_W = w in W."""
     n_D = np.empty(3)
@@ -265,7 +265,7 @@ class ForceTorqueSensor(LeafSystem):
         from the measured q and the weld's reaction; on a curved surface the normal at D needs
         the measurement first."""
         if self._n_const is None:
-            _pack_reading(*self._measure(context), output.get_mutable_value())
+            pack_reading(*self._measure(context), output.get_mutable_value())
             return
         _reading_at(self._state_port.Eval(context), self._reaction_port.Eval(context)[self._joint_index].get_coeffs(),
                     *self._constants, self._n_const, output.get_mutable_value())
@@ -377,7 +377,7 @@ class SensorConditioning(LeafSystem):
 
     def CalcReading(self, context, output: BasicVector):
         w, R_WD, n_W = self._measured(context)
-        _pack_reading(w, R_WD, n_W, output.get_mutable_value())
+        pack_reading(w, R_WD, n_W, output.get_mutable_value())
 
 
 def add_force_torque_sensor(builder, plant, config: SensorConfig | None = None, time_step: float = 0.001,

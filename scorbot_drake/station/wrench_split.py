@@ -5,7 +5,7 @@ from its encoders. `WrenchSplit` does what it does: from the held wrench at D in
 `wrench_D`, 6, [moment; force]) and the encoders' joint angles, it computes the reading the law
 reads (READING: lambda = f . n with n the surface normal at D in D, F_E = the rest of the wrench
 in D, wrench_D_W = the wrench in the world; SPEC section 2) by the sensor's own formulas
-(`sensors._pack_reading`), at the encoders' pose instead of the true one. The station builder
+(`sensors.pack_reading`), at the encoders' pose instead of the true one. The station builder
 puts it in front of the controller in the hardware mode (sampling.py), and the same split is
 what the controller's side of the wire does with a force-torque message (wire.py).
 """
@@ -17,7 +17,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from ..common.arm import NUM_JOINTS
 from ..common.ports import READING
-from .sensors import ForceTorqueSensor, _pack_reading
+from .sensors import ForceTorqueSensor, pack_reading
 
 
 class WrenchSplit(LeafSystem):
@@ -34,5 +34,5 @@ class WrenchSplit(LeafSystem):
 
     def CalcReading(self, context, output: BasicVector):
         R_WD, n_W = self._sensor.pose_and_normal(self._state.Eval(context)[:NUM_JOINTS])
-        _pack_reading(np.asarray(self._wrench.Eval(context), float), R_WD, np.asarray(n_W, float),
+        pack_reading(np.asarray(self._wrench.Eval(context), float), R_WD, np.asarray(n_W, float),
                       output.get_mutable_value())

@@ -32,10 +32,10 @@ from pydrake.math import RotationMatrix
 
 from ...common.checks import config, finite, nonneg, positive, require
 
-_Z = np.array([0.0, 0.0, 1.0])
+Z_AXIS = np.array([0.0, 0.0, 1.0])
 
 
-def _unit(v, name: str) -> np.ndarray:
+def unit_vector(v, name: str) -> np.ndarray:
     v = np.asarray(v, float).reshape(3)
     n = float(np.linalg.norm(v))
     if not (math.isfinite(n) and n > 1e-12):
@@ -43,7 +43,7 @@ def _unit(v, name: str) -> np.ndarray:
     return v / n
 
 
-def _frame(z_axis: np.ndarray, x_hint: np.ndarray) -> RotationMatrix:
+def frame_with_z(z_axis: np.ndarray, x_hint: np.ndarray) -> RotationMatrix:
     """A rotation whose z column is z_axis and whose x column is x_hint projected off it."""
     x = x_hint - (x_hint @ z_axis) * z_axis
     x /= np.linalg.norm(x)

@@ -18,7 +18,7 @@ from pydrake.geometry import Cylinder as DrakeCylinder
 from pydrake.math import RigidTransform
 
 from ...common.checks import config, nonzero_vector, positive, vector
-from .base import _Z, Body, Surface, _frame, _unit
+from .base import Z_AXIS, Body, Surface, frame_with_z, unit_vector
 
 
 class CylinderSurface(Surface):
@@ -29,13 +29,13 @@ class CylinderSurface(Surface):
 
     def __init__(self, point, axis, radius: float, length: float = 0.4):
         self.c = np.asarray(point, float).reshape(3)
-        self.a = _unit(axis, "axis")
+        self.a = unit_vector(axis, "axis")
         self.R = float(radius)
         self.length = float(length)
         if not (math.isfinite(self.R) and self.R > 0):
             raise ValueError(f"radius = {radius!r} is out of range: allowed a finite number > 0")
         self.P = np.eye(3) - np.outer(self.a, self.a)
-        up = self.P @ _Z
+        up = self.P @ Z_AXIS
         if np.linalg.norm(up) < 1e-9:  # a vertical axis: the arc starts from world x
             up = self.P @ np.array([1.0, 0.0, 0.0])
         self.e_up = up / np.linalg.norm(up)
@@ -97,7 +97,7 @@ class CylinderSurface(Surface):
         return d / r, p_dot @ self.P / r, p_ddot @ self.P / r
 
     def shape_and_pose(self):
-        return DrakeCylinder(self.R, self.length), RigidTransform(_frame(self.a, self.e_up), self.c)
+        return DrakeCylinder(self.R, self.length), RigidTransform(frame_with_z(self.a, self.e_up), self.c)
 
     def off_body_many(self, uv) -> np.ndarray:
         return np.abs(uv[:, 0]) > self.length / 2

@@ -16,7 +16,7 @@ from pydrake.geometry import Box
 from pydrake.math import RigidTransform, RotationMatrix
 
 from ...common.checks import config, nonzero_vector, positive, vector
-from .base import Body, Surface, _unit
+from .base import Body, Surface, unit_vector
 
 
 class PlaneSurface(Surface):
@@ -30,7 +30,7 @@ class PlaneSurface(Surface):
     def __init__(self, point, normal=(0.0, 0.0, 1.0), axis_u=None, size=(0.8, 0.8), thickness=0.05,
                  center_uv=(0.0, 0.0)):
         self.o = np.asarray(point, float).reshape(3)
-        self.n = _unit(normal, "normal")
+        self.n = unit_vector(normal, "normal")
         if axis_u is None:
             axis_u = (1.0, 0.0, 0.0) if abs(self.n[0]) < 0.9 else (0.0, 1.0, 0.0)
         a = np.asarray(axis_u, float).reshape(3)
