@@ -76,7 +76,8 @@ def replay_diagram(scenario, replay_values: dict, with_station: bool = False, co
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import LogVectorOutput
 
-    from scorbot_drake.station.builder import StationParts, add_station
+    from scorbot_drake.station.builder import add_station
+    from scorbot_drake.station.parts import StationParts
 
     h = scenario.plant.time_step
     t = replay_values["t"]

@@ -49,11 +49,8 @@ def build(scenario, controller_name: str, log: dict, out: set[str]):
     from pydrake.systems.framework import DiagramBuilder
 
     from scorbot_drake.common.ports import READING, REFERENCE
-    from scorbot_drake.station.builder import (
-        CONTROLLER_INPUTS,
-        StationParts,
-        add_station,
-    )
+    from scorbot_drake.station.builder import add_station
+    from scorbot_drake.station.parts import CONTROLLER_INPUTS, StationParts
 
     if "floor" in out:
         diagram, world = _harness.replay_diagram(scenario, _harness.replay_of(log))

@@ -41,7 +41,8 @@ def build(scenario, controller_name: str, log: dict, stage: str):
     log feeding what they fed. (diagram, world, controller)."""
     from pydrake.systems.framework import DiagramBuilder
 
-    from scorbot_drake.station.builder import StationParts, add_station
+    from scorbot_drake.station.builder import add_station
+    from scorbot_drake.station.parts import StationParts
     from scorbot_drake.task.reference_source import ReferenceSource
 
     level = STAGES.index(stage)

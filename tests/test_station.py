@@ -14,12 +14,8 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from scorbot_drake import load_scenario
 from scorbot_drake.common.ports import READING, REFERENCE
-from scorbot_drake.station.builder import (
-    CONTROLLER_INPUTS,
-    StationParts,
-    add_station,
-    build_diagram,
-)
+from scorbot_drake.station.builder import add_station, build_diagram
+from scorbot_drake.station.parts import CONTROLLER_INPUTS, StationParts
 
 
 def systems(station):

@@ -25,7 +25,8 @@ from ..common.checks import ScenarioError
 from ..control.registry import check_controller_spec
 from ..model.world import contact_mu, scale_arm_masses
 from ..scenario.schema import Scenario, dump_scenario, load_scenario, validate
-from ..station.builder import Station, build_diagram
+from ..station.builder import build_diagram
+from ..station.parts import Station
 from ..station.faults import scheduled_changes
 from ..task.reference import TaskReference, initial_state, run_duration
 from ..task.validation import validate_reference
@@ -229,7 +230,7 @@ class _Run:
                  t_end: float, out_path: Path | None, controller_spec=None, start_kind: str = "cold"):
         self.scenario, self.name, self.t_end, self.out_path = scenario, name, t_end, out_path
         self.station, self.context, self.simulator = station, context, simulator
-        self.meta = _meta(scenario, station, name)
+        self.meta = run_meta(scenario, station, name)
         self.checkpoints = None
         if out_path is not None:
             check_room(out_path, station, scenario, t_end)
@@ -346,7 +347,7 @@ class _Run:
                 pass  # nothing more can be written: the returned metrics and the message say it
 
 
-def _meta(scenario: Scenario, station: Station, name: str) -> dict:
+def run_meta(scenario: Scenario, station: Station, name: str) -> dict:
     """The log's meta.* entries: what plots and reports read besides the signals."""
     meta = {"meta.controller": np.array(name), "meta.scenario": np.array(scenario.name),
             "meta.mu": np.array(contact_mu(scenario)), "meta.scenario_yaml": np.array(dump_scenario(scenario))}

@@ -33,91 +33,23 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.framework import (
-    Diagram,
-    DiagramBuilder,
-    InputPort,
-    LeafSystem,
-    OutputPort,
-    PortDataType,
-)
-from pydrake.systems.primitives import (
-    Demultiplexer,
-    LogVectorOutput,
-    Multiplexer,
-    ZeroOrderHold,
-)
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Demultiplexer, ZeroOrderHold
 
 from ..common.arm import NUM_JOINTS
 from ..common.ports import READING, REFERENCE
 from ..model.surfaces.base import point_D_surface
-from ..model.world import World, add_world, tip_frame_name
+from ..model.world import add_world, tip_frame_name
 from ..task.reference import TaskReference, initial_state
 from ..task.reference_source import ReferenceSource
 from .faults import ToolPush
 from .friction import JointFriction
+from .parts import CONTROLLER_INPUTS, Station, StationParts, add_log, station_signals
 from .sampling import EncoderSampler, control_period
-from .sensors import ForceTorqueSensor, SensorConditioning, add_force_torque_sensor
+from .sensors import ForceTorqueSensor, add_force_torque_sensor
 from .wrench_split import WrenchSplit
-
-CONTROLLER_INPUTS = ("plant_state", "sensor_reading", "reference")
-"""The controller input ports the station wires, in order."""
-
-
-@dataclass(frozen=True)
-class StationParts:
-    """The pieces of the station, all in by default. A piece left out leaves open the port it
-    fed: Station.inputs holds it under the name below, and build_diagram exports it."""
-
-    friction: bool = True
-    """The joint friction (out: the plant's `applied_generalized_force` is open)."""
-    sensor: bool = True
-    """The F/T sensor (out: the controller's `sensor_reading` is open, or in the hardware mode
-    its hold's input; the plant then computes no reaction forces either)."""
-    reference: bool = True
-    """With a controller, the reference source (out: the controller's `reference` is open)."""
-    diagnostics: bool = True
-    """The plant's actuation sliced from the controller's packed `diagnostics`, which the log
-    records (out: the controller's `actuation` port drives the plant and is logged instead)."""
-    unwired: tuple[str, ...] = ()
-    """Controller input ports (of CONTROLLER_INPUTS) left open, their sources kept."""
-
-    def __post_init__(self):
-        bad = [name for name in self.unwired if name not in CONTROLLER_INPUTS]
-        if bad:
-            raise ValueError(f"parts.unwired = {bad!r} is out of range: allowed {', '.join(CONTROLLER_INPUTS)}")
-
-
-@dataclass
-class Station:
-    """The station's named systems and ports; `diagram` once built (build_diagram)."""
-
-    diagram: Diagram | None
-    world: World
-    joint_friction: JointFriction | None
-    ft_sensor: ForceTorqueSensor | SensorConditioning | None
-    """The system whose outputs are the sensor's reading (with noise, a low-pass or a dropout, the
-    SensorConditioning after the ideal sensor, which is then `ft_sensor_ideal`)."""
-    controller: LeafSystem | None = None
-    reference: ReferenceSource | None = None
-    loggers: dict = field(default_factory=dict)
-    """name -> VectorLogSink (with log: one, "log", that records every logged signal)."""
-    packed: dict = field(default_factory=dict)
-    """logger name -> [(signal name, size), ...]: the signals a logger records, in order, one
-    after the other (`collect_log` splits them back)."""
-    inputs: dict[str, InputPort] = field(default_factory=dict)
-    """The open ports: name -> port (the diagram's inputs once built)."""
-    outputs: dict[str, OutputPort] = field(default_factory=dict)
-    """The signals: name -> port (the diagram's outputs once built)."""
-    visualizer: object | None = None
-    """With a Meshcat, its MeshcatVisualizer (visualizers.py); else None."""
-
-    @property
-    def plant(self):
-        return self.world.plant
 
 
 def actuation_port(builder: DiagramBuilder, controller: LeafSystem):
@@ -165,7 +97,7 @@ def add_station(builder: DiagramBuilder, scenario, controller: LeafSystem | str 
 
 def build_diagram(scenario, controller: LeafSystem | str | None = None, log: bool | Sequence[str] = False,
                   reference: TaskReference | None = None, parts: StationParts = StationParts(),
-                  meshcat=None) -> Station:
+                  meshcat=None, hardware: bool = False) -> Station:
     """Builds the station of scenario.
 
     controller: None (no controller; the plant's actuation is the input `actuation`), a name
@@ -179,10 +111,16 @@ def build_diagram(scenario, controller: LeafSystem | str | None = None, log: boo
     meshcat: a pydrake Meshcat to draw the arm and the contact forces in as the diagram runs
     (visualizers.add_meshcat_visualizers; scenario.visualize starts one of its own); without either
     the diagram is headless.
+    hardware: True puts the arm behind the wire (remote.py): the controller and the reference
+    only, the arm's samples the open inputs `status_state` and `status_wrench_D` (what the status
+    and force-torque messages carry, fed by runs/split.py), the command its `actuation`.
     """
     _warn_mass_scale(scenario)
     builder = DiagramBuilder()
-    station = _add_station(builder, scenario, controller, log, reference, parts, meshcat)
+    if hardware:
+        station = _add_remote(builder, scenario, controller, log, reference)
+    else:
+        station = _add_station(builder, scenario, controller, log, reference, parts, meshcat)
     for name, port in station.inputs.items():
         builder.ExportInput(port, name)
     for name, port in station.outputs.items():
@@ -199,14 +137,34 @@ def _warn_mass_scale(scenario) -> None:
                       "call world.scale_arm_masses on its context", stacklevel=3)
 
 
+def _named_controller(scenario, controller, task: TaskReference, phased: bool):
+    """The controller itself: a LeafSystem passes, a name is built (imported only then)."""
+    if not isinstance(controller, str):
+        return controller
+    from ..control.registry import make_controller
+
+    return make_controller(scenario, controller, kinematics=task.kinematics, phased=phased)
+
+
+def _add_remote(builder, scenario, controller, log, task) -> Station:
+    """The controller's side of the wire (remote.py), checked and logged as the station is."""
+    from .remote import add_remote_arm
+
+    if controller is None:
+        raise ValueError("hardware=True builds the controller's side of the wire: name a controller")
+    task = task or TaskReference(scenario)
+    controller = _named_controller(scenario, controller, task, phased=False)
+    check_controller_ports(controller, {"plant_state": 2 * NUM_JOINTS, "sensor_reading": READING.size,
+                                        "reference": REFERENCE.size})
+    station = add_remote_arm(builder, scenario, controller, task)
+    if log:
+        add_log(builder, scenario, station, StationParts(), log)
+    return station
+
+
 def _add_station(builder, scenario, controller, log, task, parts, meshcat=None) -> Station:
     task = task or TaskReference(scenario)
-    if isinstance(controller, str):
-        from ..control.registry import (
-            make_controller,  # the controllers: imported when named
-        )
-
-        controller = make_controller(scenario, controller, kinematics=task.kinematics, phased=_phased(task, parts))
+    controller = _named_controller(scenario, controller, task, phased=_phased(task, parts))
     world = add_world(builder, scenario)
     plant, model = world.plant, world.model
     if controller is not None:
@@ -244,14 +202,14 @@ def _add_station(builder, scenario, controller, log, task, parts, meshcat=None) 
             source = builder.AddNamedSystem("reference", ReferenceSource(
                 scenario, task, period=T if T > 0 else scenario.plant.time_step, lead=0 if T > 0 else 1))
         _wire_controller(builder, scenario, world, sensor, controller, source, q0, parts, inputs)
-    signals = _signals(world, friction, sensor, controller, source)
+    signals = station_signals(world, friction, sensor, controller, source)
     if builder.HasSubsystemNamed("mode_switch"):  # a phased task: the mode, and what drives the plant
         signals["controller.mode"] = builder.GetSubsystemByName("mode_switch").GetOutputPort("mode")
         signals["actuation"] = builder.GetSubsystemByName("free_space_law").get_output_port()
     station = Station(None, world, friction, sensor, controller, source, inputs=inputs, outputs=signals,
                       visualizer=visualizer)
     if log:
-        _add_log(builder, scenario, station, parts, log)
+        add_log(builder, scenario, station, parts, log)
     return station
 
 
@@ -332,67 +290,3 @@ def _add_phases(builder, scenario, world, sensor, controller, source, state, act
                        ("contact_actuation", actuation), ("blend", switch.GetOutputPort("blend"))):
         builder.Connect(port, law.GetInputPort(name))
     return law.get_output_port()
-
-
-def _signals(world, friction, sensor, controller, source) -> dict:
-    """The station's signals: exported name -> output port."""
-    signals = {}
-    for system in (controller, source):
-        if system is not None:
-            for i in range(system.num_output_ports()):
-                port = system.get_output_port(i)
-                signals[f"{system.get_name()}.{port.get_name()}"] = port
-    signals["plant_state"] = world.plant.get_state_output_port(world.model)
-    signals["contact_results"] = world.plant.get_contact_results_output_port()
-    if sensor is not None:
-        for name, _ in READING:
-            signals[name] = sensor.GetOutputPort(name)
-        signals["ft_sensor.reading"] = sensor.GetOutputPort("reading")
-    if friction is not None:
-        signals["joint_friction"] = friction.GetOutputPort("friction")
-        signals["friction_energy"] = friction.GetOutputPort("friction_energy")
-    return signals
-
-
-def _add_log(builder, scenario, station: Station, parts: StationParts, log) -> None:
-    """One logger of the signals (log: True, every one; or their names), through one Multiplexer
-    (one publish event per sample instead of one per signal), packed ports in place of their
-    pieces (the pieces' names come back in collect_log). Why: docs/performance.md."""
-    signals, controller = station.outputs, station.controller
-    packed = {}
-    for packed_name, layout, prefix in (
-        ("controller.diagnostics", getattr(controller, "DIAGNOSTICS", None), "controller."),
-        ("reference.samples", REFERENCE, "reference."),
-        ("ft_sensor.reading", READING, ""),
-    ):
-        if packed_name in signals and layout is not None:
-            packed[packed_name] = [(f"{prefix}{name}", size) for name, size in layout]
-    if isinstance(log, bool):
-        logged = dict(signals)
-        if not parts.diagnostics and "controller.diagnostics" in packed:
-            for name, _ in packed.pop("controller.diagnostics"):  # the actuation port stays, alone
-                if name != "controller.actuation":
-                    del logged[name]
-            del logged["controller.diagnostics"]
-        for name in packed:
-            for piece, _ in packed[name]:
-                del logged[piece]  # logged through the packed port
-    else:
-        log = (log,) if isinstance(log, str) else tuple(log)
-        unknown = [name for name in log if name not in signals]
-        if unknown:
-            raise ValueError(f"log = {unknown!r}: no such signal; the station's signals are {', '.join(signals)}")
-        logged = {name: signals[name] for name in log}
-    entries = [(name, port) for name, port in logged.items()
-               if port.get_data_type() == PortDataType.kVectorValued and port.size() > 0]
-    period = scenario.log_period or scenario.plant.time_step
-    if len(entries) == 1:
-        logger = LogVectorOutput(entries[0][1], builder, period)
-    else:
-        mux = builder.AddNamedSystem("log_signals", Multiplexer([port.size() for _, port in entries]))
-        for i, (_, port) in enumerate(entries):
-            builder.Connect(port, mux.get_input_port(i))
-        logger = LogVectorOutput(mux.get_output_port(), builder, period)
-    logger.set_name("log")
-    station.loggers["log"] = logger
-    station.packed["log"] = [part for name, port in entries for part in packed.get(name, [(name, port.size())])]

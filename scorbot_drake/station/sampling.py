@@ -43,6 +43,14 @@ class HardwareConfig:
     """Encoder resolution of each joint (SPEC section 1); 0 for a joint: no quantisation."""
     velocity_cutoff: float = 0.0
     """First-order low-pass of the encoder velocity estimate [Hz]; 0 is off."""
+    lcm_url: str = "udpm://239.255.76.67:7667?ttl=0"
+    """Where the arm and the controller meet when split (`station`, `control`; wire.py): an LCM
+    provider URL; ttl=0 keeps the packets on this machine."""
+    channel_suffix: str = ""
+    """Appended to the three channels' names, so that two pairs can share one network ("_B")."""
+    watchdog: float = 0.02
+    """The split arm's watchdog [s]: no valid command for this long (wall clock) and the drive
+    stops safe, with zero torque and the brakes on, and the run ends failed."""
 
     def check(self, key: str = "hardware", time_step: float = 0.001) -> None:
         nonneg(self.control_period, f"{key}.control_period")
@@ -53,6 +61,11 @@ class HardwareConfig:
                     self.control_period)
         vector(self.counts_per_degree, f"{key}.counts_per_degree", NUM_JOINTS, nonneg)
         nonneg(self.velocity_cutoff, f"{key}.velocity_cutoff")
+        require(self.lcm_url.split("://")[0] in ("udpm", "memq", "file", "tcpq") and "://" in self.lcm_url,
+                f"{key}.lcm_url", "an LCM URL: udpm://GROUP:PORT?ttl=N, memq://, file://, tcpq://", self.lcm_url)
+        require(all(c.isalnum() or c in "_-" for c in self.channel_suffix), f"{key}.channel_suffix",
+                "letters, digits, '_' and '-'", self.channel_suffix)
+        require(0.001 <= self.watchdog <= 10.0, f"{key}.watchdog", "0.001 to 10 s", self.watchdog)
 
 
 def count_sizes(config: HardwareConfig) -> np.ndarray:

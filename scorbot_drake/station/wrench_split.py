@@ -13,11 +13,22 @@ what the controller's side of the wire does with a force-torque message (wire.py
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
 from ..common.arm import NUM_JOINTS
 from ..common.ports import READING
+from ..model.surfaces.base import point_D_surface
+from ..model.world import add_world, tip_frame_name
 from .sensors import ForceTorqueSensor, pack_reading
+
+
+def split_sensor(scenario) -> ForceTorqueSensor:
+    """The controller's model of the wrist sensor, for a split away from the simulated plant (the
+    controller's side of the wire, an imported log): its kinematics and surface only, from a
+    plant built for them and never simulated."""
+    world = add_world(DiagramBuilder(), scenario)
+    return ForceTorqueSensor(world.plant, None, scenario.plant.time_step, frame_name=tip_frame_name(scenario),
+                             surface=point_D_surface(scenario))
 
 
 class WrenchSplit(LeafSystem):

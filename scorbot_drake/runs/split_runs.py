@@ -1,0 +1,157 @@
+"""The two programs of a split run: `run_station` (the simulated arm behind the wire, writing a
+run folder) and `run_control` (the controller behind the wire). `scorbot-drake station` and
+`scorbot-drake control` call them; docs/hardware-interface.md says what they exchange.
+
+The station's run folder is a simulated run's, measured on what went over the wire (wire_log.py):
+log.npz holds the wire's samples under the signals' usual names (so the figures and the report
+read it as any run) and the simulated arm's own truth under `sim.*` (`sim.t`, `sim.plant_state`,
+`sim.lambda`, ...: what no real arm reports); metrics.json the figures of merit of the wire's
+samples, the same as `import-lcm` computes from an LCM log of the run, beside `plant` (eps_s and
+eps_lambda of the simulated arm's true state) and `link` (the round trip, the late and missing
+commands, the deadline misses, the refused commands).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..common.checks import ScenarioError
+from ..control.registry import check_controller_spec, effort_limits
+from ..scenario.schema import Scenario, dump_scenario, load_scenario, validate
+from ..task.reference import run_duration
+from .checkpoint import atomic_savez, atomic_write_text
+from .lcm_loops import ArmStats, Link, LinkFailure, arm_loop, controller_loop
+from .locks import FolderLock
+from .metrics import compute_metrics
+from .out_dir import check_out_dir, folders_to_make, remove_if_empty
+from .provenance import provenance
+from .simulate import run_meta
+from .split import ArmSide, ControllerSide, period_count
+from .stops import StopRequest, raised_where
+from .wire_log import WireSamples, wire_log
+
+def _scenario_and_length(scenario, duration) -> tuple[Scenario, float]:
+    scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else validate(scenario)
+    t_end = run_duration(scenario) if duration is None else float(duration)
+    if not t_end > 0:
+        raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
+    return scenario, t_end
+
+
+def run_station(scenario, out_dir=None, realtime: bool = False, rate: float = 1.0, duration: float | None = None,
+                lcm_url: str | None = None, say=None) -> dict:
+    """The simulated arm behind the wire for the task (or its first `duration` s), in lockstep or
+    in real time at `rate`; returns the metrics, and with out_dir writes the run folder."""
+    scenario, t_end = _scenario_and_length(scenario, duration)
+    if not (rate > 0 and np.isfinite(rate)):
+        raise ScenarioError(f"rate = {rate!r} is out of range: allowed a number > 0 (1: real time)")
+    out_path = Path(out_dir) if out_dir is not None else None
+    made = folders_to_make(out_path) if out_path is not None else []
+    if out_path is not None:
+        check_out_dir(out_path)
+    try:
+        with FolderLock(out_path, "run") if out_path is not None else contextlib.nullcontext():
+            arm = ArmSide(scenario)
+            return _station(scenario, arm, period_count(scenario, t_end), out_path, realtime, rate,
+                            lcm_url or scenario.hardware.lcm_url, say)
+    except ScenarioError:
+        remove_if_empty(made)
+        raise
+
+
+def _station(scenario, arm: ArmSide, n: int, out_path, realtime, rate, url, say) -> dict:
+    samples, stats = WireSamples(), ArmStats()
+    arm.planned = n
+    link = Link(url, scenario.hardware.channel_suffix, reads=("command",))
+    stop = StopRequest()
+    stop.install()
+    wall0 = time.perf_counter()
+    status, reason = "completed", ""
+    try:
+        arm_loop(arm, link, n, samples, stats, effort_limits(arm.station.plant), scenario.hardware.watchdog,
+                 realtime=realtime, rate=rate, say=say, stop=stop)
+    except LinkFailure as e:  # the drive's safe stop: zero torque, the brakes on
+        status, reason = "failed", str(e)
+    except KeyboardInterrupt:
+        status, reason = "interrupted", f"interrupted by {stop.requested or 'the user (Ctrl-C)'}"
+    except Exception as e:  # a solver failure: keep what we have
+        status, reason = "failed", f"{type(e).__name__}: {e} ({raised_where(e)})"
+    finally:
+        stop.restore()
+    wall = time.perf_counter() - wall0
+    t_stop = arm.t
+    if status == "failed" and reason.startswith(("watchdog", "a second controller", "no controller")):
+        reason += f"; the drive stopped with zero torque and the brakes on at t = {t_stop:.3f} s"
+        arm.brake()
+    return _finish(scenario, arm, samples, stats, status, reason, t_stop, wall, realtime, rate, out_path)
+
+
+def link_figures(stats: ArmStats, published: int, realtime: bool, rate: float, period: float) -> dict:
+    """The link's figures (the module's docstring): round trip [ms], commands by fate."""
+    rtt = np.asarray(stats.round_trip, float) * 1e3
+    answered = stats.on_time + stats.late
+    out = {"mode": "realtime" if realtime else "lockstep", "rate": rate if realtime else None,
+           "control_period": period, "samples_published": published, "commands_on_time": stats.on_time,
+           "commands_late": stats.late, "commands_missing": max(0, published - answered),
+           "deadline_misses": stats.deadline_misses, "commands_refused": dict(stats.refused)}
+    if rtt.size:
+        out.update(round_trip_p50_ms=float(np.percentile(rtt, 50)), round_trip_p99_ms=float(np.percentile(rtt, 99)),
+                   round_trip_max_ms=float(rtt.max()),
+                   within_one_period=float(np.mean(rtt <= 1e3 * period / rate)))
+    return out
+
+
+def _finish(scenario, arm, samples, stats, status, reason, t_stop, wall, realtime, rate, out_path) -> dict:
+    log = wire_log(samples, scenario)
+    metrics = {"scenario": scenario.name, "controller": "over the wire", "status": status, "stopped_at": t_stop,
+               "reason": reason, "duration": arm.planned * arm.period, "wall_time": wall,
+               "real_time_factor": t_stop / wall if wall > 0 else float("nan"),
+               "provenance": provenance(scenario, None)}
+    if len(samples):
+        metrics.update(compute_metrics(log, scenario))
+    truth = arm.log()
+    if len(truth["t"]):
+        plant = compute_metrics(truth, scenario)
+        metrics["plant"] = {key: plant[key] for key in ("eps_s", "eps_lambda") if key in plant}
+    metrics["link"] = link_figures(stats, len(samples), realtime, rate, arm.period)
+    metrics["paper_figures_apply"] = False
+    metrics["paper_figures_note"] = "a split run: measured on the wire's samples (docs/hardware-interface.md)"
+    log.update({f"sim.{name}": value for name, value in truth.items() if name in _TRUTH})
+    log.update(run_meta(scenario, arm.station, "over the wire"))
+    if out_path is not None:
+        write_run_folder(out_path, scenario, log, metrics)
+    return metrics
+
+
+_TRUTH = ("t", "plant_state", "lambda", "F_E", "wrench_D_W", "joint_friction", "friction_energy")
+
+
+def write_run_folder(out_path: Path, scenario, log: dict, metrics: dict) -> None:
+    """log.npz, metrics.json and scenario.yaml of a run measured on the wire."""
+    atomic_write_text(out_path / "scenario.yaml", dump_scenario(scenario))
+    atomic_savez(out_path / "log.npz", **log)
+    atomic_write_text(out_path / "metrics.json", json.dumps(metrics, indent=2) + "\n")
+    metrics["out_dir"] = str(out_path)
+
+
+def run_control(scenario, controller="neural", duration: float | None = None, lcm_url: str | None = None,
+                station_timeout: float = 1.0, say=None) -> int:
+    """The controller behind the wire for the task (or its first `duration` s); the samples it
+    answered. Raises LinkFailure when the station goes or another controller is on the wire."""
+    scenario, t_end = _scenario_and_length(scenario, duration)
+    if isinstance(controller, str):
+        check_controller_spec(controller)
+    side = ControllerSide(scenario, controller)
+    link = Link(lcm_url or scenario.hardware.lcm_url, scenario.hardware.channel_suffix,
+                reads=("status", "force_torque", "command"))
+    return controller_loop(side, link, period_count(scenario, t_end), station_timeout,
+                           say or (lambda line: print(line, file=sys.stderr)))
+
+
+__all__ = ["link_figures", "run_control", "run_station", "write_run_folder"]

@@ -1,0 +1,63 @@
+"""A run's log as the wire carries it: what an arm, simulated or real, reports (wire.py).
+
+`WireSamples` gathers sample k of each control period: its time t_k, the status's q_k and v_k,
+the force-torque message's wrench at D in D, and the torque commanded for it. `wire_log` turns
+them into a log with the signal names of a simulated run (`plant_state`, `lambda`, `F_E`,
+`wrench_D_W`, `reference.*`, `controller.actuation`, `t`): the wrench split at the encoders' pose
+as the controller splits it (wrench_split.py), the reference the scenario's task sampled at t_k (the controller's table).
+So the station's run folder and one imported from an LCM log (import_lcm.py) are measured by the
+same figures, computed the same way.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from ..common.arm import NUM_JOINTS
+from ..common.ports import READING, REFERENCE
+from ..station.sampling import control_period
+from ..station.sensors import pack_reading
+from ..station.wrench_split import split_sensor
+from ..task.reference import TaskReference
+from ..task.reference_source import ReferenceSource
+
+
+class WireSamples:
+    """Sample k of each period, appended in order (the module's docstring)."""
+
+    def __init__(self):
+        self.t, self.state, self.wrench, self.command = [], [], [], []
+
+    def add(self, t: float, state, wrench_D, command) -> None:
+        self.t.append(float(t))
+        self.state.append(np.asarray(state, float).copy())
+        self.wrench.append(np.asarray(wrench_D, float).copy())
+        self.command.append(np.asarray(command, float).copy())
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+def wire_log(samples: WireSamples, scenario, task: TaskReference | None = None) -> dict:
+    """The log of samples (the module's docstring); empty arrays when there is none."""
+    n = len(samples)
+    t = np.asarray(samples.t, float)
+    state = np.asarray(samples.state, float).reshape(n, 2 * NUM_JOINTS)
+    wrench = np.asarray(samples.wrench, float).reshape(n, 6)
+    sensor = split_sensor(scenario)
+    reading = np.zeros((n, READING.size))
+    for k in range(n):
+        R_WD, n_W = sensor.pose_and_normal(state[k, :NUM_JOINTS])
+        pack_reading(wrench[k], R_WD, np.asarray(n_W, float), reading[k])
+    T = control_period(scenario)
+    source = ReferenceSource(scenario, task or TaskReference(scenario), period=T, lead=0)
+    rows = np.array([source.sample(round(tk / T)) for tk in t]).reshape(n, REFERENCE.size)
+    log = {"t": t, "plant_state": state,
+           "controller.actuation": np.asarray(samples.command, float).reshape(n, NUM_JOINTS)}
+    for name, _ in READING:
+        log[name] = reading[:, READING[name]]
+    for name, size in REFERENCE:
+        log[f"reference.{name}"] = rows[:, REFERENCE[name]]
+    return log
+
+
+__all__ = ["WireSamples", "wire_log"]
