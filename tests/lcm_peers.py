@@ -5,6 +5,10 @@
                                                 prints a JSON summary
     python tests/lcm_peers.py controller URL N  answers each status with a torque command; at
                                                 sample 3 it first sends a NaN command
+    python tests/lcm_peers.py faulty URL N      answers a station's statuses with zero torque,
+                                                each of samples 3 to 6 preceded or followed by a
+                                                malformed command, and kills itself (SIGKILL)
+                                                after N answers
 
 They read with the `lcm` package's LCM, whose subscriptions queue every message: Drake's DrakeLcm
 keeps the first pending message of a subscription and drops the rest (drake#15234), which loses a
@@ -13,6 +17,8 @@ N answers or 10 s without a status.
 """
 
 import json
+import os
+import signal
 import sys
 import time
 
@@ -80,7 +86,37 @@ def controller(bus: lcm.LCM, n: int) -> dict:
     return {"answered": len(answered)}
 
 
+def faulty(bus: lcm.LCM, n: int) -> dict:
+    ch, answered, inbox = channels(), [], []
+    bus.subscribe(ch["status"], lambda channel, data: inbox.append(data))
+    while True:
+        if not inbox and bus.handle_timeout(10_000) == 0:
+            return {"answered": len(answered)}
+        while inbox:
+            s = lcmt_panda_status.decode(inbox.pop(0))
+            if answered and s.utime <= answered[-1]:
+                continue
+            zero = np.zeros(5)
+            good = command_message(s.utime, zero).encode()
+            k = s.utime // 1000
+            if k == 3:
+                bus.publish(ch["command"], command_message(s.utime, [0, float("nan"), 0, 0, 0]).encode())
+            if k == 4:
+                four = command_message(s.utime, zero)
+                four.num_joint_torque, four.joint_torque = 4, [0.0] * 4
+                bus.publish(ch["command"], four.encode())
+            if k == 5:
+                bus.publish(ch["command"], command_message(s.utime, [0, 0, 0, 99.0, 0]).encode())
+            bus.publish(ch["command"], good)
+            if k == 6:  # the same command again, and the last one's
+                bus.publish(ch["command"], good)
+                bus.publish(ch["command"], command_message(s.utime - 1000, zero).encode())
+            answered.append(s.utime)
+            if len(answered) == n:
+                os.kill(os.getpid(), signal.SIGKILL)
+
+
 if __name__ == "__main__":
     role, url, count = sys.argv[1], sys.argv[2], int(sys.argv[3])
-    result = (arm if role == "arm" else controller)(lcm.LCM(url), count)
+    result = {"arm": arm, "controller": controller, "faulty": faulty}[role](lcm.LCM(url), count)
     print(json.dumps(result))

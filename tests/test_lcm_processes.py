@@ -39,3 +39,112 @@ def test_an_arm_and_a_controller_in_two_processes_exchange_samples_in_lockstep()
     assert arm["lines"] == ["not finite: joint_torque[1] (shoulder) is nan"]
     assert controller == {"answered": 300}
     print("round trip p50 / p99 / max [us]:", arm["rtt_us"])
+
+
+SCORBOT = [sys.executable, "-m", "scorbot_drake"]
+
+
+def _split_run(tmp_path, url, controller_cmd, duration, logger=False):
+    """A station (lockstep, the hardware scenario) and a controller command in a private network;
+    with logger, lcm-logger records the wire to tmp_path/wire.lcm. (stdout, stderr, returncode)."""
+    import lcm
+
+    station = " ".join(SCORBOT) + f" station --out {tmp_path}/station --duration {duration} --lcm '{url}' --no-report"
+    script = ""
+    if logger:
+        script += f"{Path(lcm.LCM_BIN_DIR) / 'lcm-logger'} --lcm-url='{url}' -q {tmp_path}/wire.lcm & LOGGER=$!; sleep 0.3; "
+    script += f"{controller_cmd} 2> {tmp_path}/controller.err & CONTROL=$!; STATION=0; {station} || STATION=$?; "
+    script += "wait $CONTROL || true; "
+    if logger:
+        script += "kill -TERM $LOGGER; wait $LOGGER; "
+    script += "exit $STATION"
+    r = in_private_network(script, timeout=300)
+    return r
+
+
+def _in_process(scenario_name, controller, duration):
+    from scorbot_drake.runs.simulate import collect_log, prepare
+    from scorbot_drake.scenario.schema import load_scenario
+
+    station, context, simulator = prepare(load_scenario(scenario_name), controller)
+    simulator.Initialize()
+    simulator.AdvanceTo(duration)
+    return collect_log(station, context)
+
+
+def _equal_to_in_process(folder, reference):
+    import numpy as np
+
+    log = dict(np.load(folder / "log.npz"))
+    n = len(log["sim.t"])
+    assert n == len(reference["t"])
+    assert np.array_equal(log["sim.t"], reference["t"])
+    for name in ("plant_state", "lambda"):
+        assert np.max(np.abs(log[f"sim.{name}"] - reference[name])) < 1e-9, name
+    assert np.ptp(reference["lambda"]) > 1.0  # the arm pressed: a run that did something
+    return log
+
+
+def test_a_lockstep_split_run_equals_the_in_process_run_and_its_lcm_log_imports_to_the_same_metrics(tmp_path):
+    """The hardware scenario, neural, 300 periods in two processes: q and lambda equal the run of
+    one process to 1e-9; lcm-logger's recording imports to a run folder with the same figures."""
+    import numpy as np
+
+    url = "udpm://239.255.76.67:7721?ttl=0"
+    control = " ".join(SCORBOT) + f" control --controller neural --duration 0.3 --lcm '{url}'"
+    r = _split_run(tmp_path, url, control, 0.3, logger=True)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
+    _equal_to_in_process(tmp_path / "station", _in_process("hardware", "neural", 0.3))
+    station = json.loads((tmp_path / "station" / "metrics.json").read_text())
+    assert station["status"] == "completed" and station["link"]["commands_on_time"] == 300
+    assert station["link"]["commands_missing"] == 0 and station["link"]["commands_refused"] == {}
+    out = tmp_path / "imported"
+    imp = subprocess.run(SCORBOT + ["import-lcm", str(tmp_path / "wire.lcm"), "--out", str(out), "--no-report"],
+                         capture_output=True, text=True, timeout=300, env=dict(os.environ, PYTHONPATH=str(REPO)))
+    assert imp.returncode == 0, imp.stderr[-3000:]
+    imported = json.loads((out / "metrics.json").read_text())
+    figures = [k for k, v in station.items() if isinstance(v, float) and k not in
+               ("wall_time", "real_time_factor", "duration")]
+    assert {"eps_s", "eps_lambda", "mean_T_over_lambda_sliding"} <= set(figures)
+    for key in figures:
+        assert abs(imported[key] - station[key]) <= 1e-9 * max(1.0, abs(station[key])), key
+    a, b = dict(np.load(tmp_path / "station" / "log.npz")), dict(np.load(out / "log.npz"))
+    for key in ("plant_state", "lambda", "controller.actuation", "reference.q_d"):
+        assert np.array_equal(a[key], b[key]), key
+
+
+def test_a_plain_leafsystem_controller_in_lockstep_equals_its_in_process_run(tmp_path):
+    url = "udpm://239.255.76.67:7722?ttl=0"
+    spec = f"{REPO}/examples/pressing_controller.py:make"
+    control = " ".join(SCORBOT) + f" control --controller {spec} --duration 0.2 --lcm '{url}'"
+    r = _split_run(tmp_path, url, control, 0.2)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
+    from scorbot_drake.control.registry import make_controller
+    from scorbot_drake.scenario.schema import load_scenario
+
+    own = make_controller(load_scenario("hardware"), spec)
+    _equal_to_in_process(tmp_path / "station", _in_process("hardware", own, 0.2))
+
+
+def test_malformed_commands_are_refused_in_one_line_each_and_a_killed_controller_trips_the_watchdog(tmp_path):
+    """A controller that sends a NaN, four torques, one over the drive's limit, the same command
+    twice and an older one, then dies (SIGKILL) after 100 answers: each bad command refused in
+    one line and never applied; the watchdog (20 ms) stops the arm safe; the log is kept."""
+    import numpy as np
+
+    url = "udpm://239.255.76.67:7723?ttl=0"
+    r = _split_run(tmp_path, url, f"{sys.executable} {TESTS / 'lcm_peers.py'} faulty '{url}' 100", 1.0)
+    assert r.returncode == 1, r.stdout[-2000:] + r.stderr[-3000:]
+    assert "Traceback" not in r.stderr, r.stderr[-3000:]
+    refused = [line for line in r.stderr.splitlines() if line.startswith("command refused:")]
+    assert [line.split(": ")[1] for line in refused] == ["not finite", "joint count", "over the limit",
+                                                        "repeated utime", "stale utime"], refused
+    m = json.loads((tmp_path / "station" / "metrics.json").read_text())
+    assert m["status"] == "failed" and m["reason"].startswith("watchdog: no valid command for 0.02")
+    assert "zero torque and the brakes on" in m["reason"]
+    assert m["stopped_at"] == 0.1  # the 100 answered periods, then the watchdog
+    assert m["link"]["commands_refused"] == {"not finite": 1, "joint count": 1, "over the limit": 1,
+                                             "repeated utime": 1, "stale utime": 1}
+    log = dict(np.load(tmp_path / "station" / "log.npz"))
+    assert len(log["t"]) == 100 and np.all(log["controller.actuation"] == 0.0)  # only the good (zero) commands
+    assert log["sim.t"][-1] >= 0.099

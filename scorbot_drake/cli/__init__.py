@@ -30,7 +30,9 @@ import warnings
 
 from ..common.checks import ScenarioError
 from ..runs.checkpoint import WriteError
+from ..station.wire import LinkFailure
 from .runs import add_run_commands
+from .split import add_split_commands
 from .studies import add_study_commands
 from .tools import add_tool_commands
 
@@ -40,6 +42,7 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"scorbot-drake {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
     add_run_commands(sub)
+    add_split_commands(sub)
     add_study_commands(sub)
     add_tool_commands(sub)
     return p
@@ -68,6 +71,9 @@ def main(argv=None) -> int:
     except ScenarioError as e:
         print(f"scorbot-drake: error: {e}", file=sys.stderr)
         return 2
+    except LinkFailure as e:  # the other side of the wire: gone, silent, or a second controller
+        print(f"scorbot-drake: {args.command} stopped: {e}", file=sys.stderr)
+        return 1
     except OSError as e:  # a file that could not be written or read: one line naming it
         name = f" {e.filename}" if getattr(e, "filename", None) else ""
         print(f"scorbot-drake: error:{name} {e.strerror or e}" if not isinstance(e, WriteError)

@@ -74,7 +74,7 @@ def _cmd_simulate(args) -> int:
         if not args.out:
             print("  nothing saved: give --out DIR for the log, the metrics, the figures and the report")
         elif not args.no_report and not m.get("write_failed"):
-            _write_report(args.out, drawers.start(args.out) if drawers else None)
+            write_run_report(args.out, drawers.start(args.out) if drawers else None)
     finally:
         if drawers:
             drawers.close()
@@ -112,7 +112,7 @@ def _cmd_trials(scenario, args) -> int:
         draw_study(args.out)
         print(f"  written: {args.out}/trial-1 ... trial-{len(results)}, {args.out}/trials.json, {args.out}/trials.png")
         if not args.no_report:
-            _write_report(args.out)
+            write_run_report(args.out)
     last = results[-1]
     if last["status"] != "completed":
         print(f"scorbot-drake: trial {last['trial']} {last['status']} at t = {last['stopped_at']:.3f} s: {last['reason']}",
@@ -143,7 +143,7 @@ def _cmd_compare(args) -> int:
     print((Path(args.out) / "compare.md").read_text())
     print(f"  wrote {args.out}/compare.json, compare.md, compare.png, runs/")
     if not args.no_report:
-        _write_report(args.out)
+        write_run_report(args.out)
     failed = [r["label"] for c in result["controllers"].values() for r in c["runs"] if r["status"] != "completed"]
     if failed:
         print(f"scorbot-drake: runs that did not complete: {', '.join(failed)} (see compare.md)", file=sys.stderr)
@@ -193,7 +193,7 @@ def _figure_drawers():
         return None
 
 
-def _write_report(folder, figures=None) -> bool:
+def write_run_report(folder, figures=None) -> bool:
     """The run's report.html (figures, metrics, 3D replay); a failure to draw it is said, and
     noted in the run's metrics.json as `"report": "failed: ..."`, not raised: the log and the
     metrics are written before it."""
@@ -253,7 +253,8 @@ def summary(m: dict) -> str:
                         if "liftoff_time_to_zero_force" in m else ""))
     if "max_W_fro" in m:
         lines.append(f"  max ||W||_F {m['max_W_fro']:.4f}")
-    lines.append(f"  wall {m['wall_time']:.1f} s, {m['real_time_factor']:.2f}x real time")
+    if "wall_time" in m:  # an imported log has none
+        lines.append(f"  wall {m['wall_time']:.1f} s, {m['real_time_factor']:.2f}x real time")
     if m.get("paper_figures_note"):
         lines.append(f"  the paper's figures: not shown, {m['paper_figures_note']}")
     absent = sorted(set(m.get("figures_absent", {}).values()))

@@ -26,16 +26,12 @@ import numpy as np
 from drake import lcmt_force_torque, lcmt_panda_command, lcmt_panda_status
 
 from ..common.arm import NUM_JOINTS
-from ..station.wire import CommandGate, channels, command_message, force_torque_message, status_message, utime_of
+from ..station.wire import CommandGate, LinkFailure, channels, command_message, force_torque_message, status_message, utime_of
 from .wire_log import WireSamples
 
 STARTUP = 60.0
 """How long [s] each side waits for the other to appear (a controller's process builds its
 diagram first)."""
-
-
-class LinkFailure(RuntimeError):
-    """The link to the other side failed: the message names the cause."""
 
 
 class Link:
@@ -246,4 +242,4 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
     return answered + 1
 
 
-__all__ = ["ArmStats", "Link", "LinkFailure", "arm_loop", "controller_loop"]
+__all__ = ["ArmStats", "Link", "arm_loop", "controller_loop"]

@@ -347,11 +347,12 @@ class _Run:
                 pass  # nothing more can be written: the returned metrics and the message say it
 
 
-def run_meta(scenario: Scenario, station: Station, name: str) -> dict:
+def run_meta(scenario: Scenario, station: Station | None, name: str) -> dict:
     """The log's meta.* entries: what plots and reports read besides the signals."""
     meta = {"meta.controller": np.array(name), "meta.scenario": np.array(scenario.name),
             "meta.mu": np.array(contact_mu(scenario)), "meta.scenario_yaml": np.array(dump_scenario(scenario))}
-    sizes = getattr(station.controller.compensator, "hidden", None) if hasattr(station.controller, "compensator") else None
+    controller = station.controller if station is not None else None  # None: a log from the wire
+    sizes = getattr(controller.compensator, "hidden", None) if hasattr(controller, "compensator") else None
     if sizes is not None:
         meta["meta.W_sizes"] = np.array(sizes)
     if plugins.modules():  # the modules of kinds of one's own: a later report loads them to read the scenario

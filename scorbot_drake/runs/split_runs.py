@@ -26,7 +26,8 @@ from ..control.registry import check_controller_spec, effort_limits
 from ..scenario.schema import Scenario, dump_scenario, load_scenario, validate
 from ..task.reference import run_duration
 from .checkpoint import atomic_savez, atomic_write_text
-from .lcm_loops import ArmStats, Link, LinkFailure, arm_loop, controller_loop
+from ..station.wire import LinkFailure
+from .lcm_loops import ArmStats, Link, arm_loop, controller_loop
 from .locks import FolderLock
 from .metrics import compute_metrics
 from .out_dir import check_out_dir, folders_to_make, remove_if_empty

@@ -33,6 +33,11 @@ TORQUE_MODE = lcmt_panda_status.CONTROL_MODE_TORQUE
 """lcmt_panda_command.control_mode_expected of a torque command (4)."""
 
 
+class LinkFailure(RuntimeError):
+    """The link between the arm and the controller failed (a watchdog, a second controller, the
+    other side gone): the message names the cause, in one line."""
+
+
 def channels(suffix: str = "") -> dict[str, str]:
     """The three channels' names, each with suffix (two pairs on one network: "_A", "_B")."""
     if not all(c.isalnum() or c in "_-" for c in suffix):

@@ -1,0 +1,94 @@
+"""station, control and import-lcm: the arm and the controller as two processes over LCM, and an
+LCM log of them as a run folder (docs/hardware-interface.md)."""
+
+from __future__ import annotations
+
+import sys
+
+from ..control.registry import CONTROLLERS, default_controllers
+from ..scenario.schema import load_scenario, with_overrides
+from .runs import summary, write_run_report
+
+_SET_HELP = "scenario keys over the file's, e.g. hardware.watchdog=0.05 (docs/scenario.md)"
+
+
+def add_split_commands(sub) -> None:
+    """station, control and import-lcm."""
+    s = sub.add_parser("station", help="the simulated arm behind LCM: waits for a controller (`control`)")
+    s.add_argument("--scenario", default="hardware", help="a name in scenarios/ or a YAML path (hardware.* set)")
+    s.add_argument("--out", default=None, help="output folder for the run (log.npz, metrics.json, report.html)")
+    s.add_argument("--lcm", default=None, metavar="URL", help="the LCM URL (default hardware.lcm_url)")
+    mode = s.add_mutually_exclusive_group()
+    mode.add_argument("--lockstep", action="store_true", help="advance a period only once its command came (default)")
+    mode.add_argument("--realtime", action="store_true", help="keep the wall clock and apply the newest command")
+    s.add_argument("--rate", type=float, default=1.0, help="with --realtime: the pace, 1 = real time, 0.25 = 4x slower")
+    s.add_argument("--duration", type=float, default=None, help="only the first seconds of the task")
+    s.add_argument("--no-report", action="store_true", help="do not write OUT/report.html")
+    s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", help=_SET_HELP)
+    s.set_defaults(func=_cmd_station)
+    s = sub.add_parser("control", help="the controller behind LCM: drives a `station` or a real arm's driver")
+    s.add_argument("--scenario", default="hardware", help="a name in scenarios/ or a YAML path (hardware.* set)")
+    s.add_argument("--controller", default=default_controllers("simulate")[0],
+                   help=f"{', '.join(CONTROLLERS)} or FILE.py:FUNCTION for one's own")
+    s.add_argument("--lcm", default=None, metavar="URL", help="the LCM URL (default hardware.lcm_url)")
+    s.add_argument("--duration", type=float, default=None, help="only the first seconds of the task")
+    s.add_argument("--station-timeout", type=float, default=1.0, help="end when no status came for this long [s]")
+    s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", help=_SET_HELP)
+    s.set_defaults(func=_cmd_control)
+    s = sub.add_parser("import-lcm", help="an LCM log of the wire (lcm-logger's) as a run folder")
+    s.add_argument("logfile", help="the LCM log file")
+    s.add_argument("--scenario", default="hardware", help="the task the arm ran (a name in scenarios/ or a YAML path)")
+    s.add_argument("--out", required=True, help="output folder for the run")
+    s.add_argument("--no-report", action="store_true", help="do not write OUT/report.html")
+    s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", help=_SET_HELP)
+    s.set_defaults(func=_cmd_import)
+
+
+def _cmd_station(args) -> int:
+    from ..runs.split_runs import run_station
+
+    scenario = with_overrides(load_scenario(args.scenario), args.set)
+    mode = f"real time x{args.rate:g}" if args.realtime else "lockstep"
+    url = args.lcm or scenario.hardware.lcm_url
+    print(f"station: scenario {scenario.name}, {mode}, on {url}; waiting for a controller", flush=True)
+    m = run_station(scenario, args.out, realtime=args.realtime, rate=args.rate, duration=args.duration, lcm_url=url)
+    print(summary(m))
+    link = m["link"]
+    if "round_trip_p50_ms" in link:
+        print(f"  round trip  {link['round_trip_p50_ms']:.3f} / {link['round_trip_p99_ms']:.3f} / "
+              f"{link['round_trip_max_ms']:.3f} ms (p50 / p99 / max); commands late {link['commands_late']}, "
+              f"missing {link['commands_missing']}, refused {sum(link['commands_refused'].values())}; "
+              f"deadline misses {link['deadline_misses']}")
+    if args.out and not args.no_report:
+        write_run_report(args.out)
+    if m["status"] != "completed":
+        print(f"scorbot-drake: station {m['status']} at t = {m['stopped_at']:.3f} s: {m['reason']}"
+              + (f"; the log up to there is in {args.out}" if args.out else ""), file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_control(args) -> int:
+    from ..runs.split_runs import run_control
+
+    scenario = with_overrides(load_scenario(args.scenario), args.set)
+    url = args.lcm or scenario.hardware.lcm_url
+    print(f"control: scenario {scenario.name}, controller {args.controller}, on {url}", flush=True)
+    n = run_control(scenario, args.controller, duration=args.duration, lcm_url=url, station_timeout=args.station_timeout)
+    print(f"  answered {n} samples")
+    return 0
+
+
+def _cmd_import(args) -> int:
+    from ..runs.import_lcm import import_lcm
+
+    scenario = with_overrides(load_scenario(args.scenario), args.set)
+    m = import_lcm(args.logfile, scenario, args.out)
+    print(f"imported {m['link']['samples_published']} samples of {args.logfile} into {args.out}")
+    print(summary(m))
+    if not args.no_report:
+        write_run_report(args.out)
+    return 0
+
+
+__all__ = ["add_split_commands"]
