@@ -9,6 +9,8 @@
                                                 each of samples 3 to 6 preceded or followed by a
                                                 malformed command, and kills itself (SIGKILL)
                                                 after N answers
+    python tests/lcm_peers.py intruder URL N    a second controller: at status N it publishes one
+                                                zero-torque command stamped with it, then leaves
 
 They read with the `lcm` package's LCM, whose subscriptions queue every message: Drake's DrakeLcm
 keeps the first pending message of a subscription and drops the rest (drake#15234), which loses a
@@ -116,7 +118,21 @@ def faulty(bus: lcm.LCM, n: int) -> dict:
                 os.kill(os.getpid(), signal.SIGKILL)
 
 
+def intruder(bus: lcm.LCM, n: int) -> dict:
+    ch, inbox = channels(), []
+    bus.subscribe(ch["status"], lambda channel, data: inbox.append(data))
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline:
+        bus.handle_timeout(100)
+        while inbox:
+            s = lcmt_panda_status.decode(inbox.pop(0))
+            if s.utime == n * 1000:
+                bus.publish(ch["command"], command_message(s.utime, np.zeros(5)).encode())
+                return {"intruded_at": s.utime}
+    return {"intruded_at": None}
+
+
 if __name__ == "__main__":
     role, url, count = sys.argv[1], sys.argv[2], int(sys.argv[3])
-    result = {"arm": arm, "controller": controller, "faulty": faulty}[role](lcm.LCM(url), count)
+    result = {"arm": arm, "controller": controller, "faulty": faulty, "intruder": intruder}[role](lcm.LCM(url), count)
     print(json.dumps(result))

@@ -192,3 +192,21 @@ def test_cold_cache_short_run(tmp_path):
     assert res["crashed"] == [] and res["failed"] == []
     (row,) = res["tries"]
     assert row["cache_files"] > 10 and set(row["processes"]) == {"simulate_a", "simulate_b", "compare"}
+
+
+def test_split_realtime_short_run(tmp_path):
+    """benchmarks/split_realtime.py on 0.1 s: a lockstep pair completes with every command
+    answered; a real-time pair (a quarter of real time) measures its round trip and ends completed
+    or, on a loaded machine, by its watchdog."""
+    out = tmp_path / "split.json"
+    r = subprocess.run([sys.executable, str(REPO / "benchmarks" / "split_realtime.py"), "--duration", "0.1",
+                        "--controllers", "neural", "--rates", "0.25", "--out", str(out)],
+                       cwd=REPO, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    lockstep, realtime = json.loads(out.read_text())["rows"]
+    assert lockstep["rate"] is None and realtime["rate"] == 0.25
+    assert lockstep["status"] == "completed", lockstep["reason"]
+    assert lockstep["commands_on_time"] == 100 and lockstep["commands_missing"] == 0
+    assert realtime["status"] == "completed" or realtime["reason"].startswith("watchdog"), realtime["reason"]
+    assert realtime["samples_published"] > 10 and realtime["round_trip_p50_ms"] > 0  # measured, not left out
+    assert realtime["eps_s_vs_lockstep"] is not None or realtime["status"] != "completed"

@@ -148,3 +148,28 @@ def test_malformed_commands_are_refused_in_one_line_each_and_a_killed_controller
     log = dict(np.load(tmp_path / "station" / "log.npz"))
     assert len(log["t"]) == 100 and np.all(log["controller.actuation"] == 0.0)  # only the good (zero) commands
     assert log["sim.t"][-1] >= 0.099
+
+
+def test_a_second_controller_is_refused_and_a_station_that_goes_ends_the_controller_in_one_line(tmp_path):
+    """A second controller's command mid-run: `control` refuses to run beside it (one line, exit 1)
+    and the arm stops safe. Then a station that ends early: `control` ends one line later."""
+    url = "udpm://239.255.76.67:7724?ttl=0"
+    control = " ".join(SCORBOT) + f" control --controller neural --duration 1 --lcm '{url}'"
+    intruder = f"{sys.executable} {TESTS / 'lcm_peers.py'} intruder '{url}' 50"
+    r = _split_run(tmp_path, url, f"{intruder} & {control}", 1.0)
+    assert r.returncode == 1, r.stdout[-2000:] + r.stderr[-3000:]
+    err = (tmp_path / "controller.err").read_text()
+    assert "Traceback" not in err + r.stderr, err + r.stderr
+    assert "control stopped: another controller publishes on SCORBOT_COMMAND" in err, err
+    m = json.loads((tmp_path / "station" / "metrics.json").read_text())
+    assert m["status"] == "failed" and m["reason"].startswith(("a second controller", "watchdog")), m["reason"]
+    assert 0.049 <= m["stopped_at"] <= 0.06
+
+    url = "udpm://239.255.76.67:7725?ttl=0"
+    control = " ".join(SCORBOT) + f" control --controller neural --duration 1 --lcm '{url}' --station-timeout 0.5"
+    r = _split_run(tmp_path / "gone", url, control, 0.1) if (tmp_path / "gone").mkdir() is None else None
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]  # the station's own run completed
+    err = (tmp_path / "gone" / "controller.err").read_text()
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert lines == ["scorbot-drake: control stopped: the station stopped: no status on SCORBOT_STATUS for 0.5 s "
+                     "after sample 100"], err

@@ -238,6 +238,7 @@ def _metrics_table(metrics: dict) -> str:
         rows.append(f"<tr><td>{html.escape(label)}</td><td>{html.escape(text)}</td><td>{ref}</td></tr>")
     if metrics.get("reason"):
         rows.append(f"<tr><td>reason</td><td colspan=2>{html.escape(metrics['reason'])}</td></tr>")
+    rows += _link_rows(metrics.get("link"), metrics.get("plant"))
     for why in sorted(set(metrics.get("figures_absent", {}).values())):
         keys = ", ".join(k for k, w in metrics["figures_absent"].items() if w == why)
         rows.append(f"<tr><td>not measured</td><td colspan=2>{html.escape(keys)}: {html.escape(why)}</td></tr>")
@@ -245,6 +246,27 @@ def _metrics_table(metrics: dict) -> str:
         rows.append(f"<tr><td>the paper's figures</td><td colspan=2>not shown: {html.escape(metrics['paper_figures_note'])}"
                     "</td></tr>")
     return "<table>" + "".join(rows) + "</table>"
+
+
+def _link_rows(link: dict | None, plant: dict | None) -> list[str]:
+    """A split run's link (metrics.json `link`) and its simulated arm's own figures (`plant`)."""
+    if not link:
+        return []
+    text = f"{link['mode']}" + (f" at {link['rate']:g}x real time" if link.get("rate") else "")
+    text += f", {link['samples_published']} samples of {1e3 * link['control_period']:g} ms"
+    if "commands_on_time" in link:
+        text += (f"; commands on time {link['commands_on_time']}, late {link['commands_late']}, missing "
+                 f"{link['commands_missing']}, refused {sum(link['commands_refused'].values())}; "
+                 f"deadline misses {link['deadline_misses']}")
+    rows = [f"<tr><td>the wire</td><td colspan=2>{html.escape(text)}</td></tr>"]
+    if "round_trip_p50_ms" in link:
+        rows.append(f"<tr><td>round trip p50 / p99 / max</td><td colspan=2>{link['round_trip_p50_ms']:.3f} / "
+                    f"{link['round_trip_p99_ms']:.3f} / {link['round_trip_max_ms']:.3f} ms; within one period "
+                    f"{100 * link['within_one_period']:.1f}%</td></tr>")
+    if plant and "eps_s" in plant:
+        rows.append(f"<tr><td>the simulated arm's own eps_s / eps_lambda</td><td colspan=2>{plant['eps_s']:.4f} "
+                    f"rad/s / {plant['eps_lambda']:.4f} N</td></tr>")
+    return rows
 
 
 STYLE = """body{font-family:sans-serif;max-width:1200px;margin:1em auto;padding:0 1em;color:#222}
