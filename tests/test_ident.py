@@ -55,3 +55,60 @@ def test_the_base_parameters_reproduce_the_torques_and_are_well_conditioned(scen
     texts = base.expressions()
     assert texts[0].startswith("Izz1 + ") and "Ir1" in texts[0]  # the base's axis carries what turns about it
     assert all("Fv" in t or "Fc" in t for t in texts[-10:])  # the friction is identifiable joint by joint
+
+
+def test_excite_then_identify_an_arm_the_package_did_not_write(tmp_path):
+    """A short round trip on a simulated arm whose masses, centres of mass, inertias and rotor
+    inertias differ from the model by up to 30% (robot.plant_urdf) and whose friction differs
+    too (joint_friction.*), with encoder quantisation and torque noise on: the identified model
+    predicts a held-out excitation's torques within 6% on every joint and at least 3x better than
+    the prior on the loaded shoulder and elbow; the consistent estimate is physically valid,
+    within 1 point of least squares, and identified.urdf loads in Drake's plain Parser with
+    inverse dynamics close to the simulated arm's."""
+    import json
+
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from scorbot_drake.ident.excite import run_excite
+    from scorbot_drake.ident.identify import run_identify
+    from scorbot_drake.ident.urdf import write_perturbed
+
+    truth = write_perturbed(load_scenario("paper"), tmp_path / "truth.urdf", spread=0.3, seed=0)
+
+    def arm():
+        s = load_scenario("paper")
+        s.robot.plant_urdf = str(truth)
+        s.joint_friction.viscous = [0.8, 0.6, 0.75, 0.12, 0.13]
+        s.joint_friction.coulomb = [0.3, 0.75, 0.5, 0.1, 0.06]
+        s.hardware.torque_noise_std = 0.02
+        return s
+
+    train = run_excite(arm(), tmp_path / "train", periods=1, seed=0, tries=30, refine=60)
+    held = run_excite(arm(), tmp_path / "held", duration=6.0, seed=1, tries=30, refine=60)
+    assert train["status"] == held["status"] == "completed"
+    assert train["excitation_condition"] < train["paper_task_condition"] / 3  # designed, not the circle
+    m = run_identify([tmp_path / "train"], tmp_path / "id", validate=[tmp_path / "held"])
+    err = m["torque_rms_error_percent"][str(tmp_path / "held")]
+    ls, sdp, prior = (np.array(err[k]) for k in ("least_squares", "consistent", "prior"))
+    assert np.all(sdp < 6.0) and np.all(ls < 6.0), err
+    assert np.all(prior[1:3] > 3 * sdp[1:3]), err
+    assert np.all(np.abs(sdp - ls) < 1.0), err
+    assert min(min(e) for e in m["pseudo_inertia_eigenvalues"]) >= -1e-9
+    theta = np.array(list(m["theta"].values()))
+    assert np.all(theta[50:] >= -1e-9)  # rotor inertia and friction nonnegative
+    assert m["solver"] == "Clarabel" and m["base_parameter_count"] == 42
+    plant = MultibodyPlant(0.0)
+    Parser(plant).AddModels(str(tmp_path / "id" / "identified.urdf"))  # plain: no package map
+    plant.Finalize()
+    ident_scenario = load_scenario("paper")
+    ident_scenario.robot.urdf = str(tmp_path / "id" / "identified.urdf")
+    true_scenario = load_scenario("paper")
+    true_scenario.robot.urdf = str(truth)
+    q = np.load(tmp_path / "held" / "log.npz")["plant_state"][::200, :5]  # states of the held-out motion
+    rest = np.zeros_like(q)
+    tau_id = ArmRegressor(ident_scenario).stack(q, rest, rest) @ prior_parameters(ident_scenario)
+    tau_true = ArmRegressor(true_scenario).stack(q, rest, rest) @ prior_parameters(true_scenario)
+    assert np.max(np.abs(tau_id - tau_true)) < 0.05 * np.max(np.abs(tau_true))  # gravity, the arm's own
+    text = (tmp_path / "id" / "identified.yaml").read_text()
+    assert "urdf:" in text and "viscous:" in text and json.loads((tmp_path / "id" / "metrics.json").read_text())

@@ -75,6 +75,10 @@ class RobotConfig:
     """The model: a package://scorbot_drake/... URL (the package's own), a path relative to the
     package's data folder (models/scorbot.urdf, as older files say), or any other file path."""
 
+    plant_urdf: str = ""
+    """The simulated arm, when it is not the model: another URDF of the same arm (its joints and
+    frames by the same names), e.g. an identified one or one whose masses differ, as a real arm
+    differs from its model. Empty: the simulated arm is `urdf`. The controllers always use `urdf`."""
     initial_q: list[float] = field(default_factory=lambda: [0.0, -0.0646, -0.9669, -0.5393, 0.0])
     """Joint angles at t = 0 when no task sets them [rad] (near the circle's first point)."""
     mass_scale: float = 1.0
@@ -85,6 +89,8 @@ class RobotConfig:
     def check(self, key: str = "robot") -> None:
         vector(self.initial_q, f"{key}.initial_q", NUM_JOINTS)
         require(resolve(self.urdf).is_file(), f"{key}.urdf", "a path to an existing URDF file", self.urdf)
+        require(not self.plant_urdf or resolve(self.plant_urdf).is_file(), f"{key}.plant_urdf",
+                "empty (the simulated arm is robot.urdf), or a path to an existing URDF file", self.plant_urdf)
         between(self.mass_scale, f"{key}.mass_scale", 0.1, 10)
 
 
@@ -264,12 +270,12 @@ def add_table(plant: MultibodyPlant, scenario):
     return gid
 
 
-def add_arm(plant: MultibodyPlant, scenario):
-    """Parses the URDF, welds its base at the world origin; returns the model instance. With a
-    ball tip, adds the frame of its centre (point D) on the tool."""
+def add_arm(plant: MultibodyPlant, scenario, urdf: str | None = None):
+    """Parses the URDF (robot.urdf, or urdf), welds its base at the world origin; returns the
+    model instance. With a ball tip, adds the frame of its centre (point D) on the tool."""
     parser = Parser(plant)
     add_package(parser.package_map())  # for a model of one's own that names package://scorbot_drake/...
-    (model,) = parser.AddModels(str(resolve(scenario.robot.urdf)))
+    (model,) = parser.AddModels(str(resolve(urdf or scenario.robot.urdf)))
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_BODY, model))
     if isinstance(scenario.tip, Ball):
         tip = plant.GetFrameByName(TOOL_TIP_FRAME, model)
@@ -295,11 +301,12 @@ def set_tip_properties(plant: MultibodyPlant, scene_graph: SceneGraph, scenario)
 
 
 def add_world(builder: DiagramBuilder, scenario) -> World:
-    """Adds the plant (arm, table, gravity, contact settings) and its SceneGraph to builder."""
+    """Adds the plant (the simulated arm: robot.plant_urdf, else robot.urdf; the table, gravity,
+    contact settings) and its SceneGraph to builder."""
     plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
     plant.set_name("plant")
     scene_graph.set_name("scene_graph")
-    model = add_arm(plant, scenario)
+    model = add_arm(plant, scenario, scenario.robot.plant_urdf or None)
     add_table(plant, scenario)
     add_surface(plant, scenario)
     if scenario.faults.bump_height > 0:

@@ -99,7 +99,7 @@ def collect_log(station: Station, context, t_stop: float | None = None, start: i
 
 
 def prepare(scenario: Scenario, controller="neural", meshcat=None,
-            learned_state=None) -> tuple[Station, object, Simulator]:
+            learned_state=None, start=None) -> tuple[Station, object, Simulator]:
     """Builds the closed loop with logging, sets the initial state, returns a simulator. With a
     Meshcat the run is drawn in it, and recorded (Station.visualizer). learned_state: the
     controller's continuous state to start from (an earlier run's `meta.learned_state`: its
@@ -114,7 +114,7 @@ def prepare(scenario: Scenario, controller="neural", meshcat=None,
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
     context = simulator.get_mutable_context()
-    q0, v0 = initial_state(scenario, reference)
+    q0, v0 = initial_state(scenario, reference) if start is None else start  # start: (q, qdot) of one's own
     pc = plant.GetMyMutableContextFromRoot(context)
     if scenario.robot.mass_scale != 1.0:
         scale_arm_masses(plant, station.world.model, pc, scenario.robot.mass_scale)
@@ -156,13 +156,15 @@ def simulate(
     checkpoint_period: float = 1.0,
     meshcat=None,
     learned_state=None,
+    start=None,
 ) -> dict:
     """Runs the task (or its first `duration` seconds) and returns the metrics.
 
     With a Meshcat (station.visualizers.start_meshcat) the run is drawn in it as it goes (at
     scenario.simulator.target_realtime_rate: set it to 1 to watch in real time), and once it
     ends its recording is left in the page to play again. learned_state: start the controller from
-    an earlier run's (`prepare`); metrics["start"] says "learned" then, "cold" otherwise.
+    an earlier run's (`prepare`); metrics["start"] says "learned" then, "cold" otherwise. start:
+    (q, qdot) of the arm at t = 0 in place of the task's first point (an excitation's, say).
 
     With out_dir, the log is checkpointed there every `checkpoint_period` of simulated time
     (scorbot_drake/runs/checkpoint.py), so a run that is killed leaves its log up to the last
@@ -179,16 +181,17 @@ def simulate(
     try:
         with FolderLock(out_path, "run") if out_path is not None else contextlib.nullcontext():
             return _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_period, meshcat,
-                        learned_state)
+                        learned_state, start)
     except ScenarioError:  # refused before it ran (a task out of reach, say): no empty folder left behind
         remove_if_empty(made)
         raise
 
 
-def _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_period, meshcat, learned_state) -> dict:
+def _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_period, meshcat, learned_state,
+         start=None) -> dict:
     """simulate's run proper, its folder checked and locked."""
     name = controller if isinstance(controller, str) else type(controller).__name__
-    run = _Run(scenario, name, *prepare(scenario, controller, meshcat, learned_state), t_end, out_path,
+    run = _Run(scenario, name, *prepare(scenario, controller, meshcat, learned_state, start), t_end, out_path,
                controller_spec=controller, start_kind="cold" if learned_state is None else "learned")
     stream = sys.stderr if progress else None
     run.start()

@@ -43,6 +43,11 @@ class HardwareConfig:
     """Encoder resolution of each joint (SPEC section 1); 0 for a joint: no quantisation."""
     velocity_cutoff: float = 0.0
     """First-order low-pass of the encoder velocity estimate [Hz]; 0 is off."""
+    torque_noise_std: float = 0.0
+    """The drive's torque measurement (a real arm's comes from motor current): Gaussian noise
+    [N m] on the torque an excitation run logs as measured (`measured.tau`, ident/excite.py)."""
+    torque_bias: list[float] = field(default_factory=lambda: [0.0] * NUM_JOINTS)
+    """A constant error of that measurement per joint [N m]."""
     lcm_url: str = "udpm://239.255.76.67:7667?ttl=0"
     """Where the arm and the controller meet when split (`station`, `control`; wire.py): an LCM
     provider URL; ttl=0 keeps the packets on this machine."""
@@ -61,6 +66,8 @@ class HardwareConfig:
                     self.control_period)
         vector(self.counts_per_degree, f"{key}.counts_per_degree", NUM_JOINTS, nonneg)
         nonneg(self.velocity_cutoff, f"{key}.velocity_cutoff")
+        nonneg(self.torque_noise_std, f"{key}.torque_noise_std")
+        vector(self.torque_bias, f"{key}.torque_bias", NUM_JOINTS)
         require(self.lcm_url.split("://")[0] in ("udpm", "memq", "file", "tcpq") and "://" in self.lcm_url,
                 f"{key}.lcm_url", "an LCM URL: udpm://GROUP:PORT?ttl=N, memq://, file://, tcpq://", self.lcm_url)
         require(all(c.isalnum() or c in "_-" for c in self.channel_suffix), f"{key}.channel_suffix",
