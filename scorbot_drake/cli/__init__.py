@@ -31,6 +31,7 @@ import warnings
 from ..common.checks import ScenarioError
 from ..runs.checkpoint import WriteError
 from ..station.wire import LinkFailure
+from .ident import add_ident_commands
 from .runs import add_run_commands
 from .split import add_split_commands
 from .studies import add_study_commands
@@ -43,6 +44,7 @@ def make_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     add_run_commands(sub)
     add_split_commands(sub)
+    add_ident_commands(sub)
     add_study_commands(sub)
     add_tool_commands(sub)
     return p

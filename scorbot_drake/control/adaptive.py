@@ -68,10 +68,18 @@ class AdaptiveConfig:
     """Adaptation gain, Gamma = Gamma I: a_hat_dot = Gamma Y^T L s. 0 switches adaptation off."""
     initial_fraction: float = 0.5
     """a_hat(0) = initial_fraction times the true parameters."""
+    initial_urdf: str = ""
+    """A URDF of the arm whose inertias start a_hat instead (an `identify` folder's identified.urdf),
+    with joint_friction.viscous for b; initial_fraction is then not used. Empty: off."""
 
     def check(self, key: str = "controller.adaptive") -> None:
         nonneg(self.Gamma, f"{key}.Gamma")
         check_finite(self.initial_fraction, f"{key}.initial_fraction")
+        from ..common.checks import require
+        from ..common.resources import resolve
+
+        require(not self.initial_urdf or resolve(self.initial_urdf).is_file(), f"{key}.initial_urdf",
+                "empty, or a path to an existing URDF file (an identified.urdf)", self.initial_urdf)
 
 
 LINK_BODIES = ("turret", "upper_arm", "forearm", "wrist_pitch_link", FLANGE_BODY)
@@ -268,16 +276,19 @@ class AdaptiveCompensator(Compensator):
 
     needs_Ldot = True
 
-    def __init__(self, regressor: Regressor, config: AdaptiveConfig, viscous, k_lambda: float = 0.0):
+    def __init__(self, regressor: Regressor, config: AdaptiveConfig, viscous, k_lambda: float = 0.0,
+                 initial=None):
         self.regressor = regressor
         self.Gamma = float(config.Gamma)
         self.k_lambda = float(k_lambda)
         self.initial_fraction = float(config.initial_fraction)
         self.a_true = regressor.true_parameters(viscous)
+        self.initial = None if initial is None else np.asarray(initial, float).reshape(NUM_PARAMETERS)
+        """a_hat(0) given (AdaptiveConfig.initial_urdf's), or None: initial_fraction a_true."""
         self.num_states = NUM_PARAMETERS
 
     def initial_state(self) -> np.ndarray:
-        return self.initial_fraction * self.a_true
+        return self.initial.copy() if self.initial is not None else self.initial_fraction * self.a_true
 
     def features(self, sig: ControlSignals, kinematics: ConstraintKinematics):
         """(Y, M_r qr_ddot) of the signals: they do not depend on a_hat, so the controller computes

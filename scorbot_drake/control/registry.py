@@ -96,8 +96,22 @@ class Entry:
 
 def _adaptive(s, k, k_lambda: float = 0.0) -> AdaptiveCompensator:
     """The model-based compensator: a_true from the controller's own arm plant (the plant's URDF)
-    and the scenario's joint_friction.viscous."""
-    return AdaptiveCompensator(Regressor(k.plant), s.controller.adaptive, s.joint_friction.viscous, k_lambda)
+    and the scenario's joint_friction.viscous; a_hat(0) from controller.adaptive.initial_urdf's
+    arm where it is set."""
+    initial = None
+    if s.controller.adaptive.initial_urdf:
+        from pydrake.multibody.plant import MultibodyPlant
+
+        from ..common.resources import resolve
+        from ..model.world import add_arm
+        from .adaptive import link_parameters
+
+        plant = MultibodyPlant(0.0)
+        add_arm(plant, s, str(resolve(s.controller.adaptive.initial_urdf)))
+        plant.Finalize()
+        initial = np.concatenate([link_parameters(plant), np.asarray(s.joint_friction.viscous, float)])
+    return AdaptiveCompensator(Regressor(k.plant), s.controller.adaptive, s.joint_friction.viscous, k_lambda,
+                               initial)
 
 
 @config
