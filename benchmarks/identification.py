@@ -66,14 +66,14 @@ def main():
              for name in ("excite_held", "paper_neural")}
     rows = []
     for b, t in zip(m["base_parameters"], beta_true):
-        well = abs(t) > 1e-6 and b["std"] < 0.02 * abs(t)
+        well = abs(t) > 1e-6 and b["std"] < 0.01 * abs(t)  # well excited: a relative std below 1%
         rows.append({**b, "truth": float(t), "well_excited": bool(well),
                      "error_percent": float(100 * (b["least_squares"] - t) / abs(t)) if abs(t) > 1e-6 else None})
     adaptive = {}
     for start, initial in (("half the model", ""), ("identified", str(root / "identified" / "identified.urdf"))):
         s = arm()
         s.controller.adaptive.initial_urdf = initial
-        r = simulate(s, "adaptive", duration=args.duration)
+        r = simulate(s, "adaptive", out_dir=root / f"adaptive_{start.replace(' ', '_')}", duration=args.duration)
         adaptive[start] = {k: r.get(k) for k in ("status", "eps_s", "eps_lambda", "eps_s_after_landing",
                                                  "eps_lambda_after_landing")}
     result = {"spread": args.spread, "noise": args.noise, "excitation_condition": fit["excitation_condition"],
@@ -92,7 +92,7 @@ def main():
         if name in floor:
             print(f"  {'the truth':14s} " + " ".join(f"{x:6.2f}" for x in floor[name]))
     well = [r for r in rows if r["well_excited"]]
-    print(f"well excited (std < 2%): {len(well)}, largest error {max(abs(r['error_percent']) for r in well):.2f}%")
+    print(f"well excited (std < 1%): {len(well)}, largest error {max(abs(r['error_percent']) for r in well):.2f}%")
     for r in well:
         print(f"  {r['expression'][:70]:70s} {r['error_percent']:+6.2f}%")
     for start, r in adaptive.items():

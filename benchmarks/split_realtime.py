@@ -27,7 +27,7 @@ def split_run(controller: str, duration: float, rate: float | None, port: int) -
     with tempfile.TemporaryDirectory() as tmp:
         mode = "--lockstep" if rate is None else f"--realtime --rate {rate}"
         script = ("set -e; ip link set lo up; ip route add 224.0.0.0/4 dev lo; "
-                  f"{SCORBOT} control --controller {controller} --duration {duration} --lcm '{url}' 2>/dev/null & "
+                  f"{SCORBOT} control --controller {controller} --duration {duration} --lcm '{url}' >/dev/null 2>&1 & "
                   f"C=$!; {SCORBOT} station {mode} --out {tmp}/run --duration {duration} --lcm '{url}' --no-report "
                   f"> /dev/null || true; wait $C || true")
         subprocess.run(["unshare", "-rn", "bash", "-c", script], check=True, cwd=REPO)

@@ -101,6 +101,10 @@ def test_excite_then_identify_an_arm_the_package_did_not_write(tmp_path):
     plant = MultibodyPlant(0.0)
     Parser(plant).AddModels(str(tmp_path / "id" / "identified.urdf"))  # plain: no package map
     plant.Finalize()
+    from pydrake.multibody.tree import BodyIndex
+
+    bodies = [plant.get_body(BodyIndex(i)) for i in range(1, plant.num_bodies())]
+    assert all(b.default_spatial_inertia().IsPhysicallyValid() for b in bodies)  # the flange less the tool too
     ident_scenario = load_scenario("paper")
     ident_scenario.robot.urdf = str(tmp_path / "id" / "identified.urdf")
     true_scenario = load_scenario("paper")
@@ -112,3 +116,31 @@ def test_excite_then_identify_an_arm_the_package_did_not_write(tmp_path):
     assert np.max(np.abs(tau_id - tau_true)) < 0.05 * np.max(np.abs(tau_true))  # gravity, the arm's own
     text = (tmp_path / "id" / "identified.yaml").read_text()
     assert "urdf:" in text and "viscous:" in text and json.loads((tmp_path / "id" / "metrics.json").read_text())
+
+
+def test_the_command_line_excites_identifies_and_writes_a_report_chromium_shows(tmp_path):
+    """`excite` twice (two seeds) and `identify` with the second held out: the report opens in
+    headless chromium with its errors table (5 joints, 3 models, 2 runs) and the torque figure."""
+    import shutil
+
+    from playwright.sync_api import sync_playwright
+
+    from scorbot_drake.cli import main
+
+    for seed in (0, 1):
+        assert main(["excite", "--out", str(tmp_path / f"x{seed}"), "--duration", "3", "--tries", "10",
+                     "--seed", str(seed), "--quiet"]) == 0
+    assert main(["identify", str(tmp_path / "x0"), "--out", str(tmp_path / "id"), "--validate",
+                 str(tmp_path / "x1")]) == 0
+    chromium = shutil.which("chromium")
+    assert chromium, "chromium is missing: .ci/run installs it"
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox", "--disable-gpu-sandbox"])
+        page = browser.new_page()
+        page.goto((tmp_path / "id" / "report.html").as_uri())
+        rows = page.locator("section").first.locator("tr").count()
+        width = page.evaluate("document.querySelector('img').naturalWidth")
+        base_rows = page.locator("section").last.locator("tr").count()
+        browser.close()
+    assert rows == 1 + 2 * 3  # header, then the fitted and the held-out run, each by 3 models
+    assert width > 300 and base_rows == 1 + 42

@@ -52,7 +52,10 @@ def _cmd_identify(args) -> int:
         print(f"  {run}: torque RMS error per joint [% of RMS torque]")
         for model, e in errors.items():
             print(f"    {model:14s} " + " ".join(f"{x:6.2f}" for x in e))
-    print(f"  written: {args.out}/identified.urdf, identified.yaml, metrics.json")
+    from ..views.ident_report import write_identify_report
+
+    write_identify_report(args.out)
+    print(f"  written: {args.out}/identified.urdf, identified.yaml, metrics.json, report.html")
     return 0
 
 

@@ -179,9 +179,12 @@ def pseudo_inertia(phi) -> np.ndarray:
 
 
 def consistent(regressor: ArmRegressor, base: BaseParameters, data: Samples, prior: np.ndarray, weights: np.ndarray,
-               pull: float = 1e-4) -> Estimate:
+               pull: float = 1e-6, known=None) -> Estimate:
     """The physically consistent theta (the module's docstring). pull: the prior's weight, relative
-    to the data's, on each parameter's deviation scaled by the prior's size."""
+    to the data's, on each parameter's deviation scaled by the prior's size. known: link index ->
+    the 10 parameters of a known body in that link's group (the tool beyond the F/T sensor in the
+    roll group), which the link's own pseudo-inertia leaves out."""
+    known = known or {}
     from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
     W = regressor.stack(data.q, data.qdot, data.qddot) * weights[:, None]
@@ -193,8 +196,8 @@ def consistent(regressor: ArmRegressor, base: BaseParameters, data: Samples, pri
     theta = prog.NewContinuousVariables(NUM_PARAMETERS, "theta")
     prog.AddQuadraticCost(2 * (Q + np.diag(D)), -2 * (b + D * prior), theta, is_convex=True)
     for i in range(len(theta[:ROTOR.start]) // N_PER_LINK):
-        J = pseudo_inertia(theta[N_PER_LINK * i: N_PER_LINK * (i + 1)])
-        prog.AddLinearMatrixInequalityConstraint(J)
+        own = theta[N_PER_LINK * i: N_PER_LINK * (i + 1)] - np.asarray(known.get(i, np.zeros(N_PER_LINK)))
+        prog.AddLinearMatrixInequalityConstraint(pseudo_inertia(own))
     for part in (ROTOR, VISCOUS, COULOMB):
         prog.AddBoundingBoxConstraint(0.0, np.inf, theta[part])
     solver = ClarabelSolver()
@@ -217,9 +220,12 @@ def prediction_errors(regressor: ArmRegressor, data: Samples, predict) -> list[f
     return [float(100.0 * e / r) if r > 0 else math.nan for e, r in zip(err, ref)]
 
 
-def pseudo_inertia_eigenvalues(theta) -> list[list[float]]:
-    """Each link's pseudo-inertia's eigenvalues (all >= 0: physically consistent)."""
-    return [np.linalg.eigvalsh(pseudo_inertia(theta[N_PER_LINK * i: N_PER_LINK * (i + 1)]).astype(float)).tolist()
+def pseudo_inertia_eigenvalues(theta, known=None) -> list[list[float]]:
+    """Each link's own pseudo-inertia's eigenvalues, known bodies left out (all >= 0: physically
+    consistent)."""
+    known = known or {}
+    return [np.linalg.eigvalsh(pseudo_inertia(np.asarray(theta[N_PER_LINK * i: N_PER_LINK * (i + 1)], float)
+                                              - np.asarray(known.get(i, np.zeros(N_PER_LINK))))).tolist()
             for i in range(ROTOR.start // N_PER_LINK)]
 
 

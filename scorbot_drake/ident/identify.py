@@ -23,6 +23,7 @@ import numpy as np
 
 from ..common.arm import NUM_JOINTS
 from ..common.checks import ScenarioError
+from ..control.adaptive import LINK_BODIES
 from ..runs.checkpoint import atomic_write_text
 from ..runs.out_dir import check_out_dir
 from ..runs.run_folder import load_run, logged_scenario
@@ -38,7 +39,7 @@ from .estimate import (
     samples_of,
 )
 from .model import COULOMB, PARAMETER_NAMES, VISCOUS, ArmRegressor, plant_parameters
-from .urdf import write_identified
+from .urdf import tool_about_flange, write_identified
 
 
 def _scenario_of(run_dir):
@@ -49,7 +50,7 @@ def _scenario_of(run_dir):
     return scenario
 
 
-def run_identify(run_dirs, out_dir, scenario=None, validate=(), pull: float = 1e-4) -> dict:
+def run_identify(run_dirs, out_dir, scenario=None, validate=(), pull: float = 1e-6) -> dict:
     """Identifies from run_dirs, checks on validate, writes out_dir (the module's docstring)."""
     from ..model.world import make_arm_plant
 
@@ -66,7 +67,8 @@ def run_identify(run_dirs, out_dir, scenario=None, validate=(), pull: float = 1e
     except ValueError as e:
         raise ScenarioError(str(e)) from None
     ls, weights = least_squares(regressor, base, data)
-    sdp = consistent(regressor, base, data, prior, weights, pull)
+    known = {len(LINK_BODIES) - 1: tool_about_flange(scenario)}  # the tool, for which the sensor is tared
+    sdp = consistent(regressor, base, data, prior, weights, pull, known)
     models = {"least_squares": lambda W: base.columns(W) @ ls.beta, "consistent": lambda W: W @ sdp.theta,
               "prior": lambda W: W @ prior}
     errors = {"fitted": {name: prediction_errors(regressor, data, f) for name, f in models.items()}}
@@ -78,7 +80,7 @@ def run_identify(run_dirs, out_dir, scenario=None, validate=(), pull: float = 1e
         "base_parameters": [{"expression": e, "least_squares": float(b), "std": float(s), "consistent": float(c)}
                             for e, b, s, c in zip(base.expressions(), ls.beta, ls.beta_std, sdp.beta)],
         "theta": dict(zip(PARAMETER_NAMES, sdp.theta.tolist())),
-        "pseudo_inertia_eigenvalues": pseudo_inertia_eigenvalues(sdp.theta),
+        "pseudo_inertia_eigenvalues": pseudo_inertia_eigenvalues(sdp.theta, known),
         "solver": sdp.solver, "solve_time": sdp.solve_time, "torque_rms_error_percent": errors,
     }
     write_identified(scenario, sdp.theta, out / "identified.urdf")

@@ -18,7 +18,13 @@ import numpy as np
 
 from ..common.arm import FLANGE_BODY, JOINT_NAMES, NUM_JOINTS, TOOL_BODY
 from ..common.resources import resolve
-from ..control.adaptive import LINK_BODIES, N_PER_LINK, link_parameters, parameters_of, reflected_inertia
+from ..control.adaptive import (
+    LINK_BODIES,
+    N_PER_LINK,
+    link_parameters,
+    parameters_of,
+    reflected_inertia,
+)
 from ..model.world import make_arm_plant
 from .model import ROTOR
 
@@ -47,7 +53,7 @@ def _set_inertial(link: ET.Element, phi) -> None:
                   ixy=f"{I[0, 1]:.9g}", ixz=f"{I[0, 2]:.9g}", iyz=f"{I[1, 2]:.9g}")
 
 
-def _tool_about_flange(scenario) -> np.ndarray:
+def tool_about_flange(scenario) -> np.ndarray:
     """The tool's 10 parameters about the flange's origin, in its frame (the roll group's share)."""
     plant = make_arm_plant(scenario)
     context = plant.CreateDefaultContext()
@@ -87,7 +93,7 @@ def write_identified(scenario, theta, dst) -> Path:
     """identified.urdf of theta (65): the links' inertials and the rotor inertias."""
     theta = np.asarray(theta, float)
     links = {name: theta[N_PER_LINK * i: N_PER_LINK * (i + 1)] for i, name in enumerate(LINK_BODIES)}
-    links[FLANGE_BODY] = links[FLANGE_BODY] - _tool_about_flange(scenario)
+    links[FLANGE_BODY] = links[FLANGE_BODY] - tool_about_flange(scenario)
     return _write(scenario, dst, links, theta[ROTOR])
 
 
@@ -102,7 +108,7 @@ def write_perturbed(scenario, dst, spread: float = 0.3, seed: int = 0) -> Path:
     for i, name in enumerate(LINK_BODIES):
         phi = a[N_PER_LINK * i: N_PER_LINK * (i + 1)]
         if name == FLANGE_BODY:
-            phi = phi - _tool_about_flange(scenario)
+            phi = phi - tool_about_flange(scenario)
         m, c, I = _inertial_of(phi)
         while True:
             d = np.diag(I) * rng.uniform(1 - spread, 1 + spread, 3)
@@ -116,4 +122,4 @@ def write_perturbed(scenario, dst, spread: float = 0.3, seed: int = 0) -> Path:
     return _write(scenario, dst, links, rotor)
 
 
-__all__ = ["write_identified", "write_perturbed"]
+__all__ = ["tool_about_flange", "write_identified", "write_perturbed"]

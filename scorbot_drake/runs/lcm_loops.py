@@ -15,6 +15,8 @@ controller end the run through LinkFailure, which the caller turns into a safe s
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import select
 import sys
 import time
@@ -26,12 +28,35 @@ import numpy as np
 from drake import lcmt_force_torque, lcmt_panda_command, lcmt_panda_status
 
 from ..common.arm import NUM_JOINTS
-from ..station.wire import CommandGate, LinkFailure, channels, command_message, force_torque_message, status_message, utime_of
+from ..station.wire import (
+    CommandGate,
+    LinkFailure,
+    channels,
+    command_message,
+    force_torque_message,
+    status_message,
+    utime_of,
+)
 from .wire_log import WireSamples
 
 STARTUP = 60.0
 """How long [s] each side waits for the other to appear (a controller's process builds its
 diagram first)."""
+
+
+@contextlib.contextmanager
+def without_gc_pauses():
+    """The cyclic garbage collector off while a loop runs (its pauses, tens of ms in a process
+    holding Drake and numba, would trip the watchdog); what the loop allocates is freed by
+    reference counting. The heap built before is frozen, so the collection after is short."""
+    gc.collect()
+    gc.freeze()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
+        gc.unfreeze()
 
 
 class Link:
@@ -242,4 +267,4 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
     return answered + 1
 
 
-__all__ = ["ArmStats", "Link", "arm_loop", "controller_loop"]
+__all__ = ["ArmStats", "Link", "arm_loop", "controller_loop", "without_gc_pauses"]

@@ -26,8 +26,8 @@ from ..control.registry import check_controller_spec
 from ..model.world import contact_mu, scale_arm_masses
 from ..scenario.schema import Scenario, dump_scenario, load_scenario, validate
 from ..station.builder import build_diagram
-from ..station.parts import Station
 from ..station.faults import scheduled_changes
+from ..station.parts import Station
 from ..task.reference import TaskReference, initial_state, run_duration
 from ..task.validation import validate_reference
 from .checkpoint import (

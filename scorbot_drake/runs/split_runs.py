@@ -24,10 +24,10 @@ import numpy as np
 from ..common.checks import ScenarioError
 from ..control.registry import check_controller_spec, effort_limits
 from ..scenario.schema import Scenario, dump_scenario, load_scenario, validate
+from ..station.wire import LinkFailure
 from ..task.reference import run_duration
 from .checkpoint import atomic_savez, atomic_write_text
-from ..station.wire import LinkFailure
-from .lcm_loops import ArmStats, Link, arm_loop, controller_loop
+from .lcm_loops import ArmStats, Link, arm_loop, controller_loop, without_gc_pauses
 from .locks import FolderLock
 from .metrics import compute_metrics
 from .out_dir import check_out_dir, folders_to_make, remove_if_empty
@@ -36,6 +36,7 @@ from .simulate import run_meta
 from .split import ArmSide, ControllerSide, period_count
 from .stops import StopRequest, raised_where
 from .wire_log import WireSamples, wire_log
+
 
 def _scenario_and_length(scenario, duration) -> tuple[Scenario, float]:
     scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else validate(scenario)
@@ -75,8 +76,9 @@ def _station(scenario, arm: ArmSide, n: int, out_path, realtime, rate, url, say)
     wall0 = time.perf_counter()
     status, reason = "completed", ""
     try:
-        arm_loop(arm, link, n, samples, stats, effort_limits(arm.station.plant), scenario.hardware.watchdog,
-                 realtime=realtime, rate=rate, say=say, stop=stop)
+        with without_gc_pauses():
+            arm_loop(arm, link, n, samples, stats, effort_limits(arm.station.plant), scenario.hardware.watchdog,
+                     realtime=realtime, rate=rate, say=say, stop=stop)
     except LinkFailure as e:  # the drive's safe stop: zero torque, the brakes on
         status, reason = "failed", str(e)
     except KeyboardInterrupt:
@@ -151,8 +153,9 @@ def run_control(scenario, controller="neural", duration: float | None = None, lc
     side = ControllerSide(scenario, controller)
     link = Link(lcm_url or scenario.hardware.lcm_url, scenario.hardware.channel_suffix,
                 reads=("status", "force_torque", "command"))
-    return controller_loop(side, link, period_count(scenario, t_end), station_timeout,
-                           say or (lambda line: print(line, file=sys.stderr)))
+    with without_gc_pauses():
+        return controller_loop(side, link, period_count(scenario, t_end), station_timeout,
+                               say or (lambda line: print(line, file=sys.stderr)))
 
 
 __all__ = ["link_figures", "run_control", "run_station", "write_run_folder"]

@@ -12,6 +12,7 @@ same figures, computed the same way.
 from __future__ import annotations
 
 import numpy as np
+
 from ..common.arm import NUM_JOINTS
 from ..common.ports import READING, REFERENCE
 from ..station.sampling import control_period

@@ -218,7 +218,7 @@ def _diagram(run_dir: Path) -> str:
             f"<code>dot -Tsvg diagram.dot</code>:</p><pre>{html.escape(source)}</pre></details>")
 
 
-def _img(path: Path) -> str:
+def img_tag(path: Path) -> str:
     data = base64.b64encode(path.read_bytes()).decode("ascii")
     return f'<figure><img alt="{html.escape(path.name)}" src="data:image/png;base64,{data}"><figcaption>{html.escape(path.stem)}</figcaption></figure>'
 
@@ -296,7 +296,7 @@ def run_section(run_dir: Path, replay: bool = True, title: str | None = None, fi
                      "that the tool does not hide it). Drag to turn, scroll to zoom; the animation controls "
                      "are in the panel on the right.</p>")
         parts.append(f'<iframe class="replay" title="3D replay" srcdoc="{html.escape(page, quote=True)}"></iframe>')
-    parts.append("".join(_img(p) for p in _figures(run_dir, log, figures)))
+    parts.append("".join(img_tag(p) for p in _figures(run_dir, log, figures)))
     parts.append(_diagram(run_dir))
     parts.append(_provenance(metrics.get("provenance")))
     if scenario_text:
@@ -326,7 +326,7 @@ def _comparison_header(folder: Path) -> tuple[str, list[Path]]:
     if (folder / "compare.md").is_file():
         parts.append(f"<pre>{html.escape((folder / 'compare.md').read_text())}</pre>")
     if (folder / "compare.png").is_file():
-        parts.append(_img(folder / "compare.png"))
+        parts.append(img_tag(folder / "compare.png"))
     parts.append(_provenance(result.get("provenance")))
     parts.append("</section>")
     return "".join(parts), runs
@@ -349,7 +349,7 @@ def _trials_header(folder: Path) -> tuple[str, list[Path]]:
     parts = [f"<section><h2>Learning across trials ({html.escape(summary['controller'])}, trial 1 from "
              f"{html.escape(summary['first_start'])})</h2><table>{''.join(rows)}</table>"]
     if (folder / "trials.png").is_file():
-        parts.append(_img(folder / "trials.png"))
+        parts.append(img_tag(folder / "trials.png"))
     parts.append("</section>")
     runs = [folder / f"trial-{r['trial']}" for r in summary["trials"] if (folder / f"trial-{r['trial']}" / "metrics.json").is_file()]
     return "".join(parts), runs
