@@ -13,8 +13,9 @@ from pydrake.multibody.tree import MultibodyForces
 
 from scorbot_drake import load_scenario
 from scorbot_drake.ident.base import arm_base_parameters, random_states
-from scorbot_drake.ident.model import NUM_PARAMETERS, PARAMETER_NAMES, ArmRegressor, prior_parameters
+from scorbot_drake.ident.model import NUM_PARAMETERS, PARAMETER_NAMES, ArmRegressor, plant_parameters, prior_parameters
 from scorbot_drake.model.world import make_arm_plant
+from scorbot_drake.station.friction import JointFrictionConfig
 
 
 @pytest.fixture(scope="module")
@@ -109,11 +110,17 @@ def test_excite_then_identify_an_arm_the_package_did_not_write(tmp_path):
     ident_scenario.robot.urdf = str(tmp_path / "id" / "identified.urdf")
     true_scenario = load_scenario("paper")
     true_scenario.robot.urdf = str(truth)
-    q = np.load(tmp_path / "held" / "log.npz")["plant_state"][::200, :5]  # states of the held-out motion
-    rest = np.zeros_like(q)
-    tau_id = ArmRegressor(ident_scenario).stack(q, rest, rest) @ prior_parameters(ident_scenario)
-    tau_true = ArmRegressor(true_scenario).stack(q, rest, rest) @ prior_parameters(true_scenario)
-    assert np.max(np.abs(tau_id - tau_true)) < 0.05 * np.max(np.abs(tau_true))  # gravity, the arm's own
+    from scorbot_drake.ident.estimate import samples_of
+
+    held_states = samples_of(tmp_path / "held", load_scenario("paper"))  # the held-out motion's states
+    rigid = JointFrictionConfig(viscous=[0.0] * 5, coulomb=[0.0] * 5)
+    still = np.zeros_like(held_states.q)
+    for states in ((held_states.q, held_states.qdot, held_states.qddot), (held_states.q, still, still)):
+        theta_id, theta_true = (plant_parameters(make_arm_plant(s), rigid) for s in (ident_scenario, true_scenario))
+        tau_id = ArmRegressor(ident_scenario).stack(*states) @ theta_id
+        tau_true = ArmRegressor(true_scenario).stack(*states) @ theta_true
+        err = np.sqrt(np.mean((tau_id - tau_true).reshape(-1, 5) ** 2, axis=0))
+        assert np.all(err < 0.05 * np.sqrt(np.mean(tau_true.reshape(-1, 5) ** 2, axis=0))), err  # Drake's own, each joint
     text = (tmp_path / "id" / "identified.yaml").read_text()
     assert "urdf:" in text and "viscous:" in text and json.loads((tmp_path / "id" / "metrics.json").read_text())
 
@@ -144,3 +151,8 @@ def test_the_command_line_excites_identifies_and_writes_a_report_chromium_shows(
         browser.close()
     assert rows == 1 + 2 * 3  # header, then the fitted and the held-out run, each by 3 models
     assert width > 300 and base_rows == 1 + 42
+    urdf, yaml = tmp_path / "id" / "identified.urdf", tmp_path / "id" / "identified.yaml"
+    for args in (["--set", f"controller.adaptive.initial_urdf={urdf}", "--controller", "adaptive"],  # the model's start
+                 ["--scenario", str(yaml)]):  # the identified arm as the model and the simulated arm
+        assert main(["simulate", "--duration", "0.3", "--quiet", "--out", str(tmp_path / f"run{len(args)}"),
+                     "--no-report", *args]) == 0

@@ -44,12 +44,14 @@ def test_an_arm_and_a_controller_in_two_processes_exchange_samples_in_lockstep()
 SCORBOT = [sys.executable, "-m", "scorbot_drake"]
 
 
-def _split_run(tmp_path, url, controller_cmd, duration, logger=False):
+def _split_run(tmp_path, url, controller_cmd, duration, logger=False, watchdog=None):
     """A station (lockstep, the hardware scenario) and a controller command in a private network;
-    with logger, lcm-logger records the wire to tmp_path/wire.lcm. (stdout, stderr, returncode)."""
+    with logger, lcm-logger records the wire to tmp_path/wire.lcm; watchdog: hardware.watchdog
+    (default the scenario's 20 ms). The CompletedProcess."""
     import lcm
 
-    station = " ".join(SCORBOT) + f" station --out {tmp_path}/station --duration {duration} --lcm '{url}' --no-report"
+    station = " ".join(SCORBOT) + (f" station --out {tmp_path}/station --duration {duration} --lcm '{url}' --no-report"
+                                   + (f" --set hardware.watchdog={watchdog}" if watchdog else ""))
     script = ""
     if logger:
         script += f"{Path(lcm.LCM_BIN_DIR) / 'lcm-logger'} --lcm-url='{url}' -q {tmp_path}/wire.lcm & LOGGER=$!; sleep 0.3; "
@@ -92,7 +94,7 @@ def test_a_lockstep_split_run_equals_the_in_process_run_and_its_lcm_log_imports_
 
     url = "udpm://239.255.76.67:7721?ttl=0"
     control = " ".join(SCORBOT) + f" control --controller neural --duration 0.3 --lcm '{url}'"
-    r = _split_run(tmp_path, url, control, 0.3, logger=True)
+    r = _split_run(tmp_path, url, control, 0.3, logger=True, watchdog=1.0)  # a loaded machine's pause is no failure here
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
     _equal_to_in_process(tmp_path / "station", _in_process("hardware", "neural", 0.3))
     station = json.loads((tmp_path / "station" / "metrics.json").read_text())
@@ -117,7 +119,7 @@ def test_a_plain_leafsystem_controller_in_lockstep_equals_its_in_process_run(tmp
     url = "udpm://239.255.76.67:7722?ttl=0"
     spec = f"{REPO}/examples/pressing_controller.py:make"
     control = " ".join(SCORBOT) + f" control --controller {spec} --duration 0.2 --lcm '{url}'"
-    r = _split_run(tmp_path, url, control, 0.2)
+    r = _split_run(tmp_path, url, control, 0.2, watchdog=1.0)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
     from scorbot_drake.control.registry import make_controller
     from scorbot_drake.scenario.schema import load_scenario

@@ -196,7 +196,8 @@ def consistent(regressor: ArmRegressor, base: BaseParameters, data: Samples, pri
     theta = prog.NewContinuousVariables(NUM_PARAMETERS, "theta")
     prog.AddQuadraticCost(2 * (Q + np.diag(D)), -2 * (b + D * prior), theta, is_convex=True)
     for i in range(len(theta[:ROTOR.start]) // N_PER_LINK):
-        own = theta[N_PER_LINK * i: N_PER_LINK * (i + 1)] - np.asarray(known.get(i, np.zeros(N_PER_LINK)))
+        group = theta[N_PER_LINK * i: N_PER_LINK * (i + 1)]
+        own = [x - float(c) for x, c in zip(group, known[i])] if i in known else group
         prog.AddLinearMatrixInequalityConstraint(pseudo_inertia(own))
     for part in (ROTOR, VISCOUS, COULOMB):
         prog.AddBoundingBoxConstraint(0.0, np.inf, theta[part])

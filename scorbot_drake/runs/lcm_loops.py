@@ -79,6 +79,13 @@ class Link:
         self.bus.publish(self.channels[key], data)
         return data
 
+    def pending(self) -> bool:
+        """Handles what has come without waiting; whether anything did."""
+        ready, _, _ = select.select([self.bus.fileno()], [], [], 0.0)
+        if ready:
+            self.wait(0.0)
+        return bool(ready)
+
     def wait(self, seconds: float) -> None:
         """Handles what has come, waiting up to seconds for the first message."""
         ready, _, _ = select.select([self.bus.fileno()], [], [], max(0.0, seconds))
@@ -191,6 +198,8 @@ def _await_command(link, gate, utime, t_good, watchdog, applied, sent, stats, sa
         if got is not None:
             return got[0], got[2]
         now = time.perf_counter()
+        if now >= limit and link.pending():  # what came while this side itself was busy counts
+            continue
         if now >= limit:
             if t_good is None:
                 raise LinkFailure(f"no controller answered on {link.channels['command']} within {STARTUP:.0f} s")
@@ -216,6 +225,8 @@ def _newest_command(link, gate, utime, until, t_good, watchdog, tau_last, applie
             stats.late += 1
             continue
         now = time.perf_counter()
+        if now - t_good > watchdog and link.pending():  # what came while this side itself was busy counts
+            continue
         if now - t_good > watchdog:
             raise LinkFailure(f"watchdog: no valid command for {now - t_good:.3f} s (hardware.watchdog = {watchdog:g} s)")
         if now >= until:  # the step's own time left
@@ -224,8 +235,10 @@ def _newest_command(link, gate, utime, until, t_good, watchdog, tau_last, applie
 
 
 def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=None) -> int:
-    """Answers n samples of the arm over link with side (split.ControllerSide); the samples
-    answered. Raises LinkFailure when the arm goes quiet (station_timeout, or STARTUP before its
+    """Answers the arm's samples over link with side (split.ControllerSide) up to sample n - 1, the
+    newest that has come each time (in lockstep, each in turn; in real time, one that fell
+    behind skips to the present, holding its last sample over the periods it missed); returns
+    n. Raises LinkFailure when the arm goes quiet (station_timeout, or STARTUP before its
     first status) or another controller publishes on the command channel."""
     mine = deque(maxlen=64)  # what this side sent, to tell another controller's commands from its own
     wrenches, pending = {}, deque()  # a status waits here for its force-torque message
@@ -244,19 +257,20 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
         link.inbox["force_torque"].clear()
         pending.extend(lcmt_panda_status.decode(data) for _, data in link.inbox["status"])
         link.inbox["status"].clear()
-        while pending:
-            msg = pending[0]
+        ready = []  # the statuses whose force-torque message has come, in order
+        while pending and (pending[0].utime in wrenches or round(pending[0].utime / (side.period * 1e6)) <= answered):
+            ready.append(pending.popleft())
+        ready = [msg for msg in ready if round(msg.utime / (side.period * 1e6)) > answered]  # not a status sent again
+        if ready:  # the newest only: a controller that fell behind skips to the present (real time)
+            msg = ready[-1]
             k = round(msg.utime / (side.period * 1e6))
-            if k > answered and msg.utime not in wrenches:
-                break  # its force-torque message is on the way
-            pending.popleft()
-            if k <= answered:
-                continue  # a status sent again before this side listened
             state = np.concatenate([msg.joint_position, msg.joint_velocity])
-            tau = side.answer(k, state, wrenches.pop(msg.utime, np.zeros(6)))
+            tau = side.answer(k, state, wrenches.pop(msg.utime))
             mine.append(link.publish("command", command_message(msg.utime, tau)))
             answered = k
             limit = time.perf_counter() + station_timeout
+            for old in ready[:-1]:
+                wrenches.pop(old.utime, None)
         now = time.perf_counter()
         if now >= limit:
             if answered < 0:

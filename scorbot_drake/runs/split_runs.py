@@ -69,7 +69,6 @@ def run_station(scenario, out_dir=None, realtime: bool = False, rate: float = 1.
 
 def _station(scenario, arm: ArmSide, n: int, out_path, realtime, rate, url, say) -> dict:
     samples, stats = WireSamples(), ArmStats()
-    arm.planned = n
     link = Link(url, scenario.hardware.channel_suffix, reads=("command",))
     stop = StopRequest()
     stop.install()
@@ -92,7 +91,8 @@ def _station(scenario, arm: ArmSide, n: int, out_path, realtime, rate, url, say)
     if status == "failed" and reason.startswith(("watchdog", "a second controller", "no controller")):
         reason += f"; the drive stopped with zero torque and the brakes on at t = {t_stop:.3f} s"
         arm.brake()
-    return _finish(scenario, arm, samples, stats, status, reason, t_stop, wall, realtime, rate, out_path)
+    return _finish(scenario, arm, samples, stats, (status, reason, t_stop, n * arm.period), wall, realtime, rate,
+                   out_path)
 
 
 def link_figures(stats: ArmStats, published: int, realtime: bool, rate: float, period: float) -> dict:
@@ -110,10 +110,12 @@ def link_figures(stats: ArmStats, published: int, realtime: bool, rate: float, p
     return out
 
 
-def _finish(scenario, arm, samples, stats, status, reason, t_stop, wall, realtime, rate, out_path) -> dict:
+def _finish(scenario, arm, samples, stats, end, wall, realtime, rate, out_path) -> dict:
+    """The metrics and the folder; end: (status, reason, the time it stopped, the planned duration)."""
+    status, reason, t_stop, duration = end
     log = wire_log(samples, scenario)
     metrics = {"scenario": scenario.name, "controller": "over the wire", "status": status, "stopped_at": t_stop,
-               "reason": reason, "duration": arm.planned * arm.period, "wall_time": wall,
+               "reason": reason, "duration": duration, "wall_time": wall,
                "real_time_factor": t_stop / wall if wall > 0 else float("nan"),
                "provenance": provenance(scenario, None)}
     if len(samples):
