@@ -7,6 +7,7 @@ Every refusal is one ScenarioError naming the folder and what is wrong, in the p
 
 from __future__ import annotations
 
+import contextlib
 import os
 from pathlib import Path
 
@@ -56,3 +57,24 @@ def folders_to_make(out_dir: Path) -> list[Path]:
     """The folders that making out_dir would create (none when it exists)."""
     out_dir = Path(out_dir).absolute()
     return [p for p in (out_dir, *out_dir.parents) if not p.exists()]
+
+
+@contextlib.contextmanager
+def claimed(out_dir):
+    """A run's output folder (or None): checked and made, locked for the run (locks.FolderLock),
+    and taken away again, with the folders made for it, if a ScenarioError refuses the run before
+    it wrote anything. Yields its Path, or None without one."""
+    from .locks import FolderLock
+
+    if out_dir is None:
+        yield None
+        return
+    out_path = Path(out_dir)
+    made = folders_to_make(out_path)
+    check_out_dir(out_path)
+    try:
+        with FolderLock(out_path, "run"):
+            yield out_path
+    except ScenarioError:  # refused before it ran (a task out of reach, say): no empty folder left behind
+        remove_if_empty(made)
+        raise

@@ -9,7 +9,6 @@ metrics say where it stopped and why (status, stopped_at, reason).
 
 from __future__ import annotations
 
-import contextlib
 import json
 import shutil
 import sys
@@ -39,9 +38,8 @@ from .checkpoint import (
     check_loop_stability,
     rewrite_in_place,
 )
-from .locks import FolderLock
 from .metrics import compute_metrics
-from .out_dir import check_out_dir, folders_to_make, remove_if_empty
+from .out_dir import claimed
 from .paper_task import paper_figures_note
 from .provenance import provenance
 from .stops import StopRequest, stopped_by
@@ -171,20 +169,12 @@ def simulate(
     checkpoint; SIGINT, SIGTERM and SIGHUP stop it with its log and metrics written and status
     "interrupted" naming the signal; a run that goes wrong (checks.*) stops with status "failed"."""
     scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else validate(scenario)  # changed in code too
-    t_end = _run_length(scenario, duration)
+    t_end = run_length(scenario, duration)
     if isinstance(controller, str):
         check_controller_spec(controller)  # before the output folder is made
-    out_path = Path(out_dir) if out_dir is not None else None
-    made = folders_to_make(out_path) if out_path is not None else []
-    if out_path is not None:
-        check_out_dir(out_path)
-    try:
-        with FolderLock(out_path, "run") if out_path is not None else contextlib.nullcontext():
-            return _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_period, meshcat,
-                        learned_state, start)
-    except ScenarioError:  # refused before it ran (a task out of reach, say): no empty folder left behind
-        remove_if_empty(made)
-        raise
+    with claimed(out_dir) as out_path:
+        return _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_period, meshcat,
+                    learned_state, start)
 
 
 def _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_period, meshcat, learned_state,
@@ -218,7 +208,7 @@ def _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_peri
     return metrics
 
 
-def _run_length(scenario: Scenario, duration: float | None) -> float:
+def run_length(scenario: Scenario, duration: float | None) -> float:
     """The simulated time of the run: the task's, or `duration`; a ScenarioError unless > 0."""
     t_end = run_duration(scenario) if duration is None else float(duration)
     if not t_end > 0:

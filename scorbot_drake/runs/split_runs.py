@@ -13,7 +13,6 @@ commands, the deadline misses, the refused commands).
 
 from __future__ import annotations
 
-import contextlib
 import json
 import sys
 import time
@@ -25,14 +24,12 @@ from ..common.checks import ScenarioError
 from ..control.registry import check_controller_spec, effort_limits
 from ..scenario.schema import Scenario, dump_scenario, load_scenario, validate
 from ..station.wire import LinkFailure
-from ..task.reference import run_duration
 from .checkpoint import atomic_savez, atomic_write_text
 from .lcm_loops import ArmStats, Link, arm_loop, controller_loop, without_gc_pauses
-from .locks import FolderLock
 from .metrics import compute_metrics
-from .out_dir import check_out_dir, folders_to_make, remove_if_empty
+from .out_dir import claimed
 from .provenance import provenance
-from .simulate import run_meta
+from .simulate import run_length, run_meta
 from .split import ArmSide, ControllerSide, period_count
 from .stops import StopRequest, raised_where
 from .wire_log import WireSamples, wire_log
@@ -40,10 +37,7 @@ from .wire_log import WireSamples, wire_log
 
 def _scenario_and_length(scenario, duration) -> tuple[Scenario, float]:
     scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else validate(scenario)
-    t_end = run_duration(scenario) if duration is None else float(duration)
-    if not t_end > 0:
-        raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
-    return scenario, t_end
+    return scenario, run_length(scenario, duration)
 
 
 def run_station(scenario, out_dir=None, realtime: bool = False, rate: float = 1.0, duration: float | None = None,
@@ -53,18 +47,9 @@ def run_station(scenario, out_dir=None, realtime: bool = False, rate: float = 1.
     scenario, t_end = _scenario_and_length(scenario, duration)
     if not (rate > 0 and np.isfinite(rate)):
         raise ScenarioError(f"rate = {rate!r} is out of range: allowed a number > 0 (1: real time)")
-    out_path = Path(out_dir) if out_dir is not None else None
-    made = folders_to_make(out_path) if out_path is not None else []
-    if out_path is not None:
-        check_out_dir(out_path)
-    try:
-        with FolderLock(out_path, "run") if out_path is not None else contextlib.nullcontext():
-            arm = ArmSide(scenario)
-            return _station(scenario, arm, period_count(scenario, t_end), out_path, realtime, rate,
-                            lcm_url or scenario.hardware.lcm_url, say)
-    except ScenarioError:
-        remove_if_empty(made)
-        raise
+    with claimed(out_dir) as out_path:
+        return _station(scenario, ArmSide(scenario), period_count(scenario, t_end), out_path, realtime, rate,
+                        lcm_url or scenario.hardware.lcm_url, say)
 
 
 def _station(scenario, arm: ArmSide, n: int, out_path, realtime, rate, url, say) -> dict:
