@@ -133,7 +133,8 @@ def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, eff
             _sleep_until(wall0 + k * arm.period / rate)
         link.publish("force_torque", force_torque_message(t, wrench))
         link.publish("status", status_message(t, state[:NUM_JOINTS], state[NUM_JOINTS:], torque, torque))
-        utime, sent[utime_of(t)] = utime_of(t), time.perf_counter()
+        utime = utime_of(t)
+        sent[utime] = time.perf_counter()
         if k == 0 or not realtime:  # lockstep, and the first sample of real time: wait for its command
             tau, t_good = _await_command(link, gate, utime, t_good, watchdog, applied, sent, stats, say,
                                          resend=(lambda: _publish_again(link, t, state, wrench, torque)) if k == 0 else None)
@@ -181,7 +182,7 @@ def _take(link, gate, expected, applied, sent, stats, say):
             other = np.asarray(lcmt_panda_command.decode(data).joint_torque, float)
             if not np.array_equal(other, applied.get(gate.last_utime, other)):
                 raise LinkFailure(f"a second controller: two commands stamped {gate.last_utime} us with other torques "
-                                  f"came on {link.channels['command']}; the arm refuses both and stops")
+                                  f"came on {link.channels['command']}; the arm takes neither any more and stops")
         stats.lines.append(why)
         say(f"command refused: {why}")
     return None
