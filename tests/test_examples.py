@@ -18,7 +18,12 @@ SHORT = {
     "uncertainty.py": ["--duration", "0.2", "--samples", "2"],
     "surface_task.py": ["--duration", "1.5"],
     "trials.py": ["--duration", "0.3"],
+    "identify_arm.py": ["--duration", "4", "--task-duration", "0.3"],
+    "split_run.py": ["--duration", "0.3", "--lcm", "udpm://239.255.76.67:7742?ttl=0"],
 }
+IN_A_NETWORK_OF_ITS_OWN = ("split_run.py",)
+"""Examples that send LCM across processes: run in a private network namespace (`unshare -rn`,
+lo up, the multicast route on it), where no packet leaves the machine."""
 
 
 def test_every_example_has_a_short_form():
@@ -28,9 +33,14 @@ def test_every_example_has_a_short_form():
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
 def test_example_runs(script, tmp_path):
     args = SHORT[script.name]
-    if script.name in ("paper_task.py", "compare.py", "uncertainty.py", "surface_task.py", "trials.py"):
+    if script.name in ("paper_task.py", "compare.py", "uncertainty.py", "surface_task.py", "trials.py",
+                       "identify_arm.py", "split_run.py"):
         args = args + ["--out", str(tmp_path)]
     env = dict(os.environ, PYTHONPATH=str(REPO), MPLBACKEND="Agg")
-    r = subprocess.run([sys.executable, str(script), *args], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    command = [sys.executable, str(script), *args]
+    if script.name in IN_A_NETWORK_OF_ITS_OWN:
+        command = ["unshare", "-rn", "sh", "-c", 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec "$@"',
+                   "sh", *command]
+    r = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "eps_s" in r.stdout or "eps_s" in r.stdout.replace(" ", "")
