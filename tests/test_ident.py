@@ -120,7 +120,8 @@ def test_excite_then_identify_an_arm_the_package_did_not_write(tmp_path):
         tau_id = ArmRegressor(ident_scenario).stack(*states) @ theta_id
         tau_true = ArmRegressor(true_scenario).stack(*states) @ theta_true
         err = np.sqrt(np.mean((tau_id - tau_true).reshape(-1, 5) ** 2, axis=0))
-        assert np.all(err < 0.05 * np.sqrt(np.mean(tau_true.reshape(-1, 5) ** 2, axis=0))), err  # Drake's own, each joint
+        scale = np.sqrt(np.mean(tau_true.reshape(-1, 5) ** 2, axis=0))
+        assert np.all(err < 0.05 * scale + 1e-9), err  # each joint (gravity is nothing on the base's and the roll's axes)
     text = (tmp_path / "id" / "identified.yaml").read_text()
     assert "urdf:" in text and "viscous:" in text and json.loads((tmp_path / "id" / "metrics.json").read_text())
 
