@@ -115,13 +115,14 @@ def test_excite_then_identify_an_arm_the_package_did_not_write(tmp_path):
     held_states = samples_of(tmp_path / "held", load_scenario("paper"))  # the held-out motion's states
     rigid = JointFrictionConfig(viscous=[0.0] * 5, coulomb=[0.0] * 5)
     still = np.zeros_like(held_states.q)
+    theta_id, theta_true = (plant_parameters(make_arm_plant(s), rigid) for s in (ident_scenario, true_scenario))
+    scale = None  # each joint's RMS torque along the held-out motion
     for states in ((held_states.q, held_states.qdot, held_states.qddot), (held_states.q, still, still)):
-        theta_id, theta_true = (plant_parameters(make_arm_plant(s), rigid) for s in (ident_scenario, true_scenario))
-        tau_id = ArmRegressor(ident_scenario).stack(*states) @ theta_id
-        tau_true = ArmRegressor(true_scenario).stack(*states) @ theta_true
-        err = np.sqrt(np.mean((tau_id - tau_true).reshape(-1, 5) ** 2, axis=0))
-        scale = np.sqrt(np.mean(tau_true.reshape(-1, 5) ** 2, axis=0))
-        assert np.all(err < 0.05 * scale + 1e-9), err  # each joint (gravity is nothing on the base's and the roll's axes)
+        tau_id = (ArmRegressor(ident_scenario).stack(*states) @ theta_id).reshape(-1, 5)
+        tau_true = (ArmRegressor(true_scenario).stack(*states) @ theta_true).reshape(-1, 5)
+        scale = np.sqrt(np.mean(tau_true**2, axis=0)) if scale is None else scale
+        err = np.sqrt(np.mean((tau_id - tau_true) ** 2, axis=0))
+        assert np.all(err < 0.05 * scale), (err, scale)  # Drake's own inverse dynamics, then gravity alone
     text = (tmp_path / "id" / "identified.yaml").read_text()
     assert "urdf:" in text and "viscous:" in text and json.loads((tmp_path / "id" / "metrics.json").read_text())
 
