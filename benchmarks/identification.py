@@ -15,8 +15,6 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
-
 VISCOUS = [0.8, 0.6, 0.75, 0.12, 0.13]
 COULOMB = [0.3, 0.75, 0.5, 0.1, 0.06]
 

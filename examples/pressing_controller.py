@@ -16,7 +16,6 @@ J_h^T:
 
 import argparse
 
-import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 import scorbot_drake

@@ -30,8 +30,18 @@ def main():
 
     control = subprocess.Popen([sys.executable, "-m", "scorbot_drake", "control", "--scenario", "hardware",
                                 "--controller", args.controller, "--duration", str(args.duration), "--lcm", args.lcm])
-    station = run_station("hardware", f"{args.out}/station", duration=args.duration, lcm_url=args.lcm)
-    control.wait()
+    try:
+        station = run_station("hardware", f"{args.out}/station", duration=args.duration, lcm_url=args.lcm)
+    finally:
+        try:
+            control.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            control.kill()
+            control.wait()
+    if control.returncode != 0:
+        sys.exit(f"the controller's process ended with exit code {control.returncode}")
+    if station["status"] != "completed":
+        sys.exit(f"the split run {station['status']} at t = {station['stopped_at']:.3f} s: {station['reason']}")
     link = station["link"]
     print(f"split, lockstep: {station['status']}; eps_s = {station['eps_s']:.5f} rad/s, eps_lambda = "
           f"{station['eps_lambda']:.4f} N (on the wire's samples); round trip p50 / p99 "

@@ -6,7 +6,7 @@
     python tests/lcm_peers.py controller URL N  answers each status with a torque command; at
                                                 sample 3 it first sends a NaN command
     python tests/lcm_peers.py faulty URL N      answers a station's statuses with zero torque,
-                                                each of samples 3 to 6 preceded or followed by a
+                                                each of samples 3 to 7 preceded or followed by a
                                                 malformed command, and kills itself (SIGKILL)
                                                 after N answers
     python tests/lcm_peers.py intruder URL N    a second controller: at status N it publishes one
@@ -14,8 +14,8 @@
 
 They read with the `lcm` package's LCM, whose subscriptions queue every message: Drake's DrakeLcm
 keeps the first pending message of a subscription and drops the rest (drake#15234), which loses a
-good command that follows a refused one in the same burst. Both end by themselves: the arm after N samples or 10 s without a command, the controller after
-N answers or 10 s without a status.
+good command that follows a refused one in the same burst. Both end by themselves: the arm after
+N samples or 10 s without a command, the controller after N answers or 10 s without a status.
 """
 
 import json
@@ -110,9 +110,11 @@ def faulty(bus: lcm.LCM, n: int) -> dict:
             if k == 5:
                 bus.publish(ch["command"], command_message(s.utime, [0, 0, 0, 99.0, 0]).encode())
             bus.publish(ch["command"], good)
-            if k == 6:  # the same command again, and the last one's
+            if k == 6:  # the same command again (other torques: a second controller), and the last one's
                 bus.publish(ch["command"], good)
-                bus.publish(ch["command"], command_message(s.utime - 1000, zero).encode())
+                bus.publish(ch["command"], command_message(s.utime - 1000, [0.5, 0, 0, 0, 0]).encode())
+            if k == 7:  # one for a sample to come
+                bus.publish(ch["command"], command_message(s.utime + 5000, [0.5, 0, 0, 0, 0]).encode())
             answered.append(s.utime)
             if len(answered) == n:
                 os.kill(os.getpid(), signal.SIGKILL)

@@ -1,6 +1,7 @@
 """Every example runs, shortened, as a user would run it, so that none of them rots."""
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -44,3 +45,6 @@ def test_example_runs(script, tmp_path):
     r = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "eps_s" in r.stdout or "eps_s" in r.stdout.replace(" ", "")
+    if script.name == "split_run.py":  # what it shows: lockstep changes nothing
+        q_diff, lambda_diff = re.search(r"differs by at most (\S+) rad, lambda by (\S+) N", r.stdout).groups()
+        assert float(q_diff) < 1e-9 and float(lambda_diff) < 1e-9, r.stdout

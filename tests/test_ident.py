@@ -13,7 +13,13 @@ from pydrake.multibody.tree import MultibodyForces
 
 from scorbot_drake import load_scenario
 from scorbot_drake.ident.base import arm_base_parameters, random_states
-from scorbot_drake.ident.model import NUM_PARAMETERS, PARAMETER_NAMES, ArmRegressor, plant_parameters, prior_parameters
+from scorbot_drake.ident.model import (
+    NUM_PARAMETERS,
+    PARAMETER_NAMES,
+    ArmRegressor,
+    plant_parameters,
+    prior_parameters,
+)
 from scorbot_drake.model.world import make_arm_plant
 from scorbot_drake.station.friction import JointFrictionConfig
 

@@ -17,18 +17,18 @@ TESTS = Path(__file__).resolve().parent
 REPO = TESTS.parent
 
 
-def in_private_network(script: str, timeout: float = 120) -> subprocess.CompletedProcess:
+def in_private_network(script: str, timeout: float = 120, cwd=None) -> subprocess.CompletedProcess:
     """Runs a bash script in a new user and network namespace with lo up and 224.0.0.0/4 on it."""
     prelude = "set -e; ip link set lo up; ip route add 224.0.0.0/4 dev lo; "
     return subprocess.run(["unshare", "-rn", "bash", "-c", prelude + script], capture_output=True, text=True,
-                          timeout=timeout, env=dict(os.environ, PYTHONPATH=str(REPO)))
+                          timeout=timeout, env=dict(os.environ, PYTHONPATH=str(REPO)), cwd=cwd)
 
 
-def test_an_arm_and_a_controller_in_two_processes_exchange_samples_in_lockstep():
+def test_an_arm_and_a_controller_in_two_processes_exchange_samples_in_lockstep(tmp_path):
     url = "udpm://239.255.76.67:7711?ttl=0"  # a port of this test's own
     py, peers = sys.executable, TESTS / "lcm_peers.py"
     r = in_private_network(f"{py} {peers} controller '{url}' 300 > controller.json & "
-                           f"{py} {peers} arm '{url}' 300; wait; cat controller.json >&2")
+                           f"{py} {peers} arm '{url}' 300; wait; cat controller.json >&2", cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-3000:]
     arm = json.loads(r.stdout.strip().splitlines()[-1])
     controller = json.loads(r.stderr.strip().splitlines()[-1])
@@ -130,8 +130,9 @@ def test_a_plain_leafsystem_controller_in_lockstep_equals_its_in_process_run(tmp
 
 def test_malformed_commands_are_refused_in_one_line_each_and_a_killed_controller_trips_the_watchdog(tmp_path):
     """A controller that sends a NaN, four torques, one over the drive's limit, the same command
-    twice and an older one, then dies (SIGKILL) after 100 answers: each bad command refused in
-    one line and never applied; the watchdog (20 ms) stops the arm safe; the log is kept."""
+    twice, an older one and one for a sample to come, then dies (SIGKILL) after 100 answers: each
+    bad command refused in one line and never applied; the watchdog (20 ms from the status) stops
+    the arm safe; the log is kept."""
     import numpy as np
 
     url = "udpm://239.255.76.67:7723?ttl=0"
@@ -140,13 +141,14 @@ def test_malformed_commands_are_refused_in_one_line_each_and_a_killed_controller
     assert "Traceback" not in r.stderr, r.stderr[-3000:]
     refused = [line for line in r.stderr.splitlines() if line.startswith("command refused:")]
     assert [line.split(": ")[1] for line in refused] == ["not finite", "joint count", "over the limit",
-                                                        "repeated utime", "stale utime"], refused
+                                                        "repeated utime", "stale utime", "future utime"], refused
     m = json.loads((tmp_path / "station" / "metrics.json").read_text())
     assert m["status"] == "failed" and m["reason"].startswith("watchdog: no valid command for 0.02")
     assert "zero torque and the brakes on" in m["reason"]
     assert m["stopped_at"] == 0.1  # the 100 answered periods, then the watchdog
     assert m["link"]["commands_refused"] == {"not finite": 1, "joint count": 1, "over the limit": 1,
-                                             "repeated utime": 1, "stale utime": 1}
+                                             "repeated utime": 1, "stale utime": 1, "future utime": 1}
+    assert m["link"]["samples_published"] == 101 and m["link"]["commands_missing"] == 1  # sample 100 unanswered
     log = dict(np.load(tmp_path / "station" / "log.npz"))
     assert len(log["t"]) == 100 and np.all(log["controller.actuation"] == 0.0)  # only the good (zero) commands
     assert log["sim.t"][-1] >= 0.099

@@ -163,7 +163,7 @@ def test_a_disk_that_fills_up_mid_run_ends_in_one_line_with_the_pieces_kept(tmp_
             r = subprocess.run(CLI + ["simulate", "--scenario", "paper", "--duration", "2.5", "--out", str(out),
                                       "--quiet", "--no-report"], capture_output=True, text=True, timeout=300,
                                preexec_fn=_file_size_limit(2 << 20))
-            stdout, stderr, code = r.stdout, r.stderr, r.returncode
+            stderr, code = r.stderr, r.returncode
             failed_file = "log.npz"
         assert code == 1, stderr[-2000:]
         assert "Traceback" not in stderr and len(stderr.strip().splitlines()) == 1, stderr

@@ -3,26 +3,33 @@
 Pinned: the three messages carry the arm's signals exactly (encode, decode, the same numbers);
 the channels take a suffix and refuse a malformed one; the command gate applies a good command
 and refuses, in one line naming what was wrong, each malformed one (undecodable bytes, a wrong
-joint count, another control mode, a NaN, a torque over the drive's limit, a repeated, stale or
-unexpected utime), counting each by reason and applying none; a status and its command make the
-round trip through Drake's LCM in one process (memq://).
+joint count, another control mode, a NaN, a torque over the drive's limit, a repeated, stale,
+unexpected or future utime), counting each by reason and applying none; the controller names a
+status that is not one of the run's samples. In one process (memq://), the loops' own parts: the
+controller's loop passes over a status without its wrench and refuses a malformed one, and tells
+a twin controller sending its very bytes; the arm tells a second controller and its watchdog
+counts from the status; a bad URL is one line; a Link is freed with its last user.
 """
 
 import math
 import re
+import time
+import weakref
 
 import numpy as np
 import pytest
 from drake import lcmt_force_torque, lcmt_panda_command, lcmt_panda_status
-from pydrake.lcm import DrakeLcm
 
+from scorbot_drake.runs.lcm_loops import Link, controller_loop
 from scorbot_drake.station.wire import (
     TORQUE_MODE,
     CommandGate,
+    LinkFailure,
     channels,
     command_message,
     force_torque_message,
     status_message,
+    status_problem,
     utime_of,
     wrench_of,
 )
@@ -86,23 +93,141 @@ def test_the_gate_applies_a_good_command_and_refuses_it_again_and_an_older_one()
     assert gate.check(_command(utime=3000), expected_utime=None)[1] is None  # realtime: the newest wins
 
 
-def test_a_status_and_its_command_make_the_round_trip_through_lcm_in_one_process():
-    lcm = DrakeLcm("memq://")
-    ch = channels("_T")
-    gate, applied, seen = CommandGate(LIMITS), [], []
+def test_the_gate_refuses_a_command_for_a_status_not_yet_published():
+    gate = CommandGate(LIMITS)
+    assert gate.check(_command(utime=3000), None, newest_utime=2000)[1] == (
+        "future utime: 3000 us, the newest status is of 2000 us")
+    assert gate.check(_command(utime=2000), None, newest_utime=2000)[1] is None
 
-    def controller(data):  # answers each status with a torque command stamped with its utime
-        s = lcmt_panda_status.decode(data)
-        seen.append(s.utime)
-        lcm.Publish(ch["command"], command_message(s.utime, -0.5 * np.asarray(s.joint_position)).encode())
 
-    lcm.Subscribe(ch["status"], controller)
-    lcm.Subscribe(ch["command"], lambda data: applied.append(gate.check(data, expected_utime=seen[-1])))
-    for k in range(5):
-        q = np.full(5, 0.1 * k)
-        lcm.Publish(ch["status"], status_message(k * 0.001, q, np.zeros(5), np.zeros(5), np.zeros(5)).encode())
-        while len(applied) <= k:
-            assert lcm.HandleSubscriptions(100) > 0
-    assert seen == [0, 1000, 2000, 3000, 4000]
-    assert [why for _, why in applied] == [None] * 5
-    assert np.allclose(applied[-1][0], -0.5 * 0.4) and gate.last_utime == 4000
+def _status(utime, q=(0.1, -0.2, 0.3, -0.4, 0.5), n=5):
+    """A status of n joints (q padded with zeros past the fifth)."""
+    q = list(q) + [0.0] * (n - 5)
+    msg = status_message(utime / 1e6, q[:5], np.zeros(5), np.zeros(5), np.zeros(5))
+    msg.utime, msg.num_joints = utime, n
+    for name in ("joint_velocity", "joint_torque", "joint_torque_desired", "joint_position_desired",
+                 "joint_velocity_desired", "joint_acceleration_desired", "joint_torque_external"):
+        setattr(msg, name, [0.0] * n)
+    msg.joint_position = q
+    return msg
+
+
+@pytest.mark.parametrize("msg, why", [
+    (_status(1000, n=6), r"^joint count: 6 joints, allowed 5$"),
+    (_status(1000, q=(0.1, math.nan, 0.3, -0.4, 0.5)), r"^not finite: joint_position\[1\] \(shoulder\) is nan$"),
+    (_status(1500), r"^utime off the period's grid: 1500 us, allowed k \* 1000 us from 0"),
+    (_status(1_766_000_000_000_000), r"^utime past the run's end: 1766000000000000 us, the last sample is of 99000 us$"),
+])
+def test_a_status_that_is_not_one_of_the_runs_samples_is_named(msg, why):
+    reason = status_problem(msg, 1000, last=99)
+    assert reason is not None and re.search(why, reason), reason
+    assert status_problem(_status(99000), 1000, last=99) is None
+
+
+class _CountingSide:
+    """A controller's side of the wire that answers sample k with k everywhere (no plant: the
+    loop's pairing, skipping and refusing are what is tested)."""
+
+    period = 0.001
+
+    def __init__(self):
+        self.asked = []
+
+    def answer(self, k, state, wrench_D):
+        self.asked.append((k, np.asarray(state).copy(), np.asarray(wrench_D).copy()))
+        return np.full(5, float(k))
+
+
+def _arm_publishes(link, utime, wrench=True, **kw):
+    if wrench:
+        link.publish("force_torque", force_torque_message(utime / 1e6, [0, 0, 0, 0, 0, -float(utime)]))
+    link.publish("status", _status(utime, **kw))
+
+
+def test_the_controller_loop_passes_over_a_status_without_its_wrench_and_refuses_a_malformed_one():
+    """Statuses 0 (without its force-torque message), a six-joint one and 1: the loop answers 1
+    with 1's wrench, says the six-joint one in one line, and its command is the only one."""
+    side, said = _CountingSide(), []
+    with Link("memq://", "_T", reads=("status", "force_torque", "command")) as link:
+        commands = []
+        link.bus.subscribe(link.channels["command"], lambda channel, data: commands.append(
+            lcmt_panda_command.decode(data)))
+        _arm_publishes(link, 0, wrench=False)
+        _arm_publishes(link, 1000, wrench=False, n=6)
+        _arm_publishes(link, 1000)
+        assert controller_loop(side, link, 2, station_timeout=0.5, say=said.append) == 2
+        link.wait(0.0)
+    assert [k for k, _, _ in side.asked] == [1]
+    assert side.asked[0][2][5] == -1000.0  # status 1's own wrench
+    assert said == ["status refused: joint count: 6 joints, allowed 5"]
+    assert [(c.utime, list(c.joint_torque)) for c in commands] == [(1000, [1.0] * 5)]
+
+
+def test_the_controller_loop_tells_a_twin_sending_its_very_bytes():
+    """A second controller that sends byte for byte what this one sends (two copies of one
+    deterministic controller): refused, though each command is one this side also sent."""
+    side = _CountingSide()
+    with Link("memq://", "_T", reads=("status", "force_torque", "command")) as link:
+        copied = []
+
+        def twin(channel, data):  # sends once what the controller sent
+            if not copied:
+                copied.append(data)
+                link.bus.publish(channel, data)
+
+        link.bus.subscribe(link.channels["command"], twin)
+        _arm_publishes(link, 0)
+        _arm_publishes(link, 1000)
+        with pytest.raises(LinkFailure, match="another controller publishes on SCORBOT_COMMAND_T"):
+            controller_loop(side, link, 5, station_timeout=0.5)
+
+
+def test_the_arm_tells_a_second_controller_by_two_commands_of_one_sample_with_other_torques():
+    from scorbot_drake.runs.lcm_loops import ArmStats, _Recent, _Waiting
+
+    with Link("memq://", "_T", reads=("command",)) as link:
+        stats = ArmStats()
+        wait = _Waiting(link, CommandGate(LIMITS), _Recent(), _Recent(), stats, lambda line: None, watchdog=0.5)
+        link.publish("command", command_message(0, np.zeros(5)))
+        link.publish("command", command_message(0, np.full(5, 0.5)))
+        link.wait(0.0)
+        tau, _ = wait.command(0, None)
+        assert np.array_equal(tau, np.zeros(5))
+        with pytest.raises(LinkFailure, match="^a second controller: two commands stamped 0 us with other torques"):
+            wait.command(1000, 0.0)
+
+
+def test_the_arms_watchdog_counts_from_the_status_and_ends_in_one_line():
+    from scorbot_drake.runs.lcm_loops import ArmStats, _Recent, _Waiting
+
+    with Link("memq://", "_T", reads=("command",)) as link:
+        sent = _Recent()
+        wait = _Waiting(link, CommandGate(LIMITS), _Recent(), sent, ArmStats(), lambda line: None, watchdog=0.05)
+        sent[1000] = time.perf_counter()
+        with pytest.raises(LinkFailure) as e:
+            wait.command(1000, sent[1000] - 10.0)  # the last good command long before: the status's time counts
+        waited = time.perf_counter() - sent[1000]
+    assert 0.05 <= waited < 0.5
+    assert re.match(r"^watchdog: no valid command for 0\.0[5-9]\d s after the status of 1000 us went out "
+                    r"\(hardware.watchdog = 0.05 s\)$", str(e.value)), str(e.value)
+
+
+def test_a_bad_lcm_url_is_one_line_naming_the_key():
+    with pytest.raises(LinkFailure, match=r"^hardware.lcm_url = 'udpm://300.1.1.1:7667': LCM could not open it"):
+        Link("udpm://300.1.1.1:7667", "", reads=("command",))
+
+
+def test_the_controller_loop_answers_a_status_sent_again_once():
+    side = _CountingSide()
+    with Link("memq://", "_T", reads=("status", "force_torque", "command")) as link:
+        for _ in range(3):  # the arm sends sample 0 again until a controller answers
+            _arm_publishes(link, 0)
+        assert controller_loop(side, link, 1, station_timeout=0.5) == 1
+    assert [k for k, _, _ in side.asked] == [0] and side.asked[0][2][5] == 0.0
+
+
+def test_a_link_goes_with_its_last_user():
+    link = Link("memq://", "", reads=("status", "command"))
+    ref = weakref.ref(link)
+    del link
+    assert ref() is None

@@ -74,7 +74,13 @@ def _cmd_control(args) -> int:
     scenario = with_overrides(load_scenario(args.scenario), args.set)
     url = args.lcm or scenario.hardware.lcm_url
     print(f"control: scenario {scenario.name}, controller {args.controller}, on {url}", flush=True)
-    n = run_control(scenario, args.controller, duration=args.duration, lcm_url=url, station_timeout=args.station_timeout)
+    try:
+        n = run_control(scenario, args.controller, duration=args.duration, lcm_url=url,
+                        station_timeout=args.station_timeout)
+    except KeyboardInterrupt as e:
+        print(f"scorbot-drake: control {e or 'interrupted by the user (Ctrl-C)'}; the arm's watchdog stops it",
+              file=sys.stderr)
+        return 130
     print(f"  answered {n} samples")
     return 0
 

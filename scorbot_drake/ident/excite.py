@@ -5,8 +5,9 @@ folder a log identification reads.
 Besides a run's usual log, log.npz holds what the arm's sensors would have given: `measured.q`,
 the joint angles on the encoders' counts (`hardware.counts_per_degree`), and `measured.tau`, the
 torque applied with the drive's measurement error (`hardware.torque_noise_std`, `torque_bias`,
-seeded by `sensor.seed`). excitation.json holds the series and the condition numbers: along it,
-and along the paper's task (its reference, sampled as the excitation is).
+seeded by `sensor.seed` and the design's seed). excitation.json holds the series and the
+condition numbers: along it, and along the paper's task (its reference, sampled as the
+excitation is).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from ..common.arm import NUM_JOINTS
 from ..runs.checkpoint import atomic_savez, atomic_write_text
 from ..runs.simulate import simulate
 from ..scenario.schema import Scenario, load_scenario, validate
-from ..station.sampling import count_sizes, quantise
+from ..station.sampling import TorqueMeasurement, count_sizes, quantise
 from ..task.reference import TaskReference
 from .base import arm_base_parameters
 from .excitation import FourierExcitation, design_excitation, excitation_condition
@@ -28,15 +29,12 @@ from .model import ArmRegressor
 from .tracking import JointTracker
 
 
-def measured(log: dict, scenario) -> dict:
-    """`measured.q` and `measured.tau` of a simulated run's log (the module's docstring)."""
-    hw = scenario.hardware
-    q = quantise(log["plant_state"][:, :NUM_JOINTS], count_sizes(hw))
-    tau = np.asarray(log["controller.actuation"], float)
-    rng = np.random.default_rng(int(scenario.sensor.seed) + 1)
-    noisy = tau + np.asarray(hw.torque_bias, float) + (rng.normal(0.0, hw.torque_noise_std, tau.shape)
-                                                       if hw.torque_noise_std > 0 else 0.0)
-    return {"measured.q": q, "measured.tau": noisy}
+def measured(log: dict, scenario, seed: int = 0) -> dict:
+    """`measured.q` and `measured.tau` of a simulated run's log (the module's docstring); the
+    noise's generator is seeded by sensor.seed and seed (each excitation its own noise)."""
+    q = quantise(log["plant_state"][:, :NUM_JOINTS], count_sizes(scenario.hardware))
+    tau = TorqueMeasurement(scenario.hardware, [int(scenario.sensor.seed), 1, int(seed)])(log["controller.actuation"])
+    return {"measured.q": q, "measured.tau": tau}
 
 
 def paper_task_condition(scenario) -> float:
@@ -66,7 +64,7 @@ def run_excite(scenario, out_dir, periods: int = 2, excitation: FourierExcitatio
     m["paper_task_condition"] = paper_task_condition(scenario)
     m["tracking_rms_error"] = np.sqrt(np.mean((log["plant_state"][:, :NUM_JOINTS] - q_d) ** 2, axis=0)).tolist()
     m["max_abs_lambda"] = float(np.max(np.abs(log["lambda"]))) if len(log["t"]) else 0.0
-    log.update(measured(log, scenario))
+    log.update(measured(log, scenario, seed))
     atomic_savez(out / "log.npz", **log)
     atomic_write_text(out / "excitation.json", json.dumps(excitation.as_dict(), indent=2) + "\n")
     saved = {k: v for k, v in m.items() if k not in ("traceback", "out_dir")}

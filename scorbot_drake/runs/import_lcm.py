@@ -4,7 +4,9 @@ measured as a simulated run is (wire_log.py), so the figures and the report work
 
 Sample k is the status stamped t_k and the force-torque message of the same stamp; the torque
 applied for it is what the next status reports as applied (joint_torque_desired), the torque the
-drive really applied whichever command it took. A status sent again (the same stamp) counts once.
+drive really applied whichever command it took, and its measurement (joint_torque, from motor
+current on a real arm) is `measured.tau`, what an identification reads. A status sent again (the
+same stamp) counts once.
 """
 
 from __future__ import annotations
@@ -15,13 +17,12 @@ import lcm
 import numpy as np
 from drake import lcmt_force_torque, lcmt_panda_status
 
-from ..common.arm import NUM_JOINTS
 from ..common.checks import ScenarioError
 from ..scenario.schema import Scenario, load_scenario, validate
 from ..station.sampling import control_period
-from ..station.wire import channels, wrench_of
+from ..station.wire import channels, status_problem, wrench_of
 from .metrics import compute_metrics
-from .out_dir import check_out_dir
+from .out_dir import claimed
 from .provenance import provenance
 from .simulate import run_meta
 from .split_runs import write_run_folder
@@ -39,16 +40,22 @@ def read_wire(logfile, suffix: str = "") -> tuple[dict, dict, int]:
         log = lcm.EventLog(str(path), "r")
     except OSError as e:
         raise ScenarioError(f"LOGFILE '{path}': not an LCM log ({e})") from None
-    for event in log:
-        if event.channel == names["status"]:
-            msg = lcmt_panda_status.decode(event.data)
-            statuses.setdefault(msg.utime, msg)
-        elif event.channel == names["force_torque"]:
-            msg = lcmt_force_torque.decode(event.data)
-            wrenches.setdefault(msg.timestamp, wrench_of(msg))
-        elif event.channel == names["command"]:
-            commands += 1
-    log.close()
+    try:
+        for event in log:
+            try:
+                if event.channel == names["status"]:
+                    msg = lcmt_panda_status.decode(event.data)
+                    statuses.setdefault(msg.utime, msg)
+                elif event.channel == names["force_torque"]:
+                    msg = lcmt_force_torque.decode(event.data)
+                    wrenches.setdefault(msg.timestamp, wrench_of(msg))
+                elif event.channel == names["command"]:
+                    commands += 1
+            except ValueError as e:  # not the message its channel carries
+                raise ScenarioError(f"LOGFILE '{path}': event {event.eventnum} on {event.channel} does not decode as "
+                                    f"that channel's message ({e})") from None
+    finally:
+        log.close()
     return statuses, wrenches, commands
 
 
@@ -57,23 +64,28 @@ def wire_samples(statuses: dict, wrenches: dict, period: float, where: str) -> W
     stamps = sorted(statuses)
     if len(stamps) < 2:
         raise ScenarioError(f"{where}: {len(stamps)} status message(s) on the status channel, a run needs two or more "
-                            "(the channel suffix: --channel-suffix)")
+                            "(its channels' suffix: --set hardware.channel_suffix=...)")
     steps = np.diff(stamps)
     expected = round(period * 1e6)
-    if np.any(steps != expected):
-        raise ScenarioError(f"{where}: the statuses come every {int(np.median(steps))} us, and "
-                            f"hardware.control_period = {period:g} s asks {expected} us (set it with --set)")
+    off = np.flatnonzero(steps != expected)
+    if off.size:
+        i = int(off[0])
+        raise ScenarioError(f"{where}: {off.size} gap(s) between statuses that are not hardware.control_period = "
+                            f"{period:g} s ({expected} us), the first {int(steps[i])} us after {stamps[i]} us (the "
+                            "period: --set hardware.control_period=...; a status lost: the log has a hole there)")
     missing = [u for u in stamps[:-1] if u not in wrenches]
     if missing:
         raise ScenarioError(f"{where}: {len(missing)} status(es) without their force-torque message, the first at "
                             f"{missing[0]} us")
+    for stamp in stamps:
+        why = status_problem(statuses[stamp], expected)
+        if why is not None:
+            raise ScenarioError(f"{where}: the status of {stamp} us: {why}")
     samples = WireSamples()
     for now, after in zip(stamps[:-1], stamps[1:]):
         msg = statuses[now]
-        if msg.num_joints != NUM_JOINTS:
-            raise ScenarioError(f"{where}: a status of {msg.num_joints} joints at {now} us, allowed {NUM_JOINTS}")
         samples.add(now / 1e6, np.concatenate([msg.joint_position, msg.joint_velocity]), wrenches[now],
-                    statuses[after].joint_torque_desired)
+                    statuses[after].joint_torque_desired, statuses[after].joint_torque)
     return samples
 
 
@@ -83,8 +95,6 @@ def import_lcm(logfile, scenario, out_dir, suffix: str | None = None) -> dict:
     period = control_period(scenario)
     if period <= 0:
         raise ScenarioError("hardware.control_period = 0 is out of range: allowed the log's period, 0.001 to 0.1 s")
-    out_path = Path(out_dir)
-    check_out_dir(out_path)
     statuses, wrenches, commands = read_wire(logfile, scenario.hardware.channel_suffix if suffix is None else suffix)
     samples = wire_samples(statuses, wrenches, period, f"LOGFILE '{logfile}'")
     log = wire_log(samples, scenario)
@@ -97,7 +107,8 @@ def import_lcm(logfile, scenario, out_dir, suffix: str | None = None) -> dict:
     metrics["paper_figures_apply"] = False
     metrics["paper_figures_note"] = "an imported LCM log: measured on the wire's samples (docs/hardware-interface.md)"
     log.update(run_meta(scenario, None, "over the wire"))
-    write_run_folder(out_path, scenario, log, metrics)
+    with claimed(out_dir) as out_path:
+        write_run_folder(out_path, scenario, log, metrics)
     return metrics
 
 

@@ -35,7 +35,9 @@ from ..station.wire import (
     command_message,
     force_torque_message,
     status_message,
+    status_problem,
     utime_of,
+    wrench_of,
 )
 from .wire_log import WireSamples
 
@@ -61,18 +63,17 @@ def without_gc_pauses():
 
 class Link:
     """One side's LCM: its channels, a queue per channel it reads, and waits that end when a
-    message comes."""
+    message comes. `close` (or a `with` block) gives the socket back."""
 
     def __init__(self, url: str, suffix: str, reads: tuple[str, ...]):
         try:
             self.bus = lcm.LCM(url)
-        except OSError as e:
-            raise LinkFailure(f"hardware.lcm_url = {url!r}: LCM could not open it ({e})") from None
+        except (OSError, RuntimeError) as e:  # the lcm package raises RuntimeError("Couldn't create LCM")
+            raise LinkFailure(f"hardware.lcm_url = {url!r}: LCM could not open it ({e}); allowed udpm://GROUP:PORT"
+                              "?ttl=N with a multicast group and a route to it, memq://, tcpq://HOST:PORT") from None
         self.channels = channels(suffix)
         self.inbox = {key: deque() for key in reads}
-        for key in reads:
-            self.bus.subscribe(self.channels[key], lambda channel, data, key=key: self.inbox[key].append(
-                (time.perf_counter(), data)))
+        self._subscriptions = [self.bus.subscribe(self.channels[key], _queue_into(self.inbox[key])) for key in reads]
 
     def publish(self, key: str, message) -> bytes:
         data = message.encode()
@@ -93,6 +94,24 @@ class Link:
             self.bus.handle()
             ready, _, _ = select.select([self.bus.fileno()], [], [], 0.0)
 
+    def close(self) -> None:
+        for subscription in self._subscriptions:
+            self.bus.unsubscribe(subscription)
+        self._subscriptions = []
+        self.bus = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _queue_into(inbox: deque):
+    """A subscription's handler: (arrival, data) onto inbox (not onto the Link, so that the bus
+    holds no reference back to it and a Link goes with its last user)."""
+    return lambda channel, data: inbox.append((time.perf_counter(), data))
+
 
 @dataclass
 class ArmStats:
@@ -100,16 +119,29 @@ class ArmStats:
 
     round_trip: list = field(default_factory=list)
     """Each applied command's time from its status's publication to its arrival [s] (wall)."""
+    published: int = 0
+    """The samples published that a command was due for."""
     on_time: int = 0
     late: int = 0
     deadline_misses: int = 0
-    lines: list = field(default_factory=list)
-    """One line per refused command."""
     refused: dict = field(default_factory=dict)
     """The refused commands by reason (the gate's count)."""
     step_cost: float = 0.0
     """A running upper estimate of the wall time of the arm's step [s]: how early real time stops
     waiting for a command."""
+
+
+class _Recent(dict):
+    """A dict that keeps only its `size` newest keys (the loops' utime -> wall time, torques)."""
+
+    def __init__(self, size: int = 4096):
+        super().__init__()
+        self.size = size
+
+    def __setitem__(self, key, value) -> None:
+        super().__setitem__(key, value)
+        if len(self) > self.size:
+            del self[next(iter(self))]
 
 
 def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, effort_limits, watchdog: float,
@@ -118,47 +150,52 @@ def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, eff
     what went over the wire, stats what the loop measured (both kept when it stops early).
     Raises LinkFailure on the watchdog or a second controller (the arm stays where it stopped),
     KeyboardInterrupt when stop (runs/stops.StopRequest) is requested."""
-    say = say or (lambda line: print(line, file=sys.stderr))
+    say = say or _to_stderr
     gate = CommandGate(np.asarray(effort_limits, float))
     stats.refused = gate.rejected
-    applied = {}  # utime -> the torques applied for it (a second controller sends others)
-    sent = {}  # utime -> the wall time its status went out
+    applied = _Recent()  # utime -> the torques applied for it (a second controller sends others)
+    sent = _Recent()  # utime -> the wall time its status went out
     tau_last, t_good, wall0 = np.zeros(NUM_JOINTS), None, None
+    wait = _Waiting(link, gate, applied, sent, stats, say, watchdog, stop)
     for k in range(n):
         if stop is not None and stop.requested:
             raise KeyboardInterrupt
         t = arm.t
-        state, wrench, torque = arm.status()
+        sample = arm.status()
         if realtime and wall0 is not None:
             _sleep_until(wall0 + k * arm.period / rate)
-        link.publish("force_torque", force_torque_message(t, wrench))
-        link.publish("status", status_message(t, state[:NUM_JOINTS], state[NUM_JOINTS:], torque, torque))
+        _publish(link, t, sample)
         utime = utime_of(t)
         sent[utime] = time.perf_counter()
+        stats.published += 1
         if k == 0 or not realtime:  # lockstep, and the first sample of real time: wait for its command
-            tau, t_good = _await_command(link, gate, utime, t_good, watchdog, applied, sent, stats, say,
-                                         resend=(lambda: _publish_again(link, t, state, wrench, torque)) if k == 0 else None)
+            tau, t_good = wait.command(utime, t_good, resend=(lambda: _publish(link, t, sample)) if k == 0 else None)
             stats.on_time += 1
             if wall0 is None and realtime:
                 wall0 = time.perf_counter() - arm.period / rate
         else:
             until = wall0 + (k + 1) * arm.period / rate - 1.2 * stats.step_cost
-            tau, t_good = _newest_command(link, gate, utime, until, t_good, watchdog, tau_last, applied, sent,
-                                          stats, say)
+            tau, t_good = wait.newest(utime, until, t_good, tau_last)
         tau_last = tau
-        samples.add(t, state, wrench, tau)
         started = time.perf_counter()
         arm.apply(tau)
+        samples.add(t, sample[0], sample[1], tau, arm.measured_torque)
         stats.step_cost = max(0.9 * stats.step_cost, time.perf_counter() - started)
         if realtime and time.perf_counter() > wall0 + (k + 1) * arm.period / rate:
             stats.deadline_misses += 1
-    state, wrench, torque = arm.status()  # the last sample: what the drive applied over the last period
-    _publish_again(link, arm.t, state, wrench, torque)
+    _publish(link, arm.t, arm.status())  # the last sample: what the drive applied over the last period
 
 
-def _publish_again(link, t, state, wrench, torque) -> None:
+def _publish(link, t, sample) -> None:
+    """Sample (state, wrench at D in D, torque applied, torque measured) of time t: the
+    force-torque message, then the status."""
+    state, wrench, applied, measured = sample
     link.publish("force_torque", force_torque_message(t, wrench))
-    link.publish("status", status_message(t, state[:NUM_JOINTS], state[NUM_JOINTS:], torque, torque))
+    link.publish("status", status_message(t, state[:NUM_JOINTS], state[NUM_JOINTS:], measured, applied))
+
+
+def _to_stderr(line: str) -> None:
+    print(line, file=sys.stderr)
 
 
 def _sleep_until(wall: float) -> None:
@@ -166,119 +203,162 @@ def _sleep_until(wall: float) -> None:
         time.sleep(left if left > 0.002 else 0.0)
 
 
-def _take(link, gate, expected, applied, sent, stats, say):
-    """The next valid command in the inbox, (tau, utime, arrival), or None; refused ones are said
-    and counted, a second controller raises."""
-    while link.inbox["command"]:
-        arrival, data = link.inbox["command"].popleft()
-        tau, why = gate.check(data, expected_utime=expected)
-        if why is None:
-            utime = gate.last_utime
-            applied[utime] = tau
-            if len(applied) > 1:  # the first one waited for the controller to start
-                stats.round_trip.append(arrival - sent.get(utime, arrival))
-            return tau, utime, arrival
-        if why.startswith("repeated utime"):
-            other = np.asarray(lcmt_panda_command.decode(data).joint_torque, float)
-            if not np.array_equal(other, applied.get(gate.last_utime, other)):
-                raise LinkFailure(f"a second controller: two commands stamped {gate.last_utime} us with other torques "
-                                  f"came on {link.channels['command']}; the arm takes neither any more and stops")
-        stats.lines.append(why)
-        say(f"command refused: {why}")
-    return None
+@dataclass
+class _Waiting:
+    """The arm's waits for a command: the gate, the watchdog, the second controller's check."""
 
+    link: Link
+    gate: CommandGate
+    applied: dict
+    sent: dict
+    stats: ArmStats
+    say: object
+    watchdog: float
+    stop: object = None
 
-def _await_command(link, gate, utime, t_good, watchdog, applied, sent, stats, say, resend=None):
-    """Lockstep: waits for the command stamped utime, up to watchdog past the last valid one
-    (t_good; None: STARTUP from now, the controller's start)."""
-    start = time.perf_counter()
-    limit = start + STARTUP if t_good is None else t_good + watchdog
-    next_resend = start + 0.1
-    while True:
-        got = _take(link, gate, utime, applied, sent, stats, say)
-        if got is not None:
-            return got[0], got[2]
-        now = time.perf_counter()
-        if now >= limit and link.pending():  # what came while this side itself was busy counts
-            continue
-        if now >= limit:
-            if t_good is None:
-                raise LinkFailure(f"no controller answered on {link.channels['command']} within {STARTUP:.0f} s")
-            raise LinkFailure(f"watchdog: no valid command for {now - t_good:.3f} s (hardware.watchdog = {watchdog:g} s), "
-                              f"waiting for the command of {utime} us")
-        if resend is not None and now >= next_resend:  # the controller may not have listened yet
-            resend()
-            next_resend = now + 0.1
-        link.wait(min(limit - now, 0.1))
+    def _take(self, expected, newest):
+        """The next valid command in the inbox, (tau, utime, arrival), or None; refused ones are
+        said and counted, a second controller raises."""
+        inbox = self.link.inbox["command"]
+        while inbox:
+            arrival, data = inbox.popleft()
+            tau, why = self.gate.check(data, expected_utime=expected, newest_utime=newest)
+            if why is None:
+                utime = self.gate.last_utime
+                self.applied[utime] = tau
+                if len(self.applied) > 1:  # the first one waited for the controller to start
+                    self.stats.round_trip.append(arrival - self.sent.get(utime, arrival))
+                return tau, utime, arrival
+            if why.startswith("repeated utime"):
+                other = np.asarray(lcmt_panda_command.decode(data).joint_torque, float)
+                if not np.array_equal(other, self.applied.get(self.gate.last_utime, other)):
+                    raise LinkFailure(f"a second controller: two commands stamped {self.gate.last_utime} us with other "
+                                      f"torques came on {self.link.channels['command']}; the arm takes neither any "
+                                      "more and stops")
+            self.say(f"command refused: {why}")
+        return None
 
+    def _stopped(self) -> None:
+        if self.stop is not None and self.stop.requested:
+            raise KeyboardInterrupt
 
-def _newest_command(link, gate, utime, until, t_good, watchdog, tau_last, applied, sent, stats, say):
-    """Real time: the newest valid command that comes before `until` (wall), else the last one;
-    counts it on time (stamped utime) or late (an older sample's)."""
-    tau = tau_last
-    while True:
-        got = _take(link, gate, None, applied, sent, stats, say)
-        if got is not None:
-            tau, stamped, t_good = got
-            if stamped == utime:
-                stats.on_time += 1
+    def command(self, utime, t_good, resend=None):
+        """Lockstep: waits for the command stamped utime, up to the watchdog time after its
+        status went out (t_good None: STARTUP, the controller's start); (tau, its arrival)."""
+        start = time.perf_counter()
+        limit = start + STARTUP if t_good is None else max(t_good, self.sent.get(utime, start)) + self.watchdog
+        next_resend, drained = start + 0.1, False
+        while True:
+            got = self._take(utime, utime)
+            if got is not None:
+                return got[0], got[2]
+            now = time.perf_counter()
+            if now >= limit and not drained:  # what came while this side itself was busy counts, once
+                drained = True
+                self.link.pending()
+                continue
+            if now >= limit:
+                if t_good is None:
+                    raise LinkFailure(f"no controller answered on {self.link.channels['command']} within "
+                                      f"{STARTUP:.0f} s")
+                raise LinkFailure(f"watchdog: no valid command for {now - limit + self.watchdog:.3f} s after the "
+                                  f"status of {utime} us went out (hardware.watchdog = {self.watchdog:g} s)")
+            self._stopped()
+            if resend is not None and now >= next_resend:  # the controller may not have listened yet
+                resend()
+                next_resend = now + 0.1
+            self.link.wait(min(limit - now, 0.1))
+
+    def newest(self, utime, until, t_good, tau_last):
+        """Real time: the newest valid command that comes before `until` (wall), else the last
+        one; counts it on time (stamped utime) or late (an older sample's); (tau, t_good)."""
+        tau, drained = tau_last, False
+        while True:
+            got = self._take(None, utime)
+            if got is not None:
+                tau, stamped, t_good = got
+                if stamped == utime:
+                    self.stats.on_time += 1
+                    return tau, t_good
+                self.stats.late += 1
+                continue
+            now = time.perf_counter()
+            if now - t_good > self.watchdog and not drained:  # what came while the arm was busy counts, once
+                drained = True
+                self.link.pending()
+                continue
+            if now - t_good > self.watchdog:
+                raise LinkFailure(f"watchdog: no valid command for {now - t_good:.3f} s "
+                                  f"(hardware.watchdog = {self.watchdog:g} s)")
+            if now >= until:  # the step's own time left
                 return tau, t_good
-            stats.late += 1
-            continue
-        now = time.perf_counter()
-        if now - t_good > watchdog and link.pending():  # what came while this side itself was busy counts
-            continue
-        if now - t_good > watchdog:
-            raise LinkFailure(f"watchdog: no valid command for {now - t_good:.3f} s (hardware.watchdog = {watchdog:g} s)")
-        if now >= until:  # the step's own time left
-            return tau, t_good
-        link.wait(min(until - now, t_good + watchdog - now))
+            self._stopped()
+            self.link.wait(min(until - now, t_good + self.watchdog - now))
 
 
-def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=None) -> int:
+def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=None, stop=None) -> int:
     """Answers the arm's samples over link with side (split.ControllerSide) up to sample n - 1, the
     newest that has come each time (in lockstep, each in turn; in real time, one that fell
     behind skips to the present, holding its last sample over the periods it missed); returns
-    n. Raises LinkFailure when the arm goes quiet (station_timeout, or STARTUP before its
-    first status) or another controller publishes on the command channel."""
-    mine = deque(maxlen=64)  # what this side sent, to tell another controller's commands from its own
-    wrenches, pending = {}, deque()  # a status waits here for its force-torque message
+    n. A status that is not one of this run's samples (status_problem) is refused in one line;
+    one whose force-torque message does not come is passed over once a later one is complete.
+    Raises LinkFailure when the arm goes quiet (station_timeout, or STARTUP before its first
+    status) or another controller publishes on the command channel, KeyboardInterrupt when stop
+    is requested."""
+    say = say or _to_stderr
+    period_us = round(side.period * 1e6)
+    mine = _Recent(1024)  # what this side sent and has not heard back, to tell another controller's from its own
+    wrenches, pending = _Recent(), deque()  # a status waits in pending for its force-torque message
     answered = -1
     limit = time.perf_counter() + STARTUP
     while answered < n - 1:
+        if stop is not None and stop.requested:
+            raise KeyboardInterrupt
         while link.inbox["command"]:
             _, data = link.inbox["command"].popleft()
-            if data not in mine:
+            if not mine.get(data):  # two copies of one controller send the same bytes: each is counted
                 stamp = lcmt_panda_command.decode(data).utime
                 raise LinkFailure(f"another controller publishes on {link.channels['command']} (a command stamped "
                                   f"{stamp} us that this one did not send): refusing to run beside it")
-        for _, data in list(link.inbox["force_torque"]):
+            mine[data] -= 1
+            if not mine[data]:
+                del mine[data]
+        for _, data in link.inbox["force_torque"]:
             msg = lcmt_force_torque.decode(data)
-            wrenches[msg.timestamp] = np.array([msg.tx, msg.ty, msg.tz, msg.fx, msg.fy, msg.fz])
+            wrenches[msg.timestamp] = wrench_of(msg)
         link.inbox["force_torque"].clear()
-        pending.extend(lcmt_panda_status.decode(data) for _, data in link.inbox["status"])
+        for _, data in link.inbox["status"]:
+            msg = lcmt_panda_status.decode(data)
+            why = status_problem(msg, period_us, last=n - 1)
+            if why is not None:
+                say(f"status refused: {why}")
+            elif msg.utime // period_us > answered and all(m.utime != msg.utime for m in pending):  # not sent again
+                pending.append(msg)
         link.inbox["status"].clear()
-        ready = []  # the statuses whose force-torque message has come, in order
-        while pending and (pending[0].utime in wrenches or round(pending[0].utime / (side.period * 1e6)) <= answered):
-            ready.append(pending.popleft())
-        ready = [msg for msg in ready if round(msg.utime / (side.period * 1e6)) > answered]  # not a status sent again
-        if ready:  # the newest only: a controller that fell behind skips to the present (real time)
-            msg = ready[-1]
-            k = round(msg.utime / (side.period * 1e6))
+        complete = [i for i, msg in enumerate(pending) if msg.utime in wrenches]
+        if complete:  # the newest only: a controller that fell behind skips to the present (real time)
+            for _ in range(complete[-1]):
+                wrenches.pop(pending.popleft().utime, None)
+            msg = pending.popleft()
+            k = msg.utime // period_us
             state = np.concatenate([msg.joint_position, msg.joint_velocity])
             tau = side.answer(k, state, wrenches.pop(msg.utime))
-            mine.append(link.publish("command", command_message(msg.utime, tau)))
+            data = link.publish("command", command_message(msg.utime, tau))
+            mine[data] = mine.get(data, 0) + 1
             answered = k
             limit = time.perf_counter() + station_timeout
-            for old in ready[:-1]:
-                wrenches.pop(old.utime, None)
+            pending = deque(m for m in pending if m.utime // period_us > answered)
         now = time.perf_counter()
         if now >= limit:
+            if pending:
+                raise LinkFailure(f"the status of {pending[0].utime} us came without its force-torque message "
+                                  f"(timestamp {pending[0].utime}) on {link.channels['force_torque']} within "
+                                  f"{station_timeout if answered >= 0 else STARTUP:g} s")
             if answered < 0:
                 raise LinkFailure(f"no station published on {link.channels['status']} within {STARTUP:.0f} s")
             raise LinkFailure(f"the station stopped: no status on {link.channels['status']} for {station_timeout:g} s "
                               f"after sample {answered}")
-        link.wait(limit - now)
+        link.wait(min(limit - now, 0.1))
     return answered + 1
 
 

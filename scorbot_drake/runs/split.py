@@ -20,6 +20,8 @@ there (`answer`), which is what the torque's hold latches at t_k in one process.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
@@ -28,14 +30,15 @@ from ..common.checks import ScenarioError
 from ..station.arm_link import CommandPort
 from ..station.builder import build_diagram
 from ..station.remote import check_split_task
-from ..station.sampling import control_period
+from ..station.sampling import TorqueMeasurement, control_period
 from ..task.reference import TaskReference
 from .simulate import collect_log, prepare
 
 
 def period_count(scenario, t_end: float) -> int:
-    """The number of control periods in t_end (at least one)."""
-    return max(1, round(t_end / control_period(scenario)))
+    """The number of control periods a split run of t_end lasts: t_end rounded up to a whole
+    period (at least one)."""
+    return max(1, math.ceil(t_end / control_period(scenario) - 1e-9))
 
 
 class ArmSide:
@@ -56,24 +59,30 @@ class ArmSide:
         self._hold_u = d.GetSubsystemByName("hold_actuation")
         self._port_context = self.port.GetMyMutableContextFromRoot(c)
         self.port.GetInputPort("command").FixValue(self._port_context, np.zeros(NUM_JOINTS))
+        self._measure = TorqueMeasurement(scenario.hardware, int(scenario.sensor.seed) + 1)
+        self.measured_torque = self._measure(np.zeros(NUM_JOINTS))
+        """The drive's measurement of the torque it applied over the last period (the status's
+        `joint_torque`)."""
         self.simulator.Initialize()
 
     @property
     def t(self) -> float:
         return self.k * self.period
 
-    def status(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def status(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Sample k: ([q_k; v_k] that the encoders hold, the wrench at D in D that its hold holds,
-        the torque the drive applied over the period that ends at t_k)."""
+        the torque the drive applied over the period that ends at t_k, and its measurement)."""
         c = self.context
         state = self._encoders.GetMyContextFromRoot(c).get_discrete_state(0).CopyToVector()
         wrench = self._hold_wrench.GetMyContextFromRoot(c).get_discrete_state(0).CopyToVector()
         applied = self._hold_u.GetMyContextFromRoot(c).get_discrete_state(0).CopyToVector()
-        return state, wrench, applied
+        return state, wrench, applied, self.measured_torque
 
     def apply(self, tau) -> None:
-        """The command of sample k: held from t_k on; advances to t_k+1."""
-        self.port.GetInputPort("command").FixValue(self._port_context, np.asarray(tau, float))
+        """The command of sample k: held from t_k on (and measured); advances to t_k+1."""
+        tau = np.asarray(tau, float)
+        self.port.GetInputPort("command").FixValue(self._port_context, tau)
+        self.measured_torque = self._measure(tau)
         self.k += 1
         self.simulator.AdvanceTo(self.t)
 

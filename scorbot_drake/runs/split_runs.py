@@ -31,7 +31,7 @@ from .out_dir import claimed
 from .provenance import provenance
 from .simulate import run_length, run_meta
 from .split import ArmSide, ControllerSide, period_count
-from .stops import StopRequest, raised_where
+from .stops import StopRequest, stopped_by
 from .wire_log import WireSamples, wire_log
 
 
@@ -54,23 +54,21 @@ def run_station(scenario, out_dir=None, realtime: bool = False, rate: float = 1.
 
 def _station(scenario, arm: ArmSide, n: int, out_path, realtime, rate, url, say) -> dict:
     samples, stats = WireSamples(), ArmStats()
-    link = Link(url, scenario.hardware.channel_suffix, reads=("command",))
     stop = StopRequest()
-    stop.install()
     wall0 = time.perf_counter()
     status, reason = "completed", ""
-    try:
-        with without_gc_pauses():
-            arm_loop(arm, link, n, samples, stats, effort_limits(arm.station.plant), scenario.hardware.watchdog,
-                     realtime=realtime, rate=rate, say=say, stop=stop)
-    except LinkFailure as e:  # the drive's safe stop: zero torque, the brakes on
-        status, reason = "failed", str(e)
-    except KeyboardInterrupt:
-        status, reason = "interrupted", f"interrupted by {stop.requested or 'the user (Ctrl-C)'}"
-    except Exception as e:  # a solver failure: keep what we have
-        status, reason = "failed", f"{type(e).__name__}: {e} ({raised_where(e)})"
-    finally:
-        stop.restore()
+    with Link(url, scenario.hardware.channel_suffix, reads=("command",)) as link:
+        stop.install()
+        try:
+            with without_gc_pauses():
+                arm_loop(arm, link, n, samples, stats, effort_limits(arm.station.plant), scenario.hardware.watchdog,
+                         realtime=realtime, rate=rate, say=say, stop=stop)
+        except LinkFailure as e:  # the drive's safe stop: zero torque, the brakes on
+            status, reason = "failed", str(e)
+        except (Exception, KeyboardInterrupt) as e:  # Ctrl-C, a signal, a solver's failure: keep what we have
+            status, reason = stopped_by(e, stop.requested)
+        finally:
+            stop.restore()
     wall = time.perf_counter() - wall0
     t_stop = arm.t
     if status == "failed" and reason.startswith(("watchdog", "a second controller", "no controller")):
@@ -80,18 +78,19 @@ def _station(scenario, arm: ArmSide, n: int, out_path, realtime, rate, url, say)
                    out_path)
 
 
-def link_figures(stats: ArmStats, published: int, realtime: bool, rate: float, period: float) -> dict:
-    """The link's figures (the module's docstring): round trip [ms], commands by fate."""
+def link_figures(stats: ArmStats, realtime: bool, rate: float, period: float) -> dict:
+    """The link's figures (the module's docstring): round trip [ms], commands by fate, and the
+    share of round trips within one period (of wall clock: period / rate in real time)."""
     rtt = np.asarray(stats.round_trip, float) * 1e3
     answered = stats.on_time + stats.late
     out = {"mode": "realtime" if realtime else "lockstep", "rate": rate if realtime else None,
-           "control_period": period, "samples_published": published, "commands_on_time": stats.on_time,
-           "commands_late": stats.late, "commands_missing": max(0, published - answered),
+           "control_period": period, "samples_published": stats.published, "commands_on_time": stats.on_time,
+           "commands_late": stats.late, "commands_missing": max(0, stats.published - answered),
            "deadline_misses": stats.deadline_misses, "commands_refused": dict(stats.refused)}
     if rtt.size:
+        wall_period = period / rate if realtime else period
         out.update(round_trip_p50_ms=float(np.percentile(rtt, 50)), round_trip_p99_ms=float(np.percentile(rtt, 99)),
-                   round_trip_max_ms=float(rtt.max()),
-                   within_one_period=float(np.mean(rtt <= 1e3 * period / rate)))
+                   round_trip_max_ms=float(rtt.max()), within_one_period=float(np.mean(rtt <= 1e3 * wall_period)))
     return out
 
 
@@ -109,7 +108,7 @@ def _finish(scenario, arm, samples, stats, end, wall, realtime, rate, out_path) 
     if len(truth["t"]):
         plant = compute_metrics(truth, scenario)
         metrics["plant"] = {key: plant[key] for key in ("eps_s", "eps_lambda") if key in plant}
-    metrics["link"] = link_figures(stats, len(samples), realtime, rate, arm.period)
+    metrics["link"] = link_figures(stats, realtime, rate, arm.period)
     metrics["paper_figures_apply"] = False
     metrics["paper_figures_note"] = "a split run: measured on the wire's samples (docs/hardware-interface.md)"
     log.update({f"sim.{name}": value for name, value in truth.items() if name in _TRUTH})
@@ -133,16 +132,26 @@ def write_run_folder(out_path: Path, scenario, log: dict, metrics: dict) -> None
 def run_control(scenario, controller="neural", duration: float | None = None, lcm_url: str | None = None,
                 station_timeout: float = 1.0, say=None) -> int:
     """The controller behind the wire for the task (or its first `duration` s); the samples it
-    answered. Raises LinkFailure when the station goes or another controller is on the wire."""
+    answered. Raises LinkFailure when the wire cannot be opened, the station goes or another
+    controller is on the wire, KeyboardInterrupt on Ctrl-C or a stop signal."""
     scenario, t_end = _scenario_and_length(scenario, duration)
+    if not (station_timeout > 0 and np.isfinite(station_timeout)):
+        raise ScenarioError(f"station_timeout = {station_timeout!r} is out of range: allowed a number of seconds > 0")
     if isinstance(controller, str):
         check_controller_spec(controller)
-    side = ControllerSide(scenario, controller)
-    link = Link(lcm_url or scenario.hardware.lcm_url, scenario.hardware.channel_suffix,
-                reads=("status", "force_torque", "command"))
-    with without_gc_pauses():
-        return controller_loop(side, link, period_count(scenario, t_end), station_timeout,
-                               say or (lambda line: print(line, file=sys.stderr)))
+    with Link(lcm_url or scenario.hardware.lcm_url, scenario.hardware.channel_suffix,
+              reads=("status", "force_torque", "command")) as link:  # opened first: a wrong URL says so at once
+        side = ControllerSide(scenario, controller)
+        stop = StopRequest()
+        stop.install()
+        try:
+            with without_gc_pauses():
+                return controller_loop(side, link, period_count(scenario, t_end), station_timeout,
+                                       say or (lambda line: print(line, file=sys.stderr)), stop=stop)
+        except KeyboardInterrupt:
+            raise KeyboardInterrupt(f"interrupted by {stop.requested or 'Ctrl-C'}") from None
+        finally:
+            stop.restore()
 
 
 __all__ = ["link_figures", "run_control", "run_station", "write_run_folder"]

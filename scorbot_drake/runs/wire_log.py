@@ -1,10 +1,12 @@
 """A run's log as the wire carries it: what an arm, simulated or real, reports (wire.py).
 
 `WireSamples` gathers sample k of each control period: its time t_k, the status's q_k and v_k,
-the force-torque message's wrench at D in D, and the torque commanded for it. `wire_log` turns
-them into a log with the signal names of a simulated run (`plant_state`, `lambda`, `F_E`,
-`wrench_D_W`, `reference.*`, `controller.actuation`, `t`): the wrench split at the encoders' pose
-as the controller splits it (wrench_split.py), the reference the scenario's task sampled at t_k (the controller's table).
+the force-torque message's wrench at D in D, and the torque applied for it with the drive's
+measurement of that torque. `wire_log` turns them into a log with the signal names of a
+simulated run (`plant_state`, `lambda`, `F_E`, `wrench_D_W`, `reference.*`,
+`controller.actuation`, `t`, and an excitation run's `measured.tau`): the wrench split at the
+encoders' pose as the controller splits it (wrench_split.py), the reference the scenario's task
+sampled at t_k (the controller's table).
 So the station's run folder and one imported from an LCM log (import_lcm.py) are measured by the
 same figures, computed the same way.
 """
@@ -26,13 +28,16 @@ class WireSamples:
     """Sample k of each period, appended in order (the module's docstring)."""
 
     def __init__(self):
-        self.t, self.state, self.wrench, self.command = [], [], [], []
+        self.t, self.state, self.wrench, self.command, self.measured = [], [], [], [], []
 
-    def add(self, t: float, state, wrench_D, command) -> None:
+    def add(self, t: float, state, wrench_D, command, measured) -> None:
+        """Sample k: t_k, [q_k; v_k], the wrench at D in D, the torque applied over [t_k, t_k+1)
+        and the drive's measurement of it (status k+1's joint_torque_desired and joint_torque)."""
         self.t.append(float(t))
         self.state.append(np.asarray(state, float).copy())
         self.wrench.append(np.asarray(wrench_D, float).copy())
         self.command.append(np.asarray(command, float).copy())
+        self.measured.append(np.asarray(measured, float).copy())
 
     def __len__(self) -> int:
         return len(self.t)
@@ -53,7 +58,8 @@ def wire_log(samples: WireSamples, scenario, task: TaskReference | None = None) 
     source = ReferenceSource(scenario, task or TaskReference(scenario), period=T, lead=0)
     rows = np.array([source.sample(round(tk / T)) for tk in t]).reshape(n, REFERENCE.size)
     log = {"t": t, "plant_state": state,
-           "controller.actuation": np.asarray(samples.command, float).reshape(n, NUM_JOINTS)}
+           "controller.actuation": np.asarray(samples.command, float).reshape(n, NUM_JOINTS),
+           "measured.tau": np.asarray(samples.measured, float).reshape(n, NUM_JOINTS)}
     for name, _ in READING:
         log[name] = reading[:, READING[name]]
     for name, size in REFERENCE:

@@ -45,7 +45,8 @@ class HardwareConfig:
     """First-order low-pass of the encoder velocity estimate [Hz]; 0 is off."""
     torque_noise_std: float = 0.0
     """The drive's torque measurement (a real arm's comes from motor current): Gaussian noise
-    [N m] on the torque an excitation run logs as measured (`measured.tau`, ident/excite.py)."""
+    [N m] on the torque an excitation run logs as measured (`measured.tau`, ident/excite.py)
+    and on the split arm's status `joint_torque` (TorqueMeasurement)."""
     torque_bias: list[float] = field(default_factory=lambda: [0.0] * NUM_JOINTS)
     """A constant error of that measurement per joint [N m]."""
     lcm_url: str = "udpm://239.255.76.67:7667?ttl=0"
@@ -111,9 +112,25 @@ class EncoderSampler(LeafSystem):
         discrete_state.get_mutable_vector(self._x).SetFromVector(np.concatenate([q, v]))
 
 
+class TorqueMeasurement:
+    """The drive's torque measurement (a real arm's comes from motor current): the torque applied
+    plus `hardware.torque_bias` plus Gaussian noise of `hardware.torque_noise_std`, from a
+    generator of its own (seed: an int or a sequence of them)."""
+
+    def __init__(self, config: HardwareConfig, seed):
+        self.bias = np.asarray(config.torque_bias, float)
+        self.std = float(config.torque_noise_std)
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, tau) -> np.ndarray:
+        """The measurement of tau (5, or rows of 5: one draw per element, in order)."""
+        tau = np.asarray(tau, float)
+        return tau + self.bias + (self.rng.normal(0.0, self.std, tau.shape) if self.std > 0 else 0.0)
+
+
 def control_period(scenario) -> float:
     """T of the scenario's hardware mode (0: the controller sees the plant at every step)."""
     return float(scenario.hardware.control_period)
 
 
-__all__ = ["EncoderSampler", "HardwareConfig", "control_period", "count_sizes", "quantise"]
+__all__ = ["EncoderSampler", "HardwareConfig", "TorqueMeasurement", "control_period", "count_sizes", "quantise"]

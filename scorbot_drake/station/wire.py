@@ -13,8 +13,9 @@ utime = k T 1e6, from 0).
 
 A command is applied only after `CommandGate` has checked it: its decoding, its joint count, its
 control mode, every torque finite and within the drive's limit, and its utime the one the arm
-waits for (neither older than the last applied, nor the same again). A command that fails is
-never applied; the gate counts it by reason and says in one line what was wrong.
+waits for (neither older than the last applied, nor the same again, nor newer than the newest
+status). A command that fails is never applied; the gate counts it by reason and says in one
+line what was wrong. The controller checks each status as well (`status_problem`).
 """
 
 from __future__ import annotations
@@ -82,6 +83,24 @@ def wrench_of(msg: lcmt_force_torque) -> np.ndarray:
     return np.array([msg.tx, msg.ty, msg.tz, msg.fx, msg.fy, msg.fz])
 
 
+def status_problem(msg: lcmt_panda_status, period_us: int, last: int | None = None) -> str | None:
+    """What makes a status not one of the run's samples, in one line, or None: its joint count, a
+    value not finite, a utime off the control period's grid (period_us), or past the run's last
+    sample (`last`: a clock other than the task's)."""
+    if msg.num_joints != NUM_JOINTS or len(msg.joint_position) != NUM_JOINTS or len(msg.joint_velocity) != NUM_JOINTS:
+        return f"joint count: {msg.num_joints} joints, allowed {NUM_JOINTS}"
+    for name in ("joint_position", "joint_velocity"):
+        for i, x in enumerate(getattr(msg, name)):
+            if not math.isfinite(x):
+                return f"not finite: {name}[{i}] ({JOINT_NAMES[i]}) is {x}"
+    if msg.utime < 0 or msg.utime % period_us:
+        return (f"utime off the period's grid: {msg.utime} us, allowed k * {period_us} us from 0 "
+                "(hardware.control_period; utime is the task's clock, not the wall's)")
+    if last is not None and msg.utime // period_us > last:
+        return f"utime past the run's end: {msg.utime} us, the last sample is of {last * period_us} us"
+    return None
+
+
 def command_message(utime: int, tau) -> lcmt_panda_command:
     """A torque command stamped with the utime of the status it answers."""
     msg = lcmt_panda_command()
@@ -104,15 +123,17 @@ class CommandGate:
     last_utime: int | None = None
     rejected: Counter = field(default_factory=Counter)
 
-    def check(self, data: bytes, expected_utime: int | None = None) -> tuple[np.ndarray | None, str | None]:
+    def check(self, data: bytes, expected_utime: int | None = None,
+              newest_utime: int | None = None) -> tuple[np.ndarray | None, str | None]:
         """(tau, None) for a command to apply, else (None, why): one line naming what was wrong.
-        expected_utime: the sample the arm waits for (lockstep), or None (the newest wins)."""
-        tau, why = self._check(data, expected_utime)
+        expected_utime: the sample the arm waits for (lockstep), or None (the newest wins);
+        newest_utime: the newest status published (a command stamped later answers none)."""
+        tau, why = self._check(data, expected_utime, newest_utime)
         if why is not None:
             self.rejected[why.split(":")[0]] += 1
         return tau, why
 
-    def _check(self, data: bytes, expected: int | None):
+    def _check(self, data: bytes, expected: int | None, newest: int | None):
         try:
             msg = lcmt_panda_command.decode(data)
         except Exception as e:  # not the message at all
@@ -132,6 +153,8 @@ class CommandGate:
             return None, f"repeated utime: {msg.utime} us is the last applied command's"
         if self.last_utime is not None and msg.utime < self.last_utime:
             return None, f"stale utime: {msg.utime} us is older than the last applied command's {self.last_utime} us"
+        if newest is not None and msg.utime > newest:
+            return None, f"future utime: {msg.utime} us, the newest status is of {newest} us"
         if expected is not None and msg.utime != expected:
             return None, f"unexpected utime: {msg.utime} us, the arm waits for the command of {expected} us"
         self.last_utime = msg.utime
