@@ -1,10 +1,13 @@
-"""Identification's model (scorbot_drake/ident/model.py, base.py).
+"""Identification's model (scorbot_drake/ident/model.py, base.py) and its estimate's data
+(estimate.py).
 
 Pinned: tau = Y theta equals Drake's inverse dynamics (with the reflected rotor inertia) plus the
 plant's joint friction to 1e-9 on random states; the base parameters reproduce Y theta exactly
 on other states, their regressor is well conditioned there (no combination left that the torques
 cannot tell apart), and a parameter the torques never see (the base's turret inertia about x) is
-in none of them.
+in none of them. A log identify cannot use (too short, too coarse for the low-pass, without
+torques) or a joint that never moves is named in one line; the standard deviations hold for the
+correlated residuals the low-pass leaves.
 """
 
 import numpy as np
@@ -51,7 +54,7 @@ def test_the_base_parameters_reproduce_the_torques_and_are_well_conditioned(scen
     base = arm_base_parameters(scenario)
     W = ArmRegressor(scenario).stack(*random_states(scenario, 100, seed=11))
     theta = prior_parameters(scenario)
-    assert 30 <= base.count < NUM_PARAMETERS
+    assert base.count == 42  # of 65 (docs/identification.md)
     assert np.max(np.abs(W @ theta - base.columns(W) @ base.of(theta))) < 1e-9
     other = prior_parameters(scenario) * np.random.default_rng(5).uniform(0.5, 1.5, NUM_PARAMETERS)
     assert np.max(np.abs(W @ other - base.columns(W) @ base.of(other))) < 1e-9  # any theta, not only the prior
@@ -164,3 +167,70 @@ def test_the_command_line_excites_identifies_and_writes_a_report_chromium_shows(
                  ["--scenario", str(yaml)]):  # the identified arm as the model and the simulated arm
         assert main(["simulate", "--duration", "0.3", "--quiet", "--out", str(tmp_path / f"run{len(args)}"),
                      "--no-report", *args]) == 0
+
+
+def _run_folder(path, t, q, tau):
+    from scorbot_drake.runs.checkpoint import atomic_savez
+
+    path.mkdir(parents=True)
+    atomic_savez(path / "log.npz", t=t, plant_state=np.hstack([q, np.zeros_like(q)]), **{"controller.actuation": tau})
+    return path
+
+
+@pytest.mark.parametrize("case, message", [
+    ("short", r"0.90 s of log leaves 0 samples once 0.5 s is dropped at each end; allowed 50 or more"),
+    ("coarse", r"a sample every 0.1 s \(10 Hz\); the low-pass at 8 Hz needs 20 Hz or more"),
+    ("no torque", r"no joint torques logged \(measured.tau, actuation or controller.actuation\)"),
+])
+def test_a_log_identify_cannot_use_is_named(tmp_path, scenario, case, message):
+    from scorbot_drake.ident.estimate import samples_of
+
+    dt, length = (0.1, 5.0) if case == "coarse" else (0.001, 0.9 if case == "short" else 3.0)
+    t = np.arange(0.0, length, dt)
+    q = 0.1 * np.sin(np.outer(t, [1, 2, 3, 4, 5]))
+    folder = _run_folder(tmp_path / "run", t, q, np.zeros_like(q))
+    if case == "no torque":
+        np.savez(folder / "log.npz", t=t, plant_state=np.hstack([q, q]))
+    with pytest.raises(ValueError, match=message):
+        samples_of(folder, scenario)
+
+
+def test_a_joint_that_never_moves_is_named_and_nothing_is_estimated(scenario):
+    from scorbot_drake.ident.estimate import Samples, least_squares
+
+    q, v, a = random_states(scenario, 400, seed=4)
+    v[:, 3], a[:, 3] = 0.0, 0.0  # the wrist's pitch held still
+    tau = ArmRegressor(scenario).stack(q, v, a) @ prior_parameters(scenario)
+    with pytest.raises(ValueError, match=r"move the wrist_pitch joint\(s\) too little"):
+        least_squares(ArmRegressor(scenario), arm_base_parameters(scenario), Samples(q, v, a, tau.reshape(-1, 5)))
+
+
+def test_the_standard_deviations_hold_for_residuals_the_low_pass_made_alike():
+    """200 fits of y = X beta + e, e low-passed white noise (what the filter leaves of a sensor's
+    noise): each estimate falls within 2 of its Newey-West standard deviations 90 to 93% of the
+    time (95% the ideal; Bartlett's weights leave a little out), within 2 of the
+    independent-residual ones (half as large) 61 to 65%."""
+    from scorbot_drake.ident.estimate import (
+        CUTOFF,
+        ROW_PERIOD,
+        butterworth,
+        newey_west_std,
+    )
+
+    rng = np.random.default_rng(7)
+    n, p = 400, 3
+    t = np.arange(n) * ROW_PERIOD
+    X = np.column_stack([np.sin(2 * np.pi * 0.3 * np.repeat(t, 5) + k) for k in range(p)]) + 0.1
+    beta = np.array([1.0, -2.0, 0.5])
+    lags = int(np.ceil(1.0 / (CUTOFF * ROW_PERIOD)))
+    within_nw, within_iid = np.zeros(p), np.zeros(p)
+    for _ in range(200):
+        e = butterworth(rng.normal(size=(10 * n, 5)), ROW_PERIOD / 10)[::10].reshape(-1)  # low-passed, then sampled
+        y = X @ beta + e
+        b, *_ = np.linalg.lstsq(X, y, rcond=None)
+        r = y - X @ b
+        iid = np.sqrt(np.diag(np.linalg.inv(X.T @ X)) * (r @ r) / (len(y) - p))
+        within_nw += np.abs(b - beta) < 2 * newey_west_std(X, r, lags)
+        within_iid += np.abs(b - beta) < 2 * iid
+    assert np.all((0.88 <= within_nw / 200) & (within_nw / 200 <= 1.0)), within_nw
+    assert np.all(within_iid / 200 < 0.8), within_iid

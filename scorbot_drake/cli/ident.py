@@ -44,8 +44,8 @@ def _cmd_excite(args) -> int:
 def _cmd_identify(args) -> int:
     from ..ident.identify import run_identify
 
-    scenario = with_overrides(load_scenario(args.scenario), args.set) if args.scenario else None
-    m = run_identify(args.runs, args.out, scenario=scenario, validate=args.validate)
+    scenario = load_scenario(args.scenario) if args.scenario else None
+    m = run_identify(args.runs, args.out, scenario=scenario, validate=args.validate, overrides=args.set)
     print(f"identified {m['base_parameter_count']} base parameters from {m['samples']} samples; the consistent "
           f"estimate by {m['solver']} in {m['solve_time']:.3f} s")
     for run, errors in m["torque_rms_error_percent"].items():

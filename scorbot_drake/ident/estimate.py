@@ -2,18 +2,23 @@
 physically consistent estimate of all 65.
 
 **The data** (`samples_of`): from a run folder, the joint angles (`measured.q` where the run
-logged the sensors' view, else `plant_state`) and the torque (`measured.tau`, else
+logged the sensors' view, else `plant_state`) and the torque (`measured.tau`, the drive's
+measurement, else `actuation`, what drove the plant in a phased task, else
 `controller.actuation`). Both are low-passed alike, without phase (a second-order Butterworth
 run forward and backward, cut-off `CUTOFF` = 8 Hz: sixteen times the excitation's highest
 harmonic; lower, the dry friction's step at a reversal is smeared, higher, the encoders' steps
 differentiated twice bias the inertias low), the angles then differentiated twice by central
-differences; the ends (`TRIM`) are dropped and every `DECIMATE`-th sample kept. Where the tool
-touches (|wrench_D_W| logged above 0.5 N) the contact's joint torques J_D^T F are added back:
+differences; the ends (`TRIM`) are dropped and a sample kept every `ROW_PERIOD`. Where the tool
+touches (|wrench_D_W|'s force logged above `CONTACT`) the contact's joint torques J_D^T F are
+added back:
 Y theta = tau_motor + J_D^T F, F the environment's wrench on the tool at D.
 
 **Least squares**: beta minimising the residual, each joint's rows weighted by the inverse of its
 residual's spread in a first, unweighted fit, a joint's equation left out where the joint
-reverses (|qdot_j| < REVERSAL); the standard deviations from (W^T S^-1 W)^-1.
+reverses (|qdot_j| < REVERSAL). The standard deviations are Newey and West's (Econometrica 1987):
+the low-pass makes neighbouring rows' residuals alike, over about 1 / CUTOFF, so the covariance
+sums the residuals' products over that many lags (Bartlett weights) instead of taking them
+independent, which would understate it several-fold.
 
 **Physically consistent**: theta (65) minimising |W theta - tau|^2 (weighted as above) plus a pull
 toward the prior, subject to each link's pseudo-inertia [[tr(I)/2 1 - I, h], [h^T, m]] being
@@ -31,18 +36,20 @@ from pathlib import Path
 
 import numpy as np
 
-from ..common.arm import NUM_JOINTS, TOOL_TIP_FRAME
+from ..common.arm import JOINT_NAMES, NUM_JOINTS
 from ..control.adaptive import N_PER_LINK
-from ..model.world import make_arm_plant
+from ..model.world import make_arm_plant, tip_frame_name
 from .base import BaseParameters
 from .model import COULOMB, NUM_PARAMETERS, ROTOR, VISCOUS, ArmRegressor
 
 CUTOFF = 8.0
-"""The zero-phase low-pass's cut-off [Hz] (docs/identification.md: 5 to 10 Hz fit best)."""
+"""The zero-phase low-pass's cut-off [Hz] (docs/identification.md: 8 to 10 Hz fit best)."""
 TRIM = 0.5
 """What is dropped at each end of a log [s] (the filter's start and end)."""
-DECIMATE = 10
-"""Every how many samples one is kept."""
+ROW_PERIOD = 0.01
+"""A sample kept every so many seconds [s] (every tenth of a 1 ms log)."""
+MIN_ROWS = 50
+"""The fewest samples a log must leave after its ends are dropped."""
 CONTACT = 2.0
 """|wrench_D_W|'s force [N] above which the contact's torques are added back (below it, in the
 air, the tared sensor reads the tool's own inertia, some tenths of a newton)."""
@@ -95,7 +102,7 @@ def contact_torques(scenario, q: np.ndarray, wrench_D_W: np.ndarray) -> np.ndarr
     context = plant.CreateDefaultContext()
     from pydrake.multibody.tree import JacobianWrtVariable
 
-    frame, world = plant.GetFrameByName(TOOL_TIP_FRAME), plant.world_frame()
+    frame, world = plant.GetFrameByName(tip_frame_name(scenario)), plant.world_frame()  # D, where the wrench is
     out = np.zeros((len(q), NUM_JOINTS))
     for k in np.flatnonzero(np.linalg.norm(wrench_D_W[:, 3:], axis=1) > CONTACT):
         plant.SetPositions(context, q[k])
@@ -105,27 +112,37 @@ def contact_torques(scenario, q: np.ndarray, wrench_D_W: np.ndarray) -> np.ndarr
 
 
 def samples_of(run_dir, scenario) -> Samples:
-    """The samples of a run folder (the module's docstring)."""
+    """The samples of a run folder (the module's docstring). Raises ValueError naming what the
+    log lacks: a signal, samples enough, a rate the low-pass fits."""
     from ..runs.run_folder import load_run
 
     log = load_run(Path(run_dir))
+    where = f"run folder '{run_dir}'"
+    angles = next((k for k in ("measured.q", "plant_state") if k in log), None)
+    torque = next((k for k in ("measured.tau", "actuation", "controller.actuation") if k in log), None)
+    if "t" not in log or angles is None:
+        raise ValueError(f"{where}: no joint angles logged (measured.q or plant_state, with t)")
+    if torque is None:
+        raise ValueError(f"{where}: no joint torques logged (measured.tau, actuation or controller.actuation)")
     t = np.asarray(log["t"], float)
-    if len(t) < 10:
-        raise ValueError(f"run folder '{run_dir}': {len(t)} samples, too few to identify from")
+    if len(t) < 3:
+        raise ValueError(f"{where}: {len(t)} samples, too few to identify from")
     dt = float(np.median(np.diff(t)))
-    q = np.asarray(log["measured.q"] if "measured.q" in log else log["plant_state"][:, :NUM_JOINTS], float)
-    if "measured.tau" in log:
-        tau = np.asarray(log["measured.tau"], float)
-    elif "controller.actuation" in log:
-        tau = np.asarray(log["controller.actuation"], float)
-    else:
-        raise ValueError(f"run folder '{run_dir}': no joint torques logged (controller.actuation or measured.tau)")
+    if not CUTOFF * dt < 0.4:
+        raise ValueError(f"{where}: a sample every {dt:g} s ({1 / dt:.3g} Hz); the low-pass at {CUTOFF:g} Hz needs "
+                         f"{CUTOFF / 0.4:g} Hz or more (log_period, hardware.control_period)")
+    keep = np.flatnonzero((t >= t[0] + TRIM) & (t <= t[-1] - TRIM))[::max(1, round(ROW_PERIOD / dt))]
+    if len(keep) < MIN_ROWS:
+        raise ValueError(f"{where}: {t[-1] - t[0]:.2f} s of log leaves {len(keep)} samples once {TRIM:g} s is dropped "
+                         f"at each end; allowed {MIN_ROWS} or more (a log of {2 * TRIM + MIN_ROWS * ROW_PERIOD:g} s "
+                         "or longer)")
+    q = np.asarray(log[angles], float)[:, :NUM_JOINTS]
+    tau = np.asarray(log[torque], float)
     if "wrench_D_W" in log:
         tau = tau + contact_torques(scenario, q, np.asarray(log["wrench_D_W"], float))
     qf, tf = butterworth(q, dt), butterworth(tau, dt)
     qdot = np.gradient(qf, dt, axis=0)
     qddot = np.gradient(qdot, dt, axis=0)
-    keep = np.flatnonzero((t >= t[0] + TRIM) & (t <= t[-1] - TRIM))[::DECIMATE]
     return Samples(qf[keep], qdot[keep], qddot[keep], tf[keep], str(run_dir))
 
 
@@ -160,14 +177,35 @@ def least_squares(regressor: ArmRegressor, base: BaseParameters, data: Samples) 
     weights (for `consistent`; 0 for a joint's equation around its reversals, REVERSAL)."""
     Wb = base.columns(regressor.stack(data.q, data.qdot, data.qddot))
     tau = data.tau.reshape(-1)
-    used = (np.abs(data.qdot) >= REVERSAL).reshape(-1).astype(float)
+    moving = np.abs(data.qdot) >= REVERSAL
+    still = [JOINT_NAMES[j] for j in range(NUM_JOINTS) if moving[:, j].sum() < base.count / NUM_JOINTS]
+    if still:
+        raise ValueError(f"the runs move the {', '.join(still)} joint(s) too little (|qdot| >= {REVERSAL:g} rad/s at "
+                         "too few samples) to identify their friction and inertia: an excitation moves every joint")
+    used = moving.reshape(-1).astype(float)
     beta0, *_ = np.linalg.lstsq(Wb * used[:, None], tau * used, rcond=None)
     w = _weights(Wb, tau, beta0) * used
-    beta, *_ = np.linalg.lstsq(Wb * w[:, None], tau * w, rcond=None)
+    X = Wb * w[:, None]
+    rank = np.linalg.matrix_rank(X)
+    if rank < base.count:
+        raise ValueError(f"the runs excite {rank} of the {base.count} base parameters: more motion, or another "
+                         "excitation (`scorbot-drake excite`)")
+    beta, *_ = np.linalg.lstsq(X, tau * w, rcond=None)
     r = (Wb @ beta - tau) * w
-    dof = max(1, int(used.sum()) - len(beta))
-    cov = (r @ r / dof) * np.linalg.inv((Wb * w[:, None]).T @ (Wb * w[:, None]))
-    return Estimate(beta, np.sqrt(np.diag(cov))), w
+    return Estimate(beta, newey_west_std(X, r, lags=math.ceil(1.0 / (CUTOFF * ROW_PERIOD)))), w
+
+
+def newey_west_std(X: np.ndarray, r: np.ndarray, lags: int) -> np.ndarray:
+    """The standard deviations of least squares' X beta = y from its residuals r, the rows of one
+    sample (NUM_JOINTS each) together, correlated over up to `lags` samples (Bartlett weights)."""
+    g = (X * r[:, None]).reshape(-1, NUM_JOINTS, X.shape[1]).sum(axis=1)  # each sample's score
+    S = g.T @ g
+    for lag in range(1, min(lags, len(g) - 1) + 1):
+        C = g[lag:].T @ g[:-lag]
+        S += (1.0 - lag / (lags + 1.0)) * (C + C.T)
+    A = np.linalg.inv(X.T @ X)
+    dof = len(g) * NUM_JOINTS / max(1.0, len(g) * NUM_JOINTS - X.shape[1])
+    return np.sqrt(np.maximum(np.diag(A @ S @ A), 0.0) * dof)
 
 
 def pseudo_inertia(phi) -> np.ndarray:
@@ -230,5 +268,5 @@ def pseudo_inertia_eigenvalues(theta, known=None) -> list[list[float]]:
             for i in range(ROTOR.start // N_PER_LINK)]
 
 
-__all__ = ["CUTOFF", "DECIMATE", "TRIM", "Estimate", "Samples", "butterworth", "consistent", "contact_torques",
-           "join", "least_squares", "prediction_errors", "pseudo_inertia", "pseudo_inertia_eigenvalues", "samples_of"]
+__all__ = ["CUTOFF", "MIN_ROWS", "ROW_PERIOD", "TRIM", "Estimate", "Samples", "butterworth", "consistent", "contact_torques",
+           "join", "least_squares", "newey_west_std", "prediction_errors", "pseudo_inertia", "pseudo_inertia_eigenvalues", "samples_of"]

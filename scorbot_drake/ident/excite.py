@@ -12,6 +12,7 @@ excitation is).
 
 from __future__ import annotations
 
+import copy
 import json
 from pathlib import Path
 
@@ -48,7 +49,7 @@ def run_excite(scenario, out_dir, periods: int = 2, excitation: FourierExcitatio
                tries: int = 100, refine: int = 300, duration: float | None = None, progress: bool = False) -> dict:
     """Designs (or takes) an excitation, runs `periods` of it (or `duration` s), writes out_dir;
     returns the metrics."""
-    scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else validate(scenario)
+    scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else validate(copy.deepcopy(scenario))
     scenario.checks.max_contact_loss = 0.0  # free space: no contact to lose
     scenario.hardware.control_period = 0.0  # the measured signals are made from the log (`measured`)
     excitation = excitation or design_excitation(scenario, seed=seed, tries=tries, refine=refine)

@@ -10,7 +10,8 @@ prior. DIR gets:
   held-out `--validate` ones) and per joint the RMS torque prediction error in % of the RMS
   torque, of the least squares, the consistent estimate and the prior;
 - identified.urdf (the consistent estimate: estimate.py, urdf.py) and identified.yaml, the
-  scenario keys that use it (`robot.urdf`, `joint_friction.*`);
+  scenario identified with the keys that use it (`robot.urdf`, `joint_friction.*`) set, a
+  scenario of its own (`--scenario DIR/identified.yaml`);
 - measured_vs_predicted.png: the torques of the first held-out run against both models'.
 """
 
@@ -25,7 +26,7 @@ from ..common.arm import NUM_JOINTS
 from ..common.checks import ScenarioError
 from ..control.adaptive import LINK_BODIES
 from ..runs.checkpoint import atomic_write_text
-from ..runs.out_dir import check_out_dir
+from ..runs.out_dir import claimed
 from ..runs.run_folder import load_run, logged_scenario
 from ..station.friction import JointFrictionConfig
 from .base import arm_base_parameters
@@ -50,23 +51,29 @@ def _scenario_of(run_dir):
     return scenario
 
 
-def run_identify(run_dirs, out_dir, scenario=None, validate=(), pull: float = 1e-6) -> dict:
-    """Identifies from run_dirs, checks on validate, writes out_dir (the module's docstring)."""
+def run_identify(run_dirs, out_dir, scenario=None, validate=(), pull: float = 1e-6, overrides=()) -> dict:
+    """Identifies from run_dirs, checks on validate, writes out_dir (the module's docstring).
+    overrides: KEY=VALUE over the scenario (given, or the first run's)."""
     from ..model.world import make_arm_plant
+    from ..scenario.schema import with_overrides
 
     if not run_dirs:
         raise ScenarioError("identify needs one run folder or more")
-    out = Path(out_dir)
-    check_out_dir(out)
-    scenario = scenario or _scenario_of(run_dirs[0])
+    scenario = with_overrides(scenario or _scenario_of(run_dirs[0]), overrides)
     regressor, base = ArmRegressor(scenario), arm_base_parameters(scenario)
     prior = plant_parameters(make_arm_plant(scenario), JointFrictionConfig())
     try:
         data = join([samples_of(d, scenario) for d in run_dirs])
         held_out = {str(d): samples_of(d, scenario) for d in validate}
+        ls, weights = least_squares(regressor, base, data)
     except ValueError as e:
         raise ScenarioError(str(e)) from None
-    ls, weights = least_squares(regressor, base, data)
+    with claimed(out_dir) as out:
+        return _identified(scenario, regressor, base, prior, data, held_out, ls, weights, pull, out,
+                           run_dirs, validate)
+
+
+def _identified(scenario, regressor, base, prior, data, held_out, ls, weights, pull, out, run_dirs, validate):
     known = {len(LINK_BODIES) - 1: tool_about_flange(scenario)}  # the tool, for which the sensor is tared
     sdp = consistent(regressor, base, data, prior, weights, pull, known)
     models = {"least_squares": lambda W: base.columns(W) @ ls.beta, "consistent": lambda W: W @ sdp.theta,
@@ -84,24 +91,25 @@ def run_identify(run_dirs, out_dir, scenario=None, validate=(), pull: float = 1e
         "solver": sdp.solver, "solve_time": sdp.solve_time, "torque_rms_error_percent": errors,
     }
     write_identified(scenario, sdp.theta, out / "identified.urdf")
-    friction = {"viscous": sdp.theta[VISCOUS].tolist(), "coulomb": sdp.theta[COULOMB].tolist()}
-    atomic_write_text(out / "identified.yaml", _yaml(out / "identified.urdf", friction, scenario))
+    atomic_write_text(out / "identified.yaml", _yaml(out / "identified.urdf", sdp.theta, scenario))
     atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
     if held_out:
         _plot(out / "measured_vs_predicted.png", regressor, next(iter(held_out.values())), models)
     return metrics
 
 
-def _yaml(urdf: Path, friction: dict, scenario) -> str:
-    """The scenario keys that make the identified arm the model (and the simulated arm)."""
-    from ..scenario.schema import SCENARIO_DIR
+def _yaml(urdf: Path, theta, scenario) -> str:
+    """The scenario identified, its model (and simulated arm) the identified one."""
+    import copy
 
-    fmt = ", ".join
-    base = scenario.name if (SCENARIO_DIR / f"{scenario.name}.yaml").is_file() else "paper"
-    return (f"# The identified arm: `base: THIS_FILE` in a scenario, or these keys in one's own.\n"
-            f"base: {base}\nrobot:\n  urdf: {urdf.resolve()}\n"
-            f"joint_friction:\n  viscous: [{fmt(f'{x:.6g}' for x in friction['viscous'])}]\n"
-            f"  coulomb: [{fmt(f'{x:.6g}' for x in friction['coulomb'])}]\n")
+    from ..scenario.schema import dump_scenario
+
+    s = copy.deepcopy(scenario)
+    s.robot.urdf, s.robot.plant_urdf = str(urdf.resolve()), ""
+    s.joint_friction.viscous = [float(f"{x:.6g}") for x in theta[VISCOUS]]
+    s.joint_friction.coulomb = [float(f"{x:.6g}") for x in theta[COULOMB]]
+    return ("# The identified arm: `--scenario THIS_FILE`, `base: THIS_FILE` in a scenario, or its robot.urdf\n"
+            "# and joint_friction keys in one's own.\n" + dump_scenario(s))
 
 
 def _plot(path: Path, regressor, data, models) -> None:

@@ -42,6 +42,9 @@ def _inertial_of(phi) -> tuple[float, np.ndarray, np.ndarray]:
 
 def _set_inertial(link: ET.Element, phi) -> None:
     m, c, I = _inertial_of(phi)
+    if not m > 0:
+        raise ValueError(f"link {link.get('name')}: identified mass {m:.3g} kg, allowed > 0 (a link the runs do not "
+                         "load: a prior with its mass, a larger pull, or more motion)")
     inertial = link.find("inertial")
     if inertial is None:
         inertial = ET.SubElement(link, "inertial")
@@ -73,13 +76,25 @@ def _write(scenario, dst, links: dict, rotor_inertia) -> Path:
         if link.get("name") in links:
             _set_inertial(link, links[link.get("name")])
     plant = make_arm_plant(scenario)
+    written = set()
     for transmission in root.iter("transmission"):
         joint = transmission.find("joint").get("name")
+        if joint not in JOINT_NAMES:
+            continue
         j = JOINT_NAMES.index(joint)
-        actuator = plant.GetJointActuatorByName(transmission.find("actuator").get("name"))
-        for el in transmission.iter():
-            if el.tag.endswith("rotor_inertia"):
-                el.set("value", f"{max(0.0, rotor_inertia[j]) / actuator.default_gear_ratio() ** 2:.9g}")
+        actuator_element = transmission.find("actuator")
+        actuator = plant.GetJointActuatorByName(actuator_element.get("name"))
+        value = f"{max(0.0, rotor_inertia[j]) / actuator.default_gear_ratio() ** 2:.9g}"
+        found = [el for el in transmission.iter() if el.tag.endswith("rotor_inertia")]
+        for el in found:
+            el.set("value", value)
+        if not found:  # a URDF without it: the identified rotor inertia must not be lost
+            ET.SubElement(actuator_element, "{http://drake.mit.edu}rotor_inertia", value=value)
+        written.add(joint)
+    missing = [name for name in JOINT_NAMES if name not in written]
+    if missing:
+        raise ValueError(f"robot.urdf '{src}': no transmission for joint(s) {', '.join(missing)}, where the "
+                         "identified rotor inertia goes (drake:rotor_inertia)")
     for mesh in root.iter("mesh"):
         name = mesh.get("filename")
         if name and "://" not in name and not Path(name).is_absolute():
