@@ -77,7 +77,8 @@ def main():
     result = {"spread": args.spread, "noise": args.noise, "excitation_condition": fit["excitation_condition"],
               "paper_task_condition": fit["paper_task_condition"], "held_out_condition": held["excitation_condition"],
               "task_status": task["status"], "solver": m["solver"], "solve_time": m["solve_time"],
-              "torque_rms_error_percent": m["torque_rms_error_percent"], "truth_floor_percent": floor,
+              "torque_rms_error_percent": {Path(run).name: e for run, e in m["torque_rms_error_percent"].items()},
+              "truth_floor_percent": floor,
               "base_parameters": rows, "adaptive_on_the_paper_task": adaptive}
     Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
     print(f"condition: excitation {fit['excitation_condition']:.1f}, the paper task {fit['paper_task_condition']:.1f}")

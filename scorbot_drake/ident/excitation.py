@@ -17,6 +17,7 @@ over the period, its columns scaled to unit length.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -119,7 +120,11 @@ class ExcitationLimits:
 
 def excitation_condition(regressor: ArmRegressor, base: BaseParameters, q, qdot, qddot) -> float:
     """The condition number of the base regressor stacked over the states, columns scaled."""
-    Wb = base.columns(regressor.stack(q, qdot, qddot))
+    return scaled_condition(base.columns(regressor.stack(q, qdot, qddot)))
+
+
+def scaled_condition(Wb: np.ndarray) -> float:
+    """The condition number of Wb with its columns scaled to unit length (inf: a column of zeros)."""
     norms = np.linalg.norm(Wb, axis=0)
     if np.any(norms == 0):
         return math.inf
@@ -137,6 +142,7 @@ def design_excitation(scenario, period: float = 10.0, harmonics: int = 5, tries:
     q0 = np.asarray(q0 if q0 is not None else [0.0, 0.6, -0.9, 0.3, 0.0], float)
     t = np.arange(0.0, period, 0.02)
     amplitude = limits.vmax[:, None] / harmonics
+    broken = Counter()  # the limits the candidates broke, by name
 
     def score(a, b):
         a, b = _at_rest_at_start(a, b)
@@ -144,11 +150,11 @@ def design_excitation(scenario, period: float = 10.0, harmonics: int = 5, tries:
         q, qd, qdd = ex.at(t)
         W = regressor.stack(q, qd, qdd)
         tau = (W @ theta).reshape(-1, NUM_JOINTS)
-        if limits.violation(q, qd, tau) is not None:
+        why = limits.violation(q, qd, tau)
+        if why is not None:
+            broken[why] += 1
             return math.inf, ex
-        Wb = base.columns(W)
-        norms = np.linalg.norm(Wb, axis=0)
-        ex.condition = float(np.linalg.cond(Wb / norms)) if np.all(norms > 0) else math.inf
+        ex.condition = scaled_condition(base.columns(W))
         return ex.condition, ex
 
     best, best_ab = math.inf, None
@@ -158,8 +164,10 @@ def design_excitation(scenario, period: float = 10.0, harmonics: int = 5, tries:
         if c < best:
             best, best_ab = c, (a, b)
     if best_ab is None:
-        raise ValueError(f"no excitation within the limits in {tries} tries: fewer harmonics, a longer period, "
-                         "or another q0")
+        why = (", ".join(f"{name} {count}" for name, count in broken.most_common()) if broken
+               else "none; each left a base parameter unexcited")
+        raise ValueError(f"no excitation within the limits in {tries} tries (the limits broken: {why}): fewer "
+                         "harmonics, a longer period, or another q0")
     step = 0.3
     for k in range(refine):
         a, b = (x + step * rng.normal(size=x.shape) * amplitude for x in best_ab)
@@ -171,4 +179,4 @@ def design_excitation(scenario, period: float = 10.0, harmonics: int = 5, tries:
     return score(*best_ab)[1]
 
 
-__all__ = ["ExcitationLimits", "FourierExcitation", "design_excitation", "excitation_condition"]
+__all__ = ["ExcitationLimits", "FourierExcitation", "design_excitation", "excitation_condition", "scaled_condition"]

@@ -4,8 +4,9 @@ on others, written as a model the package can use.
 The model identified is the scenario's (the first run's scenario.yaml, or one given): its arm
 robot.urdf, whose inertias, with the package's default friction (JointFrictionConfig), are the
 prior. DIR gets:
-- metrics.json: the base parameters (their expressions, the least-squares values with their
-  standard deviations, the consistent estimate's), the consistent estimate's 65 parameters and
+- metrics.json: the base parameters (their expressions, their terms in full precision, a row of
+  beta = P theta each, the least-squares values with their standard deviations, the consistent
+  estimate's), the consistent estimate's 65 parameters and
   its pseudo-inertias' eigenvalues, the solver and its time, and per run (the fitted ones and the
   held-out `--validate` ones) and per joint the RMS torque prediction error in % of the RMS
   torque, of the least squares, the consistent estimate and the prior;
@@ -84,8 +85,10 @@ def _identified(scenario, regressor, base, prior, data, held_out, ls, weights, p
     metrics = {
         "runs": [str(d) for d in run_dirs], "validate": [str(d) for d in validate], "samples": len(data),
         "cutoff_hz": CUTOFF, "base_parameter_count": base.count,
-        "base_parameters": [{"expression": e, "least_squares": float(b), "std": float(s), "consistent": float(c)}
-                            for e, b, s, c in zip(base.expressions(), ls.beta, ls.beta_std, sdp.beta)],
+        "base_parameters": [{"expression": e, "terms": {PARAMETER_NAMES[j]: float(row[j])
+                                                         for j in np.flatnonzero(np.abs(row) > 1e-10)},
+                             "least_squares": float(b), "std": float(s), "consistent": float(c)}
+                            for e, row, b, s, c in zip(base.expressions(), base.P, ls.beta, ls.beta_std, sdp.beta)],
         "theta": dict(zip(PARAMETER_NAMES, sdp.theta.tolist())),
         "pseudo_inertia_eigenvalues": pseudo_inertia_eigenvalues(sdp.theta, known),
         "solver": sdp.solver, "solve_time": sdp.solve_time, "torque_rms_error_percent": errors,
