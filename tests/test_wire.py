@@ -231,3 +231,22 @@ def test_a_link_goes_with_its_last_user():
     ref = weakref.ref(link)
     del link
     assert ref() is None
+
+
+def test_in_real_time_the_arm_takes_the_newest_command_and_counts_the_late_one():
+    from scorbot_drake.runs.lcm_loops import ArmStats, _Recent, _Waiting
+
+    with Link("memq://", "_T", reads=("command",)) as link:
+        stats, sent = ArmStats(), _Recent()
+        wait = _Waiting(link, CommandGate(LIMITS), _Recent(), sent, stats, lambda line: None, watchdog=0.5)
+        now = time.perf_counter()
+        sent[1000] = sent[2000] = now
+        link.publish("command", command_message(1000, np.full(5, 1.0)))  # the last period's, come late
+        link.publish("command", command_message(2000, np.full(5, 2.0)))  # this period's
+        link.wait(0.0)
+        tau, _ = wait.newest(2000, now + 0.05, now, np.zeros(5))
+        assert np.array_equal(tau, np.full(5, 2.0)) and (stats.on_time, stats.late) == (1, 1)
+        started = time.perf_counter()
+        tau, _ = wait.newest(3000, started + 0.02, time.perf_counter(), tau)  # none comes: the last one held
+        assert np.array_equal(tau, np.full(5, 2.0)) and 0.02 <= time.perf_counter() - started < 0.4
+        assert (stats.on_time, stats.late) == (1, 1)
