@@ -145,21 +145,24 @@ def _arm_publishes(link, utime, wrench=True, **kw):
 
 
 def test_the_controller_loop_passes_over_a_status_without_its_wrench_and_refuses_a_malformed_one():
-    """Statuses 0 (without its force-torque message), a six-joint one and 1: the loop answers 1
-    with 1's wrench, says the six-joint one in one line, and its command is the only one."""
+    """Statuses 0 (without its force-torque message), bytes that are no status, a six-joint one
+    and 1: the loop answers 1 with 1's wrench, says each bad one in one line, and its command is
+    the only one."""
     side, said = _CountingSide(), []
     with Link("memq://", "_T", reads=("status", "force_torque", "command")) as link:
         commands = []
         link.bus.subscribe(link.channels["command"], lambda channel, data: commands.append(
             lcmt_panda_command.decode(data)))
         _arm_publishes(link, 0, wrench=False)
+        link.bus.publish(link.channels["status"], b"\x00garbage")
         _arm_publishes(link, 1000, wrench=False, n=6)
         _arm_publishes(link, 1000)
         assert controller_loop(side, link, 2, station_timeout=0.5, say=said.append) == 2
         link.wait(0.0)
     assert [k for k, _, _ in side.asked] == [1]
     assert side.asked[0][2][5] == -1000.0  # status 1's own wrench
-    assert said == ["status refused: joint count: 6 joints, allowed 5"]
+    assert [line.split(" (")[0] for line in said] == [
+        "status refused: undecodable: not an lcmt_panda_status", "status refused: joint count: 6 joints, allowed 5"]
     assert [(c.utime, list(c.joint_torque)) for c in commands] == [(1000, [1.0] * 5)]
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from ..common.arm import NUM_JOINTS
 from ..runs.checkpoint import atomic_savez, atomic_write_text
 from ..runs.simulate import simulate
-from ..scenario.schema import Scenario, load_scenario, validate
+from ..scenario.schema import Scenario, as_scenario
 from ..station.sampling import TorqueMeasurement, count_sizes, quantise
 from ..task.reference import TaskReference
 from .base import arm_base_parameters
@@ -49,7 +49,7 @@ def run_excite(scenario, out_dir, periods: int = 2, excitation: FourierExcitatio
                tries: int = 100, refine: int = 300, duration: float | None = None, progress: bool = False) -> dict:
     """Designs (or takes) an excitation, runs `periods` of it (or `duration` s), writes out_dir;
     returns the metrics."""
-    scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else validate(copy.deepcopy(scenario))
+    scenario = as_scenario(copy.deepcopy(scenario) if isinstance(scenario, Scenario) else scenario)
     scenario.checks.max_contact_loss = 0.0  # free space: no contact to lose
     scenario.hardware.control_period = 0.0  # the measured signals are made from the log (`measured`)
     excitation = excitation or design_excitation(scenario, seed=seed, tries=tries, refine=refine)

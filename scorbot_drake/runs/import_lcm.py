@@ -18,7 +18,7 @@ import numpy as np
 from drake import lcmt_force_torque, lcmt_panda_status
 
 from ..common.checks import ScenarioError
-from ..scenario.schema import Scenario, load_scenario, validate
+from ..scenario.schema import as_scenario
 from ..station.sampling import control_period
 from ..station.wire import channels, status_problem, wrench_of
 from .metrics import compute_metrics
@@ -91,7 +91,7 @@ def wire_samples(statuses: dict, wrenches: dict, period: float, where: str) -> W
 
 def import_lcm(logfile, scenario, out_dir, suffix: str | None = None) -> dict:
     """Writes the run folder of an LCM log of the wire to out_dir; returns its metrics."""
-    scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else validate(scenario)
+    scenario = as_scenario(scenario)
     period = control_period(scenario)
     if period <= 0:
         raise ScenarioError("hardware.control_period = 0 is out of range: allowed the log's period, 0.001 to 0.1 s")

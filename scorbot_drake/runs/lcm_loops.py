@@ -314,27 +314,8 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
     while answered < n - 1:
         if stop is not None and stop.requested:
             raise KeyboardInterrupt
-        while link.inbox["command"]:
-            _, data = link.inbox["command"].popleft()
-            if not mine.get(data):  # two copies of one controller send the same bytes: each is counted
-                stamp = lcmt_panda_command.decode(data).utime
-                raise LinkFailure(f"another controller publishes on {link.channels['command']} (a command stamped "
-                                  f"{stamp} us that this one did not send): refusing to run beside it")
-            mine[data] -= 1
-            if not mine[data]:
-                del mine[data]
-        for _, data in link.inbox["force_torque"]:
-            msg = lcmt_force_torque.decode(data)
-            wrenches[msg.timestamp] = wrench_of(msg)
-        link.inbox["force_torque"].clear()
-        for _, data in link.inbox["status"]:
-            msg = lcmt_panda_status.decode(data)
-            why = status_problem(msg, period_us, last=n - 1)
-            if why is not None:
-                say(f"status refused: {why}")
-            elif msg.utime // period_us > answered and all(m.utime != msg.utime for m in pending):  # not sent again
-                pending.append(msg)
-        link.inbox["status"].clear()
+        _hear_back(link, mine)
+        _gather(link, wrenches, pending, period_us, answered, n, say)
         complete = [i for i, msg in enumerate(pending) if msg.utime in wrenches]
         if complete:  # the newest only: a controller that fell behind skips to the present (real time)
             for _ in range(complete[-1]):
@@ -360,6 +341,45 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
                               f"after sample {answered}")
         link.wait(min(limit - now, 0.1))
     return answered + 1
+
+
+def _hear_back(link: Link, mine: dict) -> None:
+    """The commands heard on the command channel, each one of this side's (counted down in
+    mine) or another controller's (LinkFailure)."""
+    while link.inbox["command"]:
+        _, data = link.inbox["command"].popleft()
+        if not mine.get(data):  # two copies of one controller send the same bytes: each is counted
+            stamp = lcmt_panda_command.decode(data).utime
+            raise LinkFailure(f"another controller publishes on {link.channels['command']} (a command stamped "
+                              f"{stamp} us that this one did not send): refusing to run beside it")
+        mine[data] -= 1
+        if not mine[data]:
+            del mine[data]
+
+
+def _gather(link: Link, wrenches: dict, pending: deque, period_us: int, answered: int, n: int, say) -> None:
+    """The force-torque messages into wrenches (by timestamp); the statuses of samples after the
+    one answered into pending, once each, a malformed one refused in one line."""
+    for _, data in link.inbox["force_torque"]:
+        try:
+            msg = lcmt_force_torque.decode(data)
+        except ValueError as e:
+            say(f"force-torque message refused: undecodable: not an lcmt_force_torque ({e})")
+            continue
+        wrenches[msg.timestamp] = wrench_of(msg)
+    link.inbox["force_torque"].clear()
+    for _, data in link.inbox["status"]:
+        try:
+            msg = lcmt_panda_status.decode(data)
+        except ValueError as e:
+            say(f"status refused: undecodable: not an lcmt_panda_status ({e})")
+            continue
+        why = status_problem(msg, period_us, last=n - 1)
+        if why is not None:
+            say(f"status refused: {why}")
+        elif msg.utime // period_us > answered and all(m.utime != msg.utime for m in pending):  # not sent again
+            pending.append(msg)
+    link.inbox["status"].clear()
 
 
 __all__ = ["ArmStats", "Link", "arm_loop", "controller_loop", "without_gc_pauses"]

@@ -23,7 +23,11 @@ from ..common import plugins
 from ..common.checks import ScenarioError
 from ..control.registry import check_controller_spec
 from ..model.world import contact_mu, scale_arm_masses
-from ..scenario.schema import Scenario, dump_scenario, load_scenario, validate
+from ..scenario.schema import (
+    Scenario,
+    as_scenario,
+    dump_scenario,
+)
 from ..station.builder import build_diagram
 from ..station.faults import scheduled_changes
 from ..station.parts import Station
@@ -168,7 +172,7 @@ def simulate(
     (scorbot_drake/runs/checkpoint.py), so a run that is killed leaves its log up to the last
     checkpoint; SIGINT, SIGTERM and SIGHUP stop it with its log and metrics written and status
     "interrupted" naming the signal; a run that goes wrong (checks.*) stops with status "failed"."""
-    scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else validate(scenario)  # changed in code too
+    scenario = as_scenario(scenario)  # changed in code too
     t_end = run_length(scenario, duration)
     if isinstance(controller, str):
         check_controller_spec(controller)  # before the output folder is made

@@ -22,7 +22,11 @@ import numpy as np
 
 from ..common.checks import ScenarioError
 from ..control.registry import check_controller_spec, effort_limits
-from ..scenario.schema import Scenario, dump_scenario, load_scenario, validate
+from ..scenario.schema import (
+    Scenario,
+    as_scenario,
+    dump_scenario,
+)
 from ..station.wire import LinkFailure
 from .checkpoint import atomic_savez, atomic_write_text
 from .lcm_loops import ArmStats, Link, arm_loop, controller_loop, without_gc_pauses
@@ -36,7 +40,7 @@ from .wire_log import WireSamples, wire_log
 
 
 def _scenario_and_length(scenario, duration) -> tuple[Scenario, float]:
-    scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else validate(scenario)
+    scenario = as_scenario(scenario)
     return scenario, run_length(scenario, duration)
 
 

@@ -240,6 +240,11 @@ def load_scenario(path_or_name: str | Path = "paper", _chain: tuple = ()) -> Sce
         raise ScenarioError(f"{path}: {e}") from None
 
 
+def as_scenario(scenario) -> Scenario:
+    """A scenario's name or path loaded, or a Scenario checked again (code may have changed it)."""
+    return validate(scenario) if isinstance(scenario, Scenario) else load_scenario(scenario)
+
+
 def with_overrides(scenario: Scenario, overrides) -> Scenario:
     """The scenario with KEY=VALUE overrides applied (`task.path.radius=0.04`, `controller.K_D=[10,
     10, 10, 10, 10]`, `surface=!Sphere {radius: 0.09}`): each VALUE is YAML, read and checked as the
