@@ -132,7 +132,8 @@ class ArmStats:
 
 
 class _Recent(dict):
-    """A dict that keeps only its `size` newest keys (the loops' utime -> wall time, torques)."""
+    """A dict that keeps its `size` newest keys or more (the loops' utime -> wall time, torques):
+    past twice that, it is cut back to the newest `size` at once (no cost in the other periods)."""
 
     def __init__(self, size: int = 4096):
         super().__init__()
@@ -140,8 +141,10 @@ class _Recent(dict):
 
     def __setitem__(self, key, value) -> None:
         super().__setitem__(key, value)
-        if len(self) > self.size:
-            del self[next(iter(self))]
+        if len(self) > 2 * self.size:
+            newest = list(self.items())[-self.size:]
+            self.clear()
+            self.update(newest)
 
 
 def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, effort_limits, watchdog: float,
