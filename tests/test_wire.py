@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from drake import lcmt_force_torque, lcmt_panda_command, lcmt_panda_status
 
+from scorbot_drake.common.checks import ScenarioError
 from scorbot_drake.runs.lcm_loops import Link, controller_loop
 from scorbot_drake.station.wire import (
     TORQUE_MODE,
@@ -215,9 +216,14 @@ def test_the_arms_watchdog_counts_from_the_status_and_ends_in_one_line():
                     r"\(hardware.watchdog = 0.05 s\)$", str(e.value)), str(e.value)
 
 
-def test_a_bad_lcm_url_is_one_line_naming_the_key():
-    with pytest.raises(LinkFailure, match=r"^hardware.lcm_url = 'udpm://300.1.1.1:7667': LCM could not open it"):
+def test_a_bad_lcm_url_is_one_line_naming_the_key(tmp_path):
+    from scorbot_drake.cli import main
+
+    with pytest.raises(ScenarioError, match=r"^hardware.lcm_url = 'udpm://300.1.1.1:7667': LCM could not open it"):
         Link("udpm://300.1.1.1:7667", "", reads=("command",))
+    out = tmp_path / "station"
+    assert main(["station", "--duration", "0.01", "--lcm", "udpm://300.1.1.1:7667", "--out", str(out)]) == 2
+    assert not out.exists()  # refused before it ran: no empty folder left
 
 
 def test_the_controller_loop_answers_a_status_sent_again_once():

@@ -28,6 +28,7 @@ import numpy as np
 from drake import lcmt_force_torque, lcmt_panda_command, lcmt_panda_status
 
 from ..common.arm import NUM_JOINTS
+from ..common.checks import ScenarioError
 from ..station.wire import (
     CommandGate,
     LinkFailure,
@@ -69,8 +70,9 @@ class Link:
         try:
             self.bus = lcm.LCM(url)
         except (OSError, RuntimeError) as e:  # the lcm package raises RuntimeError("Couldn't create LCM")
-            raise LinkFailure(f"hardware.lcm_url = {url!r}: LCM could not open it ({e}); allowed udpm://GROUP:PORT"
-                              "?ttl=N with a multicast group and a route to it, memq://, tcpq://HOST:PORT") from None
+            raise ScenarioError(f"hardware.lcm_url = {url!r}: LCM could not open it ({e}); allowed "
+                                "udpm://GROUP:PORT?ttl=N with a multicast group and a route to it, memq://, "
+                                "tcpq://HOST:PORT") from None
         self.channels = channels(suffix)
         self.inbox = {key: deque() for key in reads}
         self._subscriptions = [self.bus.subscribe(self.channels[key], _queue_into(self.inbox[key])) for key in reads]
