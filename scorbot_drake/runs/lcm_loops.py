@@ -365,26 +365,27 @@ def _hear_back(link: Link, mine: dict) -> None:
 def _gather(link: Link, wrenches: dict, pending: deque, period_us: int, answered: int, n: int, say) -> None:
     """The force-torque messages into wrenches (by timestamp); the statuses of samples after the
     one answered into pending, once each, a malformed one refused in one line."""
-    for _, data in link.inbox["force_torque"]:
-        try:
-            msg = lcmt_force_torque.decode(data)
-        except ValueError as e:
-            say(f"force-torque message refused: undecodable: not an lcmt_force_torque ({e})")
-            continue
+    for msg in _decoded(link, "force_torque", lcmt_force_torque, "force-torque message", say):
         wrenches[msg.timestamp] = wrench_of(msg)
-    link.inbox["force_torque"].clear()
-    for _, data in link.inbox["status"]:
-        try:
-            msg = lcmt_panda_status.decode(data)
-        except ValueError as e:
-            say(f"status refused: undecodable: not an lcmt_panda_status ({e})")
-            continue
+    for msg in _decoded(link, "status", lcmt_panda_status, "status", say):
         why = status_problem(msg, period_us, last=n - 1)
         if why is not None:
             say(f"status refused: {why}")
         elif msg.utime // period_us > answered and all(m.utime != msg.utime for m in pending):  # not sent again
             pending.append(msg)
-    link.inbox["status"].clear()
+
+
+def _decoded(link: Link, key: str, kind, what: str, say) -> list:
+    """The messages queued on key, decoded as kind, the queue emptied; bytes that are not one
+    refused in one line."""
+    out = []
+    for _, data in link.inbox[key]:
+        try:
+            out.append(kind.decode(data))
+        except ValueError as e:
+            say(f"{what} refused: undecodable: not an {kind.__name__} ({e})")
+    link.inbox[key].clear()
+    return out
 
 
 __all__ = ["ArmStats", "Link", "arm_loop", "controller_loop", "without_gc_pauses"]
