@@ -8,7 +8,8 @@ unexpected or future utime), counting each by reason and applying none; the cont
 status that is not one of the run's samples. In one process (memq://), the loops' own parts: the
 controller's loop passes over a status without its wrench and refuses a malformed one, and tells
 a twin controller sending its very bytes; the arm tells a second controller and its watchdog
-counts from the status; a bad URL is one line; a Link is freed with its last user.
+counts from the status; a bad URL is one line; a Link is freed with its last user. The
+simulated drive reports the torque it applied and its noisy, biased measurement.
 """
 
 import math
@@ -259,3 +260,26 @@ def test_in_real_time_the_arm_takes_the_newest_command_and_counts_the_late_one()
         tau, _ = wait.newest(3000, started + 0.02, time.perf_counter(), tau)  # none comes: the last one held
         assert np.array_equal(tau, np.full(5, 2.0)) and 0.02 <= time.perf_counter() - started < 0.4
         assert (stats.on_time, stats.late) == (1, 1)
+
+
+def test_the_simulated_drive_reports_its_torque_with_its_measurement_error():
+    """The split arm's status: joint_torque_desired the torque applied, joint_torque its
+    measurement, the applied plus hardware.torque_bias plus noise of hardware.torque_noise_std."""
+    from scorbot_drake import load_scenario
+    from scorbot_drake.runs.split import ArmSide
+
+    scenario = load_scenario("hardware")
+    scenario.hardware.torque_noise_std = 0.05
+    scenario.hardware.torque_bias = [0.1, 0.0, -0.2, 0.0, 0.0]
+    arm = ArmSide(scenario)
+    tau = np.array([0.5, -1.0, 0.25, 0.0, 0.0])  # small: the arm sags a little on its table
+    applied, measured = [], []
+    for _ in range(300):
+        arm.apply(tau)
+        _, _, a, m = arm.status()
+        applied.append(a)
+        measured.append(m)
+    applied, error = np.array(applied), np.array(measured) - tau
+    assert np.array_equal(applied, np.tile(tau, (300, 1)))
+    assert np.allclose(error.mean(axis=0), [0.1, 0.0, -0.2, 0.0, 0.0], atol=0.012)  # 4 sigma of the mean
+    assert np.allclose(error.std(axis=0), 0.05, rtol=0.15)
