@@ -192,7 +192,7 @@ def test_the_arm_tells_a_second_controller_by_two_commands_of_one_sample_with_ot
 
     with Link("memq://", "_T", reads=("command",)) as link:
         stats = ArmStats()
-        wait = _Waiting(link, CommandGate(LIMITS), _Recent(), _Recent(), stats, lambda line: None, watchdog=0.5)
+        wait = _Waiting(link, CommandGate(LIMITS), _Recent(), stats, lambda line: None, watchdog=0.5)
         link.publish("command", command_message(0, np.zeros(5)))
         link.publish("command", command_message(0, np.full(5, 0.5)))
         link.wait(0.0)
@@ -207,7 +207,7 @@ def test_the_arms_watchdog_counts_from_the_status_and_ends_in_one_line():
 
     with Link("memq://", "_T", reads=("command",)) as link:
         sent = _Recent()
-        wait = _Waiting(link, CommandGate(LIMITS), _Recent(), sent, ArmStats(), lambda line: None, watchdog=0.05)
+        wait = _Waiting(link, CommandGate(LIMITS), sent, ArmStats(), lambda line: None, watchdog=0.05)
         sent[1000] = time.perf_counter()
         with pytest.raises(LinkFailure) as e:
             wait.command(1000, sent[1000] - 10.0)  # the last good command long before: the status's time counts
@@ -248,7 +248,7 @@ def test_in_real_time_the_arm_takes_the_newest_command_and_counts_the_late_one()
 
     with Link("memq://", "_T", reads=("command",)) as link:
         stats, sent = ArmStats(), _Recent()
-        wait = _Waiting(link, CommandGate(LIMITS), _Recent(), sent, stats, lambda line: None, watchdog=0.5)
+        wait = _Waiting(link, CommandGate(LIMITS), sent, stats, lambda line: None, watchdog=0.5)
         now = time.perf_counter()
         sent[1000] = sent[2000] = now
         link.publish("command", command_message(1000, np.full(5, 1.0)))  # the last period's, come late

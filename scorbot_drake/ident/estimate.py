@@ -18,7 +18,7 @@ residual's spread in a first, unweighted fit, a joint's equation left out where 
 reverses (|qdot_j| < REVERSAL). The standard deviations are Newey and West's (Econometrica 1987):
 the low-pass makes neighbouring rows' residuals alike, over about 1 / CUTOFF, so the covariance
 sums the residuals' products over that many lags (Bartlett weights) instead of taking them
-independent, which would understate it several-fold.
+independent, which would understate it about twofold (tests/test_ident.py).
 
 **Physically consistent**: theta (65) minimising |W theta - tau|^2 (weighted as above) plus a pull
 toward the prior, subject to each link's pseudo-inertia [[tr(I)/2 1 - I, h], [h^T, m]] being
@@ -268,5 +268,6 @@ def pseudo_inertia_eigenvalues(theta, known=None) -> list[list[float]]:
             for i in range(ROTOR.start // N_PER_LINK)]
 
 
-__all__ = ["CUTOFF", "MIN_ROWS", "ROW_PERIOD", "TRIM", "Estimate", "Samples", "butterworth", "consistent", "contact_torques",
-           "join", "least_squares", "newey_west_std", "prediction_errors", "pseudo_inertia", "pseudo_inertia_eigenvalues", "samples_of"]
+__all__ = ["CUTOFF", "MIN_ROWS", "ROW_PERIOD", "TRIM", "Estimate", "Samples", "butterworth", "consistent",
+           "contact_torques", "join", "least_squares", "newey_west_std", "prediction_errors", "pseudo_inertia",
+           "pseudo_inertia_eigenvalues", "samples_of"]

@@ -69,12 +69,6 @@ def run_identify(run_dirs, out_dir, scenario=None, validate=(), pull: float = 1e
         ls, weights = least_squares(regressor, base, data)
     except ValueError as e:
         raise ScenarioError(str(e)) from None
-    with claimed(out_dir) as out:
-        return _identified(scenario, regressor, base, prior, data, held_out, ls, weights, pull, out,
-                           run_dirs, validate)
-
-
-def _identified(scenario, regressor, base, prior, data, held_out, ls, weights, pull, out, run_dirs, validate):
     known = {len(LINK_BODIES) - 1: tool_about_flange(scenario)}  # the tool, for which the sensor is tared
     sdp = consistent(regressor, base, data, prior, weights, pull, known)
     models = {"least_squares": lambda W: base.columns(W) @ ls.beta, "consistent": lambda W: W @ sdp.theta,
@@ -93,11 +87,12 @@ def _identified(scenario, regressor, base, prior, data, held_out, ls, weights, p
         "pseudo_inertia_eigenvalues": pseudo_inertia_eigenvalues(sdp.theta, known),
         "solver": sdp.solver, "solve_time": sdp.solve_time, "torque_rms_error_percent": errors,
     }
-    write_identified(scenario, sdp.theta, out / "identified.urdf")
-    atomic_write_text(out / "identified.yaml", _yaml(out / "identified.urdf", sdp.theta, scenario))
-    atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
-    if held_out:
-        _plot(out / "measured_vs_predicted.png", regressor, next(iter(held_out.values())), models)
+    with claimed(out_dir) as out:  # made only once there is something to write
+        write_identified(scenario, sdp.theta, out / "identified.urdf")
+        atomic_write_text(out / "identified.yaml", _yaml(out / "identified.urdf", sdp.theta, scenario))
+        atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
+        if held_out:
+            _plot(out / "measured_vs_predicted.png", regressor, next(iter(held_out.values())), models)
     return metrics
 
 

@@ -158,10 +158,9 @@ def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, eff
     say = say or _to_stderr
     gate = CommandGate(np.asarray(effort_limits, float))
     stats.refused = gate.rejected
-    applied = _Recent()  # utime -> the torques applied for it (a second controller sends others)
     sent = _Recent()  # utime -> the wall time its status went out
     tau_last, t_good, wall0 = np.zeros(NUM_JOINTS), None, None
-    wait = _Waiting(link, gate, applied, sent, stats, say, watchdog, stop)
+    wait = _Waiting(link, gate, sent, stats, say, watchdog, stop)
     for k in range(n):
         if stop is not None and stop.requested:
             raise KeyboardInterrupt
@@ -184,8 +183,8 @@ def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, eff
         tau_last = tau
         started = time.perf_counter()
         arm.apply(tau)
-        samples.add(t, sample[0], sample[1], tau, arm.measured_torque)
         stats.step_cost = max(0.9 * stats.step_cost, time.perf_counter() - started)
+        samples.add(t, sample[0], sample[1], tau, arm.measured_torque)
         if realtime and time.perf_counter() > wall0 + (k + 1) * arm.period / rate:
             stats.deadline_misses += 1
     _publish(link, arm.t, arm.status())  # the last sample: what the drive applied over the last period
@@ -214,12 +213,13 @@ class _Waiting:
 
     link: Link
     gate: CommandGate
-    applied: dict
     sent: dict
     stats: ArmStats
     say: object
     watchdog: float
     stop: object = None
+    last_applied: np.ndarray | None = None
+    """The torques of the last command applied (the one of gate.last_utime)."""
 
     def _take(self, expected, newest):
         """The next valid command in the inbox, (tau, utime, arrival), or None; refused ones are
@@ -230,13 +230,13 @@ class _Waiting:
             tau, why = self.gate.check(data, expected_utime=expected, newest_utime=newest)
             if why is None:
                 utime = self.gate.last_utime
-                self.applied[utime] = tau
-                if len(self.applied) > 1:  # the first one waited for the controller to start
+                if self.last_applied is not None:  # the first one waited for the controller to start
                     self.stats.round_trip.append(arrival - self.sent.get(utime, arrival))
+                self.last_applied = tau
                 return tau, utime, arrival
             if why.startswith("repeated utime"):
                 other = np.asarray(lcmt_panda_command.decode(data).joint_torque, float)
-                if not np.array_equal(other, self.applied.get(self.gate.last_utime, other)):
+                if not np.array_equal(other, self.last_applied):
                     raise LinkFailure(f"a second controller: two commands stamped {self.gate.last_utime} us with other "
                                       f"torques came on {self.link.channels['command']}; the arm takes neither any "
                                       "more and stops")
