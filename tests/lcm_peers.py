@@ -11,6 +11,10 @@
                                                 after N answers
     python tests/lcm_peers.py intruder URL N    a second controller: at status N it publishes one
                                                 zero-torque command stamped with it, then leaves
+    python tests/lcm_peers.py patchy URL N      answers a station's statuses with zero torque, but
+                                                never those of k = 3 (mod 10), and those of
+                                                k = 7 (mod 10) only once status k + 1 came; ends
+                                                at the status of sample N
 
 They read with the `lcm` package's LCM, whose subscriptions queue every message: Drake's DrakeLcm
 keeps the first pending message of a subscription and drops the rest (drake#15234), which loses a
@@ -120,6 +124,32 @@ def faulty(bus: lcm.LCM, n: int) -> dict:
                 os.kill(os.getpid(), signal.SIGKILL)
 
 
+def patchy(bus: lcm.LCM, n: int) -> dict:
+    ch, inbox, held, sent = channels(), [], None, 0
+    bus.subscribe(ch["status"], lambda channel, data: inbox.append(data))
+    last = -1
+    while True:
+        if not inbox and bus.handle_timeout(10_000) == 0:
+            return {"sent": sent, "ended": "no status for 10 s"}
+        while inbox:
+            s = lcmt_panda_status.decode(inbox.pop(0))
+            k = s.utime // 1000
+            if k <= last:  # sample 0 sent again before this side listened
+                continue
+            last = k
+            if k >= n:
+                return {"sent": sent}
+            if held is not None:  # the last period's answer, a period late
+                bus.publish(ch["command"], held)
+                held, sent = None, sent + 1
+            answer = command_message(s.utime, np.zeros(5)).encode()
+            if k % 10 == 7:
+                held = answer
+            elif k % 10 != 3:
+                bus.publish(ch["command"], answer)
+                sent += 1
+
+
 def intruder(bus: lcm.LCM, n: int) -> dict:
     ch, inbox = channels(), []
     bus.subscribe(ch["status"], lambda channel, data: inbox.append(data))
@@ -136,5 +166,6 @@ def intruder(bus: lcm.LCM, n: int) -> dict:
 
 if __name__ == "__main__":
     role, url, count = sys.argv[1], sys.argv[2], int(sys.argv[3])
-    result = {"arm": arm, "controller": controller, "faulty": faulty, "intruder": intruder}[role](lcm.LCM(url), count)
+    roles = {"arm": arm, "controller": controller, "faulty": faulty, "intruder": intruder, "patchy": patchy}
+    result = roles[role](lcm.LCM(url), count)
     print(json.dumps(result))

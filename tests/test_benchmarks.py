@@ -196,8 +196,9 @@ def test_cold_cache_short_run(tmp_path):
 
 def test_split_realtime_short_run(tmp_path):
     """benchmarks/split_realtime.py on 0.1 s: a lockstep pair completes with every command
-    answered; a real-time pair (a quarter of real time) measures its round trip and ends completed
-    or, on a loaded machine, by its watchdog."""
+    answered; a real-time pair (a quarter of real time) completes (a pause of the machine moves
+    the arm's clock on instead of tripping its watchdog), measures its round trip and says
+    whether it kept up."""
     out = tmp_path / "split.json"
     r = subprocess.run([sys.executable, str(REPO / "benchmarks" / "split_realtime.py"), "--duration", "0.1",
                         "--controllers", "neural", "--rates", "0.25", "--out", str(out)],
@@ -207,6 +208,7 @@ def test_split_realtime_short_run(tmp_path):
     assert lockstep["rate"] is None and realtime["rate"] == 0.25
     assert lockstep["status"] == "completed", lockstep["reason"]
     assert lockstep["commands_on_time"] == 100 and lockstep["commands_missing"] == 0
-    assert realtime["status"] == "completed" or realtime["reason"].startswith("watchdog"), realtime["reason"]
-    assert realtime["samples_published"] > 10 and realtime["round_trip_p50_ms"] > 0  # measured, not left out
-    assert realtime["eps_s_vs_lockstep"] is not None or realtime["status"] != "completed"
+    assert realtime["status"] == "completed", realtime["reason"]
+    assert realtime["samples_published"] == 100 and realtime["round_trip_p50_ms"] > 0  # measured, not left out
+    assert realtime["kept_up"] in (True, False) and lockstep["kept_up"] is None
+    assert realtime["eps_s_vs_lockstep"] is not None

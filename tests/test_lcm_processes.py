@@ -145,7 +145,8 @@ def test_malformed_commands_are_refused_in_one_line_each_and_a_killed_controller
     m = json.loads((tmp_path / "station" / "metrics.json").read_text())
     assert m["status"] == "failed" and m["reason"].startswith("watchdog: no valid command for 0.02")
     assert "zero torque and the brakes on" in m["reason"]
-    assert m["stopped_at"] == 0.1  # the 100 answered periods, then the watchdog
+    assert m["stopped_at"] == 0.101  # the 100 answered periods and the step of sample 100 (its command never
+    # came: the step ran on the torque held before, split.py), then the watchdog
     assert m["link"]["commands_refused"] == {"not finite": 1, "joint count": 1, "over the limit": 1,
                                              "repeated utime": 1, "stale utime": 1, "future utime": 1}
     assert m["link"]["samples_published"] == 101 and m["link"]["commands_missing"] == 1  # sample 100 unanswered

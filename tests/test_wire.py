@@ -22,7 +22,8 @@ import pytest
 from drake import lcmt_force_torque, lcmt_panda_command, lcmt_panda_status
 
 from scorbot_drake.common.checks import ScenarioError
-from scorbot_drake.runs.lcm_loops import Link, controller_loop
+from scorbot_drake.runs.controller_loop import controller_loop
+from scorbot_drake.runs.lcm_link import Link
 from scorbot_drake.station.wire import (
     TORQUE_MODE,
     CommandGate,
@@ -188,11 +189,12 @@ def test_the_controller_loop_tells_a_twin_sending_its_very_bytes():
 
 
 def test_the_arm_tells_a_second_controller_by_two_commands_of_one_sample_with_other_torques():
-    from scorbot_drake.runs.lcm_loops import ArmStats, _Recent, _Waiting
+    from scorbot_drake.runs.arm_loop import ArmStats, StationClock, _Waiting
+    from scorbot_drake.runs.lcm_link import Recent
 
     with Link("memq://", "_T", reads=("command",)) as link:
         stats = ArmStats()
-        wait = _Waiting(link, CommandGate(LIMITS), _Recent(), stats, lambda line: None, watchdog=0.5)
+        wait = _Waiting(link, CommandGate(LIMITS), Recent(), stats, lambda line: None, 0.5, StationClock(0.1, []))
         link.publish("command", command_message(0, np.zeros(5)))
         link.publish("command", command_message(0, np.full(5, 0.5)))
         link.wait(0.0)
@@ -203,11 +205,12 @@ def test_the_arm_tells_a_second_controller_by_two_commands_of_one_sample_with_ot
 
 
 def test_the_arms_watchdog_counts_from_the_status_and_ends_in_one_line():
-    from scorbot_drake.runs.lcm_loops import ArmStats, _Recent, _Waiting
+    from scorbot_drake.runs.arm_loop import ArmStats, StationClock, _Waiting
+    from scorbot_drake.runs.lcm_link import Recent
 
     with Link("memq://", "_T", reads=("command",)) as link:
-        sent = _Recent()
-        wait = _Waiting(link, CommandGate(LIMITS), sent, ArmStats(), lambda line: None, watchdog=0.05)
+        sent = Recent()
+        wait = _Waiting(link, CommandGate(LIMITS), sent, ArmStats(), lambda line: None, 0.05, StationClock(0.1, []))
         sent[1000] = time.perf_counter()
         with pytest.raises(LinkFailure) as e:
             wait.command(1000, sent[1000] - 10.0)  # the last good command long before: the status's time counts
@@ -244,11 +247,12 @@ def test_a_link_goes_with_its_last_user():
 
 
 def test_in_real_time_the_arm_takes_the_newest_command_and_counts_the_late_one():
-    from scorbot_drake.runs.lcm_loops import ArmStats, _Recent, _Waiting
+    from scorbot_drake.runs.arm_loop import ArmStats, StationClock, _Waiting
+    from scorbot_drake.runs.lcm_link import Recent
 
     with Link("memq://", "_T", reads=("command",)) as link:
-        stats, sent = ArmStats(), _Recent()
-        wait = _Waiting(link, CommandGate(LIMITS), sent, stats, lambda line: None, watchdog=0.5)
+        stats, sent = ArmStats(), Recent()
+        wait = _Waiting(link, CommandGate(LIMITS), sent, stats, lambda line: None, 0.5, StationClock(0.1, []))
         now = time.perf_counter()
         sent[1000] = sent[2000] = now
         link.publish("command", command_message(1000, np.full(5, 1.0)))  # the last period's, come late
@@ -275,7 +279,8 @@ def test_the_simulated_drive_reports_its_torque_with_its_measurement_error():
     tau = np.array([0.5, -1.0, 0.25, 0.0, 0.0])  # small: the arm sags a little on its table
     applied, measured = [], []
     for _ in range(300):
-        arm.apply(tau)
+        arm.step()
+        arm.latch(tau)
         _, _, a, m = arm.status()
         applied.append(a)
         measured.append(m)

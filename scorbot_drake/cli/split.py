@@ -33,6 +33,9 @@ def add_split_commands(sub) -> None:
     s.add_argument("--lcm", default=None, metavar="URL", help="the LCM URL (default hardware.lcm_url)")
     s.add_argument("--duration", type=float, default=None, help="only the first seconds of the task")
     s.add_argument("--station-timeout", type=float, default=1.0, help="end when no status came for this long [s]")
+    s.add_argument("--poll", action="store_true",
+                   help="spin on the socket instead of sleeping on it: answers sooner, takes a core's whole time "
+                        "(for a controller with a core of its own, docs/hardware-interface.md)")
     s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     s.set_defaults(func=_cmd_control)
     s = sub.add_parser("import-lcm", help="an LCM log of the wire (lcm-logger's) as a run folder")
@@ -45,7 +48,7 @@ def add_split_commands(sub) -> None:
 
 
 def _cmd_station(args) -> int:
-    from ..runs.split_runs import run_station
+    from ..runs.split_runs import kept_up_line, run_station
 
     scenario = with_overrides(load_scenario(args.scenario), args.set)
     mode = f"real time x{args.rate:g}" if args.realtime else "lockstep"
@@ -58,7 +61,9 @@ def _cmd_station(args) -> int:
         print(f"  round trip  {link['round_trip_p50_ms']:.3f} / {link['round_trip_p99_ms']:.3f} / "
               f"{link['round_trip_max_ms']:.3f} ms (p50 / p99 / max); commands late {link['commands_late']}, "
               f"missing {link['commands_missing']}, refused {sum(link['commands_refused'].values())}; "
-              f"deadline misses {link['deadline_misses']}")
+              f"deadline misses {link['deadline_misses']}, pauses of the machine {link['machine_pauses']}")
+    if m["status"] == "completed" and (line := kept_up_line(link)) is not None:
+        print(f"scorbot-drake: station: {line}", file=sys.stderr)
     if args.out and not args.no_report:
         write_run_report(args.out)
     if m["status"] != "completed":
@@ -76,7 +81,7 @@ def _cmd_control(args) -> int:
     print(f"control: scenario {scenario.name}, controller {args.controller}, on {url}", flush=True)
     try:
         n = run_control(scenario, args.controller, duration=args.duration, lcm_url=url,
-                        station_timeout=args.station_timeout)
+                        station_timeout=args.station_timeout, poll=args.poll)
     except KeyboardInterrupt as e:
         print(f"scorbot-drake: control {e or 'interrupted by the user (Ctrl-C)'}; the arm's watchdog stops it",
               file=sys.stderr)

@@ -3,7 +3,7 @@
 `ArmSide` is the simulated arm: the station of one process (builder.py) with the controller's
 place taken by the wire's end (arm_link.CommandPort). `ControllerSide` is the controller with
 the arm behind the wire (`build_diagram(..., hardware=True)`, remote.py). The loops that carry
-their samples over LCM are in lcm_loops.py; here is what each does with a sample, and why a
+their samples over LCM are in arm_loop.py and controller_loop.py; here is what each does with a sample, and why a
 split run in lockstep equals the run of one process to rounding:
 
 In one process (hardware mode), at each t_k the plant steps first (its state becomes that of
@@ -12,9 +12,10 @@ torque's hold latches the controller's output from the samples held until then; 
 integrate over [t_k, t_k+1) on the new samples. A split run does the same in two contexts, each
 stopped just before t_k's updates. Sample k, stamped t_k, is what the encoders and the wrench's
 hold hold then: the arm's reading of q(t_k) (sample 0: the holds' start, the quantised q0 at rest
-and no wrench). The arm publishes it (`status`), waits for the command stamped t_k, sets it on
-the torque's hold and advances to t_k+1 (`apply`). The controller takes sample k as what its
-holds latched at t_k-1, runs on to t_k (the weights on sample k), and answers with its output
+and no wrench). The arm publishes it (`status`), advances to t_k+1 (`step`: the plant's step at
+t_k runs on the torque held before, so it needs no answer yet), then waits for the command
+stamped t_k and puts it on the torque's hold (`latch`), as the hold would have latched it at
+t_k. The controller takes sample k as what its holds latched at t_k-1, runs on to t_k (the weights on sample k), and answers with its output
 there (`answer`), which is what the torque's hold latches at t_k in one process.
 """
 
@@ -24,6 +25,7 @@ import math
 
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import BasicVector
 
 from ..common.arm import NUM_JOINTS
 from ..common.checks import ScenarioError
@@ -58,7 +60,7 @@ class ArmSide:
         self._hold_wrench = d.GetSubsystemByName("hold_wrench")
         self._hold_u = d.GetSubsystemByName("hold_actuation")
         self._port_context = self.port.GetMyMutableContextFromRoot(c)
-        self.port.GetInputPort("command").FixValue(self._port_context, np.zeros(NUM_JOINTS))
+        self._command = self.port.GetInputPort("command").FixValue(self._port_context, np.zeros(NUM_JOINTS))
         self._measure = TorqueMeasurement(scenario.hardware, int(scenario.sensor.seed) + 1)
         self.measured_torque = self._measure(np.zeros(NUM_JOINTS))
         """The drive's measurement of the torque it applied over the last period (the status's
@@ -78,13 +80,22 @@ class ArmSide:
         applied = self._hold_u.GetMyContextFromRoot(c).get_discrete_state(0).CopyToVector()
         return state, wrench, applied, self.measured_torque
 
-    def apply(self, tau) -> None:
-        """The command of sample k: held from t_k on (and measured); advances to t_k+1."""
-        tau = np.asarray(tau, float)
-        self.port.GetInputPort("command").FixValue(self._port_context, tau)
-        self.measured_torque = self._measure(tau)
+    def step(self) -> None:
+        """From t_k to t_k+1: the plant's step, which the command of sample k does not enter. At
+        t_k the plant steps on what the torque's hold held until then while the hold latches the
+        command (so a command acts from t_k+1 on, the module's docstring): the arm can step while
+        the controller computes, and `latch` then puts sample k's command on the hold as if it
+        had been there at t_k."""
         self.k += 1
         self.simulator.AdvanceTo(self.t)
+
+    def latch(self, tau) -> None:
+        """Sample k's command (k: the sample just stepped from) on the torque's hold, the drive's
+        measurement of it taken: what the plant steps on over [t_k+1, t_k+2)."""
+        tau = np.asarray(tau, float)
+        self._command.GetMutableData().set_value(BasicVector(tau))
+        self._hold_u.GetMyMutableContextFromRoot(self.context).SetDiscreteState(tau)
+        self.measured_torque = self._measure(tau)
 
     def brake(self) -> None:
         """The drive's safe stop: zero torque and every joint's brake on, the plant's joints
@@ -123,9 +134,11 @@ class ControllerSide:
         self._controller_context = controller.GetMyContextFromRoot(self.context)
         link = self.station.diagram.GetSubsystemByName("arm_link")
         self._link_context = link.GetMyMutableContextFromRoot(self.context)
-        self._state_in, self._wrench_in = link.GetInputPort("status_state"), link.GetInputPort("status_wrench_D")
-        self._state_in.FixValue(self._link_context, link.GetOutputPort("plant_state").Eval(link.GetMyContextFromRoot(self.context)))
-        self._wrench_in.FixValue(self._link_context, np.zeros(6))
+        state_in, wrench_in = link.GetInputPort("status_state"), link.GetInputPort("status_wrench_D")
+        q0 = link.GetOutputPort("plant_state").Eval(link.GetMyContextFromRoot(self.context))
+        # fixed once and set in place each sample (a FixValue per sample allocates a new value)
+        self._state_in = state_in.FixValue(self._link_context, q0)
+        self._wrench_in = wrench_in.FixValue(self._link_context, np.zeros(6))
         self._actuation = controller.GetOutputPort("actuation")
         self._warm_up()
         self.simulator.Initialize()
@@ -152,8 +165,8 @@ class ControllerSide:
         else:
             if k > self.k + 1:
                 self.simulator.AdvanceTo((k - 1) * self.period)
-            self._state_in.FixValue(self._link_context, state)
-            self._wrench_in.FixValue(self._link_context, wrench_D)
+            self._state_in.GetMutableData().set_value(BasicVector(state))
+            self._wrench_in.GetMutableData().set_value(BasicVector(wrench_D))
             self.simulator.AdvanceTo(k * self.period)
         self.k = k
         return np.asarray(self._actuation.Eval(self._controller_context), float).copy()

@@ -29,7 +29,9 @@ from ..scenario.schema import (
 )
 from ..station.wire import LinkFailure
 from .checkpoint import atomic_savez, atomic_write_text
-from .lcm_loops import ArmStats, Link, arm_loop, controller_loop, without_gc_pauses
+from .arm_loop import ArmStats, arm_loop
+from .controller_loop import controller_loop
+from .lcm_link import Link, without_gc_pauses
 from .metrics import compute_metrics
 from .out_dir import claimed
 from .provenance import provenance
@@ -82,20 +84,51 @@ def _station(scenario, arm: ArmSide, n: int, out_path, realtime, rate, url, say)
                    out_path)
 
 
+KEPT_UP = 0.99
+"""A real-time run kept up when at least this share of its samples had their command within one
+period, and at most 1 - KEPT_UP of its periods missed their deadline."""
+
+
 def link_figures(stats: ArmStats, realtime: bool, rate: float, period: float) -> dict:
-    """The link's figures (the module's docstring): round trip [ms], commands by fate, and the
-    share of round trips within one period (of wall clock: period / rate in real time)."""
+    """The link's figures (the module's docstring): the round trip [ms] (ArmStats.round_trip says
+    what it includes), commands by fate, the share of samples whose command came within one
+    period (of wall clock: period / rate in real time; one that never came is not within), the
+    arm's own step, the machine's pauses, and whether a real-time run kept up (KEPT_UP; None
+    in lockstep, which waits)."""
     rtt = np.asarray(stats.round_trip, float) * 1e3
+    step = np.asarray(stats.step, float) * 1e3
     answered = stats.on_time + stats.late
+    wall_period = period / rate if realtime else period
     out = {"mode": "realtime" if realtime else "lockstep", "rate": rate if realtime else None,
            "control_period": period, "samples_published": stats.published, "commands_on_time": stats.on_time,
            "commands_late": stats.late, "commands_missing": max(0, stats.published - answered),
-           "deadline_misses": stats.deadline_misses, "commands_refused": dict(stats.refused)}
+           "deadline_misses": stats.deadline_misses, "commands_refused": dict(stats.refused),
+           "machine_pauses": len(stats.pauses), "machine_paused_ms": 1e3 * float(sum(stats.pauses)),
+           "machine_pause_max_ms": 1e3 * float(max(stats.pauses, default=0.0))}
     if rtt.size:
-        wall_period = period / rate if realtime else period
+        within = int(np.sum(rtt <= 1e3 * wall_period)) + 1  # sample 0's command waited for the controller's start
         out.update(round_trip_p50_ms=float(np.percentile(rtt, 50)), round_trip_p99_ms=float(np.percentile(rtt, 99)),
-                   round_trip_max_ms=float(rtt.max()), within_one_period=float(np.mean(rtt <= 1e3 * wall_period)))
+                   round_trip_max_ms=float(rtt.max()), within_one_period=within / max(stats.published, 1))
+    if step.size:
+        out.update(arm_step_p50_ms=float(np.percentile(step, 50)), arm_step_p99_ms=float(np.percentile(step, 99)),
+                   arm_step_max_ms=float(step.max()))
+    out["kept_up"] = None
+    if realtime:
+        published = max(stats.published, 1)
+        out["kept_up"] = bool(out.get("within_one_period", 0.0) >= KEPT_UP
+                              and stats.deadline_misses <= (1 - KEPT_UP) * published)
     return out
+
+
+def kept_up_line(link: dict) -> str | None:
+    """One line saying that a real-time run did not keep up, with its figures, or None."""
+    if link.get("kept_up") is not False:
+        return None
+    return (f"the link did not keep up at x{link['rate']:g}: {100 * link.get('within_one_period', 0.0):.1f}% of "
+            f"commands within one period (at least {100 * KEPT_UP:g}% to keep up), {link['deadline_misses']} "
+            f"deadline misses of {link['samples_published']} periods, {link['commands_missing']} commands missing, "
+            f"{link['machine_pauses']} pauses of the machine ({link['machine_paused_ms']:.0f} ms); its figures "
+            "are not those of a run at this pace (docs/hardware-interface.md)")
 
 
 def _finish(scenario, arm, samples, stats, end, wall, realtime, rate, out_path) -> dict:
@@ -134,9 +167,10 @@ def write_run_folder(out_path: Path, scenario, log: dict, metrics: dict) -> None
 
 
 def run_control(scenario, controller="neural", duration: float | None = None, lcm_url: str | None = None,
-                station_timeout: float = 1.0, say=None) -> int:
+                station_timeout: float = 1.0, say=None, poll: bool = False) -> int:
     """The controller behind the wire for the task (or its first `duration` s); the samples it
-    answered. Raises LinkFailure when the wire cannot be opened, the station goes or another
+    answered; poll: spin on the socket instead of sleeping on it (Link: for a core of its own).
+    Raises LinkFailure when the wire cannot be opened, the station goes or another
     controller is on the wire, KeyboardInterrupt on Ctrl-C or a stop signal."""
     scenario, t_end = _scenario_and_length(scenario, duration)
     if not (station_timeout > 0 and np.isfinite(station_timeout)):
@@ -144,7 +178,7 @@ def run_control(scenario, controller="neural", duration: float | None = None, lc
     if isinstance(controller, str):
         check_controller_spec(controller)
     with Link(lcm_url or scenario.hardware.lcm_url, scenario.hardware.channel_suffix,
-              reads=("status", "force_torque", "command")) as link:  # opened first: a wrong URL says so at once
+              reads=("status", "force_torque", "command"), poll=poll) as link:  # opened first: a wrong URL says so at once
         side = ControllerSide(scenario, controller)
         stop = StopRequest()
         stop.install()
@@ -158,4 +192,4 @@ def run_control(scenario, controller="neural", duration: float | None = None, lc
             stop.restore()
 
 
-__all__ = ["link_figures", "run_control", "run_station", "write_run_folder"]
+__all__ = ["KEPT_UP", "kept_up_line", "link_figures", "run_control", "run_station", "write_run_folder"]

@@ -55,8 +55,9 @@ class HardwareConfig:
     channel_suffix: str = ""
     """Appended to the three channels' names, so that two pairs can share one network ("_B")."""
     watchdog: float = 0.02
-    """The split arm's watchdog [s]: no valid command for this long (wall clock) and the drive
-    stops safe, with zero torque and the brakes on, and the run ends failed."""
+    """The split arm's watchdog [s]: no valid command for this long (of the arm's clock: the wall
+    clock less the pauses of the simulated arm's own process) and the drive stops safe, with zero
+    torque and the brakes on, and the run ends failed."""
 
     def check(self, key: str = "hardware", time_step: float = 0.001) -> None:
         nonneg(self.control_period, f"{key}.control_period")

@@ -263,6 +263,14 @@ def _link_rows(link: dict | None, plant: dict | None) -> list[str]:
         rows.append(f"<tr><td>round trip p50 / p99 / max</td><td colspan=2>{link['round_trip_p50_ms']:.3f} / "
                     f"{link['round_trip_p99_ms']:.3f} / {link['round_trip_max_ms']:.3f} ms; within one period "
                     f"{100 * link['within_one_period']:.1f}%</td></tr>")
+    if "arm_step_p50_ms" in link:
+        rows.append(f"<tr><td>the arm's step p50 / p99 / max</td><td colspan=2>{link['arm_step_p50_ms']:.3f} / "
+                    f"{link['arm_step_p99_ms']:.3f} / {link['arm_step_max_ms']:.3f} ms; pauses of the machine "
+                    f"{link.get('machine_pauses', 0)} ({link.get('machine_paused_ms', 0.0):.0f} ms)</td></tr>")
+    if link.get("kept_up") is not None:
+        kept = link["kept_up"]
+        rows.append(f"<tr><td>kept up with real time</td><td colspan=2 class={'ok' if kept else 'bad'}>"
+                    + ("yes" if kept else "<b>no</b>: its figures are not those of a run at this pace") + "</td></tr>")
     if plant and "eps_s" in plant:
         rows.append(f"<tr><td>the simulated arm's own eps_s / eps_lambda</td><td colspan=2>{plant['eps_s']:.4f} "
                     f"rad/s / {plant['eps_lambda']:.4f} N</td></tr>")
@@ -271,7 +279,7 @@ def _link_rows(link: dict | None, plant: dict | None) -> list[str]:
 
 STYLE = """body{font-family:sans-serif;max-width:1200px;margin:1em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #ccc;padding:.2em .6em;text-align:left}
-figure{display:inline-block;margin:.3em}img{max-width:560px}figcaption{font-size:small;color:#555}
+td.bad{color:#b00}figure{display:inline-block;margin:.3em}img{max-width:560px}figcaption{font-size:small;color:#555}
 iframe.replay{width:100%;height:560px;border:1px solid #ccc}pre{background:#f6f6f6;padding:.5em;overflow:auto;
 max-height:24em}section{border-top:2px solid #ddd;margin-top:1.5em}details.diagram svg{max-width:100%;height:auto}"""
 

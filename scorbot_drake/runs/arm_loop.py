@@ -1,0 +1,266 @@
+"""The arm's loop over LCM (`arm_loop`), around the arm's side of split.py (ArmSide).
+
+In each period the arm publishes sample k, steps its plant to t_k+1 (the step that sample k's
+command does not enter: split.py), then waits for that command and latches it. Lockstep: it waits
+for the command stamped t_k however long it takes (up to the watchdog); a split run is then as
+deterministic as one process. Real time: the arm keeps its clock (at `rate` times real time),
+publishes sample k at its time and latches the newest command that came before sample k+1's
+time; it counts the commands that came within their period, late, or never, its own periods
+that overran, and the machine's pauses (StationClock: a pause of the arm's own process is not
+blamed on the controller). Both: the watchdog (no valid command for `watchdog` seconds of the
+arm's clock) and a second controller end the run through LinkFailure, which the caller turns
+into a safe stop.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from drake import lcmt_panda_command
+
+from ..common.arm import NUM_JOINTS
+from ..station.wire import CommandGate, LinkFailure, force_torque_message, status_message, utime_of
+from .lcm_link import STARTUP, Link, Recent, to_stderr
+from .wire_log import WireSamples
+
+
+@dataclass
+class ArmStats:
+    """What the arm's loop measured."""
+
+    round_trip: list = field(default_factory=list)
+    """Each applied command's round trip [s] (wall): from just before its sample's first message
+    (the force-torque message, then the status) went out to the moment the arm's loop read the
+    command off the socket. The arm reads while it waits, so a command that came while it was
+    stepping counts from when the step ended."""
+    published: int = 0
+    """The samples published that a command was due for."""
+    on_time: int = 0
+    late: int = 0
+    deadline_misses: int = 0
+    """Real time: the periods whose own work (the plant's step, the latch) ended after the next
+    sample's time (the machine's pauses not counted: `pauses`)."""
+    refused: dict = field(default_factory=dict)
+    """The refused commands by reason (the gate's count)."""
+    step: list = field(default_factory=list)
+    """The wall time of each period's plant step [s]."""
+    pauses: list = field(default_factory=list)
+    """The machine's pauses [s]: the gaps in which the arm's own loop did not run (StationClock)."""
+
+
+class StationClock:
+    """The arm's clock: the wall clock less the machine's pauses. A gap between two of the loop's
+    readings longer than the wait it asked for (`allow`) by more than `pause` seconds is a time
+    in which the arm's own process did not run (the whole machine paused, or this process was
+    not scheduled): it is counted and taken out, so the watchdog counts only the time the arm
+    ran, and real time's deadlines move on by the gap instead of being missed in a burst."""
+
+    def __init__(self, pause: float, pauses: list):
+        self.pause, self.pauses, self.shifted = float(pause), pauses, 0.0
+        self._last, self._allowed = time.perf_counter(), 0.0
+
+    def now(self) -> float:
+        wall = time.perf_counter()
+        gap = wall - self._last - self._allowed
+        if gap > self.pause:
+            self.pauses.append(gap)
+            self.shifted += gap
+        self._last, self._allowed = wall, 0.0
+        return wall - self.shifted
+
+    def allow(self, seconds: float) -> None:
+        """The loop is about to wait up to seconds: not a pause."""
+        self._allowed += max(0.0, seconds)
+
+    def sleep_until(self, t: float, late: float) -> None:
+        """Until the clock reads t: sleeping, then polling the last 2 ms (a sleep may wake late).
+        A wake-up later than t by more than `late` seconds is the arm's own stall: the clock moves
+        on by it and counts it as a pause, so real time does not catch up in a burst of short
+        periods that no controller could answer."""
+        while (left := t - self.now()) > 0:
+            self.allow(left)
+            time.sleep(left - 0.002 if left > 0.003 else 0.0)
+        if (behind := self.now() - t) > late:
+            self.pauses.append(behind)
+            self.shifted += behind
+
+
+LATCH_MARGIN = 1e-4
+"""Real time: how long [s] before the next sample's time the arm stops waiting for a command,
+for its latch and its record (about 20 us here): a command that does not come is then missing,
+not also a deadline missed."""
+
+
+POLL_TAIL = 3e-4
+"""Real time: the arm polls its socket over the last this many seconds before a deadline rather
+than sleeping on it (a sleeping process here wakes 0.1-0.2 ms late, and more under load)."""
+
+
+def pause_threshold(watchdog: float) -> float:
+    """A gap in the arm's own loop longer than this [s] is a pause of the machine: a quarter of
+    the watchdog (5 ms by default), past every wake-up latency seen on a loaded machine here and
+    well short of the watchdog."""
+    return watchdog / 4
+
+
+def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, effort_limits, watchdog: float,
+             realtime: bool = False, rate: float = 1.0, say=None, stop=None) -> None:
+    """Runs n periods of arm (split.ArmSide) over link, then publishes sample n; samples gathers
+    what went over the wire, stats what the loop measured (both kept when it stops early).
+    Each period publishes sample k, steps the plant (which sample k's command does not enter:
+    split.py), then waits for the command, so the arm's step and the controller's run side by
+    side. Raises LinkFailure on the watchdog or a second controller (the arm stays where it
+    stopped), KeyboardInterrupt when stop (runs/stops.StopRequest) is requested."""
+    say = say or to_stderr
+    gate = CommandGate(np.asarray(effort_limits, float))
+    stats.refused = gate.rejected
+    clock = StationClock(pause_threshold(watchdog), stats.pauses)
+    sent = Recent()  # utime -> the wall time its sample went out
+    wait = _Waiting(link, gate, sent, stats, say, watchdog, clock, stop)
+    period = arm.period / rate if realtime else arm.period  # of wall clock
+    tau_last, t_good, start = np.zeros(NUM_JOINTS), None, None
+    for k in range(n):
+        if stop is not None and stop.requested:
+            raise KeyboardInterrupt
+        t = arm.t
+        sample = arm.status()
+        if start is not None:
+            clock.sleep_until(start + k * period, late=period / 2)
+        utime = utime_of(t)
+        sent[utime] = time.perf_counter()
+        _publish(link, t, sample)
+        stats.published += 1
+        stepped = clock.now()
+        arm.step()
+        stats.step.append(clock.now() - stepped)
+        if k == 0 or not realtime:  # lockstep, and the first sample of real time: wait for its command
+            tau, t_good = wait.command(utime, t_good, resend=(lambda: _publish(link, t, sample)) if k == 0 else None)
+            stats.on_time += 1
+            if start is None and realtime:
+                start = clock.now() - period  # sample 1 goes out now
+        else:
+            tau, t_good = wait.newest(utime, start + (k + 1) * period - LATCH_MARGIN, t_good, tau_last)
+        tau_last = tau
+        arm.latch(tau)
+        samples.add(t, sample[0], sample[1], tau, arm.measured_torque)
+        if realtime and clock.now() > start + (k + 1) * period:
+            stats.deadline_misses += 1
+    _publish(link, arm.t, arm.status())  # the last sample: what the drive applied over the last period
+
+
+def _publish(link, t, sample) -> None:
+    """Sample (state, wrench at D in D, torque applied, torque measured) of time t: the
+    force-torque message, then the status."""
+    state, wrench, applied, measured = sample
+    link.publish("force_torque", force_torque_message(t, wrench))
+    link.publish("status", status_message(t, state[:NUM_JOINTS], state[NUM_JOINTS:], measured, applied))
+
+
+@dataclass
+class _Waiting:
+    """The arm's waits for a command: the gate, the watchdog (on the arm's clock), the second
+    controller's check."""
+
+    link: Link
+    gate: CommandGate
+    sent: dict
+    stats: ArmStats
+    say: object
+    watchdog: float
+    clock: StationClock
+    stop: object = None
+    last_applied: np.ndarray | None = None
+    """The torques of the last command applied (the one of gate.last_utime)."""
+
+    def _take(self, expected, newest):
+        """The next valid command in the inbox, (tau, utime), or None; refused ones are said and
+        counted, a second controller raises."""
+        inbox = self.link.inbox["command"]
+        while inbox:
+            arrival, data = inbox.popleft()
+            tau, why = self.gate.check(data, expected_utime=expected, newest_utime=newest)
+            if why is None:
+                utime = self.gate.last_utime
+                if self.last_applied is not None:  # the first one waited for the controller to start
+                    self.stats.round_trip.append(arrival - self.sent.get(utime, arrival))
+                self.last_applied = tau
+                return tau, utime
+            if why.startswith("repeated utime"):
+                other = np.asarray(lcmt_panda_command.decode(data).joint_torque, float)
+                if not np.array_equal(other, self.last_applied):
+                    raise LinkFailure(f"a second controller: two commands stamped {self.gate.last_utime} us with other "
+                                      f"torques came on {self.link.channels['command']}; the arm takes neither any "
+                                      "more and stops")
+            self.say(f"command refused: {why}")
+        return None
+
+    def _stopped(self) -> None:
+        if self.stop is not None and self.stop.requested:
+            raise KeyboardInterrupt
+
+    def _wait(self, seconds: float) -> None:
+        self.clock.allow(seconds)
+        self.link.wait(seconds)
+
+    def command(self, utime, t_good, resend=None):
+        """Lockstep: waits for the command stamped utime, up to the watchdog time on the arm's
+        clock after the wait began (its status out, the arm stepped) or the last good command
+        came, whichever is later (t_good None: STARTUP, the controller's start); (tau, the clock
+        when it was read)."""
+        start = self.clock.now()
+        limit = start + STARTUP if t_good is None else max(t_good, start) + self.watchdog
+        next_resend, drained = start + 0.1, False
+        while True:
+            got = self._take(utime, utime)
+            now = self.clock.now()
+            if got is not None:
+                return got[0], now
+            if now >= limit and not drained:  # what came while this side itself was busy counts, once
+                drained = True
+                self.link.pending()
+                continue
+            if now >= limit:
+                if t_good is None:
+                    raise LinkFailure(f"no controller answered on {self.link.channels['command']} within "
+                                      f"{STARTUP:.0f} s")
+                raise LinkFailure(f"watchdog: no valid command for {now - limit + self.watchdog:.3f} s after the "
+                                  f"status of {utime} us went out (hardware.watchdog = {self.watchdog:g} s)")
+            self._stopped()
+            if resend is not None and now >= next_resend:  # the controller may not have listened yet
+                resend()
+                next_resend = now + 0.1
+            self._wait(min(limit - now, 0.1))
+
+    def newest(self, utime, until, t_good, tau_last):
+        """Real time: the newest valid command that comes before `until` (the arm's clock), else
+        the last one; counts it on time (stamped utime) or late (an older sample's); (tau,
+        t_good), t_good the clock when the last valid command was read."""
+        tau, drained = tau_last, False
+        while True:
+            got = self._take(None, utime)
+            now = self.clock.now()
+            if got is not None:
+                tau, stamped = got
+                t_good = now
+                if stamped == utime:
+                    self.stats.on_time += 1
+                    return tau, t_good
+                self.stats.late += 1
+                continue
+            if (now - t_good > self.watchdog or now >= until) and not drained:  # what came while the arm was
+                drained = True  # busy (stepping) counts, once
+                self.link.pending()
+                continue
+            if now - t_good > self.watchdog:
+                raise LinkFailure(f"watchdog: no valid command for {now - t_good:.3f} s "
+                                  f"(hardware.watchdog = {self.watchdog:g} s)")
+            if now >= until:  # the next sample's time
+                return tau, t_good
+            self._stopped()
+            left = min(until - now, t_good + self.watchdog - now)  # asleep on the socket, polling its last
+            self._wait(left - POLL_TAIL if left > POLL_TAIL else 0.0)  # POLL_TAIL: a sleep may wake late
+
+
+__all__ = ["LATCH_MARGIN", "POLL_TAIL", "ArmStats", "StationClock", "arm_loop", "pause_threshold"]

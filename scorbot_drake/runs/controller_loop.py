@@ -1,0 +1,104 @@
+"""The controller's loop over LCM (`controller_loop`), around the controller's side of split.py
+(ControllerSide): each status answered by its command, the newest that has come each time.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+
+import numpy as np
+from drake import lcmt_force_torque, lcmt_panda_command, lcmt_panda_status
+
+from ..station.wire import LinkFailure, command_message, status_problem, wrench_of
+from .lcm_link import STARTUP, Link, Recent, to_stderr
+
+
+def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=None, stop=None) -> int:
+    """Answers the arm's samples over link with side (split.ControllerSide) up to sample n - 1, the
+    newest that has come each time (in lockstep, each in turn; in real time, one that fell
+    behind skips to the present, holding its last sample over the periods it missed); returns
+    n. A status that is not one of this run's samples (status_problem) is refused in one line;
+    one whose force-torque message does not come is passed over once a later one is complete.
+    Raises LinkFailure when the arm goes quiet (station_timeout, or STARTUP before its first
+    status) or another controller publishes on the command channel, KeyboardInterrupt when stop
+    is requested."""
+    say = say or to_stderr
+    period_us = round(side.period * 1e6)
+    mine = Recent(1024)  # what this side sent and has not heard back, to tell another controller's from its own
+    wrenches, pending = Recent(), deque()  # a status waits in pending for its force-torque message
+    answered = -1
+    limit = time.perf_counter() + STARTUP
+    while answered < n - 1:
+        if stop is not None and stop.requested:
+            raise KeyboardInterrupt
+        _hear_back(link, mine)
+        _gather(link, wrenches, pending, period_us, answered, n, say)
+        complete = [i for i, msg in enumerate(pending) if msg.utime in wrenches]
+        if complete:  # the newest only: a controller that fell behind skips to the present (real time)
+            for _ in range(complete[-1]):
+                wrenches.pop(pending.popleft().utime, None)
+            msg = pending.popleft()
+            k = msg.utime // period_us
+            state = np.concatenate([msg.joint_position, msg.joint_velocity])
+            tau = side.answer(k, state, wrenches.pop(msg.utime))
+            data = link.publish("command", command_message(msg.utime, tau))
+            mine[data] = mine.get(data, 0) + 1
+            answered = k
+            limit = time.perf_counter() + station_timeout
+            pending = deque(m for m in pending if m.utime // period_us > answered)
+        now = time.perf_counter()
+        if now >= limit:
+            if pending:
+                raise LinkFailure(f"the status of {pending[0].utime} us came without its force-torque message "
+                                  f"(timestamp {pending[0].utime}) on {link.channels['force_torque']} within "
+                                  f"{station_timeout if answered >= 0 else STARTUP:g} s")
+            if answered < 0:
+                raise LinkFailure(f"no station published on {link.channels['status']} within {STARTUP:.0f} s")
+            raise LinkFailure(f"the station stopped: no status on {link.channels['status']} for {station_timeout:g} s "
+                              f"after sample {answered}")
+        link.wait(min(limit - now, 0.1))
+    return answered + 1
+
+
+def _hear_back(link: Link, mine: dict) -> None:
+    """The commands heard on the command channel, each one of this side's (counted down in
+    mine) or another controller's (LinkFailure)."""
+    while link.inbox["command"]:
+        _, data = link.inbox["command"].popleft()
+        if not mine.get(data):  # two copies of one controller send the same bytes: each is counted
+            stamp = lcmt_panda_command.decode(data).utime
+            raise LinkFailure(f"another controller publishes on {link.channels['command']} (a command stamped "
+                              f"{stamp} us that this one did not send): refusing to run beside it")
+        mine[data] -= 1
+        if not mine[data]:
+            del mine[data]
+
+
+def _gather(link: Link, wrenches: dict, pending: deque, period_us: int, answered: int, n: int, say) -> None:
+    """The force-torque messages into wrenches (by timestamp); the statuses of samples after the
+    one answered into pending, once each, a malformed one refused in one line."""
+    for msg in _decoded(link, "force_torque", lcmt_force_torque, "force-torque message", say):
+        wrenches[msg.timestamp] = wrench_of(msg)
+    for msg in _decoded(link, "status", lcmt_panda_status, "status", say):
+        why = status_problem(msg, period_us, last=n - 1)
+        if why is not None:
+            say(f"status refused: {why}")
+        elif msg.utime // period_us > answered and all(m.utime != msg.utime for m in pending):  # not sent again
+            pending.append(msg)
+
+
+def _decoded(link: Link, key: str, kind, what: str, say) -> list:
+    """The messages queued on key, decoded as kind, the queue emptied; bytes that are not one
+    refused in one line."""
+    out = []
+    for _, data in link.inbox[key]:
+        try:
+            out.append(kind.decode(data))
+        except ValueError as e:
+            say(f"{what} refused: undecodable: not an {kind.__name__} ({e})")
+    link.inbox[key].clear()
+    return out
+
+
+__all__ = ["controller_loop"]
