@@ -11,6 +11,11 @@
                                                 after N answers
     python tests/lcm_peers.py intruder URL N    a second controller: at status N it publishes one
                                                 zero-torque command stamped with it, then leaves
+    python tests/lcm_peers.py relay URL N MODE SEED   between an arm on URL and a controller on
+                                                another bus N (a URL): drops 1% of the datagrams each
+                                                way (MODE lossy), and also duplicates 1% and holds 1%
+                                                back until the next one (MODE chaos), seeded; ends
+                                                after 3 s without a datagram, printing its counts
     python tests/lcm_peers.py patchy URL N      answers a station's statuses with zero torque, but
                                                 never those of k = 3 (mod 10), and those of
                                                 k = 7 (mod 10) only once status k + 1 came; ends
@@ -114,7 +119,7 @@ def faulty(bus: lcm.LCM, n: int) -> dict:
             if k == 5:
                 bus.publish(ch["command"], command_message(s.utime, [0, 0, 0, 99.0, 0]).encode())
             bus.publish(ch["command"], good)
-            if k == 6:  # the same command again (other torques: a second controller), and the last one's
+            if k == 6:  # the same command again (a re-send: taken once), and the last one's
                 bus.publish(ch["command"], good)
                 bus.publish(ch["command"], command_message(s.utime - 1000, [0.5, 0, 0, 0, 0]).encode())
             if k == 7:  # one for a sample to come
@@ -150,6 +155,42 @@ def patchy(bus: lcm.LCM, n: int) -> dict:
                 sent += 1
 
 
+def relay(arm_url: str, controller_url: str, mode: str, seed: int) -> dict:
+    import select
+    from collections import Counter
+
+    to_arm, to_controller = lcm.LCM(arm_url), lcm.LCM(controller_url)
+    rng, counts, held = np.random.default_rng(seed), Counter(), {}
+    ch = channels()
+
+    def forward(bus, way, channel, data):
+        r = rng.random()
+        if r < 0.01:
+            counts[f"dropped {way}"] += 1
+            return
+        if mode == "chaos" and r < 0.02:
+            counts[f"duplicated {way}"] += 1
+            bus.publish(channel, data)
+        elif mode == "chaos" and r < 0.03 and way not in held:
+            counts[f"held back {way}"] += 1
+            held[way] = (channel, data)
+            return
+        bus.publish(channel, data)
+        if way in held:  # the one held back goes after this one: the two reordered
+            bus.publish(*held.pop(way))
+
+    for key in ("status", "force_torque"):
+        to_arm.subscribe(ch[key], lambda channel, data: forward(to_controller, "to the controller", channel, data))
+    to_controller.subscribe(ch["command"], lambda channel, data: forward(to_arm, "to the arm", channel, data))
+    quiet = time.monotonic() + 60.0  # the sides start
+    while time.monotonic() < quiet:
+        ready, _, _ = select.select([to_arm.fileno(), to_controller.fileno()], [], [], 0.1)
+        for fd in ready:
+            (to_arm if fd == to_arm.fileno() else to_controller).handle()
+            quiet = time.monotonic() + 3.0
+    return dict(counts)
+
+
 def intruder(bus: lcm.LCM, n: int) -> dict:
     ch, inbox = channels(), []
     bus.subscribe(ch["status"], lambda channel, data: inbox.append(data))
@@ -165,6 +206,9 @@ def intruder(bus: lcm.LCM, n: int) -> dict:
 
 
 if __name__ == "__main__":
+    if sys.argv[1] == "relay":
+        print(json.dumps(relay(sys.argv[2], sys.argv[3], sys.argv[4], int(sys.argv[5]))))
+        sys.exit(0)
     role, url, count = sys.argv[1], sys.argv[2], int(sys.argv[3])
     roles = {"arm": arm, "controller": controller, "faulty": faulty, "intruder": intruder, "patchy": patchy}
     result = roles[role](lcm.LCM(url), count)

@@ -46,12 +46,12 @@ SCORBOT = [sys.executable, "-m", "scorbot_drake"]
 
 def _split_run(tmp_path, url, controller_cmd, duration, logger=False, watchdog=None):
     """A station (lockstep, the hardware scenario) and a controller command in a private network;
-    with logger, lcm-logger records the wire to tmp_path/wire.lcm; watchdog: hardware.watchdog
-    (default the scenario's 20 ms). The CompletedProcess."""
+    with logger, lcm-logger records the wire to tmp_path/wire.lcm; watchdog:
+    hardware.lockstep_watchdog (default the scenario's 1 s). The CompletedProcess."""
     import lcm
 
     station = " ".join(SCORBOT) + (f" station --out {tmp_path}/station --duration {duration} --lcm '{url}' --no-report"
-                                   + (f" --set hardware.watchdog={watchdog}" if watchdog else ""))
+                                   + (f" --set hardware.lockstep_watchdog={watchdog}" if watchdog else ""))
     script = ""
     if logger:
         script += f"{Path(lcm.LCM_BIN_DIR) / 'lcm-logger'} --lcm-url='{url}' -q {tmp_path}/wire.lcm & LOGGER=$!; sleep 0.3; "
@@ -94,7 +94,7 @@ def test_a_lockstep_split_run_equals_the_in_process_run_and_its_lcm_log_imports_
 
     url = "udpm://239.255.76.67:7721?ttl=0"
     control = " ".join(SCORBOT) + f" control --controller neural --duration 0.3 --lcm '{url}'"
-    r = _split_run(tmp_path, url, control, 0.3, logger=True, watchdog=1.0)  # a loaded machine's pause is no failure here
+    r = _split_run(tmp_path, url, control, 0.3, logger=True)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
     _equal_to_in_process(tmp_path / "station", _in_process("hardware", "neural", 0.3))
     station = json.loads((tmp_path / "station" / "metrics.json").read_text())
@@ -119,7 +119,7 @@ def test_a_plain_leafsystem_controller_in_lockstep_equals_its_in_process_run(tmp
     url = "udpm://239.255.76.67:7722?ttl=0"
     spec = f"{REPO}/examples/pressing_controller.py:make"
     control = " ".join(SCORBOT) + f" control --controller {spec} --duration 0.2 --lcm '{url}'"
-    r = _split_run(tmp_path, url, control, 0.2, watchdog=1.0)
+    r = _split_run(tmp_path, url, control, 0.2)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
     from scorbot_drake.control.registry import make_controller
     from scorbot_drake.scenario.schema import load_scenario
@@ -131,24 +131,27 @@ def test_a_plain_leafsystem_controller_in_lockstep_equals_its_in_process_run(tmp
 def test_malformed_commands_are_refused_in_one_line_each_and_a_killed_controller_trips_the_watchdog(tmp_path):
     """A controller that sends a NaN, four torques, one over the drive's limit, the same command
     twice, an older one and one for a sample to come, then dies (SIGKILL) after 100 answers: each
-    bad command refused in one line and never applied; the watchdog (20 ms from the status) stops
-    the arm safe; the log is kept."""
+    bad command refused in one line and never applied, the command sent twice taken once and
+    counted as sent again; the lockstep watchdog (set to 20 ms from the status) stops the arm
+    safe; the log is kept."""
     import numpy as np
 
     url = "udpm://239.255.76.67:7723?ttl=0"
-    r = _split_run(tmp_path, url, f"{sys.executable} {TESTS / 'lcm_peers.py'} faulty '{url}' 100", 1.0)
+    r = _split_run(tmp_path, url, f"{sys.executable} {TESTS / 'lcm_peers.py'} faulty '{url}' 100", 1.0, watchdog=0.02)
     assert r.returncode == 1, r.stdout[-2000:] + r.stderr[-3000:]
     assert "Traceback" not in r.stderr, r.stderr[-3000:]
     refused = [line for line in r.stderr.splitlines() if line.startswith("command refused:")]
     assert [line.split(": ")[1] for line in refused] == ["not finite", "joint count", "over the limit",
-                                                        "repeated utime", "stale utime", "future utime"], refused
+                                                        "stale utime", "future utime"], refused
     m = json.loads((tmp_path / "station" / "metrics.json").read_text())
     assert m["status"] == "failed" and m["reason"].startswith("watchdog: no valid command for 0.02")
     assert "zero torque and the brakes on" in m["reason"]
     assert m["stopped_at"] == 0.101  # the 100 answered periods and the step of sample 100 (its command never
     # came: the step ran on the torque held before, split.py), then the watchdog
     assert m["link"]["commands_refused"] == {"not finite": 1, "joint count": 1, "over the limit": 1,
-                                             "repeated utime": 1, "stale utime": 1, "future utime": 1}
+                                             "stale utime": 1, "future utime": 1}
+    assert m["link"]["commands_resent"] == 1  # the good command twice: taken once, counted, not refused
+    assert "(hardware.lockstep_watchdog = 0.02 s)" in m["reason"]
     assert m["link"]["samples_published"] == 101 and m["link"]["commands_missing"] == 1  # sample 100 unanswered
     log = dict(np.load(tmp_path / "station" / "log.npz"))
     assert len(log["t"]) == 100 and np.all(log["controller.actuation"] == 0.0)  # only the good (zero) commands

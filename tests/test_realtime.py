@@ -44,15 +44,26 @@ def test_the_arms_clock_takes_out_a_pause_of_its_own_process_but_not_a_wait_it_a
     assert clock.shifted == pytest.approx(pauses[0])
 
 
-def test_a_wake_up_past_the_samples_time_moves_the_clock_on_instead_of_catching_up():
-    pauses = []
-    clock = StationClock(1.0, pauses)  # no gap counts: only the sample's lateness
-    due = clock.now() - 0.010  # the arm is 10 ms behind its sample's time
+def test_a_period_that_ran_past_the_samples_time_moves_the_clock_on_instead_of_catching_up():
+    pauses, slips = [], []
+    clock = StationClock(1.0, pauses, slips)  # no gap counts: only the sample's lateness
+    due = clock.now() - 0.010  # the arm's own work ran 10 ms past its sample's time
     clock.sleep_until(due, late=0.0005)
-    assert len(pauses) == 1 and pauses[0] >= 0.010
+    assert len(slips) == 1 and slips[0] >= 0.010 and pauses == []  # a slip of its clock, no pause
     assert clock.now() - due < 0.002  # on time again: the next periods are whole
-    clock.sleep_until(clock.now() - 0.0001, late=0.0005)  # a little late: not a stall
-    assert len(pauses) == 1
+    clock.sleep_until(clock.now() - 0.0001, late=0.0005)  # a little late: not a slip
+    assert len(slips) == 1
+
+
+def test_a_wake_up_far_past_the_samples_time_is_a_pause_of_the_machine(monkeypatch):
+    pauses, slips = [], []
+    clock = StationClock(1.0, pauses, slips)
+    asleep = time.sleep
+    monkeypatch.setattr(time, "sleep", lambda seconds: asleep(seconds + 0.02))  # the machine stops 20 ms
+    due = clock.now() + 0.001
+    clock.sleep_until(due, late=0.0005)
+    assert len(pauses) == 1 and pauses[0] >= 0.019 and slips == []
+    assert clock.now() - due < 0.002
 
 
 def _waiting(link, watchdog, pause=0.005):

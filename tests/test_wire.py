@@ -28,6 +28,7 @@ from scorbot_drake.station.wire import (
     TORQUE_MODE,
     CommandGate,
     LinkFailure,
+    Refusal,
     channels,
     command_message,
     force_torque_message,
@@ -86,13 +87,17 @@ def test_the_gate_refuses_each_malformed_command_in_one_line_and_applies_none(da
     assert sum(gate.rejected.values()) == 1 and gate.last_utime is None  # counted, nothing applied
 
 
-def test_the_gate_applies_a_good_command_and_refuses_it_again_and_an_older_one():
+def test_the_gate_applies_a_good_command_counts_it_sent_again_and_refuses_another_and_an_older_one():
     gate = CommandGate(LIMITS)
     tau, why = gate.check(_command(utime=2000), expected_utime=2000)
     assert why is None and np.array_equal(tau, [1.0, 2.0, 3.0, 0.5, 0.5]) and gate.last_utime == 2000
-    assert gate.check(_command(utime=2000))[1] == "repeated utime: 2000 us is the last applied command's"
+    tau, why = gate.check(_command(utime=2000))  # the same command again: a re-send, not a refusal
+    assert tau is None and why.reason is Refusal.RESENT and gate.resent == 1 and gate.rejected == {}
+    tau, why = gate.check(_command(utime=2000, tau=(0.0, 2.0, 3.0, 0.5, 0.5)))  # the same stamp, other torques
+    assert why == "repeated utime: 2000 us is the last applied command's, with other torques (a second controller)"
+    assert why.reason is Refusal.REPEATED_UTIME
     assert gate.check(_command(utime=1000))[1] == "stale utime: 1000 us is older than the last applied command's 2000 us"
-    assert gate.rejected == {"repeated utime": 1, "stale utime": 1} and gate.last_utime == 2000
+    assert gate.rejected == {"repeated utime": 1, "stale utime": 1} and gate.last_utime == 2000 and gate.resent == 1
     assert gate.check(_command(utime=3000), expected_utime=None)[1] is None  # realtime: the newest wins
 
 
@@ -198,10 +203,10 @@ def test_the_arm_tells_a_second_controller_by_two_commands_of_one_sample_with_ot
         link.publish("command", command_message(0, np.zeros(5)))
         link.publish("command", command_message(0, np.full(5, 0.5)))
         link.wait(0.0)
-        tau, _ = wait.command(0, None)
+        tau, _ = wait.command(0, None, resend=lambda: None)
         assert np.array_equal(tau, np.zeros(5))
         with pytest.raises(LinkFailure, match="^a second controller: two commands stamped 0 us with other torques"):
-            wait.command(1000, 0.0)
+            wait.command(1000, 0.0, resend=lambda: None)
 
 
 def test_the_arms_watchdog_counts_from_the_status_and_ends_in_one_line():
@@ -213,7 +218,7 @@ def test_the_arms_watchdog_counts_from_the_status_and_ends_in_one_line():
         wait = _Waiting(link, CommandGate(LIMITS), sent, ArmStats(), lambda line: None, 0.05, StationClock(0.1, []))
         sent[1000] = time.perf_counter()
         with pytest.raises(LinkFailure) as e:
-            wait.command(1000, sent[1000] - 10.0)  # the last good command long before: the status's time counts
+            wait.command(1000, sent[1000] - 10.0, resend=lambda: None)  # the last good command long before: the status's time counts
         waited = time.perf_counter() - sent[1000]
     assert 0.05 <= waited < 0.5
     assert re.match(r"^watchdog: no valid command for 0\.0[5-9]\d s after the status of 1000 us went out "

@@ -62,6 +62,9 @@ def _cmd_station(args) -> int:
               f"{link['round_trip_max_ms']:.3f} ms (p50 / p99 / max); commands late {link['commands_late']}, "
               f"missing {link['commands_missing']}, refused {sum(link['commands_refused'].values())}; "
               f"deadline misses {link['deadline_misses']}, pauses of the machine {link['machine_pauses']}")
+    if link.get("statuses_resent") or link.get("commands_resent"):
+        print(f"  sent again  {link['statuses_resent']} samples whose command had not come, {link['commands_resent']} "
+              "commands the arm already had (each taken once)")
     if m["status"] == "completed" and (line := kept_up_line(link)) is not None:
         print(f"scorbot-drake: station: {line}", file=sys.stderr)
     if args.out and not args.no_report:

@@ -18,10 +18,18 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from drake import lcmt_panda_command
 
 from ..common.arm import NUM_JOINTS
-from ..station.wire import CommandGate, LinkFailure, force_torque_message, status_message, utime_of
+from ..station.wire import (
+    CommandGate,
+    NoController,
+    Refusal,
+    SecondController,
+    WatchdogExpired,
+    force_torque_message,
+    status_message,
+    utime_of,
+)
 from .lcm_link import STARTUP, Link, Recent, to_stderr
 from .wire_log import WireSamples
 
@@ -44,10 +52,17 @@ class ArmStats:
     sample's time (the machine's pauses not counted: `pauses`)."""
     refused: dict = field(default_factory=dict)
     """The refused commands by reason (the gate's count)."""
+    gate: object = None
+    """The arm's CommandGate (its count of the commands sent again)."""
+    statuses_resent: int = 0
+    """Lockstep: the samples published again because their command had not come (RESEND_AFTER)."""
     step: list = field(default_factory=list)
     """The wall time of each period's plant step [s]."""
     pauses: list = field(default_factory=list)
     """The machine's pauses [s]: the gaps in which the arm's own loop did not run (StationClock)."""
+    slips: list = field(default_factory=list)
+    """Real time: how far [s] the arm's clock moved on after a period whose work overran by more
+    than half a period (StationClock.sleep_until)."""
 
 
 class StationClock:
@@ -57,8 +72,9 @@ class StationClock:
     not scheduled): it is counted and taken out, so the watchdog counts only the time the arm
     ran, and real time's deadlines move on by the gap instead of being missed in a burst."""
 
-    def __init__(self, pause: float, pauses: list):
+    def __init__(self, pause: float, pauses: list, slips: list | None = None):
         self.pause, self.pauses, self.shifted = float(pause), pauses, 0.0
+        self.slips = [] if slips is None else slips
         self._last, self._allowed = time.perf_counter(), 0.0
 
     def now(self) -> float:
@@ -76,16 +92,24 @@ class StationClock:
 
     def sleep_until(self, t: float, late: float) -> None:
         """Until the clock reads t: sleeping, then polling the last 2 ms (a sleep may wake late).
-        A wake-up later than t by more than `late` seconds is the arm's own stall: the clock moves
-        on by it and counts it as a pause, so real time does not catch up in a burst of short
-        periods that no controller could answer."""
+        Past t by more than `late` seconds, the clock moves on by the lateness, so real time does
+        not catch up in a burst of short periods that no controller could answer: a wake-up that
+        late is a pause of the machine (`pauses`); a period whose own work ran past t (a
+        deadline missed) is a slip of the arm's clock (`slips`)."""
+        slept = False
         while (left := t - self.now()) > 0:
             self.allow(left)
             time.sleep(left - 0.002 if left > 0.003 else 0.0)
+            slept = True
         if (behind := self.now() - t) > late:
-            self.pauses.append(behind)
+            (self.pauses if slept else self.slips).append(behind)
             self.shifted += behind
 
+
+RESEND_AFTER = 0.005
+"""Lockstep: the arm publishes its sample again when its command has not come within this many
+seconds (a datagram lost either way), well past a controller's usual answer (0.2-0.5 ms here)
+and short enough that a lost datagram per hundred costs a few percent of the run's time."""
 
 LATCH_MARGIN = 1e-4
 """Real time: how long [s] before the next sample's time the arm stops waiting for a command,
@@ -115,10 +139,11 @@ def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, eff
     stopped), KeyboardInterrupt when stop (runs/stops.StopRequest) is requested."""
     say = say or to_stderr
     gate = CommandGate(np.asarray(effort_limits, float))
-    stats.refused = gate.rejected
-    clock = StationClock(pause_threshold(watchdog), stats.pauses)
+    stats.refused, stats.gate = gate.rejected, gate
+    clock = StationClock(pause_threshold(watchdog), stats.pauses, stats.slips)
     sent = Recent()  # utime -> the wall time its sample went out
-    wait = _Waiting(link, gate, sent, stats, say, watchdog, clock, stop)
+    wait = _Waiting(link, gate, sent, stats, say, watchdog, clock, stop,
+                    watchdog_key="hardware.watchdog" if realtime else "hardware.lockstep_watchdog")
     period = arm.period / rate if realtime else arm.period  # of wall clock
     tau_last, t_good, start = np.zeros(NUM_JOINTS), None, None
     for k in range(n):
@@ -133,10 +158,11 @@ def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, eff
         _publish(link, t, sample)
         stats.published += 1
         stepped = clock.now()
+        clock.allow(arm.period)  # a step may take up to its own period (more plant steps in a longer one)
         arm.step()
         stats.step.append(clock.now() - stepped)
         if k == 0 or not realtime:  # lockstep, and the first sample of real time: wait for its command
-            tau, t_good = wait.command(utime, t_good, resend=(lambda: _publish(link, t, sample)) if k == 0 else None)
+            tau, t_good = wait.command(utime, t_good, resend=lambda: _publish(link, t, sample))
             stats.on_time += 1
             if start is None and realtime:
                 start = clock.now() - period  # sample 1 goes out now
@@ -171,28 +197,30 @@ class _Waiting:
     watchdog: float
     clock: StationClock
     stop: object = None
-    last_applied: np.ndarray | None = None
-    """The torques of the last command applied (the one of gate.last_utime)."""
+    watchdog_key: str = "hardware.watchdog"
+    started: bool = False
+    """Whether a command has been applied (the first one waited for the controller to start: no
+    round trip)."""
 
     def _take(self, expected, newest):
-        """The next valid command in the inbox, (tau, utime), or None; refused ones are said and
-        counted, a second controller raises."""
+        """The next valid command in the inbox, (tau, utime), or None; one sent again is counted
+        (the gate), refused ones are said and counted, a second controller raises."""
         inbox = self.link.inbox["command"]
         while inbox:
             arrival, data = inbox.popleft()
             tau, why = self.gate.check(data, expected_utime=expected, newest_utime=newest)
             if why is None:
                 utime = self.gate.last_utime
-                if self.last_applied is not None:  # the first one waited for the controller to start
+                if self.started:
                     self.stats.round_trip.append(arrival - self.sent.get(utime, arrival))
-                self.last_applied = tau
+                self.started = True
                 return tau, utime
-            if why.startswith("repeated utime"):
-                other = np.asarray(lcmt_panda_command.decode(data).joint_torque, float)
-                if not np.array_equal(other, self.last_applied):
-                    raise LinkFailure(f"a second controller: two commands stamped {self.gate.last_utime} us with other "
-                                      f"torques came on {self.link.channels['command']}; the arm takes neither any "
-                                      "more and stops")
+            if why.reason is Refusal.RESENT:
+                continue
+            if why.reason is Refusal.REPEATED_UTIME:
+                raise SecondController(f"a second controller: two commands stamped {self.gate.last_utime} us with "
+                                       f"other torques came on {self.link.channels['command']}; the arm takes neither "
+                                       "any more and stops")
             self.say(f"command refused: {why}")
         return None
 
@@ -204,14 +232,17 @@ class _Waiting:
         self.clock.allow(seconds)
         self.link.wait(seconds)
 
-    def command(self, utime, t_good, resend=None):
+    def command(self, utime, t_good, resend):
         """Lockstep: waits for the command stamped utime, up to the watchdog time on the arm's
         clock after the wait began (its status out, the arm stepped) or the last good command
-        came, whichever is later (t_good None: STARTUP, the controller's start); (tau, the clock
-        when it was read)."""
+        came, whichever is later (t_good None: STARTUP, the controller's start); sends its sample
+        again (`resend`) every RESEND_AFTER s meanwhile (every 0.1 s before the first command:
+        the controller may not listen yet), so that a lost datagram costs a wait, not the run;
+        (tau, the clock when it was read)."""
         start = self.clock.now()
         limit = start + STARTUP if t_good is None else max(t_good, start) + self.watchdog
-        next_resend, drained = start + 0.1, False
+        every = 0.1 if t_good is None else RESEND_AFTER
+        next_resend, drained = start + every, False
         while True:
             got = self._take(utime, utime)
             now = self.clock.now()
@@ -223,15 +254,16 @@ class _Waiting:
                 continue
             if now >= limit:
                 if t_good is None:
-                    raise LinkFailure(f"no controller answered on {self.link.channels['command']} within "
-                                      f"{STARTUP:.0f} s")
-                raise LinkFailure(f"watchdog: no valid command for {now - limit + self.watchdog:.3f} s after the "
-                                  f"status of {utime} us went out (hardware.watchdog = {self.watchdog:g} s)")
+                    raise NoController(f"no controller answered on {self.link.channels['command']} within "
+                                       f"{STARTUP:.0f} s")
+                raise WatchdogExpired(f"watchdog: no valid command for {now - limit + self.watchdog:.3f} s after the "
+                                      f"status of {utime} us went out ({self.watchdog_key} = {self.watchdog:g} s)")
             self._stopped()
-            if resend is not None and now >= next_resend:  # the controller may not have listened yet
+            if now >= next_resend:
                 resend()
-                next_resend = now + 0.1
-            self._wait(min(limit - now, 0.1))
+                self.stats.statuses_resent += t_good is not None
+                next_resend = now + every
+            self._wait(min(limit - now, next_resend - now))
 
     def newest(self, utime, until, t_good, tau_last):
         """Real time: the newest valid command that comes before `until` (the arm's clock), else
@@ -254,8 +286,8 @@ class _Waiting:
                 self.link.pending()
                 continue
             if now - t_good > self.watchdog:
-                raise LinkFailure(f"watchdog: no valid command for {now - t_good:.3f} s "
-                                  f"(hardware.watchdog = {self.watchdog:g} s)")
+                raise WatchdogExpired(f"watchdog: no valid command for {now - t_good:.3f} s "
+                                      f"({self.watchdog_key} = {self.watchdog:g} s)")
             if now >= until:  # the next sample's time
                 return tau, t_good
             self._stopped()
@@ -263,4 +295,4 @@ class _Waiting:
             self._wait(left - POLL_TAIL if left > POLL_TAIL else 0.0)  # POLL_TAIL: a sleep may wake late
 
 
-__all__ = ["LATCH_MARGIN", "POLL_TAIL", "ArmStats", "StationClock", "arm_loop", "pause_threshold"]
+__all__ = ["LATCH_MARGIN", "POLL_TAIL", "RESEND_AFTER", "ArmStats", "StationClock", "arm_loop", "pause_threshold"]

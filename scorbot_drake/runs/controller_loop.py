@@ -1,20 +1,32 @@
 """The controller's loop over LCM (`controller_loop`), around the controller's side of split.py
-(ControllerSide): each status answered by its command, the newest that has come each time.
+(ControllerSide): each status answered by its command, the newest that has come each time. A
+status of the sample it last answered (the arm sent it again: the command, or the status
+itself, was lost) is answered by the same command again; an older one is a step backward, and
+utime 0 after a later one a driver restart: each named in one line, never answered.
 """
 
 from __future__ import annotations
 
 import time
-from collections import deque
+from collections import Counter, deque
 
 import numpy as np
 from drake import lcmt_force_torque, lcmt_panda_command, lcmt_panda_status
 
-from ..station.wire import LinkFailure, command_message, status_problem, wrench_of
+from ..station.wire import (
+    Refusal,
+    Refused,
+    SecondController,
+    StationSilent,
+    command_message,
+    status_problem,
+    wrench_of,
+)
 from .lcm_link import STARTUP, Link, Recent, to_stderr
 
 
-def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=None, stop=None) -> int:
+def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=None, stop=None,
+                    counts: Counter | None = None) -> int:
     """Answers the arm's samples over link with side (split.ControllerSide) up to sample n - 1, the
     newest that has come each time (in lockstep, each in turn; in real time, one that fell
     behind skips to the present, holding its last sample over the periods it missed); returns
@@ -22,8 +34,11 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
     one whose force-torque message does not come is passed over once a later one is complete.
     Raises LinkFailure when the arm goes quiet (station_timeout, or STARTUP before its first
     status) or another controller publishes on the command channel, KeyboardInterrupt when stop
-    is requested."""
+    is requested. counts: gathers the commands sent again ("sent again") and the statuses refused
+    by code."""
     say = say or to_stderr
+    counts = Counter() if counts is None else counts
+    last_sent = None
     period_us = round(side.period * 1e6)
     mine = Recent(1024)  # what this side sent and has not heard back, to tell another controller's from its own
     wrenches, pending = Recent(), deque()  # a status waits in pending for its force-torque message
@@ -33,7 +48,10 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
         if stop is not None and stop.requested:
             raise KeyboardInterrupt
         _hear_back(link, mine)
-        _gather(link, wrenches, pending, period_us, answered, n, say)
+        if _gather(link, wrenches, pending, period_us, answered, n, say, counts) and last_sent is not None:
+            link.bus.publish(link.channels["command"], last_sent)  # the arm asks again: the same bytes
+            mine[last_sent] = mine.get(last_sent, 0) + 1
+            counts[Refusal.RESENT.value] += 1
         complete = [i for i, msg in enumerate(pending) if msg.utime in wrenches]
         if complete:  # the newest only: a controller that fell behind skips to the present (real time)
             for _ in range(complete[-1]):
@@ -42,7 +60,7 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
             k = msg.utime // period_us
             state = np.concatenate([msg.joint_position, msg.joint_velocity])
             tau = side.answer(k, state, wrenches.pop(msg.utime))
-            data = link.publish("command", command_message(msg.utime, tau))
+            data = last_sent = link.publish("command", command_message(msg.utime, tau))
             mine[data] = mine.get(data, 0) + 1
             answered = k
             limit = time.perf_counter() + station_timeout
@@ -50,13 +68,13 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
         now = time.perf_counter()
         if now >= limit:
             if pending:
-                raise LinkFailure(f"the status of {pending[0].utime} us came without its force-torque message "
-                                  f"(timestamp {pending[0].utime}) on {link.channels['force_torque']} within "
-                                  f"{station_timeout if answered >= 0 else STARTUP:g} s")
+                raise StationSilent(f"the status of {pending[0].utime} us came without its force-torque message "
+                                    f"(timestamp {pending[0].utime}) on {link.channels['force_torque']} within "
+                                    f"{station_timeout if answered >= 0 else STARTUP:g} s")
             if answered < 0:
-                raise LinkFailure(f"no station published on {link.channels['status']} within {STARTUP:.0f} s")
-            raise LinkFailure(f"the station stopped: no status on {link.channels['status']} for {station_timeout:g} s "
-                              f"after sample {answered}")
+                raise StationSilent(f"no station published on {link.channels['status']} within {STARTUP:.0f} s")
+            raise StationSilent(f"the station stopped: no status on {link.channels['status']} for "
+                                f"{station_timeout:g} s after sample {answered}")
         link.wait(min(limit - now, 0.1))
     return answered + 1
 
@@ -68,24 +86,37 @@ def _hear_back(link: Link, mine: dict) -> None:
         _, data = link.inbox["command"].popleft()
         if not mine.get(data):  # two copies of one controller send the same bytes: each is counted
             stamp = lcmt_panda_command.decode(data).utime
-            raise LinkFailure(f"another controller publishes on {link.channels['command']} (a command stamped "
-                              f"{stamp} us that this one did not send): refusing to run beside it")
+            raise SecondController(f"another controller publishes on {link.channels['command']} (a command stamped "
+                                   f"{stamp} us that this one did not send): refusing to run beside it")
         mine[data] -= 1
         if not mine[data]:
             del mine[data]
 
 
-def _gather(link: Link, wrenches: dict, pending: deque, period_us: int, answered: int, n: int, say) -> None:
+def _gather(link: Link, wrenches: dict, pending: deque, period_us: int, answered: int, n: int, say,
+            counts: Counter) -> bool:
     """The force-torque messages into wrenches (by timestamp); the statuses of samples after the
-    one answered into pending, once each, a malformed one refused in one line."""
+    one answered into pending, once each, one that is not a sample of the run refused in one
+    line, as is an older one than the one answered (a step back, or a driver restart). Whether
+    the one answered came again."""
     for msg in _decoded(link, "force_torque", lcmt_force_torque, "force-torque message", say):
         wrenches[msg.timestamp] = wrench_of(msg)
+    again = False
     for msg in _decoded(link, "status", lcmt_panda_status, "status", say):
         why = status_problem(msg, period_us, last=n - 1)
+        k = msg.utime // period_us
+        if why is None and 0 <= k < answered:
+            why = (Refused(Refusal.RESTART, f"utime 0 after sample {answered}: not answered") if k == 0 else
+                   Refused(Refusal.STEPPED_BACK, f"{msg.utime} us is older than the last answered sample's "
+                           f"{answered * period_us} us: not answered"))
         if why is not None:
+            counts[why.reason.value] += 1
             say(f"status refused: {why}")
-        elif msg.utime // period_us > answered and all(m.utime != msg.utime for m in pending):  # not sent again
+        elif k == answered:
+            again = True
+        elif all(m.utime != msg.utime for m in pending):  # once, however often it came
             pending.append(msg)
+    return again
 
 
 def _decoded(link: Link, key: str, kind, what: str, say) -> list:

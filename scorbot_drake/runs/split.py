@@ -3,8 +3,8 @@
 `ArmSide` is the simulated arm: the station of one process (builder.py) with the controller's
 place taken by the wire's end (arm_link.CommandPort). `ControllerSide` is the controller with
 the arm behind the wire (`build_diagram(..., hardware=True)`, remote.py). The loops that carry
-their samples over LCM are in arm_loop.py and controller_loop.py; here is what each does with a sample, and why a
-split run in lockstep equals the run of one process to rounding:
+their samples over LCM are in arm_loop.py and controller_loop.py; here is what each does with
+a sample, and why a split run in lockstep equals the run of one process to rounding:
 
 In one process (hardware mode), at each t_k the plant steps first (its state becomes that of
 t_k+1), then the discrete updates: the encoders latch the new q, the hold the new wrench, and the
@@ -15,8 +15,9 @@ hold hold then: the arm's reading of q(t_k) (sample 0: the holds' start, the qua
 and no wrench). The arm publishes it (`status`), advances to t_k+1 (`step`: the plant's step at
 t_k runs on the torque held before, so it needs no answer yet), then waits for the command
 stamped t_k and puts it on the torque's hold (`latch`), as the hold would have latched it at
-t_k. The controller takes sample k as what its holds latched at t_k-1, runs on to t_k (the weights on sample k), and answers with its output
-there (`answer`), which is what the torque's hold latches at t_k in one process.
+t_k. The controller takes sample k as what its holds latched at t_k-1, runs on to t_k (the
+weights on sample k), and answers with its output there (`answer`), which is what the torque's
+hold latches at t_k in one process.
 """
 
 from __future__ import annotations

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -62,22 +63,24 @@ def _station(scenario, arm: ArmSide, n: int, out_path, realtime, rate, url, say)
     samples, stats = WireSamples(), ArmStats()
     stop = StopRequest()
     wall0 = time.perf_counter()
-    status, reason = "completed", ""
+    status, reason, brakes = "completed", "", False
     with Link(url, scenario.hardware.channel_suffix, reads=("command",)) as link:
         stop.install()
         try:
             with without_gc_pauses():
-                arm_loop(arm, link, n, samples, stats, effort_limits(arm.station.plant), scenario.hardware.watchdog,
-                         realtime=realtime, rate=rate, say=say, stop=stop)
-        except LinkFailure as e:  # the drive's safe stop: zero torque, the brakes on
-            status, reason = "failed", str(e)
+                hw = scenario.hardware
+                arm_loop(arm, link, n, samples, stats, effort_limits(arm.station.plant),
+                         hw.watchdog if realtime else hw.lockstep_watchdog, realtime=realtime, rate=rate, say=say,
+                         stop=stop)
+        except LinkFailure as e:  # the drive's safe stop (zero torque, the brakes on) where its code says
+            status, reason, brakes = "failed", str(e), e.brakes
         except (Exception, KeyboardInterrupt) as e:  # Ctrl-C, a signal, a solver's failure: keep what we have
             status, reason = stopped_by(e, stop.requested)
         finally:
             stop.restore()
     wall = time.perf_counter() - wall0
     t_stop = arm.t
-    if status == "failed" and reason.startswith(("watchdog", "a second controller", "no controller")):
+    if brakes:
         reason += f"; the drive stopped with zero torque and the brakes on at t = {t_stop:.3f} s"
         arm.brake()
     return _finish(scenario, arm, samples, stats, (status, reason, t_stop, n * arm.period), wall, realtime, rate,
@@ -103,8 +106,11 @@ def link_figures(stats: ArmStats, realtime: bool, rate: float, period: float) ->
            "control_period": period, "samples_published": stats.published, "commands_on_time": stats.on_time,
            "commands_late": stats.late, "commands_missing": max(0, stats.published - answered),
            "deadline_misses": stats.deadline_misses, "commands_refused": dict(stats.refused),
+           "commands_resent": stats.gate.resent if stats.gate is not None else 0,
+           "statuses_resent": stats.statuses_resent,
            "machine_pauses": len(stats.pauses), "machine_paused_ms": 1e3 * float(sum(stats.pauses)),
-           "machine_pause_max_ms": 1e3 * float(max(stats.pauses, default=0.0))}
+           "machine_pause_max_ms": 1e3 * float(max(stats.pauses, default=0.0)),
+           "clock_slips": len(stats.slips), "clock_slipped_ms": 1e3 * float(sum(stats.slips))}
     if rtt.size:
         within = int(np.sum(rtt <= 1e3 * wall_period)) + 1  # sample 0's command waited for the controller's start
         out.update(round_trip_p50_ms=float(np.percentile(rtt, 50)), round_trip_p99_ms=float(np.percentile(rtt, 99)),
@@ -177,19 +183,25 @@ def run_control(scenario, controller="neural", duration: float | None = None, lc
         raise ScenarioError(f"station_timeout = {station_timeout!r} is out of range: allowed a number of seconds > 0")
     if isinstance(controller, str):
         check_controller_spec(controller)
-    with Link(lcm_url or scenario.hardware.lcm_url, scenario.hardware.channel_suffix,
-              reads=("status", "force_torque", "command"), poll=poll) as link:  # opened first: a wrong URL says so at once
+    with Link(lcm_url or scenario.hardware.lcm_url, scenario.hardware.channel_suffix,  # opened first: a wrong
+              reads=("status", "force_torque", "command"), poll=poll) as link:  # URL says so at once
         side = ControllerSide(scenario, controller)
         stop = StopRequest()
         stop.install()
+        say = say or (lambda line: print(line, file=sys.stderr))
+        counts = Counter()
         try:
             with without_gc_pauses():
-                return controller_loop(side, link, period_count(scenario, t_end), station_timeout,
-                                       say or (lambda line: print(line, file=sys.stderr)), stop=stop)
+                return controller_loop(side, link, period_count(scenario, t_end), station_timeout, say, stop=stop,
+                                       counts=counts)
         except KeyboardInterrupt:
             raise KeyboardInterrupt(f"interrupted by {stop.requested or 'Ctrl-C'}") from None
         finally:
             stop.restore()
+            if counts:  # a summary, on stdout: the lines of each refusal went to say
+                print("  " + ", ".join(f"{what} {count}" for what, count in sorted(counts.items()))
+                      + " (statuses refused, by reason; sent again: commands answering a status that came again)",
+                      flush=True)
 
 
 __all__ = ["KEPT_UP", "kept_up_line", "link_figures", "run_control", "run_station", "write_run_folder"]

@@ -55,9 +55,13 @@ class HardwareConfig:
     channel_suffix: str = ""
     """Appended to the three channels' names, so that two pairs can share one network ("_B")."""
     watchdog: float = 0.02
-    """The split arm's watchdog [s]: no valid command for this long (of the arm's clock: the wall
-    clock less the pauses of the simulated arm's own process) and the drive stops safe, with zero
-    torque and the brakes on, and the run ends failed."""
+    """The split arm's watchdog in real time [s]: no valid command for this long (of the arm's
+    clock: the wall clock less the pauses of the simulated arm's own process) and the drive stops
+    safe, with zero torque and the brakes on, and the run ends failed."""
+    lockstep_watchdog: float = 1.0
+    """The split arm's watchdog in lockstep [s], where the arm waits for each command and nothing
+    keeps a pace: it guards against a controller that is gone (killed, crashed, its link cut),
+    not a slow or paused one; as long as `control`'s own --station-timeout by default."""
 
     def check(self, key: str = "hardware", time_step: float = 0.001) -> None:
         nonneg(self.control_period, f"{key}.control_period")
@@ -75,6 +79,8 @@ class HardwareConfig:
         require(all(c.isalnum() or c in "_-" for c in self.channel_suffix), f"{key}.channel_suffix",
                 "letters, digits, '_' and '-'", self.channel_suffix)
         require(0.001 <= self.watchdog <= 10.0, f"{key}.watchdog", "0.001 to 10 s", self.watchdog)
+        require(0.001 <= self.lockstep_watchdog <= 600.0, f"{key}.lockstep_watchdog", "0.001 to 600 s",
+                self.lockstep_watchdog)
 
 
 def count_sizes(config: HardwareConfig) -> np.ndarray:

@@ -14,12 +14,16 @@ utime = k T 1e6, from 0).
 A command is applied only after `CommandGate` has checked it: its decoding, its joint count, its
 control mode, every torque finite and within the drive's limit, and its utime the one the arm
 waits for (neither older than the last applied, nor the same again, nor newer than the newest
-status). A command that fails is never applied; the gate counts it by reason and says in one
-line what was wrong. The controller checks each status as well (`status_problem`).
+status). A command that fails is never applied; the gate counts it by its code (`Refusal`) and
+says in one line what was wrong. The last applied command again (the same utime and torques: a
+re-send or a duplicated datagram) is counted as sent again, not refused. The controller checks
+each status as well (`status_problem`). A link that fails raises a LinkFailure subclass: the
+cause's code.
 """
 
 from __future__ import annotations
 
+import enum
 import math
 from collections import Counter
 from dataclasses import dataclass, field
@@ -35,8 +39,65 @@ TORQUE_MODE = lcmt_panda_status.CONTROL_MODE_TORQUE
 
 
 class LinkFailure(RuntimeError):
-    """The link between the arm and the controller failed (a watchdog, a second controller, the
-    other side gone): the message names the cause, in one line."""
+    """The link between the arm and the controller failed: the message names the cause, in one
+    line; the subclass is the cause's code. `brakes`: the arm's drive stops safe (zero torque,
+    the brakes on) for it."""
+
+    brakes = False
+
+
+class WatchdogExpired(LinkFailure):
+    """The arm: no valid command within the watchdog's time."""
+
+    brakes = True
+
+
+class NoController(LinkFailure):
+    """The arm: no controller answered its first sample."""
+
+    brakes = True
+
+
+class SecondController(LinkFailure):
+    """Two controllers on one command channel (told by either side)."""
+
+    brakes = True
+
+
+class StationSilent(LinkFailure):
+    """The controller: no status (or a status without its force-torque message) for its
+    station timeout, or no station at all."""
+
+
+class Refusal(enum.Enum):
+    """Why a command (CommandGate) or a status (status_problem) is not taken: the code, whose
+    value is the refusal's first words and its key in `link.commands_refused`."""
+
+    UNDECODABLE = "undecodable"
+    JOINT_COUNT = "joint count"
+    CONTROL_MODE = "control mode"
+    NOT_FINITE = "not finite"
+    OVER_THE_LIMIT = "over the limit"
+    RESENT = "sent again"
+    REPEATED_UTIME = "repeated utime"
+    STALE_UTIME = "stale utime"
+    FUTURE_UTIME = "future utime"
+    UNEXPECTED_UTIME = "unexpected utime"
+    OFF_THE_GRID = "utime off the period's grid"
+    STEPPED_BACK = "utime stepped back"
+    RESTART = "a driver restart"
+    PAST_THE_END = "utime past the run's end"
+
+
+class Refused(str):
+    """A refusal in one line, "<code's words>: <what was wrong>", with its code as `reason`."""
+
+    reason: Refusal
+
+    def __new__(cls, reason: Refusal, detail: str):
+        line = super().__new__(cls, f"{reason.value}: {detail}")
+        line.reason = reason
+        return line
 
 
 def channels(suffix: str = "") -> dict[str, str]:
@@ -83,21 +144,25 @@ def wrench_of(msg: lcmt_force_torque) -> np.ndarray:
     return np.array([msg.tx, msg.ty, msg.tz, msg.fx, msg.fy, msg.fz])
 
 
-def status_problem(msg: lcmt_panda_status, period_us: int, last: int | None = None) -> str | None:
-    """What makes a status not one of the run's samples, in one line, or None: its joint count, a
-    value not finite, a utime off the control period's grid (period_us), or past the run's last
-    sample (`last`: a clock other than the task's)."""
-    if msg.num_joints != NUM_JOINTS or len(msg.joint_position) != NUM_JOINTS or len(msg.joint_velocity) != NUM_JOINTS:
-        return f"joint count: {msg.num_joints} joints, allowed {NUM_JOINTS}"
-    for name in ("joint_position", "joint_velocity"):
+_STATUS_ARRAYS = ("joint_position", "joint_velocity", "joint_torque", "joint_torque_desired")
+
+
+def status_problem(msg: lcmt_panda_status, period_us: int, last: int | None = None) -> Refused | None:
+    """What makes a status not one of the run's samples (Refused: one line and its code), or
+    None: its joint count, a value not finite (the torques too: a drive that reports NaN is not
+    well), a utime off the control period's grid (period_us), or past the run's last sample
+    (`last`: a clock other than the task's)."""
+    if msg.num_joints != NUM_JOINTS or any(len(getattr(msg, name)) != NUM_JOINTS for name in _STATUS_ARRAYS):
+        return Refused(Refusal.JOINT_COUNT, f"{msg.num_joints} joints, allowed {NUM_JOINTS}")
+    for name in _STATUS_ARRAYS:
         for i, x in enumerate(getattr(msg, name)):
             if not math.isfinite(x):
-                return f"not finite: {name}[{i}] ({JOINT_NAMES[i]}) is {x}"
+                return Refused(Refusal.NOT_FINITE, f"{name}[{i}] ({JOINT_NAMES[i]}) is {x}")
     if msg.utime < 0 or msg.utime % period_us:
-        return (f"utime off the period's grid: {msg.utime} us, allowed k * {period_us} us from 0 "
-                "(hardware.control_period; utime is the task's clock, not the wall's)")
+        return Refused(Refusal.OFF_THE_GRID, f"{msg.utime} us, allowed k * {period_us} us from 0 "
+                       "(hardware.control_period; utime is the task's clock, not the wall's)")
     if last is not None and msg.utime // period_us > last:
-        return f"utime past the run's end: {msg.utime} us, the last sample is of {last * period_us} us"
+        return Refused(Refusal.PAST_THE_END, f"{msg.utime} us, the last sample is of {last * period_us} us")
     return None
 
 
@@ -121,41 +186,55 @@ class CommandGate:
     effort_limits: np.ndarray
     """The drives' torque limits [N m] (5)."""
     last_utime: int | None = None
+    last_tau: np.ndarray | None = None
+    """The torques of the last command applied (the one of last_utime)."""
     rejected: Counter = field(default_factory=Counter)
+    resent: int = 0
+    """The commands that were the last applied one again, to the byte's meaning (a controller
+    answering a status the arm sent again, a datagram duplicated on the way): not applied, not
+    refused either."""
 
     def check(self, data: bytes, expected_utime: int | None = None,
-              newest_utime: int | None = None) -> tuple[np.ndarray | None, str | None]:
-        """(tau, None) for a command to apply, else (None, why): one line naming what was wrong.
-        expected_utime: the sample the arm waits for (lockstep), or None (the newest wins);
-        newest_utime: the newest status published (a command stamped later answers none)."""
+              newest_utime: int | None = None) -> tuple[np.ndarray | None, Refused | None]:
+        """(tau, None) for a command to apply, else (None, why): one line naming what was wrong,
+        its code `why.reason`. expected_utime: the sample the arm waits for (lockstep), or None
+        (the newest wins); newest_utime: the newest status published (a command stamped later
+        answers none)."""
         tau, why = self._check(data, expected_utime, newest_utime)
-        if why is not None:
-            self.rejected[why.split(":")[0]] += 1
+        if why is not None and why.reason is Refusal.RESENT:
+            self.resent += 1
+        elif why is not None:
+            self.rejected[why.reason.value] += 1
         return tau, why
 
     def _check(self, data: bytes, expected: int | None, newest: int | None):
         try:
             msg = lcmt_panda_command.decode(data)
         except Exception as e:  # not the message at all
-            return None, f"undecodable: not an lcmt_panda_command ({type(e).__name__}: {e})"
+            return None, Refused(Refusal.UNDECODABLE, f"not an lcmt_panda_command ({type(e).__name__}: {e})")
         if msg.num_joint_torque != NUM_JOINTS or len(msg.joint_torque) != NUM_JOINTS:
-            return None, f"joint count: {msg.num_joint_torque} torques, allowed {NUM_JOINTS}"
+            return None, Refused(Refusal.JOINT_COUNT, f"{msg.num_joint_torque} torques, allowed {NUM_JOINTS}")
         if msg.control_mode_expected != TORQUE_MODE:
-            return None, f"control mode: {msg.control_mode_expected}, allowed {TORQUE_MODE} (torque)"
+            return None, Refused(Refusal.CONTROL_MODE, f"{msg.control_mode_expected}, allowed {TORQUE_MODE} (torque)")
         tau = np.asarray(msg.joint_torque, float)
         for i, (x, limit) in enumerate(zip(tau, self.effort_limits)):
             if not math.isfinite(x):
-                return None, f"not finite: joint_torque[{i}] ({JOINT_NAMES[i]}) is {x}"
+                return None, Refused(Refusal.NOT_FINITE, f"joint_torque[{i}] ({JOINT_NAMES[i]}) is {x}")
             if abs(x) > limit:
-                return None, (f"over the limit: joint_torque[{i}] ({JOINT_NAMES[i]}) = {x:.3f} N m, allowed "
-                              f"|tau| <= {limit:.3f} N m (the drive's limit)")
+                return None, Refused(Refusal.OVER_THE_LIMIT, f"joint_torque[{i}] ({JOINT_NAMES[i]}) = {x:.3f} N m, "
+                                     f"allowed |tau| <= {limit:.3f} N m (the drive's limit)")
         if self.last_utime is not None and msg.utime == self.last_utime:
-            return None, f"repeated utime: {msg.utime} us is the last applied command's"
+            if np.array_equal(tau, self.last_tau):
+                return None, Refused(Refusal.RESENT, f"{msg.utime} us, the last applied command again")
+            return None, Refused(Refusal.REPEATED_UTIME, f"{msg.utime} us is the last applied command's, with other "
+                                 "torques (a second controller)")
         if self.last_utime is not None and msg.utime < self.last_utime:
-            return None, f"stale utime: {msg.utime} us is older than the last applied command's {self.last_utime} us"
+            return None, Refused(Refusal.STALE_UTIME, f"{msg.utime} us is older than the last applied command's "
+                                 f"{self.last_utime} us")
         if newest is not None and msg.utime > newest:
-            return None, f"future utime: {msg.utime} us, the newest status is of {newest} us"
+            return None, Refused(Refusal.FUTURE_UTIME, f"{msg.utime} us, the newest status is of {newest} us")
         if expected is not None and msg.utime != expected:
-            return None, f"unexpected utime: {msg.utime} us, the arm waits for the command of {expected} us"
-        self.last_utime = msg.utime
+            return None, Refused(Refusal.UNEXPECTED_UTIME, f"{msg.utime} us, the arm waits for the command of "
+                                 f"{expected} us")
+        self.last_utime, self.last_tau = msg.utime, tau
         return tau, None

@@ -265,12 +265,12 @@ def _link_rows(link: dict | None, plant: dict | None) -> list[str]:
                     f"{100 * link['within_one_period']:.1f}%</td></tr>")
     if "arm_step_p50_ms" in link:
         rows.append(f"<tr><td>the arm's step p50 / p99 / max</td><td colspan=2>{link['arm_step_p50_ms']:.3f} / "
-                    f"{link['arm_step_p99_ms']:.3f} / {link['arm_step_max_ms']:.3f} ms; pauses of the machine "
-                    f"{link.get('machine_pauses', 0)} ({link.get('machine_paused_ms', 0.0):.0f} ms)</td></tr>")
-    if link.get("kept_up") is not None:
-        kept = link["kept_up"]
-        rows.append(f"<tr><td>kept up with real time</td><td colspan=2 class={'ok' if kept else 'bad'}>"
-                    + ("yes" if kept else "<b>no</b>: its figures are not those of a run at this pace") + "</td></tr>")
+                    f"{link['arm_step_p99_ms']:.3f} / {link['arm_step_max_ms']:.3f} ms; the machine's pauses "
+                    f"{link['machine_pauses']} ({link['machine_paused_ms']:.0f} ms), the clock's slips after an overrun "
+                    f"{link['clock_slips']} ({link['clock_slipped_ms']:.0f} ms)</td></tr>")
+    if link.get("kept_up") is not None:  # real time
+        rows.append("<tr><td>kept up with real time</td>" + ("<td colspan=2>yes</td></tr>" if link["kept_up"] else
+                    "<td colspan=2 class=bad><b>no</b>: its figures are not those of a run at this pace</td></tr>"))
     if plant and "eps_s" in plant:
         rows.append(f"<tr><td>the simulated arm's own eps_s / eps_lambda</td><td colspan=2>{plant['eps_s']:.4f} "
                     f"rad/s / {plant['eps_lambda']:.4f} N</td></tr>")
