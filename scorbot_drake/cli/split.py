@@ -43,6 +43,7 @@ def add_split_commands(sub) -> None:
     s.add_argument("--scenario", default="hardware", help="the task the arm ran (a name in scenarios/ or a YAML path)")
     s.add_argument("--out", required=True, help="output folder for the run")
     s.add_argument("--no-report", action="store_true", help="do not write OUT/report.html")
+    s.add_argument("--run", type=int, default=1, help="which run of a log that holds more than one (from 1)")
     s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     s.set_defaults(func=_cmd_import)
 
@@ -94,11 +95,14 @@ def _cmd_control(args) -> int:
 
 
 def _cmd_import(args) -> int:
-    from ..runs.import_lcm import import_lcm
+    from ..runs.import_lcm import holes_line, import_lcm, runs_line
 
     scenario = with_overrides(load_scenario(args.scenario), args.set)
-    m = import_lcm(args.logfile, scenario, args.out)
+    m = import_lcm(args.logfile, scenario, args.out, run=args.run)
     print(f"imported {m['link']['samples_published']} samples of {args.logfile} into {args.out}")
+    for line in (runs_line(m["link"]), holes_line(m["link"])):
+        if line is not None:
+            print(f"scorbot-drake: import-lcm: {line}", file=sys.stderr)
     print(summary(m))
     if not args.no_report:
         write_run_report(args.out)

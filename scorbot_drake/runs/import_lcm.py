@@ -7,10 +7,17 @@ applied for it is what the next status reports as applied (joint_torque_desired)
 drive really applied whichever command it took, and its measurement (joint_torque, from motor
 current on a real arm) is `measured.tau`, what an identification reads. A status sent again (the
 same stamp) counts once.
+
+A log with holes (datagrams lost on the way to the logger) imports with them counted and named:
+a sample whose status, force-torque message or next status is missing is left out. A log that
+holds two runs or more (a stamp back to 0 after a later one on the status or the force-torque
+channel: a driver restarted) is not merged: one run is imported (`run`, the first by default),
+and the metrics say how many there are and where each starts.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import lcm
@@ -29,81 +36,124 @@ from .split_runs import write_run_folder
 from .wire_log import WireSamples, wire_log
 
 
-def read_wire(logfile, suffix: str = "") -> tuple[dict, dict, int]:
-    """(statuses by utime, wrenches by utime, the number of commands) of an LCM log file."""
+@dataclass
+class LoggedRun:
+    """One run of an LCM log: statuses and wrenches by utime, the commands counted, and the log's
+    event number where it starts."""
+
+    first_event: int
+    statuses: dict = field(default_factory=dict)
+    wrenches: dict = field(default_factory=dict)
+    commands: int = 0
+    later: set = field(default_factory=set)
+    """The channels on which this run has had a stamp after 0."""
+
+
+def read_wire(logfile, suffix: str = "") -> list[LoggedRun]:
+    """The runs of an LCM log file (the module's docstring), in the log's order."""
     path = Path(logfile)
     if not path.is_file():
         raise ScenarioError(f"LOGFILE '{path}': no such file")
     names = channels(suffix)
-    statuses, wrenches, commands = {}, {}, 0
     try:
         log = lcm.EventLog(str(path), "r")
     except OSError as e:
         raise ScenarioError(f"LOGFILE '{path}': not an LCM log ({e})") from None
+    runs = [LoggedRun(first_event=0)]
     try:
         for event in log:
             try:
                 if event.channel == names["status"]:
                     msg = lcmt_panda_status.decode(event.data)
-                    statuses.setdefault(msg.utime, msg)
+                    _run_of(runs, "status", msg.utime, event.eventnum).statuses.setdefault(msg.utime, msg)
                 elif event.channel == names["force_torque"]:
                     msg = lcmt_force_torque.decode(event.data)
-                    wrenches.setdefault(msg.timestamp, wrench_of(msg))
+                    _run_of(runs, "force_torque", msg.timestamp, event.eventnum).wrenches.setdefault(
+                        msg.timestamp, wrench_of(msg))
                 elif event.channel == names["command"]:
-                    commands += 1
+                    runs[-1].commands += 1
             except ValueError as e:  # not the message its channel carries
                 raise ScenarioError(f"LOGFILE '{path}': event {event.eventnum} on {event.channel} does not decode as "
                                     f"that channel's message ({e})") from None
     finally:
         log.close()
-    return statuses, wrenches, commands
+    return runs
 
 
-def wire_samples(statuses: dict, wrenches: dict, period: float, where: str) -> WireSamples:
-    """The samples of statuses (the module's docstring), checked against the control period."""
+def _run_of(runs: list, channel: str, stamp: int, eventnum: int) -> LoggedRun:
+    """The run a message stamped `stamp` belongs to: a new one where the stamp is back to 0 after
+    a later one on the same channel."""
+    if stamp == 0 and channel in runs[-1].later:
+        runs.append(LoggedRun(first_event=eventnum))
+    if stamp > 0:
+        runs[-1].later.add(channel)
+    return runs[-1]
+
+
+def wire_samples(statuses: dict, wrenches: dict, period: float, where: str) -> tuple[WireSamples, dict]:
+    """The samples of statuses (the module's docstring), checked against the control period, and
+    the log's holes: {"statuses_missing", "wrenches_missing", "samples_left_out", "first_hole_us"}."""
     stamps = sorted(statuses)
-    if len(stamps) < 2:
-        raise ScenarioError(f"{where}: {len(stamps)} status message(s) on the status channel, a run needs two or more "
-                            "(its channels' suffix: --set hardware.channel_suffix=...)")
-    steps = np.diff(stamps)
     expected = round(period * 1e6)
-    off = np.flatnonzero(steps != expected)
-    if off.size:
-        i = int(off[0])
-        raise ScenarioError(f"{where}: {off.size} gap(s) between statuses that are not hardware.control_period = "
-                            f"{period:g} s ({expected} us), the first {int(steps[i])} us after {stamps[i]} us (the "
-                            "period: --set hardware.control_period=...; a status lost: the log has a hole there)")
-    missing = [u for u in stamps[:-1] if u not in wrenches]
-    if missing:
-        raise ScenarioError(f"{where}: {len(missing)} status(es) without their force-torque message, the first at "
-                            f"{missing[0]} us")
     for stamp in stamps:
         why = status_problem(statuses[stamp], expected)
         if why is not None:
             raise ScenarioError(f"{where}: the status of {stamp} us: {why}")
-    samples = WireSamples()
-    for now, after in zip(stamps[:-1], stamps[1:]):
+    present = set(stamps)
+    missing = [u for u in range(stamps[0], stamps[-1], expected) if u not in present] if stamps else []
+    no_wrench = [u for u in stamps[:-1] if u not in wrenches]
+    samples, left_out = WireSamples(), []
+    for now in stamps[:-1]:
+        after = now + expected
+        if after not in present or now not in wrenches:  # its wrench, or the torque applied for it, is lost
+            left_out.append(now)
+            continue
         msg = statuses[now]
         samples.add(now / 1e6, np.concatenate([msg.joint_position, msg.joint_velocity]), wrenches[now],
                     statuses[after].joint_torque_desired, statuses[after].joint_torque)
-    return samples
+    if len(samples) < 2:
+        raise ScenarioError(f"{where}: {len(samples)} complete sample(s) on the status channel (of {len(stamps)} "
+                            "statuses), a run needs two or more (its channels' suffix: --set "
+                            "hardware.channel_suffix=...; its period: --set hardware.control_period=...)")
+    holes = {"statuses_missing": len(missing), "wrenches_missing": len(no_wrench), "samples_left_out": len(left_out),
+             "first_hole_us": min(missing + no_wrench, default=None)}
+    return samples, holes
 
 
-def import_lcm(logfile, scenario, out_dir, suffix: str | None = None) -> dict:
-    """Writes the run folder of an LCM log of the wire to out_dir; returns its metrics."""
+def holes_line(holes: dict) -> str | None:
+    """One line naming a log's holes, or None."""
+    if not holes["statuses_missing"] and not holes["wrenches_missing"]:
+        return None
+    return (f"the log has holes: {holes['statuses_missing']} status(es) and {holes['wrenches_missing']} force-torque "
+            f"message(s) missing, the first at {holes['first_hole_us']} us; {holes['samples_left_out']} sample(s) "
+            "left out (their wrench or the torque applied for them is lost)")
+
+
+def import_lcm(logfile, scenario, out_dir, suffix: str | None = None, run: int = 1) -> dict:
+    """Writes the run folder of an LCM log of the wire to out_dir (its run `run`, from 1, where
+    the log holds more than one); returns its metrics."""
     scenario = as_scenario(scenario)
     period = control_period(scenario)
     if period <= 0:
         raise ScenarioError("hardware.control_period = 0 is out of range: allowed the log's period, 0.001 to 0.1 s")
-    statuses, wrenches, commands = read_wire(logfile, scenario.hardware.channel_suffix if suffix is None else suffix)
-    samples = wire_samples(statuses, wrenches, period, f"LOGFILE '{logfile}'")
+    where = f"LOGFILE '{logfile}'"
+    runs = [r for r in read_wire(logfile, scenario.hardware.channel_suffix if suffix is None else suffix)
+            if r.statuses or r.wrenches]
+    if not runs:
+        raise ScenarioError(f"{where}: no status message on the status channel (its channels' suffix: --set "
+                            "hardware.channel_suffix=...)")
+    if not 1 <= run <= len(runs):
+        raise ScenarioError(f"--run {run} is out of range: the log holds {len(runs)} run(s), allowed 1 to {len(runs)}")
+    chosen = runs[run - 1]
+    samples, holes = wire_samples(chosen.statuses, chosen.wrenches, period, where)
     log = wire_log(samples, scenario)
-    t_stop = max(statuses) / 1e6  # the last status: what the drive applied over the last period
+    t_stop = max(chosen.statuses) / 1e6  # the last status: what the drive applied over the last period
     metrics = {"scenario": scenario.name, "controller": "over the wire", "status": "completed", "stopped_at": t_stop,
                "reason": "", "duration": t_stop, "source": str(logfile), "provenance": provenance(scenario, None)}
     metrics.update(compute_metrics(log, scenario))
     metrics["link"] = {"mode": "imported", "control_period": period, "samples_published": len(samples),
-                       "commands_logged": commands}
+                       "commands_logged": chosen.commands, **holes, "runs_in_log": len(runs), "run": run,
+                       "runs_first_event": [r.first_event for r in runs]}
     metrics["paper_figures_apply"] = False
     metrics["paper_figures_note"] = "an imported LCM log: measured on the wire's samples (docs/hardware-interface.md)"
     log.update(run_meta(scenario, None, "over the wire"))
@@ -112,4 +162,13 @@ def import_lcm(logfile, scenario, out_dir, suffix: str | None = None) -> dict:
     return metrics
 
 
-__all__ = ["import_lcm", "read_wire", "wire_samples"]
+def runs_line(link: dict) -> str | None:
+    """One line saying that the log holds more than one run, or None."""
+    if link["runs_in_log"] < 2:
+        return None
+    starts = ", ".join(f"run {i + 1} at event {e}" for i, e in enumerate(link["runs_first_event"]))
+    return (f"the log holds {link['runs_in_log']} runs (a stamp back to 0: a driver restarted; {starts}); imported "
+            f"run {link['run']}, not merged (another: --run N)")
+
+
+__all__ = ["LoggedRun", "holes_line", "import_lcm", "read_wire", "runs_line", "wire_samples"]
