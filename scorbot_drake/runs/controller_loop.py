@@ -49,9 +49,8 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
             raise KeyboardInterrupt
         _hear_back(link, mine)
         if _gather(link, wrenches, pending, period_us, answered, n, say, counts) and last_sent is not None:
-            link.bus.publish(link.channels["command"], last_sent)  # the arm asks again: the same bytes
-            mine[last_sent] = mine.get(last_sent, 0) + 1
-            counts[Refusal.RESENT.value] += 1
+            _send_again(link, last_sent, mine, counts)  # the arm asks again: the same bytes
+            limit = time.perf_counter() + station_timeout
         complete = [i for i, msg in enumerate(pending) if msg.utime in wrenches]
         if complete:  # the newest only: a controller that fell behind skips to the present (real time)
             for _ in range(complete[-1]):
@@ -76,7 +75,39 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
             raise StationSilent(f"the station stopped: no status on {link.channels['status']} for "
                                 f"{station_timeout:g} s after sample {answered}")
         link.wait(min(limit - now, 0.1))
+    _linger(link, last_sent, mine, n, period_us, counts)
     return answered + 1
+
+
+LINGER = 0.25
+"""How long [s] the controller stays after its last answer for the arm to ask for it again (the
+command lost) or to publish its last sample (the run over)."""
+
+
+def _send_again(link: Link, data: bytes, mine: dict, counts: Counter) -> None:
+    link.bus.publish(link.channels["command"], data)
+    mine[data] = mine.get(data, 0) + 1
+    counts[Refusal.RESENT.value] += 1
+
+
+def _linger(link: Link, last_sent: bytes, mine: dict, n: int, period_us: int, counts: Counter) -> None:
+    """After the last answer: answers the last sample sent again, until the arm's last sample
+    (n: what the drive applied over the last period) comes or LINGER passes."""
+    end = time.perf_counter() + LINGER
+    while (left := end - time.perf_counter()) > 0:
+        link.wait(min(left, 0.01))
+        link.inbox["force_torque"].clear()
+        link.inbox["command"].clear()
+        for _, data in list(link.inbox["status"]):
+            try:
+                k = lcmt_panda_status.decode(data).utime // period_us
+            except ValueError:
+                continue
+            if k >= n:  # the run is over
+                return
+            if k == n - 1:
+                _send_again(link, last_sent, mine, counts)
+        link.inbox["status"].clear()
 
 
 def _hear_back(link: Link, mine: dict) -> None:
