@@ -14,6 +14,7 @@ into a safe stop.
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass, field
 
@@ -162,7 +163,7 @@ def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, eff
         arm.step()
         stats.step.append(clock.now() - stepped)
         if k == 0 or not realtime:  # lockstep, and the first sample of real time: wait for its command
-            tau, t_good = wait.command(utime, t_good, resend=lambda: _publish(link, t, sample))
+            tau, t_good = wait.command(utime, t_good, resend=functools.partial(_publish, link, t, sample))
             stats.on_time += 1
             if start is None and realtime:
                 start = clock.now() - period  # sample 1 goes out now

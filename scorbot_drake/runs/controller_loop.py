@@ -98,16 +98,12 @@ def _linger(link: Link, last_sent: bytes, mine: dict, n: int, period_us: int, co
         link.wait(min(left, 0.01))
         link.inbox["force_torque"].clear()
         link.inbox["command"].clear()
-        for _, data in list(link.inbox["status"]):
-            try:
-                k = lcmt_panda_status.decode(data).utime // period_us
-            except ValueError:
-                continue
+        for msg in _decoded(link, "status", lcmt_panda_status, "status", say=lambda line: None):
+            k = msg.utime // period_us
             if k >= n:  # the run is over
                 return
             if k == n - 1:
                 _send_again(link, last_sent, mine, counts)
-        link.inbox["status"].clear()
 
 
 def _hear_back(link: Link, mine: dict) -> None:

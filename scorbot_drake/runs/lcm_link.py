@@ -81,7 +81,7 @@ class Link:
             ready, _, _ = select.select([fd], [], [], max(0.0, seconds))
         while ready:
             self.bus.handle()
-            ready, _, _ = select.select([self.bus.fileno()], [], [], 0.0)
+            ready, _, _ = select.select([fd], [], [], 0.0)
 
     def close(self) -> None:
         for subscription in self._subscriptions:
@@ -116,7 +116,6 @@ class Recent(dict):
             newest = list(self.items())[-self.size:]
             self.clear()
             self.update(newest)
-
 
 
 def to_stderr(line: str) -> None:

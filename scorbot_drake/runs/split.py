@@ -59,7 +59,7 @@ class ArmSide:
         d, c = self.station.diagram, self.context
         self._encoders = d.GetSubsystemByName("encoders")
         self._hold_wrench = d.GetSubsystemByName("hold_wrench")
-        self._hold_u = d.GetSubsystemByName("hold_actuation")
+        self._hold_u_context = d.GetSubsystemByName("hold_actuation").GetMyMutableContextFromRoot(c)
         self._port_context = self.port.GetMyMutableContextFromRoot(c)
         self._command = self.port.GetInputPort("command").FixValue(self._port_context, np.zeros(NUM_JOINTS))
         self._measure = TorqueMeasurement(scenario.hardware, int(scenario.sensor.seed) + 1)
@@ -78,7 +78,7 @@ class ArmSide:
         c = self.context
         state = self._encoders.GetMyContextFromRoot(c).get_discrete_state(0).CopyToVector()
         wrench = self._hold_wrench.GetMyContextFromRoot(c).get_discrete_state(0).CopyToVector()
-        applied = self._hold_u.GetMyContextFromRoot(c).get_discrete_state(0).CopyToVector()
+        applied = self._hold_u_context.get_discrete_state(0).CopyToVector()
         return state, wrench, applied, self.measured_torque
 
     def step(self) -> None:
@@ -95,7 +95,7 @@ class ArmSide:
         measurement of it taken: what the plant steps on over [t_k+1, t_k+2)."""
         tau = np.asarray(tau, float)
         self._command.GetMutableData().set_value(BasicVector(tau))
-        self._hold_u.GetMyMutableContextFromRoot(self.context).SetDiscreteState(tau)
+        self._hold_u_context.SetDiscreteState(tau)
         self.measured_torque = self._measure(tau)
 
     def brake(self) -> None:

@@ -14,7 +14,6 @@ commands, the deadline misses, the refused commands).
 from __future__ import annotations
 
 import json
-import sys
 import time
 from collections import Counter
 from pathlib import Path
@@ -32,7 +31,7 @@ from ..station.wire import LinkFailure
 from .checkpoint import atomic_savez, atomic_write_text
 from .arm_loop import ArmStats, arm_loop
 from .controller_loop import controller_loop
-from .lcm_link import Link, without_gc_pauses
+from .lcm_link import Link, to_stderr, without_gc_pauses
 from .metrics import compute_metrics
 from .out_dir import claimed
 from .provenance import provenance
@@ -118,11 +117,8 @@ def link_figures(stats: ArmStats, realtime: bool, rate: float, period: float) ->
     if step.size:
         out.update(arm_step_p50_ms=float(np.percentile(step, 50)), arm_step_p99_ms=float(np.percentile(step, 99)),
                    arm_step_max_ms=float(step.max()))
-    out["kept_up"] = None
-    if realtime:
-        published = max(stats.published, 1)
-        out["kept_up"] = bool(out.get("within_one_period", 0.0) >= KEPT_UP
-                              and stats.deadline_misses <= (1 - KEPT_UP) * published)
+    out["kept_up"] = None if not realtime else bool(out.get("within_one_period", 0.0) >= KEPT_UP and
+                                                    stats.deadline_misses <= (1 - KEPT_UP) * max(stats.published, 1))
     return out
 
 
@@ -188,7 +184,7 @@ def run_control(scenario, controller="neural", duration: float | None = None, lc
         side = ControllerSide(scenario, controller)
         stop = StopRequest()
         stop.install()
-        say = say or (lambda line: print(line, file=sys.stderr))
+        say = say or to_stderr
         counts = Counter()
         try:
             with without_gc_pauses():
