@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install demo test bench bench-contact bench-surfaces figures clean
+.PHONY: install demo test lcmtypes bench bench-contact bench-surfaces figures clean
 
 install: $(STAMP)
 
@@ -45,6 +45,11 @@ figures: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+# The link's own LCM types' Python, from their definition (tests/test_handshake.py checks that
+# what is committed is what lcm-gen makes of it).
+lcmtypes: $(STAMP)
+	$(BIN)/lcm-gen -p --ppath scorbot_drake/wire/lcmtypes scorbot_drake/wire/lcmtypes/scorbot_link.lcm
 
 # The ratios to the floor and their targets (floor, a minimal Python controller alone and in the
 # project's loop, neural, adaptive, side by side in 0.25 s chunks over the whole task, median of

@@ -69,7 +69,7 @@ def _ready(bus, timeout: float) -> bool:
 def driver(url: str, seconds: float, q0) -> dict:
     """The driver that costs nothing (the module's docstring); sample 0 is sent again every 0.1 s
     until the controller answers it, and the clock starts then."""
-    from scorbot_drake.station.wire import channels, force_torque_message, status_message
+    from scorbot_drake.wire.messages import channels, force_torque_message, status_message
 
     ch, n = channels(), int(round(seconds / PERIOD))
     arrival = {}
@@ -123,7 +123,7 @@ def zeros_controller(url: str, seconds: float, poll: bool) -> None:
     """The link's floor: decodes each status and its force-torque message, answers zero torque."""
     from drake import lcmt_force_torque, lcmt_panda_status
 
-    from scorbot_drake.station.wire import channels, command_message
+    from scorbot_drake.wire.messages import channels, command_message
 
     ch, n = channels(), int(round(seconds / PERIOD))
     statuses, wrenches = [], {}

@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 import scorbot_drake
-from scorbot_drake.runs.split_runs import run_station
+from scorbot_drake.wire.programs import run_station
 
 
 def main():
@@ -38,10 +38,10 @@ def main():
         except subprocess.TimeoutExpired:
             control.kill()
             control.wait()
-    if control.returncode != 0:
-        sys.exit(f"the controller's process ended with exit code {control.returncode}")
-    if station["status"] != "completed":
+    if station["status"] != "completed":  # its reason names the controller's cause when the controller said it
         sys.exit(f"the split run {station['status']} at t = {station['stopped_at']:.3f} s: {station['reason']}")
+    if control.returncode != 0:
+        sys.exit(f"the arm completed, but the controller's process ended with exit code {control.returncode}")
     link = station["link"]
     print(f"split, lockstep: {station['status']}; eps_s = {station['eps_s']:.5f} rad/s, eps_lambda = "
           f"{station['eps_lambda']:.4f} N (on the wire's samples); round trip p50 / p99 "

@@ -37,7 +37,8 @@ import lcm
 import numpy as np
 from drake import lcmt_panda_status
 
-from scorbot_drake.station.wire import (
+from scorbot_drake.wire.lcmtypes.scorbot import link_end_t, link_hello_t
+from scorbot_drake.wire.messages import (
     CommandGate,
     channels,
     command_message,
@@ -58,7 +59,8 @@ def arm(bus: lcm.LCM, n: int) -> dict:
         t = k * PERIOD
         q = np.array([0.01 * k, -0.1, -0.9, -0.5, 0.0])
         status = status_message(t, q, np.zeros(5), np.zeros(5), np.zeros(5)).encode()
-        bus.publish(ch["force_torque"], force_torque_message(t, [0, 0, 0, 0, 0, -10.0]).encode())
+        wrench = force_torque_message(t, [0, 0, 0, 0, 0, -10.0]).encode()
+        bus.publish(ch["force_torque"], wrench)
         t0 = time.perf_counter()
         bus.publish(ch["status"], status)
         tau, deadline = None, time.monotonic() + 10.0
@@ -67,6 +69,7 @@ def arm(bus: lcm.LCM, n: int) -> dict:
                 if time.monotonic() > deadline:
                     return {"applied": applied, "rejected": dict(gate.rejected), "lines": lines, "stopped": t}
                 if bus.handle_timeout(100) == 0 and k == 0:  # the controller may not listen yet
+                    bus.publish(ch["force_torque"], wrench)
                     bus.publish(ch["status"], status)
             tau, why = gate.check(inbox.pop(0), expected_utime=round(t * 1e6))
             if why:
@@ -182,6 +185,11 @@ def relay(arm_url: str, controller_url: str, mode: str, seed: int) -> dict:
     for key in ("status", "force_torque"):
         to_arm.subscribe(ch[key], lambda channel, data: forward(to_controller, "to the controller", channel, data))
     to_controller.subscribe(ch["command"], lambda channel, data: forward(to_arm, "to the arm", channel, data))
+    for key, kind in (("hello", link_hello_t), ("end", link_end_t)):  # each side's own, one way (not back)
+        to_arm.subscribe(ch[key], lambda channel, data, kind=kind: kind.decode(data).side == "arm" and
+                         forward(to_controller, "to the controller", channel, data))
+        to_controller.subscribe(ch[key], lambda channel, data, kind=kind: kind.decode(data).side == "controller" and
+                                forward(to_arm, "to the arm", channel, data))
     quiet = time.monotonic() + 60.0  # the sides start
     while time.monotonic() < quiet:
         ready, _, _ = select.select([to_arm.fileno(), to_controller.fileno()], [], [], 0.1)

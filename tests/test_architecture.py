@@ -13,7 +13,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "scorbot_drake"
-LAYERS = ["common", "model", "task", "control", "station", "scenario", "runs", "ident", "views", "cli"]
+LAYERS = ["common", "model", "task", "control", "station", "scenario", "runs", "wire", "ident", "views", "cli"]
 """The folders from the bottom up: each imports only those before it (docs/architecture.md)."""
 TOP = {"__init__", "__main__"}
 

@@ -1,4 +1,4 @@
-"""An LCM log with holes, or with two runs, imported as it is (scorbot_drake/runs/import_lcm.py).
+"""An LCM log with holes, or with two runs, imported as it is (scorbot_drake/wire/import_lcm.py).
 
 Pinned: a log whose logger lost two statuses and a force-torque message imports with them
 counted and named, the samples they leave incomplete left out and the others exactly those of
@@ -13,8 +13,8 @@ import pytest
 
 from scorbot_drake import load_scenario
 from scorbot_drake.common.checks import ScenarioError
-from scorbot_drake.runs.import_lcm import holes_line, import_lcm, runs_line
-from scorbot_drake.station.wire import channels, force_torque_message, status_message
+from scorbot_drake.wire.import_lcm import holes_line, import_lcm, runs_line
+from scorbot_drake.wire.messages import channels, force_torque_message, status_message
 
 
 def _write_log(path, runs, lose=()):

@@ -147,7 +147,7 @@ def test_malformed_commands_are_refused_in_one_line_each_and_a_killed_controller
     assert m["status"] == "failed" and m["reason"].startswith("watchdog: no valid command for 0.02")
     assert "zero torque and the brakes on" in m["reason"]
     assert m["stopped_at"] == 0.101  # the 100 answered periods and the step of sample 100 (its command never
-    # came: the step ran on the torque held before, split.py), then the watchdog
+    # came: the step ran on the torque held before, wire/sides.py), then the watchdog
     assert m["link"]["commands_refused"] == {"not finite": 1, "joint count": 1, "over the limit": 1,
                                              "stale utime": 1, "future utime": 1}
     assert m["link"]["commands_resent"] == 1  # the good command twice: taken once, counted, not refused
@@ -160,7 +160,8 @@ def test_malformed_commands_are_refused_in_one_line_each_and_a_killed_controller
 
 def test_a_second_controller_is_refused_and_a_station_that_goes_ends_the_controller_in_one_line(tmp_path):
     """A second controller's command mid-run: `control` refuses to run beside it (one line, exit 1)
-    and the arm stops safe. Then a station that ends early: `control` ends one line later."""
+    and tells the arm, which stops safe naming the controller's cause. Then a station that ends
+    early: its end message ends `control` at once, with no line of failure."""
     url = "udpm://239.255.76.67:7724?ttl=0"
     control = " ".join(SCORBOT) + f" control --controller neural --duration 1 --lcm '{url}'"
     intruder = f"{sys.executable} {TESTS / 'lcm_peers.py'} intruder '{url}' 50"
@@ -168,9 +169,14 @@ def test_a_second_controller_is_refused_and_a_station_that_goes_ends_the_control
     assert r.returncode == 1, r.stdout[-2000:] + r.stderr[-3000:]
     err = (tmp_path / "controller.err").read_text()
     assert "Traceback" not in err + r.stderr, err + r.stderr
-    assert "control stopped: another controller publishes on SCORBOT_COMMAND" in err, err
+    assert ("control stopped: another controller publishes on SCORBOT_COMMAND" in err or  # either side sees it first
+            "control stopped: the station stopped at t = " in err and "(failed: second_controller): a second "
+            "controller: two commands stamped 50000 us" in err), err
     m = json.loads((tmp_path / "station" / "metrics.json").read_text())
-    assert m["status"] == "failed" and m["reason"].startswith(("a second controller", "watchdog")), m["reason"]
+    assert m["status"] == "failed", m
+    assert m["reason"].startswith("a second controller") or (m["reason"].startswith("the controller stopped at t = ")
+                                                             and "(failed: second_controller): another controller "
+                                                             "publishes on SCORBOT_COMMAND" in m["reason"]), m["reason"]
     assert 0.049 <= m["stopped_at"] <= 0.06
 
     url = "udpm://239.255.76.67:7725?ttl=0"
@@ -178,6 +184,5 @@ def test_a_second_controller_is_refused_and_a_station_that_goes_ends_the_control
     r = _split_run(tmp_path / "gone", url, control, 0.1) if (tmp_path / "gone").mkdir() is None else None
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]  # the station's own run completed
     err = (tmp_path / "gone" / "controller.err").read_text()
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert lines == ["scorbot-drake: control stopped: the station stopped: no status on SCORBOT_STATUS for 0.5 s "
-                     "after sample 100"], err
+    assert err.strip() == "", err  # ended by the station's end message, not by its timeout
+    assert "answered 101 samples" in r.stdout, r.stdout[-2000:]  # 0 to 100: the arm's last sample too

@@ -1,5 +1,5 @@
-"""A link that survives what a busy machine and a real network do (runs/arm_loop.py,
-runs/controller_loop.py, docs/hardware-interface.md), each case across processes in a private
+"""A link that survives what a busy machine and a real network do (wire/arm_loop.py,
+wire/controller_loop.py, docs/hardware-interface.md), each case across processes in a private
 network of its own (`unshare -rn`).
 
 Pinned: through a relay that drops 1% of the datagrams each way (seeded), and through one that
@@ -19,9 +19,9 @@ import sys
 
 import numpy as np
 
-from scorbot_drake.runs.controller_loop import controller_loop
-from scorbot_drake.runs.lcm_link import Link
-from scorbot_drake.station.wire import Refusal, force_torque_message, status_message, status_problem
+from scorbot_drake.wire.controller_loop import controller_loop
+from scorbot_drake.wire.link import Link
+from scorbot_drake.wire.messages import Refusal, force_torque_message, status_message, status_problem
 
 from test_lcm_processes import SCORBOT, TESTS, _equal_to_in_process, _in_process, in_private_network
 

@@ -1,4 +1,4 @@
-"""Real time over the wire (scorbot_drake/runs/arm_loop.py, split_runs.py, docs/hardware-interface.md).
+"""Real time over the wire (scorbot_drake/wire/arm_loop.py, programs.py, docs/hardware-interface.md).
 
 Pinned, by behaviour rather than by timing: the arm's clock takes out a gap in which its own
 process did not run (a pause of the machine) but not a wait it asked for, and a wake-up past its
@@ -19,10 +19,10 @@ import time
 import numpy as np
 import pytest
 
-from scorbot_drake.runs.arm_loop import ArmStats, StationClock, _Waiting
-from scorbot_drake.runs.lcm_link import Link, Recent
-from scorbot_drake.runs.split_runs import KEPT_UP, kept_up_line, link_figures
-from scorbot_drake.station.wire import CommandGate, LinkFailure, command_message
+from scorbot_drake.wire.arm_loop import ArmStats, StationClock, _Waiting
+from scorbot_drake.wire.link import Link, Recent
+from scorbot_drake.wire.programs import KEPT_UP, kept_up_line, link_figures
+from scorbot_drake.wire.messages import CommandGate, LinkFailure, command_message
 
 from test_lcm_processes import SCORBOT, TESTS, in_private_network
 
@@ -140,7 +140,7 @@ def test_the_arm_steps_before_its_command_and_the_latch_after_equals_the_holds_o
     from pydrake.systems.framework import BasicVector
 
     from scorbot_drake import load_scenario
-    from scorbot_drake.runs.split import ArmSide
+    from scorbot_drake.wire.sides import ArmSide
 
     scenario = load_scenario("hardware")
     pipelined, held = ArmSide(scenario), ArmSide(scenario)

@@ -1,4 +1,4 @@
-"""The arm's wire interface (scorbot_drake/station/wire.py, docs/hardware-interface.md).
+"""The arm's wire interface (scorbot_drake/wire/messages.py, docs/hardware-interface.md).
 
 Pinned: the three messages carry the arm's signals exactly (encode, decode, the same numbers);
 the channels take a suffix and refuse a malformed one; the command gate applies a good command
@@ -22,9 +22,9 @@ import pytest
 from drake import lcmt_force_torque, lcmt_panda_command, lcmt_panda_status
 
 from scorbot_drake.common.checks import ScenarioError
-from scorbot_drake.runs.controller_loop import controller_loop
-from scorbot_drake.runs.lcm_link import Link
-from scorbot_drake.station.wire import (
+from scorbot_drake.wire.controller_loop import controller_loop
+from scorbot_drake.wire.link import Link
+from scorbot_drake.wire.messages import (
     TORQUE_MODE,
     CommandGate,
     LinkFailure,
@@ -58,7 +58,8 @@ def test_the_messages_carry_the_signals_exactly():
 
 
 def test_channels_take_a_suffix_and_refuse_a_malformed_one():
-    assert channels() == {"status": "SCORBOT_STATUS", "force_torque": "SCORBOT_FORCE_TORQUE", "command": "SCORBOT_COMMAND"}
+    assert channels() == {"status": "SCORBOT_STATUS", "force_torque": "SCORBOT_FORCE_TORQUE", "command": "SCORBOT_COMMAND",
+                          "hello": "SCORBOT_HELLO", "end": "SCORBOT_END"}
     assert channels("_B")["command"] == "SCORBOT_COMMAND_B"
     with pytest.raises(ValueError, match=r"channel suffix 'a b' is out of range"):
         channels("a b")
@@ -194,8 +195,8 @@ def test_the_controller_loop_tells_a_twin_sending_its_very_bytes():
 
 
 def test_the_arm_tells_a_second_controller_by_two_commands_of_one_sample_with_other_torques():
-    from scorbot_drake.runs.arm_loop import ArmStats, StationClock, _Waiting
-    from scorbot_drake.runs.lcm_link import Recent
+    from scorbot_drake.wire.arm_loop import ArmStats, StationClock, _Waiting
+    from scorbot_drake.wire.link import Recent
 
     with Link("memq://", "_T", reads=("command",)) as link:
         stats = ArmStats()
@@ -210,8 +211,8 @@ def test_the_arm_tells_a_second_controller_by_two_commands_of_one_sample_with_ot
 
 
 def test_the_arms_watchdog_counts_from_the_status_and_ends_in_one_line():
-    from scorbot_drake.runs.arm_loop import ArmStats, StationClock, _Waiting
-    from scorbot_drake.runs.lcm_link import Recent
+    from scorbot_drake.wire.arm_loop import ArmStats, StationClock, _Waiting
+    from scorbot_drake.wire.link import Recent
 
     with Link("memq://", "_T", reads=("command",)) as link:
         sent = Recent()
@@ -252,8 +253,8 @@ def test_a_link_goes_with_its_last_user():
 
 
 def test_in_real_time_the_arm_takes_the_newest_command_and_counts_the_late_one():
-    from scorbot_drake.runs.arm_loop import ArmStats, StationClock, _Waiting
-    from scorbot_drake.runs.lcm_link import Recent
+    from scorbot_drake.wire.arm_loop import ArmStats, StationClock, _Waiting
+    from scorbot_drake.wire.link import Recent
 
     with Link("memq://", "_T", reads=("command",)) as link:
         stats, sent = ArmStats(), Recent()
@@ -275,7 +276,7 @@ def test_the_simulated_drive_reports_its_torque_with_its_measurement_error():
     """The split arm's status: joint_torque_desired the torque applied, joint_torque its
     measurement, the applied plus hardware.torque_bias plus noise of hardware.torque_noise_std."""
     from scorbot_drake import load_scenario
-    from scorbot_drake.runs.split import ArmSide
+    from scorbot_drake.wire.sides import ArmSide
 
     scenario = load_scenario("hardware")
     scenario.hardware.torque_noise_std = 0.05

@@ -30,7 +30,7 @@ import warnings
 
 from ..common.checks import ScenarioError
 from ..runs.checkpoint import WriteError
-from ..station.wire import LinkFailure
+from ..wire.messages import LinkFailure
 from .ident import add_ident_commands
 from .runs import add_run_commands
 from .split import add_split_commands

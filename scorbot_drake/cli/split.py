@@ -49,7 +49,7 @@ def add_split_commands(sub) -> None:
 
 
 def _cmd_station(args) -> int:
-    from ..runs.split_runs import kept_up_line, run_station
+    from ..wire.programs import kept_up_line, run_station
 
     scenario = with_overrides(load_scenario(args.scenario), args.set)
     mode = f"real time x{args.rate:g}" if args.realtime else "lockstep"
@@ -78,7 +78,7 @@ def _cmd_station(args) -> int:
 
 
 def _cmd_control(args) -> int:
-    from ..runs.split_runs import run_control
+    from ..wire.programs import run_control
 
     scenario = with_overrides(load_scenario(args.scenario), args.set)
     url = args.lcm or scenario.hardware.lcm_url
@@ -87,15 +87,15 @@ def _cmd_control(args) -> int:
         n = run_control(scenario, args.controller, duration=args.duration, lcm_url=url,
                         station_timeout=args.station_timeout, poll=args.poll)
     except KeyboardInterrupt as e:
-        print(f"scorbot-drake: control {e or 'interrupted by the user (Ctrl-C)'}; the arm's watchdog stops it",
-              file=sys.stderr)
+        print(f"scorbot-drake: control {e or 'interrupted by the user (Ctrl-C)'}; the arm was told so (the end "
+              "message), and its watchdog stops it if it did not hear", file=sys.stderr)
         return 130
     print(f"  answered {n} samples")
     return 0
 
 
 def _cmd_import(args) -> int:
-    from ..runs.import_lcm import holes_line, import_lcm, runs_line
+    from ..wire.import_lcm import holes_line, import_lcm, runs_line
 
     scenario = with_overrides(load_scenario(args.scenario), args.set)
     m = import_lcm(args.logfile, scenario, args.out, run=args.run)

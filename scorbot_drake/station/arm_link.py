@@ -1,10 +1,10 @@
-"""The two ends of the wire inside the diagrams (wire.py, docs/hardware-interface.md).
+"""The two ends of the wire inside the diagrams (wire/messages.py, docs/hardware-interface.md).
 
 On the controller's side, `ArmLink` stands where the arm's encoders and the wrench's hold stood
 in the hardware mode (sampling.py): it holds, from t_k to t_k+1, the sample k that the arm's
 status and force-torque messages carried, exactly as the encoders and the hold do in one process
 (a periodic discrete update at t_k latches what its inputs hold then). The loop that reads the
-wire (runs/split.py) sets the inputs to sample k before the update at t_k.
+wire (wire/sides.py) sets the inputs to sample k before the update at t_k.
 
 On the arm's side, `CommandPort` stands where the controller stood: its `actuation` is the
 command that came over the wire (its input `command`, set by the loop), and the station builder

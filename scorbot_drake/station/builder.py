@@ -113,7 +113,7 @@ def build_diagram(scenario, controller: LeafSystem | str | None = None, log: boo
     the diagram is headless.
     hardware: True puts the arm behind the wire (remote.py): the controller and the reference
     only, the arm's samples the open inputs `status_state` and `status_wrench_D` (what the status
-    and force-torque messages carry, fed by runs/split.py), the command its `actuation`.
+    and force-torque messages carry, fed by wire/sides.py), the command its `actuation`.
     """
     _warn_mass_scale(scenario)
     builder = DiagramBuilder()

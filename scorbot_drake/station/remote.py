@@ -5,7 +5,7 @@ The controller sees what it sees in the hardware mode of one process (sampling.p
 ports fed from the wire instead of the plant: `ArmLink` (arm_link.py) holds the arm's status and
 force-torque messages of sample k over [t_k, t_k+1) as the encoders and the wrench's hold did,
 `WrenchSplit` splits the held wrench at the encoders' pose, and the reference is sampled at t_k
-(lead 0). The loop that speaks LCM (runs/split.py) feeds the open inputs `status_state` and
+(lead 0). The loop that speaks LCM (wire/sides.py) feeds the open inputs `status_state` and
 `status_wrench_D` and sends the controller's `actuation` as the command.
 
 The station has no plant then (Station.world is None).

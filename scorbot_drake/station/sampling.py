@@ -50,7 +50,7 @@ class HardwareConfig:
     torque_bias: list[float] = field(default_factory=lambda: [0.0] * NUM_JOINTS)
     """A constant error of that measurement per joint [N m]."""
     lcm_url: str = "udpm://239.255.76.67:7667?ttl=0"
-    """Where the arm and the controller meet when split (`station`, `control`; wire.py): an LCM
+    """Where the arm and the controller meet when split (`station`, `control`; wire/messages.py): an LCM
     provider URL; ttl=0 keeps the packets on this machine."""
     channel_suffix: str = ""
     """Appended to the three channels' names, so that two pairs can share one network ("_B")."""

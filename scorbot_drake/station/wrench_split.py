@@ -7,7 +7,7 @@ reads (READING: lambda = f . n with n the surface normal at D in D, F_E = the re
 in D, wrench_D_W = the wrench in the world; SPEC section 2) by the sensor's own formulas
 (`sensors.pack_reading`), at the encoders' pose instead of the true one. The station builder
 puts it in front of the controller in the hardware mode (sampling.py), and the same split is
-what the controller's side of the wire does with a force-torque message (wire.py).
+what the controller's side of the wire does with a force-torque message (wire/messages.py).
 """
 
 from __future__ import annotations

@@ -30,12 +30,12 @@ from pydrake.systems.framework import BasicVector
 
 from ..common.arm import NUM_JOINTS
 from ..common.checks import ScenarioError
+from ..runs.simulate import collect_log, prepare
 from ..station.arm_link import CommandPort
 from ..station.builder import build_diagram
 from ..station.remote import check_split_task
 from ..station.sampling import TorqueMeasurement, control_period
 from ..task.reference import TaskReference
-from .simulate import collect_log, prepare
 
 
 def period_count(scenario, t_end: float) -> int:

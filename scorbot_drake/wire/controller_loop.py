@@ -1,4 +1,4 @@
-"""The controller's loop over LCM (`controller_loop`), around the controller's side of split.py
+"""The controller's loop over LCM (`controller_loop`), around the controller's side of sides.py
 (ControllerSide): each status answered by its command, the newest that has come each time. A
 status of the sample it last answered (the arm sent it again: the command, or the status
 itself, was lost) is answered by the same command again; an older one is a step backward, and
@@ -13,7 +13,10 @@ from collections import Counter, deque
 import numpy as np
 from drake import lcmt_force_torque, lcmt_panda_command, lcmt_panda_status
 
-from ..station.wire import (
+from .handshake import HELLO_WAIT, end_line
+from .link import STARTUP, Link, Recent, to_stderr
+from .messages import (
+    PeerStopped,
     Refusal,
     Refused,
     SecondController,
@@ -22,23 +25,25 @@ from ..station.wire import (
     status_problem,
     wrench_of,
 )
-from .lcm_link import STARTUP, Link, Recent, to_stderr
 
 
 def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=None, stop=None,
-                    counts: Counter | None = None) -> int:
-    """Answers the arm's samples over link with side (split.ControllerSide) up to sample n - 1, the
+                    counts: Counter | None = None, peer=None) -> int:
+    """Answers the arm's samples over link with side (sides.ControllerSide) up to sample n - 1, the
     newest that has come each time (in lockstep, each in turn; in real time, one that fell
     behind skips to the present, holding its last sample over the periods it missed); returns
-    n. A status that is not one of this run's samples (status_problem) is refused in one line;
-    one whose force-torque message does not come is passed over once a later one is complete.
+    the samples answered. A status that is not one of this run's samples (status_problem) is
+    refused in one line; one whose force-torque message does not come is passed over once a
+    later one is complete. peer (handshake.Peer): the arm's hello is checked (Mismatch) before
+    sample 0 is answered, waited for up to HELLO_WAIT after sample 0 came, and the arm's end
+    message ends the loop (completed: returns; else PeerStopped, naming the station's cause).
     Raises LinkFailure when the arm goes quiet (station_timeout, or STARTUP before its first
     status) or another controller publishes on the command channel, KeyboardInterrupt when stop
     is requested. counts: gathers the commands sent again ("sent again") and the statuses refused
     by code."""
     say = say or to_stderr
     counts = Counter() if counts is None else counts
-    last_sent = None
+    last_sent, first_seen = None, None
     period_us = round(side.period * 1e6)
     mine = Recent(1024)  # what this side sent and has not heard back, to tell another controller's from its own
     wrenches, pending = Recent(), deque()  # a status waits in pending for its force-torque message
@@ -47,11 +52,15 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
     while answered < n - 1:
         if stop is not None and stop.requested:
             raise KeyboardInterrupt
+        if _ended(peer):
+            return answered + 1
         _hear_back(link, mine)
         if _gather(link, wrenches, pending, period_us, answered, n, say, counts) and last_sent is not None:
             _send_again(link, last_sent, mine, counts)  # the arm asks again: the same bytes
             limit = time.perf_counter() + station_timeout
         complete = [i for i, msg in enumerate(pending) if msg.utime in wrenches]
+        if complete and answered < 0 and not _checked(peer, first_seen := first_seen or time.perf_counter()):
+            complete = []  # sample 0 waits for the arm's hello (HELLO_WAIT)
         if complete:  # the newest only: a controller that fell behind skips to the present (real time)
             for _ in range(complete[-1]):
                 wrenches.pop(pending.popleft().utime, None)
@@ -66,17 +75,42 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
             pending = deque(m for m in pending if m.utime // period_us > answered)
         now = time.perf_counter()
         if now >= limit:
-            if pending:
-                raise StationSilent(f"the status of {pending[0].utime} us came without its force-torque message "
-                                    f"(timestamp {pending[0].utime}) on {link.channels['force_torque']} within "
-                                    f"{station_timeout if answered >= 0 else STARTUP:g} s")
-            if answered < 0:
-                raise StationSilent(f"no station published on {link.channels['status']} within {STARTUP:.0f} s")
-            raise StationSilent(f"the station stopped: no status on {link.channels['status']} for "
-                                f"{station_timeout:g} s after sample {answered}")
-        link.wait(min(limit - now, 0.1))
-    _linger(link, last_sent, mine, n, period_us, counts)
+            _silent(link, pending, answered, station_timeout)
+        link.wait(min(limit - now, 0.1 if first_seen is None or answered >= 0 else 0.01))
+    _linger(link, last_sent, mine, n, period_us, counts, peer)
     return answered + 1
+
+
+def _ended(peer) -> bool:
+    """Whether the arm said that the run is over (completed); PeerStopped if it stopped."""
+    if peer is None or (end := peer.hear()) is None:
+        return False
+    if end.status == "completed":
+        return True
+    raise PeerStopped(end_line(end))
+
+
+def _checked(peer, first_seen: float) -> bool:
+    """Whether sample 0 may be answered: the arm's hello heard (and checked), or none came within
+    HELLO_WAIT of sample 0 (said in one line), or no handshake at all."""
+    if peer is None or peer.theirs is not None:
+        return True
+    if time.perf_counter() - first_seen < HELLO_WAIT:
+        return False
+    peer.give_up()
+    return True
+
+
+def _silent(link: Link, pending: deque, answered: int, station_timeout: float) -> None:
+    """StationSilent, naming what did not come."""
+    if pending:
+        raise StationSilent(f"the status of {pending[0].utime} us came without its force-torque message "
+                            f"(timestamp {pending[0].utime}) on {link.channels['force_torque']} within "
+                            f"{station_timeout if answered >= 0 else STARTUP:g} s")
+    if answered < 0:
+        raise StationSilent(f"no station published on {link.channels['status']} within {STARTUP:.0f} s")
+    raise StationSilent(f"the station stopped: no status on {link.channels['status']} for "
+                        f"{station_timeout:g} s after sample {answered}")
 
 
 LINGER = 0.25
@@ -90,12 +124,15 @@ def _send_again(link: Link, data: bytes, mine: dict, counts: Counter) -> None:
     counts[Refusal.RESENT.value] += 1
 
 
-def _linger(link: Link, last_sent: bytes, mine: dict, n: int, period_us: int, counts: Counter) -> None:
+def _linger(link: Link, last_sent: bytes, mine: dict, n: int, period_us: int, counts: Counter, peer=None) -> None:
     """After the last answer: answers the last sample sent again, until the arm's last sample
-    (n: what the drive applied over the last period) comes or LINGER passes."""
+    (n: what the drive applied over the last period) or its end message comes, or LINGER
+    passes."""
     end = time.perf_counter() + LINGER
     while (left := end - time.perf_counter()) > 0:
         link.wait(min(left, 0.01))
+        if peer is not None and peer.hear() is not None:
+            return
         link.inbox["force_torque"].clear()
         link.inbox["command"].clear()
         for msg in _decoded(link, "status", lcmt_panda_status, "status", say=lambda line: None):

@@ -1,4 +1,4 @@
-"""A run's log as the wire carries it: what an arm, simulated or real, reports (wire.py).
+"""A run's log as the wire carries it: what an arm, simulated or real, reports (messages.py).
 
 `WireSamples` gathers sample k of each control period: its time t_k, the status's q_k and v_k,
 the force-torque message's wrench at D in D, and the torque applied for it with the drive's

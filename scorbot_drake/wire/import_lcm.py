@@ -1,6 +1,6 @@
 """An LCM log of the wire interface as a run folder (`scorbot-drake import-lcm LOGFILE --scenario
 S --out DIR`): a log that `lcm-logger` recorded of a split run, or of a real arm's driver,
-measured as a simulated run is (wire_log.py), so the figures and the report work on it.
+measured as a simulated run is (wire/log.py), so the figures and the report work on it.
 
 Sample k is the status stamped t_k and the force-torque message of the same stamp; the torque
 applied for it is what the next status reports as applied (joint_torque_desired), the torque the
@@ -25,15 +25,15 @@ import numpy as np
 from drake import lcmt_force_torque, lcmt_panda_status
 
 from ..common.checks import ScenarioError
+from ..runs.metrics import compute_metrics
+from ..runs.out_dir import claimed
+from ..runs.provenance import provenance
+from ..runs.simulate import run_meta
 from ..scenario.schema import as_scenario
 from ..station.sampling import control_period
-from ..station.wire import channels, status_problem, wrench_of
-from .metrics import compute_metrics
-from .out_dir import claimed
-from .provenance import provenance
-from .simulate import run_meta
-from .split_runs import write_run_folder
-from .wire_log import WireSamples, wire_log
+from .log import WireSamples, wire_log
+from .messages import channels, status_problem, wrench_of
+from .programs import write_run_folder
 
 
 @dataclass

@@ -2,7 +2,7 @@
 run folder) and `run_control` (the controller behind the wire). `scorbot-drake station` and
 `scorbot-drake control` call them; docs/hardware-interface.md says what they exchange.
 
-The station's run folder is a simulated run's, measured on what went over the wire (wire_log.py):
+The station's run folder is a simulated run's, measured on what went over the wire (wire/log.py):
 log.npz holds the wire's samples under the signals' usual names (so the figures and the report
 read it as any run) and the simulated arm's own truth under `sim.*` (`sim.t`, `sim.plant_state`,
 `sim.lambda`, ...: what no real arm reports); metrics.json the figures of merit of the wire's
@@ -22,23 +22,24 @@ import numpy as np
 
 from ..common.checks import ScenarioError
 from ..control.registry import check_controller_spec, effort_limits
+from ..runs.checkpoint import atomic_savez, atomic_write_text
+from ..runs.metrics import compute_metrics
+from ..runs.out_dir import claimed
+from ..runs.provenance import provenance
+from ..runs.simulate import run_length, run_meta
+from ..runs.stops import StopRequest, stopped_by
 from ..scenario.schema import (
     Scenario,
     as_scenario,
     dump_scenario,
 )
-from ..station.wire import LinkFailure
-from .checkpoint import atomic_savez, atomic_write_text
 from .arm_loop import ArmStats, arm_loop
 from .controller_loop import controller_loop
-from .lcm_link import Link, to_stderr, without_gc_pauses
-from .metrics import compute_metrics
-from .out_dir import claimed
-from .provenance import provenance
-from .simulate import run_length, run_meta
-from .split import ArmSide, ControllerSide, period_count
-from .stops import StopRequest, stopped_by
-from .wire_log import WireSamples, wire_log
+from .handshake import Peer, end_message, hello_message, say_end
+from .link import Link, to_stderr, without_gc_pauses
+from .log import WireSamples, wire_log
+from .messages import LinkFailure, utime_of
+from .sides import ArmSide, ControllerSide, period_count
 
 
 def _scenario_and_length(scenario, duration) -> tuple[Scenario, float]:
@@ -62,21 +63,24 @@ def _station(scenario, arm: ArmSide, n: int, out_path, realtime, rate, url, say)
     samples, stats = WireSamples(), ArmStats()
     stop = StopRequest()
     wall0 = time.perf_counter()
-    status, reason, brakes = "completed", "", False
-    with Link(url, scenario.hardware.channel_suffix, reads=("command",)) as link:
+    status, reason, brakes, cause = "completed", "", False, "completed"
+    with Link(url, scenario.hardware.channel_suffix, reads=("command", "hello", "end")) as link:
+        peer = Peer(link, hello_message(scenario, "arm", n), say or to_stderr)
         stop.install()
         try:
             with without_gc_pauses():
                 hw = scenario.hardware
                 arm_loop(arm, link, n, samples, stats, effort_limits(arm.station.plant),
                          hw.watchdog if realtime else hw.lockstep_watchdog, realtime=realtime, rate=rate, say=say,
-                         stop=stop)
+                         stop=stop, peer=peer)
         except LinkFailure as e:  # the drive's safe stop (zero torque, the brakes on) where its code says
-            status, reason, brakes = "failed", str(e), e.brakes
+            status, reason, brakes, cause = "failed", str(e), e.brakes, e.code
         except (Exception, KeyboardInterrupt) as e:  # Ctrl-C, a signal, a solver's failure: keep what we have
             status, reason = stopped_by(e, stop.requested)
+            cause = "interrupted" if status == "interrupted" else "error"
         finally:
             stop.restore()
+            say_end(link, end_message("arm", status, cause, reason, utime_of(arm.t)))
     wall = time.perf_counter() - wall0
     t_stop = arm.t
     if brakes:
@@ -172,28 +176,42 @@ def run_control(scenario, controller="neural", duration: float | None = None, lc
                 station_timeout: float = 1.0, say=None, poll: bool = False) -> int:
     """The controller behind the wire for the task (or its first `duration` s); the samples it
     answered; poll: spin on the socket instead of sleeping on it (Link: for a core of its own).
-    Raises LinkFailure when the wire cannot be opened, the station goes or another
-    controller is on the wire, KeyboardInterrupt on Ctrl-C or a stop signal."""
+    Says hello before its first answer, and its end of the run (handshake.py) however it ends, so
+    that an arm that listens stops at once, naming why (a controller that fails to build too).
+    Raises LinkFailure when the wire cannot be opened, the station goes, stops (naming its cause)
+    or runs another task, or another controller is on the wire; KeyboardInterrupt on Ctrl-C or a
+    stop signal."""
     scenario, t_end = _scenario_and_length(scenario, duration)
     if not (station_timeout > 0 and np.isfinite(station_timeout)):
         raise ScenarioError(f"station_timeout = {station_timeout!r} is out of range: allowed a number of seconds > 0")
-    if isinstance(controller, str):
-        check_controller_spec(controller)
     with Link(lcm_url or scenario.hardware.lcm_url, scenario.hardware.channel_suffix,  # opened first: a wrong
-              reads=("status", "force_torque", "command"), poll=poll) as link:  # URL says so at once
-        side = ControllerSide(scenario, controller)
-        stop = StopRequest()
-        stop.install()
+              reads=("status", "force_torque", "command", "hello", "end"), poll=poll) as link:  # URL says so at once
         say = say or to_stderr
-        counts = Counter()
+        n = period_count(scenario, t_end)
+        peer = Peer(link, hello_message(scenario, "controller", n), say, answers=True)
+        stop, counts, end, side = StopRequest(), Counter(), ("failed", "error", ""), None
         try:
+            if isinstance(controller, str):
+                check_controller_spec(controller)
+            side = ControllerSide(scenario, controller)
+            peer.hello()
+            stop.install()
             with without_gc_pauses():
-                return controller_loop(side, link, period_count(scenario, t_end), station_timeout, say, stop=stop,
-                                       counts=counts)
+                answered = controller_loop(side, link, n, station_timeout, say, stop=stop, counts=counts, peer=peer)
+            end = ("completed", "completed", f"answered {answered} samples")
+            return answered
         except KeyboardInterrupt:
-            raise KeyboardInterrupt(f"interrupted by {stop.requested or 'Ctrl-C'}") from None
+            end = ("interrupted", "interrupted", f"interrupted by {stop.requested or 'Ctrl-C'}")
+            raise KeyboardInterrupt(end[2]) from None
+        except LinkFailure as e:
+            end = ("failed", e.code, str(e))
+            raise
+        except Exception as e:  # the controller's own error: the arm is told why before the traceback
+            end = ("failed", "error", " ".join(stopped_by(e, None)[1].split()))
+            raise
         finally:
             stop.restore()
+            say_end(link, end_message("controller", *end, 0 if side is None else utime_of(side.k * side.period)))
             if counts:  # a summary, on stdout: the lines of each refusal went to say
                 print("  " + ", ".join(f"{what} {count}" for what, count in sorted(counts.items()))
                       + " (statuses refused, by reason; sent again: commands answering a status that came again)",

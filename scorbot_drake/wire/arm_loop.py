@@ -1,7 +1,7 @@
-"""The arm's loop over LCM (`arm_loop`), around the arm's side of split.py (ArmSide).
+"""The arm's loop over LCM (`arm_loop`), around the arm's side of sides.py (ArmSide).
 
 In each period the arm publishes sample k, steps its plant to t_k+1 (the step that sample k's
-command does not enter: split.py), then waits for that command and latches it. Lockstep: it waits
+command does not enter: sides.py), then waits for that command and latches it. Lockstep: it waits
 for the command stamped t_k however long it takes (up to the watchdog); a split run is then as
 deterministic as one process. Real time: the arm keeps its clock (at `rate` times real time),
 publishes sample k at its time and latches the newest command that came before sample k+1's
@@ -21,9 +21,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..common.arm import NUM_JOINTS
-from ..station.wire import (
+from .handshake import HELLO_EVERY, HELLO_WAIT, end_line
+from .link import STARTUP, Link, Recent, to_stderr
+from .log import WireSamples
+from .messages import (
     CommandGate,
     NoController,
+    PeerStopped,
     Refusal,
     SecondController,
     WatchdogExpired,
@@ -31,8 +35,6 @@ from ..station.wire import (
     status_message,
     utime_of,
 )
-from .lcm_link import STARTUP, Link, Recent, to_stderr
-from .wire_log import WireSamples
 
 
 @dataclass
@@ -131,20 +133,23 @@ def pause_threshold(watchdog: float) -> float:
 
 
 def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, effort_limits, watchdog: float,
-             realtime: bool = False, rate: float = 1.0, say=None, stop=None) -> None:
-    """Runs n periods of arm (split.ArmSide) over link, then publishes sample n; samples gathers
+             realtime: bool = False, rate: float = 1.0, say=None, stop=None, peer=None) -> None:
+    """Runs n periods of arm (sides.ArmSide) over link, then publishes sample n; samples gathers
     what went over the wire, stats what the loop measured (both kept when it stops early).
     Each period publishes sample k, steps the plant (which sample k's command does not enter:
-    split.py), then waits for the command, so the arm's step and the controller's run side by
-    side. Raises LinkFailure on the watchdog or a second controller (the arm stays where it
-    stopped), KeyboardInterrupt when stop (runs/stops.StopRequest) is requested."""
+    sides.py), then waits for the command, so the arm's step and the controller's run side by
+    side. peer (handshake.Peer): the arm's hello goes out with sample 0, the controller's is
+    checked before its first command is applied (Mismatch), and the controller's end message
+    ends the run (PeerStopped). Raises LinkFailure on the watchdog or a second controller (the
+    arm stays where it stopped), KeyboardInterrupt when stop (runs/stops.StopRequest) is
+    requested."""
     say = say or to_stderr
     gate = CommandGate(np.asarray(effort_limits, float))
     stats.refused, stats.gate = gate.rejected, gate
     clock = StationClock(pause_threshold(watchdog), stats.pauses, stats.slips)
     sent = Recent()  # utime -> the wall time its sample went out
     wait = _Waiting(link, gate, sent, stats, say, watchdog, clock, stop,
-                    watchdog_key="hardware.watchdog" if realtime else "hardware.lockstep_watchdog")
+                    watchdog_key="hardware.watchdog" if realtime else "hardware.lockstep_watchdog", peer=peer)
     period = arm.period / rate if realtime else arm.period  # of wall clock
     tau_last, t_good, start = np.zeros(NUM_JOINTS), None, None
     for k in range(n):
@@ -156,6 +161,8 @@ def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, eff
             clock.sleep_until(start + k * period, late=period / 2)
         utime = utime_of(t)
         sent[utime] = time.perf_counter()
+        if k == 0 and peer is not None:
+            peer.hello()
         _publish(link, t, sample)
         stats.published += 1
         stepped = clock.now()
@@ -163,8 +170,11 @@ def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, eff
         arm.step()
         stats.step.append(clock.now() - stepped)
         if k == 0 or not realtime:  # lockstep, and the first sample of real time: wait for its command
-            tau, t_good = wait.command(utime, t_good, resend=functools.partial(_publish, link, t, sample))
+            resend = functools.partial(_publish, link, t, sample, peer if k == 0 else None)
+            tau, t_good = wait.command(utime, t_good, resend=resend)
             stats.on_time += 1
+            if k == 0:
+                wait.hello_heard()
             if start is None and realtime:
                 start = clock.now() - period  # sample 1 goes out now
         else:
@@ -177,9 +187,11 @@ def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, eff
     _publish(link, arm.t, arm.status())  # the last sample: what the drive applied over the last period
 
 
-def _publish(link, t, sample) -> None:
+def _publish(link, t, sample, peer=None) -> None:
     """Sample (state, wrench at D in D, torque applied, torque measured) of time t: the
-    force-torque message, then the status."""
+    force-torque message, then the status (after peer's hello, if given)."""
+    if peer is not None:
+        peer.hello()
     state, wrench, applied, measured = sample
     link.publish("force_torque", force_torque_message(t, wrench))
     link.publish("status", status_message(t, state[:NUM_JOINTS], state[NUM_JOINTS:], measured, applied))
@@ -199,13 +211,18 @@ class _Waiting:
     clock: StationClock
     stop: object = None
     watchdog_key: str = "hardware.watchdog"
+    peer: object = None
+    """The handshake (handshake.Peer), or None: no hello, no end message heard."""
     started: bool = False
     """Whether a command has been applied (the first one waited for the controller to start: no
     round trip)."""
 
     def _take(self, expected, newest):
         """The next valid command in the inbox, (tau, utime), or None; one sent again is counted
-        (the gate), refused ones are said and counted, a second controller raises."""
+        (the gate), refused ones are said and counted, a second controller raises, as do the
+        controller's hello that differs (before the first command) and its end message."""
+        if self.peer is not None and (end := self.peer.hear()) is not None:
+            raise PeerStopped(end_line(end))
         inbox = self.link.inbox["command"]
         while inbox:
             arrival, data = inbox.popleft()
@@ -265,6 +282,21 @@ class _Waiting:
                 self.stats.statuses_resent += t_good is not None
                 next_resend = now + every
             self._wait(min(limit - now, next_resend - now))
+
+    def hello_heard(self) -> None:
+        """After the first command: the controller's hello, if it has not come, waited for up to
+        HELLO_WAIT (the arm's hello said again every HELLO_EVERY), then gone on without."""
+        if self.peer is None or self.peer.theirs is not None:
+            return
+        start = next_hello = self.clock.now()
+        while self.peer.theirs is None and (now := self.clock.now()) < start + HELLO_WAIT:
+            if (end := self.peer.hear()) is not None:
+                raise PeerStopped(end_line(end))
+            if now >= next_hello:
+                self.peer.hello()
+                next_hello = now + HELLO_EVERY
+            self._wait(min(next_hello, start + HELLO_WAIT) - now)
+        self.peer.give_up()
 
     def newest(self, utime, until, t_good, tau_last):
         """Real time: the newest valid command that comes before `until` (the arm's clock), else

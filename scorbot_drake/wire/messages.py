@@ -4,6 +4,8 @@ as LCM messages of the types Drake ships (docs/hardware-interface.md).
     SCORBOT_STATUS        lcmt_panda_status, num_joints = 5     arm -> controller, every period
     SCORBOT_FORCE_TORQUE  lcmt_force_torque                      arm -> controller, every period
     SCORBOT_COMMAND       lcmt_panda_command, torque mode        controller -> arm, every period
+    SCORBOT_HELLO         scorbot.link_hello_t                   both, before sample 0 (handshake.py)
+    SCORBOT_END           scorbot.link_end_t                     both, when a side stops (handshake.py)
 
 A suffix (`channels("_B")`) lets two arm and controller pairs share one network. Every field is
 in SI units: joint angles [rad] and velocities [rad/s] in the URDF's joint convention (SPEC
@@ -34,39 +36,62 @@ from drake import lcmt_force_torque, lcmt_panda_command, lcmt_panda_status
 from ..common.arm import JOINT_NAMES, NUM_JOINTS
 
 STATUS, FORCE_TORQUE, COMMAND = "SCORBOT_STATUS", "SCORBOT_FORCE_TORQUE", "SCORBOT_COMMAND"
+HELLO, END = "SCORBOT_HELLO", "SCORBOT_END"
 TORQUE_MODE = lcmt_panda_status.CONTROL_MODE_TORQUE
 """lcmt_panda_command.control_mode_expected of a torque command (4)."""
 
 
 class LinkFailure(RuntimeError):
     """The link between the arm and the controller failed: the message names the cause, in one
-    line; the subclass is the cause's code. `brakes`: the arm's drive stops safe (zero torque,
-    the brakes on) for it."""
+    line; the subclass is the cause, `code` its name in the end-of-run message (handshake.py).
+    `brakes`: the arm's drive stops safe (zero torque, the brakes on) for it."""
 
     brakes = False
+    code = "link"
 
 
 class WatchdogExpired(LinkFailure):
     """The arm: no valid command within the watchdog's time."""
 
     brakes = True
+    code = "watchdog"
 
 
 class NoController(LinkFailure):
     """The arm: no controller answered its first sample."""
 
     brakes = True
+    code = "no_controller"
 
 
 class SecondController(LinkFailure):
     """Two controllers on one command channel (told by either side)."""
 
     brakes = True
+    code = "second_controller"
 
 
 class StationSilent(LinkFailure):
     """The controller: no status (or a status without its force-torque message) for its
     station timeout, or no station at all."""
+
+    code = "station_silent"
+
+
+class Mismatch(LinkFailure):
+    """Either side, before sample 0: the other's hello differs in what both must share (the
+    protocol, the control period, the run's length, the scenario's shared keys)."""
+
+    brakes = True
+    code = "mismatch"
+
+
+class PeerStopped(LinkFailure):
+    """Either side: the other said in its end-of-run message that it stopped (the message names
+    its cause)."""
+
+    brakes = True
+    code = "peer_stopped"
 
 
 class Refusal(enum.Enum):
@@ -101,10 +126,11 @@ class Refused(str):
 
 
 def channels(suffix: str = "") -> dict[str, str]:
-    """The three channels' names, each with suffix (two pairs on one network: "_A", "_B")."""
+    """The channels' names, each with suffix (two pairs on one network: "_A", "_B")."""
     if not all(c.isalnum() or c in "_-" for c in suffix):
         raise ValueError(f"channel suffix {suffix!r} is out of range: allowed letters, digits, '_' and '-'")
-    return {"status": STATUS + suffix, "force_torque": FORCE_TORQUE + suffix, "command": COMMAND + suffix}
+    return {"status": STATUS + suffix, "force_torque": FORCE_TORQUE + suffix, "command": COMMAND + suffix,
+            "hello": HELLO + suffix, "end": END + suffix}
 
 
 def utime_of(t: float) -> int:

@@ -1,4 +1,4 @@
-"""One side's end of the wire over LCM (wire.py): `Link`, the loops' common parts.
+"""One side's end of the wire over LCM (messages.py): `Link`, the loops' common parts.
 
 The wire is read with the `lcm` package's LCM, whose subscriptions queue every message (Drake's
 DrakeLcm keeps one pending message per subscription: drake#15234), and waited on with select, so
@@ -18,7 +18,7 @@ from collections import deque
 import lcm
 
 from ..common.checks import ScenarioError
-from ..station.wire import channels
+from .messages import channels
 
 STARTUP = 60.0
 """How long [s] each side waits for the other to appear (a controller's process builds its
