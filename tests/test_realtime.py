@@ -95,6 +95,16 @@ def test_a_command_that_came_while_the_arm_stepped_is_read_before_the_deadline_p
         assert np.array_equal(tau, np.full(5, 2.0)) and stats.on_time == 1
 
 
+def test_in_lockstep_a_command_in_the_socket_when_the_watchdogs_time_ran_out_is_still_taken():
+    with Link("memq://", "_T", reads=("command",)) as link:
+        wait, stats, clock = _waiting(link, watchdog=1e-6)  # the time runs out before the first look
+        link.publish("command", command_message(1000, np.full(5, 3.0)))  # in the socket, not yet read
+        tau, _ = wait.command(1000, clock.now() - 1.0, resend=lambda: None)
+        assert np.array_equal(tau, np.full(5, 3.0))
+        with pytest.raises(LinkFailure, match=r"^watchdog: no valid command"):
+            wait.command(2000, clock.now() - 1.0, resend=lambda: None)  # nothing there: the watchdog
+
+
 def _stats(published, on_time, late, round_trips, deadline_misses=0, pauses=()):
     return ArmStats(round_trip=list(round_trips), published=published, on_time=on_time, late=late,
                     deadline_misses=deadline_misses, step=[0.0004] * published, pauses=list(pauses))
