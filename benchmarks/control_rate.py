@@ -69,7 +69,11 @@ def _ready(bus, timeout: float) -> bool:
 def driver(url: str, seconds: float, q0) -> dict:
     """The driver that costs nothing (the module's docstring); sample 0 is sent again every 0.1 s
     until the controller answers it, and the clock starts then."""
-    from scorbot_drake.wire.messages import channels, force_torque_message, status_message
+    from scorbot_drake.wire.messages import (
+        channels,
+        force_torque_message,
+        status_message,
+    )
 
     ch, n = channels(), int(round(seconds / PERIOD))
     arrival = {}

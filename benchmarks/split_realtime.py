@@ -9,7 +9,7 @@ inside a private network namespace (`unshare -rn`, lo up, the multicast route on
 leaves the machine). Prints, per controller and pace, the share of commands within one period,
 the late and missing ones, the arm's deadline misses and the machine's pauses, the round trip and
 the arm's step (p50 / p99 / max), whether the run kept up, and eps_s and eps_lambda of the
-simulated arm's truth (metrics.json `plant`: the figures `simulate` reports) beside lockstep's;
+simulated arm's truth (metrics.json's headline: the figures `simulate` reports) beside lockstep's;
 writes benchmarks/split_realtime.json.
 """
 
@@ -40,13 +40,13 @@ def split_run(controller: str, duration: float, rate: float | None, port: int, p
 
 
 def row(controller: str, rate, m: dict, period: float) -> dict:
-    link, plant = m["link"], m.get("plant", {})
+    link, wire = m["link"], m.get("measured", {})
     keep = ("samples_published", "commands_on_time", "commands_late", "commands_missing", "deadline_misses", "within_one_period",
             "round_trip_p50_ms", "round_trip_p99_ms", "round_trip_max_ms", "arm_step_p50_ms", "arm_step_p99_ms",
             "machine_pauses", "machine_paused_ms", "kept_up")
     return {"controller": controller, "period": period, "rate": rate, "status": m["status"], "stopped_at": m["stopped_at"],
-            "reason": m["reason"], "eps_s": plant.get("eps_s"), "eps_lambda": plant.get("eps_lambda"),
-            "wire_eps_s": m.get("eps_s"), "wire_eps_lambda": m.get("eps_lambda"), **{k: link.get(k) for k in keep}}
+            "reason": m["reason"], "eps_s": m.get("eps_s"), "eps_lambda": m.get("eps_lambda"),
+            "wire_eps_s": wire.get("eps_s"), "wire_eps_lambda": wire.get("eps_lambda"), **{k: link.get(k) for k in keep}}
 
 
 def main():

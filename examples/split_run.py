@@ -44,16 +44,17 @@ def main():
         sys.exit(f"the arm completed, but the controller's process ended with exit code {control.returncode}")
     link = station["link"]
     print(f"split, lockstep: {station['status']}; eps_s = {station['eps_s']:.5f} rad/s, eps_lambda = "
-          f"{station['eps_lambda']:.4f} N (on the wire's samples); round trip p50 / p99 "
+          f"{station['eps_lambda']:.4f} N (on the wire's samples: {station['measured']['eps_s']:.5f} rad/s); "
+          "round trip p50 / p99 "
           f"{link['round_trip_p50_ms']:.2f} / {link['round_trip_p99_ms']:.2f} ms")
     one = scorbot_drake.simulate("hardware", controller=args.controller, out_dir=f"{args.out}/one_process",
                                  duration=args.duration)
     a = np.load(f"{args.out}/station/log.npz")
     b = np.load(f"{args.out}/one_process/log.npz")
-    n = len(a["sim.t"])
-    print(f"one process: eps_s = {one['eps_s']:.5f} rad/s (the controller's own samples); the split run's arm "
-          f"against it: |q| differs by at most {np.abs(a['sim.plant_state'] - b['plant_state'][:n]).max():.1e} rad, "
-          f"lambda by {np.abs(a['sim.lambda'] - b['lambda'][:n]).max():.1e} N")
+    n = len(a["t"])
+    print(f"one process: eps_s = {one['eps_s']:.5f} rad/s; the split run's arm against it: |q| differs by at most "
+          f"{np.abs(a['plant_state'] - b['plant_state'][:n]).max():.1e} rad, lambda by "
+          f"{np.abs(a['lambda'] - b['lambda'][:n]).max():.1e} N")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-# The paper preset as the controller would run on the arm (scorbot_drake/hardware.py): sampled
+# The paper preset as the controller would run on the arm (scorbot_drake/station/sampling.py): sampled
 # at 1 kHz, on encoder counts (SPEC section 1) with the velocity from the backward difference of
 # two samples low-passed at 30 Hz, the F/T sensor with noise and a 200 Hz low-pass, and the
 # torque applied one sample late. `benchmarks/hardware_rates.py` varies the rate down to 100 Hz.

@@ -14,8 +14,10 @@
     python tests/lcm_peers.py relay URL N MODE SEED   between an arm on URL and a controller on
                                                 another bus N (a URL): drops 1% of the datagrams each
                                                 way (MODE lossy), and also duplicates 1% and holds 1%
-                                                back until the next one (MODE chaos), seeded; ends
-                                                after 3 s without a datagram, printing its counts
+                                                back until the next one (MODE chaos), seeded; or
+                                                makes a driver's mistake (MODE flip, offset, nan:
+                                                `fault`); ends after 3 s without a datagram,
+                                                printing its counts
     python tests/lcm_peers.py patchy URL N      answers a station's statuses with zero torque, but
                                                 never those of k = 3 (mod 10), and those of
                                                 k = 7 (mod 10) only once status k + 1 came; ends
@@ -35,7 +37,7 @@ import time
 
 import lcm
 import numpy as np
-from drake import lcmt_panda_status
+from drake import lcmt_force_torque, lcmt_panda_status
 
 from scorbot_drake.wire.lcmtypes.scorbot import link_end_t, link_hello_t
 from scorbot_drake.wire.messages import (
@@ -167,7 +169,8 @@ def relay(arm_url: str, controller_url: str, mode: str, seed: int) -> dict:
     ch = channels()
 
     def forward(bus, way, channel, data):
-        r = rng.random()
+        r = rng.random() if mode in ("lossy", "chaos") else 1.0
+        data = fault(mode, channel, data)
         if r < 0.01:
             counts[f"dropped {way}"] += 1
             return
@@ -197,6 +200,27 @@ def relay(arm_url: str, controller_url: str, mode: str, seed: int) -> dict:
             (to_arm if fd == to_arm.fileno() else to_controller).handle()
             quiet = time.monotonic() + 3.0
     return dict(counts)
+
+
+def fault(mode: str, channel: str, data: bytes) -> bytes:
+    """What a driver's first-day mistake makes of a message to the controller: the wrench's sign
+    flipped (MODE flip), the shoulder 0.08 rad off in every status (offset), the wrench of
+    sample 100 not finite (nan)."""
+    ch = channels()
+    if mode == "flip" and channel == ch["force_torque"]:
+        msg = lcmt_force_torque.decode(data)
+        msg.fx, msg.fy, msg.fz, msg.tx, msg.ty, msg.tz = (-msg.fx, -msg.fy, -msg.fz, -msg.tx, -msg.ty, -msg.tz)
+        return msg.encode()
+    if mode == "offset" and channel == ch["status"]:
+        msg = lcmt_panda_status.decode(data)
+        msg.joint_position = [q + (0.08 if j == 1 else 0.0) for j, q in enumerate(msg.joint_position)]
+        return msg.encode()
+    if mode == "nan" and channel == ch["force_torque"]:
+        msg = lcmt_force_torque.decode(data)
+        if msg.timestamp == 100000:
+            msg.fz = float("nan")
+        return msg.encode()
+    return data
 
 
 def intruder(bus: lcm.LCM, n: int) -> dict:

@@ -26,19 +26,18 @@ from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import MultibodyForces, SpatialInertia
 
 from scorbot_drake.control import HybridForceController, law
-from scorbot_drake.control.adaptive import (
+from scorbot_drake.control.adaptive import AdaptiveCompensator, Regressor
+from scorbot_drake.control.registry import controller_names, make_controller
+from scorbot_drake.model.inertial import (
     LINK_BODIES,
     NUM_LINK_PARAMETERS,
     NUM_PARAMETERS,
     VISCOUS,
-    AdaptiveCompensator,
-    Regressor,
     link_parameters,
     parameter_names,
     parameters_of,
     set_link_parameters,
 )
-from scorbot_drake.control.registry import controller_names, make_controller
 from scorbot_drake.model.kinematics import ConstraintKinematics
 from scorbot_drake.model.world import make_arm_plant
 from scorbot_drake.scenario.schema import load_scenario

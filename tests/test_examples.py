@@ -21,8 +21,9 @@ SHORT = {
     "trials.py": ["--duration", "0.3"],
     "identify_arm.py": ["--duration", "4", "--task-duration", "0.3"],
     "split_run.py": ["--duration", "0.3", "--lcm", "udpm://239.255.76.67:7742?ttl=0"],
+    "own_driver.py": ["--duration", "0.3", "--lcm", "udpm://239.255.76.67:7744?ttl=0"],
 }
-IN_A_NETWORK_OF_ITS_OWN = ("split_run.py",)
+IN_A_NETWORK_OF_ITS_OWN = ("split_run.py", "own_driver.py")
 """Examples that send LCM across processes: run in a private network namespace (`unshare -rn`,
 lo up, the multicast route on it), where no packet leaves the machine."""
 
@@ -35,7 +36,7 @@ def test_every_example_has_a_short_form():
 def test_example_runs(script, tmp_path):
     args = SHORT[script.name]
     if script.name in ("paper_task.py", "compare.py", "uncertainty.py", "surface_task.py", "trials.py",
-                       "identify_arm.py", "split_run.py"):
+                       "identify_arm.py", "split_run.py", "own_driver.py"):
         args = args + ["--out", str(tmp_path)]
     env = dict(os.environ, PYTHONPATH=str(REPO), MPLBACKEND="Agg")
     command = [sys.executable, str(script), *args]

@@ -196,8 +196,12 @@ UNDER_WAY = "while [ ! -s $T/station.out ]; do sleep 0.05; done; sleep 1.5;"
 def test_a_mismatched_control_period_is_refused_by_both_sides_in_one_line_before_sample_0(tmp_path):
     m, err, r = _pair(tmp_path, 7761, control_args="--set hardware.control_period=0.002")
     assert r.returncode == 1 and (tmp_path / "control.rc").read_text().strip() == "1", r.stderr[-2000:]
-    assert m["status"] == "failed" and m["link"]["commands_on_time"] == 0, m
-    assert "hardware.control_period 0.002 s (controller) against 0.001 s (arm)" in m["reason"], m["reason"]
+    assert m is None and not (tmp_path / "station").exists()  # the run never started: no folder
+    station_err = (tmp_path / "station.err").read_text().strip().splitlines()
+    assert len(station_err) == 1 and station_err[0].startswith("scorbot-drake: station stopped: the controller and "
+                                                               "this arm do not share their run: "), station_err
+    assert "hardware.control_period 0.002 s (controller) against 0.001 s (arm)" in station_err[0]
+    assert station_err[0].endswith("the run never started: nothing recorded"), station_err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("scorbot-drake: control stopped: the arm and this controller do not "
                                                    "share their run: hardware.control_period 0.001 s (arm) against "
@@ -206,7 +210,8 @@ def test_a_mismatched_control_period_is_refused_by_both_sides_in_one_line_before
 
 def test_a_driver_without_the_handshake_runs_and_control_says_in_one_line_that_it_could_not_check(tmp_path):
     url = "udpm://239.255.76.67:7762?ttl=0"
-    control = " ".join(SCORBOT) + f" control --controller neural --duration 0.05 --lcm '{url}'"
+    control = (" ".join(SCORBOT) + f" control --controller neural --duration 0.05 --lcm '{url}'"
+               " --set checks.start_tolerance=10")  # the peer's arm stands where it likes
     arm = f"{sys.executable} {TESTS / 'lcm_peers.py'} arm '{url}' 50"
     r = in_private_network(f"{control} 2> {tmp_path}/control.err & C=$!; {arm} > {tmp_path}/arm.json; wait $C",
                            timeout=300)
@@ -281,7 +286,46 @@ def test_the_arm_checks_the_controllers_hello_before_its_first_command_and_stops
         wait.command(0, None, resend=lambda: None)
         start = time.perf_counter()
         wait.hello_heard()
-        assert time.perf_counter() - start < 0.01 and peer.theirs.side == "controller" and lines == []
+        assert time.perf_counter() - start < HELLO_WAIT and peer.theirs.side == "controller" and lines == []
         say_end(link, end_message("controller", "failed", "error", "ValueError: a NaN (raised in mine.py, line 3)", 0))
         with pytest.raises(PeerStopped, match=r"^the controller stopped at t = 0.000 s \(failed: error\): ValueError"):
             wait.command(1000, 0.0, resend=lambda: None)
+
+
+class _Restarting(_Arm):
+    """After sample 3 the arm's driver starts again: status 0, then 1 (or a new hello, then 0)."""
+
+    def __init__(self, link, by_hello=False):
+        super().__init__(link)
+        self.by_hello = by_hello
+
+    def answer(self, k, state, wrench):
+        self.asked.append((k, time.perf_counter()))
+        if k == 3:
+            if self.by_hello:
+                hello = _hello("arm", 10)
+                hello.utime += 1  # made anew
+                self.link.publish("hello", hello)
+                self.sample(0)
+            else:
+                self.sample(0)
+                self.sample(1)
+        else:
+            self.sample(k + 1)
+        return np.zeros(5)
+
+
+@pytest.mark.parametrize("by_hello", [False, True])
+def test_a_driver_that_restarts_mid_run_ends_the_run_naming_it(by_hello):
+    from scorbot_drake.wire.messages import DriverRestart
+
+    lines = []
+    with Link("memq://", "", reads=("status", "force_torque", "command", "hello", "end")) as link:
+        arm = _Restarting(link, by_hello)
+        peer = Peer(link, _hello("controller", 10), lines.append, answers=True)
+        link.publish("hello", _hello("arm", 10))
+        arm.sample(0)
+        with pytest.raises(DriverRestart, match=r"^the arm's driver restarted( \(a new hello after sample 3\)|: utime 0, "
+                                                r"then 1000 us, after sample 3); this run ends"):
+            controller_loop(arm, link, 10, station_timeout=0.5, say=lines.append, peer=peer)
+    assert [k for k, _ in arm.asked] == [0, 1, 2, 3]

@@ -13,6 +13,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+from scorbot_drake.runs.metrics import compute_metrics
+from scorbot_drake.scenario.schema import load_scenario
+
 TESTS = Path(__file__).resolve().parent
 REPO = TESTS.parent
 
@@ -78,41 +81,59 @@ def _equal_to_in_process(folder, reference):
     import numpy as np
 
     log = dict(np.load(folder / "log.npz"))
-    n = len(log["sim.t"])
+    n = len(log["t"])
     assert n == len(reference["t"])
-    assert np.array_equal(log["sim.t"], reference["t"])
-    for name in ("plant_state", "lambda"):
-        assert np.max(np.abs(log[f"sim.{name}"] - reference[name])) < 1e-9, name
+    assert np.array_equal(log["t"], reference["t"])
+    for name in ("plant_state", "lambda"):  # the simulated arm's truth, under simulate's names
+        assert np.max(np.abs(log[name] - reference[name])) < 1e-9, name
     assert np.ptp(reference["lambda"]) > 1.0  # the arm pressed: a run that did something
     return log
 
 
 def test_a_lockstep_split_run_equals_the_in_process_run_and_its_lcm_log_imports_to_the_same_metrics(tmp_path):
     """The hardware scenario, neural, 300 periods in two processes: q and lambda equal the run of
-    one process to 1e-9; lcm-logger's recording imports to a run folder with the same figures."""
+    one process to 1e-9, and so do the headline figures (of the truth, as simulate's) and every
+    log key the two share; lcm-logger's recording imports to a run folder whose figures are the
+    station's measured ones and whose measured.* are the station's."""
     import numpy as np
 
     url = "udpm://239.255.76.67:7721?ttl=0"
-    control = " ".join(SCORBOT) + f" control --controller neural --duration 0.3 --lcm '{url}'"
+    control = (" ".join(SCORBOT) + f" control --controller neural --duration 0.3 --lcm '{url}' --out {tmp_path}/control"
+               " --no-report")
     r = _split_run(tmp_path, url, control, 0.3, logger=True)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
-    _equal_to_in_process(tmp_path / "station", _in_process("hardware", "neural", 0.3))
+    one = _in_process("hardware", "neural", 0.3)
+    log = _equal_to_in_process(tmp_path / "station", one)
     station = json.loads((tmp_path / "station" / "metrics.json").read_text())
     assert station["status"] == "completed" and station["link"]["commands_on_time"] == 300
+    simulated = compute_metrics(one, load_scenario("hardware"))
+    for key in ("eps_s", "eps_lambda", "mean_T_over_lambda_sliding"):  # one meaning: simulate's
+        assert abs(station[key] - simulated[key]) <= 1e-9 * max(1.0, abs(simulated[key])), key
+    shared = [k for k in log if k in one and not k.startswith("meta.")]
+    assert {"plant_state", "lambda", "F_E", "wrench_D_W", "reference.q_d"} <= set(shared)
+    for key in shared:
+        assert np.max(np.abs(log[key] - one[key])) < 1e-9, key
     assert station["link"]["commands_missing"] == 0 and station["link"]["commands_refused"] == {}
     out = tmp_path / "imported"
     imp = subprocess.run(SCORBOT + ["import-lcm", str(tmp_path / "wire.lcm"), "--out", str(out), "--no-report"],
                          capture_output=True, text=True, timeout=300, env=dict(os.environ, PYTHONPATH=str(REPO)))
     assert imp.returncode == 0, imp.stderr[-3000:]
     imported = json.loads((out / "metrics.json").read_text())
-    figures = [k for k, v in station.items() if isinstance(v, float) and k not in
-               ("wall_time", "real_time_factor", "duration")]
-    assert {"eps_s", "eps_lambda", "mean_T_over_lambda_sliding"} <= set(figures)
-    for key in figures:
-        assert abs(imported[key] - station[key]) <= 1e-9 * max(1.0, abs(station[key])), key
+    assert imported["signals"] == "measured" and station["signals"] == "truth"
+    for key in ("eps_s", "eps_lambda"):  # the recording's figures are the station's of the wire
+        assert abs(imported[key] - station["measured"][key]) <= 1e-9 * max(1.0, abs(imported[key])), key
     a, b = dict(np.load(tmp_path / "station" / "log.npz")), dict(np.load(out / "log.npz"))
-    for key in ("plant_state", "lambda", "controller.actuation", "reference.q_d"):
+    assert "plant_state" not in b and "lambda" not in b  # a recording knows no truth
+    assert np.max(np.abs(a["measured.t"] - b["measured.t"])) < 1e-12  # k T, and utime / 1e6
+    for key in ("measured.q", "measured.qdot", "measured.lambda", "measured.command", "measured.tau"):
         assert np.array_equal(a[key], b[key]), key
+    own = json.loads((tmp_path / "control" / "metrics.json").read_text())  # control --out: the run as received
+    assert own["status"] == "completed" and own["signals"] == "measured" and own["checks"]["force"] > 1.0
+    for key in ("eps_s", "eps_lambda", "mean_T_over_lambda_sliding"):
+        assert abs(own[key] - imported[key]) <= 1e-9 * max(1.0, abs(imported[key])), key
+    c = dict(np.load(tmp_path / "control" / "log.npz"))
+    for key in ("measured.t", "measured.q", "measured.lambda", "measured.command", "measured.tau"):
+        assert np.array_equal(c[key], b[key]), key
 
 
 def test_a_plain_leafsystem_controller_in_lockstep_equals_its_in_process_run(tmp_path):
@@ -154,8 +175,9 @@ def test_malformed_commands_are_refused_in_one_line_each_and_a_killed_controller
     assert "(hardware.lockstep_watchdog = 0.02 s)" in m["reason"]
     assert m["link"]["samples_published"] == 101 and m["link"]["commands_missing"] == 1  # sample 100 unanswered
     log = dict(np.load(tmp_path / "station" / "log.npz"))
-    assert len(log["t"]) == 100 and np.all(log["controller.actuation"] == 0.0)  # only the good (zero) commands
-    assert log["sim.t"][-1] >= 0.099
+    assert len(log["measured.t"]) == 100 and np.all(log["measured.command"] == 0.0)  # only the good (zero) ones
+    assert log["t"][-1] == 0.101  # the arm's truth up to where it stopped
+    assert log["t"][-1] >= 0.099
 
 
 def test_a_second_controller_is_refused_and_a_station_that_goes_ends_the_controller_in_one_line(tmp_path):

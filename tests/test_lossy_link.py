@@ -18,12 +18,22 @@ import math
 import sys
 
 import numpy as np
+from test_lcm_processes import (
+    SCORBOT,
+    TESTS,
+    _equal_to_in_process,
+    _in_process,
+    in_private_network,
+)
 
 from scorbot_drake.wire.controller_loop import controller_loop
 from scorbot_drake.wire.link import Link
-from scorbot_drake.wire.messages import Refusal, force_torque_message, status_message, status_problem
-
-from test_lcm_processes import SCORBOT, TESTS, _equal_to_in_process, _in_process, in_private_network
+from scorbot_drake.wire.messages import (
+    Refusal,
+    force_torque_message,
+    status_message,
+    status_problem,
+)
 
 ARM, CONTROLLER = "udpm://239.255.76.67:{}?ttl=0", "udpm://239.255.76.68:{}?ttl=0"
 

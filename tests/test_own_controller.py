@@ -114,3 +114,22 @@ def test_a_controller_of_ones_own_is_named_short_and_drawn_in_a_colour_of_its_ow
     first = _spare_color({})
     second = _spare_color({"own.make": first})
     assert first not in builtin and second not in builtin and first != second
+
+
+@pytest.mark.parametrize("source, line", [
+    ("def make(:\n    pass\n", "bad.py, line 1: SyntaxError: invalid syntax"),
+    ("x = 1\nimport not_a_module_anywhere\n", "bad.py, line 2 does not import: ModuleNotFoundError: No module named "
+                                              "'not_a_module_anywhere'"),
+    ("def other(scenario, kinematics):\n    pass\n", "'bad.py' has no function 'make'"),
+])
+@pytest.mark.parametrize("command", ["simulate", "control"])
+def test_a_controller_file_that_does_not_import_is_one_line_naming_the_file_and_line_and_leaves_no_folder(
+        tmp_path, capsys, monkeypatch, source, line, command):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "bad.py").write_text(source)
+    argv = [command, "--controller", "bad.py:make", "--duration", "0.01"] + (["--out", "out"] if command == "simulate"
+                                                                             else ["--lcm", "memq://"])
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("scorbot-drake: error: controller 'bad.py:make': ") and line in err, err
+    assert not (tmp_path / "out").exists()

@@ -18,13 +18,12 @@ import time
 
 import numpy as np
 import pytest
+from test_lcm_processes import SCORBOT, TESTS, in_private_network
 
 from scorbot_drake.wire.arm_loop import ArmStats, StationClock, _Waiting
 from scorbot_drake.wire.link import Link, Recent
-from scorbot_drake.wire.programs import KEPT_UP, kept_up_line, link_figures
 from scorbot_drake.wire.messages import CommandGate, LinkFailure, command_message
-
-from test_lcm_processes import SCORBOT, TESTS, in_private_network
+from scorbot_drake.wire.programs import KEPT_UP, kept_up_line, link_figures
 
 LIMITS = np.array([67.0, 54.0, 54.0, 13.0, 13.0])
 

@@ -6,6 +6,14 @@ Commands:
   compare   the neural, adaptive and PD controllers on the same task (neural for several
             seeds), in parallel processes: DIR/compare.json, compare.md, compare.png, runs/,
             report.html.
+  station   the simulated arm behind LCM, in lockstep or real time: waits for `control`
+            (docs/hardware-interface.md); DIR/log.npz, metrics.json, report.html.
+  control   the controller behind LCM: drives a `station` or a real arm's driver, checking the
+            arm it meets.
+  import-lcm  an lcm-logger recording of the wire as a run folder.
+  excite    an excitation run for identification: DIR/log.npz, metrics.json, excitation.json.
+  identify  the arm's dynamics from excitation runs: the base parameters, a consistent estimate,
+            identified.urdf (docs/identification.md).
   report    DIR/report.html for a simulate or compare folder: one offline page with the
             figures of merit beside the paper's, the figures, the scenario and a 3D replay.
   replay    a saved run played in Meshcat (a browser page), looped, until Enter or Ctrl-C.
@@ -13,7 +21,7 @@ Commands:
             adaptive on each, on the local cores or a Dask cluster (--address): DIR/rows.csv,
             summary.json, summary.png; an interrupted sweep resumes.
   plot      Figs. 4 to 6 of the paper from a run's folder, and the tip's path on the surface (7).
-  reference the desired task sampled at the plant step (.npz), and Fig. 3.
+  reference the desired task sampled at the plant step (.npz), Fig. 3, and its first pose (--start).
   press   the arm held by a constant (statics) torque presses on the table; prints the
           measured force beside the commanded one.
   slide   the tip on the contact rig, pressed at 10 N and slid; prints T/N beside mu.

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from ..scenario.schema import load_scenario, with_overrides
 
-_SET_HELP = "scenario keys over the file's, e.g. robot.plant_urdf=my_arm.urdf hardware.torque_noise_std=0.02"
+_SET_HELP = ("scenario keys over the file's, e.g. robot.plant_urdf=my_arm.urdf hardware.torque_noise_std=0.02; "
+             "repeatable, and of a key given twice the later wins (docs/scenario.md)")
 
 
 def add_ident_commands(sub) -> None:
@@ -17,14 +18,14 @@ def add_ident_commands(sub) -> None:
     s.add_argument("--seed", type=int, default=0, help="the design's random seed (another seed: another motion)")
     s.add_argument("--tries", type=int, default=100, help="random candidates of the design (default 100)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
-    s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", help=_SET_HELP)
+    s.add_argument("--set", nargs="+", action="extend", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     s.set_defaults(func=_cmd_excite)
     s = sub.add_parser("identify", help="the arm's parameters from run folders: identified.urdf, identified.yaml")
     s.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run folders with joint angles and torques")
     s.add_argument("--out", required=True, help="output folder")
-    s.add_argument("--validate", nargs="+", default=[], metavar="RUN_DIR", help="held-out run folders to check on")
+    s.add_argument("--validate", nargs="+", action="extend", default=[], metavar="RUN_DIR", help="held-out run folders to check on")
     s.add_argument("--scenario", default=None, help="the model (default: the first run's scenario.yaml)")
-    s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", help=_SET_HELP)
+    s.add_argument("--set", nargs="+", action="extend", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     s.set_defaults(func=_cmd_identify)
 
 

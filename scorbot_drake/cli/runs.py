@@ -21,8 +21,9 @@ def add_run_commands(sub) -> None:
     s.add_argument("--duration", type=float, default=None, help="simulate only the first seconds")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--no-report", action="store_true", help="do not write OUT/report.html (figures, 3D replay)")
-    s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE",
-                   help="scenario keys over the file's, e.g. task.lap_period=12 controller.K_F=2 (docs/scenario.md)")
+    s.add_argument("--set", nargs="+", action="extend", default=[], metavar="KEY=VALUE",
+                   help="scenario keys over the file's, e.g. task.lap_period=12 controller.K_F=2; repeatable, and of a "
+                        "key given twice the later wins (docs/scenario.md)")
     s.add_argument("--debug", action="store_true", help="a run that an error stops: print the whole traceback")
     s.add_argument("--trials", type=int, default=1, help="repeat the task N times, each trial from the state the "
                    "last one learned (the arm and the task reset): OUT/trial-1 ..., trials.json, trials.png")
@@ -43,8 +44,9 @@ def add_run_commands(sub) -> None:
     s.add_argument("--workers", type=int, default=None, help="processes at once (default: the cores)")
     s.add_argument("--quiet", action="store_true", help="no line per finished run")
     s.add_argument("--no-report", action="store_true", help="do not write OUT/report.html")
-    s.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE",
-                   help="scenario keys over the file's, e.g. task.lap_period=12 controller.K_F=2 (docs/scenario.md)")
+    s.add_argument("--set", nargs="+", action="extend", default=[], metavar="KEY=VALUE",
+                   help="scenario keys over the file's, e.g. task.lap_period=12 controller.K_F=2; repeatable, and of a "
+                        "key given twice the later wins (docs/scenario.md)")
     s.add_argument("--trials", type=int, default=1, help="each run repeated N times, each trial from the state the "
                    "last one learned; the table gives trial 1 (cold, the paper's protocol) and trial N")
     s.add_argument("--fresh", action="store_true", help="OUT holds another comparison: clear it and start over")

@@ -24,7 +24,7 @@ def add_study_commands(sub) -> None:
     s.set_defaults(func=_cmd_replay)
     s = sub.add_parser("sweep", help="an uncertainty study over drawn scenarios")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
-    s.add_argument("--vary", nargs="+", required=True, metavar="KEY=LOW:HIGH",
+    s.add_argument("--vary", nargs="+", action="extend", required=True, metavar="KEY=LOW:HIGH",
                    help="scenario fields to draw uniformly, e.g. table.mu=0.1:0.4 robot.mass_scale=0.8:1.2")
     s.add_argument("--samples", type=int, default=10, help="scenarios to draw (default 10)")
     s.add_argument("--out", default="out/sweep", help="output folder (default out/sweep); a sweep resumes there")

@@ -20,6 +20,8 @@ def add_tool_commands(sub) -> None:
     s.add_argument("--scenario", default="paper")
     s.add_argument("--out", default=None, help="FILE.npz")
     s.add_argument("--plot", default=None, help="FILE.png, the paper's Fig. 3")
+    s.add_argument("--start", action="store_true",
+                   help="print the task's first pose (where a real arm must stand at sample 0, docs/hardware-interface.md)")
     s.set_defaults(func=_cmd_reference)
     s = sub.add_parser("press", help="the arm pressing on the table under a statics torque")
     s.add_argument("--scenario", default="paper", help="a name in scenarios/ or a YAML path")
@@ -55,9 +57,20 @@ def _cmd_reference(args) -> int:
     from ..views.plots import plot_reference
 
     scenario = load_scenario(args.scenario)
-    if not args.out and not args.plot:
-        print("scorbot-drake: error: give --out FILE.npz and/or --plot FILE.png", file=sys.stderr)
+    if not args.out and not args.plot and not args.start:
+        print("scorbot-drake: error: give --start, --out FILE.npz and/or --plot FILE.png", file=sys.stderr)
         return 2
+    if args.start:
+        import math
+
+        from ..common.arm import JOINT_NAMES
+        from ..task.reference import initial_state
+
+        q0 = initial_state(scenario)[0]
+        print(f"the task's first pose, at rest (scenario {scenario.name}; within checks.start_tolerance = "
+              f"{scenario.checks.start_tolerance:g} rad at sample 0):")
+        for name, q in zip(JOINT_NAMES, q0):
+            print(f"  {name:12s} {q: .6f} rad  ({math.degrees(q): .3f} deg)")
     if args.out:
         path = write_reference(scenario, args.out)
         print(f"  wrote {path} (t, q_d, qdot_d, qddot_d, theta1d, theta1d_dot, theta1d_ddot, lambda_d at "

@@ -102,7 +102,9 @@ class _InputGuard:
         the port and the signal."""
         fault = False
         if bad == 2 and self.policy == "hold":
-            reading = context.get_discrete_state(self.held_index).value()
+            # a writable copy: the state's own view is read-only, which numba's kernels would
+            # take as a new type and load anew (10 ms) at the first fault
+            reading = np.array(context.get_discrete_state(self.held_index).value())
             fault = True
             bad = first_not_finite(x, reading, reference, SENSED.start, SENSED.stop)
         if bad:

@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import importlib
+import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -103,8 +104,8 @@ def _adaptive(s, k, k_lambda: float = 0.0) -> AdaptiveCompensator:
         from pydrake.multibody.plant import MultibodyPlant
 
         from ..common.resources import resolve
+        from ..model.inertial import link_parameters
         from ..model.world import add_arm
-        from .adaptive import link_parameters
 
         plant = MultibodyPlant(0.0)
         add_arm(plant, s, str(resolve(s.controller.adaptive.initial_urdf)))
@@ -289,19 +290,31 @@ def is_controller_spec(name) -> bool:
 
 
 def check_controller_spec(name) -> None:
+    """A ScenarioError in one line unless name is a controller: a built-in one, or one's own
+    whose file or module imports and has the function (imported here, once, before any work)."""
     if not is_controller_spec(name):
         raise ScenarioError(f"unknown controller '{name}': choose one of {', '.join(CONTROLLERS)}, "
                             "or FILE.py:FUNCTION / MODULE:FUNCTION for one's own")
+    if isinstance(name, str) and name not in CONTROLLERS:
+        load_factory(name)
 
 
 def load_factory(spec: str):
-    """FUNCTION of "FILE.py:FUNCTION" or "MODULE:FUNCTION"."""
+    """FUNCTION of "FILE.py:FUNCTION" or "MODULE:FUNCTION"; a file that does not import is one
+    line naming the file, the line and the error."""
     where, func = spec.split(":")
     if where.endswith(".py"):
         path = Path(where)
         if not path.is_file():
             raise ScenarioError(f"controller '{spec}': no file '{path}'")
-        module = plugins.load_file(path)
+        try:
+            module = plugins.load_file(path)
+        except SyntaxError as e:
+            raise ScenarioError(f"controller '{spec}': {path}, line {e.lineno}: {type(e).__name__}: {e.msg}") from None
+        except Exception as e:  # what the file raised as it ran: an import, a name, ...
+            lines = [f.lineno for f in traceback.extract_tb(e.__traceback__) if Path(f.filename) == path.resolve()]
+            at = f", line {lines[-1]}" if lines else ""
+            raise ScenarioError(f"controller '{spec}': {path}{at} does not import: {type(e).__name__}: {e}") from None
     else:
         try:
             module = importlib.import_module(where)

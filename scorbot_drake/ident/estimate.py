@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from ..common.arm import JOINT_NAMES, NUM_JOINTS
-from ..control.adaptive import N_PER_LINK
+from ..model.inertial import N_PER_LINK
 from ..model.world import make_arm_plant, tip_frame_name
 from .base import BaseParameters
 from .model import COULOMB, NUM_PARAMETERS, ROTOR, VISCOUS, ArmRegressor
@@ -120,11 +120,12 @@ def samples_of(run_dir, scenario) -> Samples:
     where = f"run folder '{run_dir}'"
     angles = next((k for k in ("measured.q", "plant_state") if k in log), None)
     torque = next((k for k in ("measured.tau", "actuation", "controller.actuation") if k in log), None)
-    if "t" not in log or angles is None:
+    clock = "measured.t" if angles == "measured.q" and "measured.t" in log else "t"  # a wire's samples: their own
+    if clock not in log or angles is None:
         raise ValueError(f"{where}: no joint angles logged (measured.q or plant_state, with t)")
     if torque is None:
         raise ValueError(f"{where}: no joint torques logged (measured.tau, actuation or controller.actuation)")
-    t = np.asarray(log["t"], float)
+    t = np.asarray(log[clock], float)
     if len(t) < 3:
         raise ValueError(f"{where}: {len(t)} samples, too few to identify from")
     dt = float(np.median(np.diff(t)))
@@ -138,8 +139,9 @@ def samples_of(run_dir, scenario) -> Samples:
                          "or longer)")
     q = np.asarray(log[angles], float)[:, :NUM_JOINTS]
     tau = np.asarray(log[torque], float)
-    if "wrench_D_W" in log:
-        tau = tau + contact_torques(scenario, q, np.asarray(log["wrench_D_W"], float))
+    wrench = "measured.wrench_D_W" if clock == "measured.t" else "wrench_D_W"  # on the same clock as q
+    if wrench in log:
+        tau = tau + contact_torques(scenario, q, np.asarray(log[wrench], float))
     qf, tf = butterworth(q, dt), butterworth(tau, dt)
     qdot = np.gradient(qf, dt, axis=0)
     qddot = np.gradient(qdot, dt, axis=0)

@@ -14,11 +14,13 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 
 from ..common.arm import NUM_JOINTS
+from ..common.checks import ScenarioError
 from ..runs.checkpoint import atomic_savez, atomic_write_text
 from ..runs.simulate import simulate
 from ..scenario.schema import Scenario, as_scenario
@@ -49,6 +51,10 @@ def run_excite(scenario, out_dir, periods: int = 2, excitation: FourierExcitatio
                tries: int = 100, refine: int = 300, duration: float | None = None, progress: bool = False) -> dict:
     """Designs (or takes) an excitation, runs `periods` of it (or `duration` s), writes out_dir;
     returns the metrics."""
+    if not (isinstance(periods, int) and periods >= 1):  # before the design's seconds of work
+        raise ScenarioError(f"periods = {periods!r} is out of range: allowed an integer >= 1")
+    if duration is not None and not 0 < duration < math.inf:
+        raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
     scenario = as_scenario(copy.deepcopy(scenario) if isinstance(scenario, Scenario) else scenario)
     scenario.checks.max_contact_loss = 0.0  # free space: no contact to lose
     scenario.hardware.control_period = 0.0  # the measured signals are made from the log (`measured`)

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..common.arm import NUM_JOINTS
 from ..common.checks import ScenarioError
-from ..control.adaptive import LINK_BODIES
+from ..model.inertial import LINK_BODIES
 from ..runs.checkpoint import atomic_write_text
 from ..runs.out_dir import claimed
 from ..runs.run_folder import load_run, logged_scenario

@@ -18,14 +18,14 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.arm import JOINT_NAMES, NUM_JOINTS
-from ..control.adaptive import (
+from ..control.regressor import ChainRegressor
+from ..model.inertial import (
     LINK_BODIES,
     LINK_PARAMETERS,
     NUM_LINK_PARAMETERS,
     link_parameters,
     reflected_inertia,
 )
-from ..control.regressor import ChainRegressor
 from ..model.world import make_arm_plant
 
 LINK_NUMBER = {name: i + 1 for i, name in enumerate(LINK_BODIES)}

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..common.arm import FLANGE_BODY, JOINT_NAMES, NUM_JOINTS, TOOL_BODY
 from ..common.resources import resolve
-from ..control.adaptive import (
+from ..model.inertial import (
     LINK_BODIES,
     N_PER_LINK,
     link_parameters,

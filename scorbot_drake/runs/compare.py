@@ -47,6 +47,7 @@ from .locks import FolderLock
 from .out_dir import check_out_dir
 from .paper_task import paper_figures_note
 from .provenance import claim_folder, fingerprint, provenance
+from .simulate import run_length
 
 FIGURES = ("eps_s", "eps_lambda", "max_abs_lambda_err_after_ramp", "mean_lambda_err_after_ramp", "wall_time")
 """The per-run figures compare.json keeps and summarises."""
@@ -228,6 +229,8 @@ def compare(
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     controllers, workers = _checked_arguments(controllers, seeds, duration, workers)
+    if duration is not None:
+        run_length(scenario, duration)  # within the task, or refused before any run
     from ..task.validation import validate_reference
 
     validate_reference(scenario)  # refuse a bad task once, before any process starts

@@ -62,11 +62,23 @@ def station_errors(log: dict, scenario: Scenario) -> tuple[np.ndarray, np.ndarra
 
 
 def tracking_errors(log: dict, scenario: Scenario) -> tuple[np.ndarray, np.ndarray, str]:
-    """(||L s||, lambda_err, where they come from): the controller's own (what it saw, in the
-    hardware mode the encoders' and holds' samples) when it logs them, else the station's."""
-    if "controller.L_s_norm" in log and "controller.lambda_err" in log:
+    """(||L s||, lambda_err, where they come from): the controller's own when it logs them and
+    sees the arm itself (off the hardware mode: the station's to the bit, and a phased task's
+    free-space law its own), else the station's (the arm's, as its log has it). In the hardware
+    mode the controller's own are what its encoders and holds gave it: `measured_errors`."""
+    if "controller.L_s_norm" in log and "controller.lambda_err" in log and not samples_the_controller(scenario):
         return log["controller.L_s_norm"].ravel(), log["controller.lambda_err"].ravel(), "controller"
     return (*station_errors(log, scenario), "station")
+
+
+def samples_the_controller(scenario: Scenario) -> bool:
+    """Whether the controller sees the arm through the hardware mode's encoders and holds."""
+    return scenario.hardware.control_period > 0
+
+
+def measured_figures(L_s_norm, lam_err, source: str) -> dict:
+    """metrics.json `measured`: eps_s and eps_lambda of what the controller measured (`source`)."""
+    return {"eps_s": rms(L_s_norm), "eps_lambda": rms(lam_err), "from": source}
 
 
 CONTACT_FORCE = 0.5
@@ -222,6 +234,9 @@ def _figures(log: dict, scenario: Scenario) -> dict:
         "samples": int(t.size),
         "errors_from": source,
     }
+    if samples_the_controller(scenario) and "controller.L_s_norm" in log and "controller.lambda_err" in log:
+        m["measured"] = measured_figures(log["controller.L_s_norm"].ravel(), log["controller.lambda_err"].ravel(),
+                                         "the controller's samples (encoders, the held sensor)")
     landing = landing_figures(t, lam, L_s_norm, lam_err)
     absent.update(landing.pop("figures_absent", {}))
     m.update(landing)

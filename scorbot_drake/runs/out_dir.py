@@ -63,7 +63,8 @@ def folders_to_make(out_dir: Path) -> list[Path]:
 def claimed(out_dir):
     """A run's output folder (or None): checked and made, locked for the run (locks.FolderLock),
     and taken away again, with the folders made for it, if a ScenarioError refuses the run before
-    it wrote anything. Yields its Path, or None without one."""
+    it wrote anything, or an error that says the run never started (its `before_start`). Yields
+    its Path, or None without one."""
     from .locks import FolderLock
 
     if out_dir is None:
@@ -75,6 +76,7 @@ def claimed(out_dir):
     try:
         with FolderLock(out_path, "run"):
             yield out_path
-    except ScenarioError:  # refused before it ran (a task out of reach, say): no empty folder left behind
-        remove_if_empty(made)
+    except Exception as e:  # refused before it ran (a task out of reach, say): no empty folder left behind
+        if isinstance(e, ScenarioError) or getattr(e, "before_start", False):
+            remove_if_empty(made)
         raise

@@ -10,6 +10,7 @@ metrics say where it stopped and why (status, stopped_at, reason).
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import sys
 import time
@@ -166,14 +167,15 @@ def simulate(
     scenario.simulator.target_realtime_rate: set it to 1 to watch in real time), and once it
     ends its recording is left in the page to play again. learned_state: start the controller from
     an earlier run's (`prepare`); metrics["start"] says "learned" then, "cold" otherwise. start:
-    (q, qdot) of the arm at t = 0 in place of the task's first point (an excitation's, say).
+    (q, qdot) of the arm at t = 0 in place of the task's first point (an excitation's, say): a
+    controller of its own motion then, whose duration may pass the task's.
 
     With out_dir, the log is checkpointed there every `checkpoint_period` of simulated time
     (scorbot_drake/runs/checkpoint.py), so a run that is killed leaves its log up to the last
     checkpoint; SIGINT, SIGTERM and SIGHUP stop it with its log and metrics written and status
     "interrupted" naming the signal; a run that goes wrong (checks.*) stops with status "failed"."""
     scenario = as_scenario(scenario)  # changed in code too
-    t_end = run_length(scenario, duration)
+    t_end = run_length(scenario, duration, within_task=start is None)
     if isinstance(controller, str):
         check_controller_spec(controller)  # before the output folder is made
     with claimed(out_dir) as out_path:
@@ -212,11 +214,14 @@ def _run(scenario, controller, t_end, out_path, progress, chunk, checkpoint_peri
     return metrics
 
 
-def run_length(scenario: Scenario, duration: float | None) -> float:
-    """The simulated time of the run: the task's, or `duration`; a ScenarioError unless > 0."""
-    t_end = run_duration(scenario) if duration is None else float(duration)
-    if not t_end > 0:
-        raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
+def run_length(scenario: Scenario, duration: float | None, within_task: bool = True) -> float:
+    """The simulated time of the run: the task's, or its first `duration` seconds; a ScenarioError
+    unless 0 < duration <= the task's length (within_task; else any duration > 0)."""
+    task = run_duration(scenario)
+    t_end = task if duration is None else float(duration)
+    if not (0 < t_end <= task + 1e-9 or (not within_task and 0 < t_end < math.inf)):
+        raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0 up to the task's length, "
+                            f"{task:g} s (scenario {scenario.name})")
     return t_end
 
 

@@ -75,11 +75,29 @@ class ChecksConfig:
     max_force_error: float = 0.0
     """The largest |lambda_err| [N] allowed after the force ramp; 0: 3 x the largest lambda_d.
     A learning law that diverges (a force error of tens of newtons) ends as failed."""
+    start_tolerance: float = 0.02
+    """The controller behind the wire (`control`, wire/guard.py): the largest distance [rad] of
+    any joint of the arm's first sample from the task's first pose."""
+    max_pull: float = 0.0
+    """`control`: the largest pull [N] the measured normal force may show (a contact only pushes:
+    a pull means a flipped wrench sign); 0: the larger of 2 N and 6 x sensor.force_noise_std.
+    `control` also ends the run on `max_force` at any time, the touchdown included."""
+    max_depth: float = 0.005
+    """`control`: the largest depth [m] of point D below the surface, at the encoders' pose."""
+    max_speed: float = 1.5
+    """`control`: the largest joint speed, as a multiple of each joint's URDF velocity limit."""
+    max_saturation: float = 0.25
+    """`control`: the longest time [s] a joint's command may stay at its drive's effort limit."""
 
     def check(self, key: str = "checks") -> None:
         nonneg(self.max_force, f"{key}.max_force")
         nonneg(self.max_contact_loss, f"{key}.max_contact_loss")
         nonneg(self.max_force_error, f"{key}.max_force_error")
+        positive(self.start_tolerance, f"{key}.start_tolerance")
+        nonneg(self.max_pull, f"{key}.max_pull")
+        positive(self.max_depth, f"{key}.max_depth")
+        positive(self.max_speed, f"{key}.max_speed")
+        positive(self.max_saturation, f"{key}.max_saturation")
 
 
 @config
@@ -248,12 +266,17 @@ def as_scenario(scenario) -> Scenario:
 def with_overrides(scenario: Scenario, overrides) -> Scenario:
     """The scenario with KEY=VALUE overrides applied (`task.path.radius=0.04`, `controller.K_D=[10,
     10, 10, 10, 10]`, `surface=!Sphere {radius: 0.09}`): each VALUE is YAML, read and checked as the
-    same key in a file over the scenario would be."""
-    data = {}
+    same key in a file over the scenario would be. Of a key given twice the later wins, with a
+    warning that says so."""
+    data, given = {}, {}
     for text in overrides or ():
         key, sep, value = str(text).partition("=")
         if not sep or not key.strip():
             raise ScenarioError(f"--set '{text}': write KEY=VALUE, e.g. task.lap_period=12 or controller.K_F=2")
+        if key.strip() in given:
+            warnings.warn(f"--set {key.strip()} is given twice ({given[key.strip()]!r}, then {value!r}): the later "
+                          "wins", stacklevel=2)
+        given[key.strip()] = value
         *sections, name = key.strip().split(".")
         node = data
         for part in sections:

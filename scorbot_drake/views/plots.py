@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..runs.run_folder import load_run, logged_scenario
+from ..runs.run_folder import load_run, logged_scenario, signals_of
 
 REFERENCE_KEYS = ("t", "p_d", "q_d", "lambda_d")
 DRAWN_BUCKETS = 2000
@@ -231,7 +231,7 @@ the path of D on the surface in 3D."""
 def plot_run(run_dir_or_log, out_dir=None, joint: int = 2, which=FIGURES) -> list[Path]:
     """Draws Figs. 4 to 7 (those named in which, of FIGURES) from a run's log (joint is 1-based,
     as in the paper) into out_dir (default: the run's folder). Returns the PNG paths."""
-    log = load_run(run_dir_or_log)
+    log = signals_of(load_run(run_dir_or_log))
     if not 1 <= joint <= 5:
         raise ValueError(f"joint = {joint} is out of range: allowed 1 to 5")
     unknown = sorted(set(which) - set(FIGURES))
@@ -371,7 +371,7 @@ def plot_compare(logs: dict, png_path) -> Path:
     fig, (a, b) = _new_figure(2, (11, 6.5))
     seen, colors = set(), {}
     for label, path in logs.items():
-        log = load_run(path)
+        log = signals_of(load_run(path))
         name = short_name(str(log.get("meta.controller", label)))
         first = name not in seen
         seen.add(name)

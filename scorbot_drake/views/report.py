@@ -4,14 +4,11 @@ It holds, for each run: its figures of merit beside the paper's (SPEC section 7)
 (PNG, embedded), the scenario as YAML, and a 3D replay of the logged run, Drake's Meshcat
 recording of the logged joint trajectory exported with `Meshcat.StaticHtml()` (its scripts
 inside), with the desired contact path drawn on the surface and the measured contact force as an
-arrow (5 mm per newton) drawn 4 cm beside the contact point, towards the viewer: at the point
-itself the tool, whose axis the force runs along, would hide it. `simulate` writes it for every run with an output
-folder and `compare` one for all its runs; `scorbot-drake report DIR` writes it for a run folder
-or a comparison folder after the fact.
+arrow (5 mm per newton) drawn 4 cm beside the contact point, towards the viewer (at the point the
+tool would hide it). `simulate` and `compare` write it; `scorbot-drake report DIR` after the fact.
 
-The replay is built in a Meshcat of its own (a local server Drake starts, which nothing needs
-to connect to): the world's plant, scene graph and a MeshcatVisualizer of the illustration
-geometry are set to each logged sample in turn, at `fps` frames per second of simulated time.
+The replay is built in a Meshcat of its own (a local server nothing needs to connect to): the
+world's plant, scene graph and illustration geometry set to each logged sample at `fps`.
 """
 
 from __future__ import annotations
@@ -238,7 +235,9 @@ def _metrics_table(metrics: dict) -> str:
         rows.append(f"<tr><td>{html.escape(label)}</td><td>{html.escape(text)}</td><td>{ref}</td></tr>")
     if metrics.get("reason"):
         rows.append(f"<tr><td>reason</td><td colspan=2>{html.escape(metrics['reason'])}</td></tr>")
-    rows += _link_rows(metrics.get("link"), metrics.get("plant"))
+    if metrics.get("signals") == "measured":  # an imported recording: no truth to measure
+        rows.append("<tr><td>measured on</td><td colspan=2>the wire's samples alone (a recording)</td></tr>")
+    rows += _link_rows(metrics.get("link"), metrics.get("measured"))
     for why in sorted(set(metrics.get("figures_absent", {}).values())):
         keys = ", ".join(k for k, w in metrics["figures_absent"].items() if w == why)
         rows.append(f"<tr><td>not measured</td><td colspan=2>{html.escape(keys)}: {html.escape(why)}</td></tr>")
@@ -248,17 +247,21 @@ def _metrics_table(metrics: dict) -> str:
     return "<table>" + "".join(rows) + "</table>"
 
 
-def _link_rows(link: dict | None, plant: dict | None) -> list[str]:
-    """A split run's link (metrics.json `link`) and its simulated arm's own figures (`plant`)."""
+def _link_rows(link: dict | None, measured: dict | None) -> list[str]:
+    """A split run's link (metrics.json `link`) and the figures of what was measured (`measured`)."""
+    rows = []
+    if measured and "eps_s" in measured:
+        rows.append(f"<tr><td>measured eps_s / eps_lambda</td><td colspan=2>{measured['eps_s']:.4f} rad/s / "
+                    f"{measured['eps_lambda']:.4f} N, of {html.escape(measured['from'])}</td></tr>")
     if not link:
-        return []
+        return rows
     text = f"{link['mode']}" + (f" at {link['rate']:g}x real time" if link.get("rate") else "")
     text += f", {link['samples_published']} samples of {1e3 * link['control_period']:g} ms"
     if "commands_on_time" in link:
         text += (f"; commands on time {link['commands_on_time']}, late {link['commands_late']}, missing "
                  f"{link['commands_missing']}, refused {sum(link['commands_refused'].values())}; "
                  f"deadline misses {link['deadline_misses']}")
-    rows = [f"<tr><td>the wire</td><td colspan=2>{html.escape(text)}</td></tr>"]
+    rows.append(f"<tr><td>the wire</td><td colspan=2>{html.escape(text)}</td></tr>")
     if "round_trip_p50_ms" in link:
         rows.append(f"<tr><td>round trip p50 / p99 / max</td><td colspan=2>{link['round_trip_p50_ms']:.3f} / "
                     f"{link['round_trip_p99_ms']:.3f} / {link['round_trip_max_ms']:.3f} ms; within one period "
@@ -271,9 +274,6 @@ def _link_rows(link: dict | None, plant: dict | None) -> list[str]:
     if link.get("kept_up") is not None:  # real time
         rows.append("<tr><td>kept up with real time</td>" + ("<td colspan=2>yes</td></tr>" if link["kept_up"] else
                     "<td colspan=2 class=bad><b>no</b>: its figures are not those of a run at this pace</td></tr>"))
-    if plant and "eps_s" in plant:
-        rows.append(f"<tr><td>the simulated arm's own eps_s / eps_lambda</td><td colspan=2>{plant['eps_s']:.4f} "
-                    f"rad/s / {plant['eps_lambda']:.4f} N</td></tr>")
     return rows
 
 
@@ -288,12 +288,12 @@ def run_section(run_dir: Path, replay: bool = True, title: str | None = None, fi
     """The HTML of one run folder (as simulate writes it): metrics, figures, replay, scenario.
     figures: the run's figures being drawn elsewhere (`drawing.PendingFigures`), waited for after
     the replay is built; without it, the folder's own, drawn here if it has none."""
-    from ..runs.run_folder import load_run, logged_scenario
+    from ..runs.run_folder import load_run, logged_scenario, signals_of
     from ..scenario.schema import scenario_from_text
 
     run_dir = Path(run_dir)
     metrics = json.loads((run_dir / "metrics.json").read_text())
-    log = load_run(run_dir)
+    log = signals_of(load_run(run_dir))
     scenario_text = (run_dir / "scenario.yaml").read_text() if (run_dir / "scenario.yaml").is_file() else None
     heading = title or f"{metrics.get('scenario')} / {metrics.get('controller')}"
     parts = [f"<section><h2>{html.escape(heading)}</h2>", _metrics_table(metrics)]

@@ -22,10 +22,10 @@ from pathlib import Path
 def replay_run(run_dir, meshcat, fps: float = 30.0) -> float:
     """Plays the saved run in run_dir (simulate's --out) in meshcat, looped; returns its
     length in simulated seconds."""
-    from ..runs.run_folder import load_run, logged_scenario
+    from ..runs.run_folder import load_run, logged_scenario, signals_of
     from .report import record_replay
 
-    log = load_run(run_dir)
+    log = signals_of(load_run(run_dir))
     scenario = logged_scenario(log)
     if scenario is None or not len(log.get("t", [])):
         raise FileNotFoundError(f"'{run_dir}' holds no logged run with its scenario: give the --out folder of "

@@ -133,7 +133,8 @@ def pause_threshold(watchdog: float) -> float:
 
 
 def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, effort_limits, watchdog: float,
-             realtime: bool = False, rate: float = 1.0, say=None, stop=None, peer=None) -> None:
+             realtime: bool = False, rate: float = 1.0, say=None, stop=None, peer=None,
+             startup: float = STARTUP) -> None:
     """Runs n periods of arm (sides.ArmSide) over link, then publishes sample n; samples gathers
     what went over the wire, stats what the loop measured (both kept when it stops early).
     Each period publishes sample k, steps the plant (which sample k's command does not enter:
@@ -149,7 +150,8 @@ def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, eff
     clock = StationClock(pause_threshold(watchdog), stats.pauses, stats.slips)
     sent = Recent()  # utime -> the wall time its sample went out
     wait = _Waiting(link, gate, sent, stats, say, watchdog, clock, stop,
-                    watchdog_key="hardware.watchdog" if realtime else "hardware.lockstep_watchdog", peer=peer)
+                    watchdog_key="hardware.watchdog" if realtime else "hardware.lockstep_watchdog", peer=peer,
+                    startup=startup)
     period = arm.period / rate if realtime else arm.period  # of wall clock
     tau_last, t_good, start = np.zeros(NUM_JOINTS), None, None
     for k in range(n):
@@ -213,6 +215,8 @@ class _Waiting:
     watchdog_key: str = "hardware.watchdog"
     peer: object = None
     """The handshake (handshake.Peer), or None: no hello, no end message heard."""
+    startup: float = STARTUP
+    """How long [s] the first sample waits for a controller's first command."""
     started: bool = False
     """Whether a command has been applied (the first one waited for the controller to start: no
     round trip)."""
@@ -253,12 +257,12 @@ class _Waiting:
     def command(self, utime, t_good, resend):
         """Lockstep: waits for the command stamped utime, up to the watchdog time on the arm's
         clock after the wait began (its status out, the arm stepped) or the last good command
-        came, whichever is later (t_good None: STARTUP, the controller's start); sends its sample
+        came, whichever is later (t_good None: `startup`, the controller's start); sends its sample
         again (`resend`) every RESEND_AFTER s meanwhile (every 0.1 s before the first command:
         the controller may not listen yet), so that a lost datagram costs a wait, not the run;
         (tau, the clock when it was read)."""
         start = self.clock.now()
-        limit = start + STARTUP if t_good is None else max(t_good, start) + self.watchdog
+        limit = start + self.startup if t_good is None else max(t_good, start) + self.watchdog
         every = 0.1 if t_good is None else RESEND_AFTER
         next_resend, drained = start + every, False
         while True:
@@ -273,7 +277,7 @@ class _Waiting:
             if now >= limit:
                 if t_good is None:
                     raise NoController(f"no controller answered on {self.link.channels['command']} within "
-                                       f"{STARTUP:.0f} s")
+                                       f"{self.startup:g} s (station --controller-timeout)")
                 raise WatchdogExpired(f"watchdog: no valid command for {now - limit + self.watchdog:.3f} s after the "
                                       f"status of {utime} us went out ({self.watchdog_key} = {self.watchdog:g} s)")
             self._stopped()

@@ -16,6 +16,7 @@ from drake import lcmt_force_torque, lcmt_panda_command, lcmt_panda_status
 from .handshake import HELLO_WAIT, end_line
 from .link import STARTUP, Link, Recent, to_stderr
 from .messages import (
+    DriverRestart,
     PeerStopped,
     Refusal,
     Refused,
@@ -28,7 +29,7 @@ from .messages import (
 
 
 def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=None, stop=None,
-                    counts: Counter | None = None, peer=None) -> int:
+                    counts: Counter | None = None, peer=None, record=None) -> int:
     """Answers the arm's samples over link with side (sides.ControllerSide) up to sample n - 1, the
     newest that has come each time (in lockstep, each in turn; in real time, one that fell
     behind skips to the present, holding its last sample over the periods it missed); returns
@@ -40,7 +41,8 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
     Raises LinkFailure when the arm goes quiet (station_timeout, or STARTUP before its first
     status) or another controller publishes on the command channel, KeyboardInterrupt when stop
     is requested. counts: gathers the commands sent again ("sent again") and the statuses refused
-    by code."""
+    by code; record (import_lcm.LoggedRun): every status of the run and wrench that came, by
+    utime (`control --out`)."""
     say = say or to_stderr
     counts = Counter() if counts is None else counts
     last_sent, first_seen = None, None
@@ -52,14 +54,18 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
     while answered < n - 1:
         if stop is not None and stop.requested:
             raise KeyboardInterrupt
-        if _ended(peer):
-            return answered + 1
         _hear_back(link, mine)
-        if _gather(link, wrenches, pending, period_us, answered, n, say, counts) and last_sent is not None:
+        again, over = _gather(link, wrenches, pending, period_us, answered, n, say, counts, record)
+        if over or _ended(peer, answered):  # the arm's last sample (n: the torque applied over the last period), or its end
+            return answered + 1
+        if again and last_sent is not None:
             _send_again(link, last_sent, mine, counts)  # the arm asks again: the same bytes
             limit = time.perf_counter() + station_timeout
+        if pending and answered < 0 and first_seen is None:  # the arm is there: its wrench within station_timeout
+            first_seen = time.perf_counter()
+            limit = min(limit, first_seen + max(station_timeout, 2 * HELLO_WAIT))  # past a hello's wait
         complete = [i for i, msg in enumerate(pending) if msg.utime in wrenches]
-        if complete and answered < 0 and not _checked(peer, first_seen := first_seen or time.perf_counter()):
+        if complete and answered < 0 and not _checked(peer, first_seen):
             complete = []  # sample 0 waits for the arm's hello (HELLO_WAIT)
         if complete:  # the newest only: a controller that fell behind skips to the present (real time)
             for _ in range(complete[-1]):
@@ -77,13 +83,20 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
         if now >= limit:
             _silent(link, pending, answered, station_timeout)
         link.wait(min(limit - now, 0.1 if first_seen is None or answered >= 0 else 0.01))
-    _linger(link, last_sent, mine, n, period_us, counts, peer)
+    _linger(link, last_sent, mine, n, period_us, counts, peer, record)
     return answered + 1
 
 
-def _ended(peer) -> bool:
-    """Whether the arm said that the run is over (completed); PeerStopped if it stopped."""
-    if peer is None or (end := peer.hear()) is None:
+def _ended(peer, answered: int) -> bool:
+    """Whether the arm said that the run is over (completed); PeerStopped if it stopped,
+    DriverRestart if it said hello anew once the run was under way."""
+    if peer is None:
+        return False
+    end = peer.hear()
+    if peer.restarted and answered >= 0:
+        raise DriverRestart(f"the arm's driver restarted (a new hello after sample {answered}); this run ends "
+                            "(start control again for a new one)")
+    if end is None:
         return False
     if end.status == "completed":
         return True
@@ -106,7 +119,7 @@ def _silent(link: Link, pending: deque, answered: int, station_timeout: float) -
     if pending:
         raise StationSilent(f"the status of {pending[0].utime} us came without its force-torque message "
                             f"(timestamp {pending[0].utime}) on {link.channels['force_torque']} within "
-                            f"{station_timeout if answered >= 0 else STARTUP:g} s")
+                            f"{station_timeout:g} s (control --station-timeout)")
     if answered < 0:
         raise StationSilent(f"no station published on {link.channels['status']} within {STARTUP:.0f} s")
     raise StationSilent(f"the station stopped: no status on {link.channels['status']} for "
@@ -124,23 +137,26 @@ def _send_again(link: Link, data: bytes, mine: dict, counts: Counter) -> None:
     counts[Refusal.RESENT.value] += 1
 
 
-def _linger(link: Link, last_sent: bytes, mine: dict, n: int, period_us: int, counts: Counter, peer=None) -> None:
+def _linger(link: Link, last_sent: bytes, mine: dict, n: int, period_us: int, counts: Counter, peer=None,
+            record=None) -> None:
     """After the last answer: answers the last sample sent again, until the arm's last sample
-    (n: what the drive applied over the last period) or its end message comes, or LINGER
-    passes."""
+    (n: what the drive applied over the last period, recorded) or its end message comes, or
+    LINGER passes."""
     end = time.perf_counter() + LINGER
     while (left := end - time.perf_counter()) > 0:
         link.wait(min(left, 0.01))
-        if peer is not None and peer.hear() is not None:
-            return
         link.inbox["force_torque"].clear()
         link.inbox["command"].clear()
         for msg in _decoded(link, "status", lcmt_panda_status, "status", say=lambda line: None):
             k = msg.utime // period_us
+            if k == n and record is not None and status_problem(msg, period_us, last=n) is None:
+                record.statuses.setdefault(msg.utime, msg)
             if k >= n:  # the run is over
                 return
             if k == n - 1:
                 _send_again(link, last_sent, mine, counts)
+        if peer is not None and peer.hear() is not None:
+            return
 
 
 def _hear_back(link: Link, mine: dict) -> None:
@@ -158,17 +174,27 @@ def _hear_back(link: Link, mine: dict) -> None:
 
 
 def _gather(link: Link, wrenches: dict, pending: deque, period_us: int, answered: int, n: int, say,
-            counts: Counter) -> bool:
+            counts: Counter, record=None) -> tuple[bool, bool]:
     """The force-torque messages into wrenches (by timestamp); the statuses of samples after the
     one answered into pending, once each, one that is not a sample of the run refused in one
-    line, as is an older one than the one answered (a step back, or a driver restart). Whether
-    the one answered came again."""
+    line, as is an older one than the one answered (a step back, or a driver restart). (Whether
+    the one answered came again, whether the arm's last sample n came: the run is over.)"""
     for msg in _decoded(link, "force_torque", lcmt_force_torque, "force-torque message", say):
         wrenches[msg.timestamp] = wrench_of(msg)
-    again = False
+        if record is not None:
+            record.wrenches.setdefault(msg.timestamp, wrenches[msg.timestamp])
+    again = over = False
     for msg in _decoded(link, "status", lcmt_panda_status, "status", say):
-        why = status_problem(msg, period_us, last=n - 1)
+        why = status_problem(msg, period_us, last=n)
         k = msg.utime // period_us
+        if why is None and record is not None and k >= answered:
+            record.statuses.setdefault(msg.utime, msg)
+        if why is None and k == n:
+            over = True
+            continue
+        if why is None and 0 < k < answered and k == 1 and counts[Refusal.RESTART.value]:
+            raise DriverRestart(f"the arm's driver restarted: utime 0, then {msg.utime} us, after sample {answered}; "
+                                "this run ends (start control again for a new one)")
         if why is None and 0 <= k < answered:
             why = (Refused(Refusal.RESTART, f"utime 0 after sample {answered}: not answered") if k == 0 else
                    Refused(Refusal.STEPPED_BACK, f"{msg.utime} us is older than the last answered sample's "
@@ -180,7 +206,7 @@ def _gather(link: Link, wrenches: dict, pending: deque, period_us: int, answered
             again = True
         elif all(m.utime != msg.utime for m in pending):  # once, however often it came
             pending.append(msg)
-    return again
+    return again, over
 
 
 def _decoded(link: Link, key: str, kind, what: str, say) -> list:

@@ -162,8 +162,9 @@ class Peer:
     other's (the controller, which may start after the arm's first hellos)."""
 
     def __init__(self, link, mine: link_hello_t | None, say, answers: bool = False):
+        """`restarted`: a hello of the other's heard anew (another wall-clock stamp) after its first."""
         self.link, self.mine, self.say, self.answers = link, mine, say, answers
-        self.theirs, self.unchecked = None, False
+        self.theirs, self.unchecked, self.restarted = None, False, False
 
     @property
     def other(self) -> str:
@@ -183,6 +184,8 @@ class Peer:
             msg = self._decoded(link_hello_t, data, "hello")
             if msg is None or self.mine is None or msg.side == self.mine.side:
                 continue
+            if self.theirs is not None and msg.utime != self.theirs.utime:  # a hello made anew: the other restarted
+                self.restarted = True
             self.theirs = msg
             if self.answers:
                 self.hello()

@@ -1,6 +1,8 @@
 """An LCM log of the wire interface as a run folder (`scorbot-drake import-lcm LOGFILE --scenario
 S --out DIR`): a log that `lcm-logger` recorded of a split run, or of a real arm's driver,
-measured as a simulated run is (wire/log.py), so the figures and the report work on it.
+measured as a simulated run is (wire/log.py): the log holds only what the wire reported
+(`measured.*`, with the reference at those samples' times), and its figures, marked `signals:
+measured`, and the report are those of its measured samples (runs/run_folder.signals_of).
 
 Sample k is the status stamped t_k and the force-torque message of the same stamp; the torque
 applied for it is what the next status reports as applied (joint_torque_desired), the torque the
@@ -28,12 +30,13 @@ from ..common.checks import ScenarioError
 from ..runs.metrics import compute_metrics
 from ..runs.out_dir import claimed
 from ..runs.provenance import provenance
+from ..runs.run_folder import as_signals
 from ..runs.simulate import run_meta
 from ..scenario.schema import as_scenario
 from ..station.sampling import control_period
-from .log import WireSamples, wire_log
+from .lcmtypes.scorbot import link_end_t
+from .log import WireSamples, wire_log, write_run_folder
 from .messages import channels, status_problem, wrench_of
-from .programs import write_run_folder
 
 
 @dataclass
@@ -47,6 +50,12 @@ class LoggedRun:
     commands: int = 0
     later: set = field(default_factory=set)
     """The channels on which this run has had a stamp after 0."""
+    end: object = None
+    """The arm's end-of-run message, if the log has it (handshake.py): how the run ended."""
+
+
+LCM_SYNC = bytes.fromhex("eda1da01")
+"""The four bytes every event of an LCM log begins with."""
 
 
 def read_wire(logfile, suffix: str = "") -> list[LoggedRun]:
@@ -55,6 +64,12 @@ def read_wire(logfile, suffix: str = "") -> list[LoggedRun]:
     if not path.is_file():
         raise ScenarioError(f"LOGFILE '{path}': no such file")
     names = channels(suffix)
+    with path.open("rb") as f:
+        head = f.read(4)
+    if head != LCM_SYNC:
+        raise ScenarioError(f"LOGFILE '{path}': not an LCM log ("
+                            + ("the file is empty" if not head else "it does not begin with an LCM event's sync word")
+                            + "): give a file lcm-logger wrote")
     try:
         log = lcm.EventLog(str(path), "r")
     except OSError as e:
@@ -72,6 +87,10 @@ def read_wire(logfile, suffix: str = "") -> list[LoggedRun]:
                         msg.timestamp, wrench_of(msg))
                 elif event.channel == names["command"]:
                     runs[-1].commands += 1
+                elif event.channel == names["end"]:
+                    msg = link_end_t.decode(event.data)
+                    if msg.side == "arm" and runs[-1].end is None:
+                        runs[-1].end = msg
             except ValueError as e:  # not the message its channel carries
                 raise ScenarioError(f"LOGFILE '{path}': event {event.eventnum} on {event.channel} does not decode as "
                                     f"that channel's message ({e})") from None
@@ -145,21 +164,46 @@ def import_lcm(logfile, scenario, out_dir, suffix: str | None = None, run: int =
     if not 1 <= run <= len(runs):
         raise ScenarioError(f"--run {run} is out of range: the log holds {len(runs)} run(s), allowed 1 to {len(runs)}")
     chosen = runs[run - 1]
-    samples, holes = wire_samples(chosen.statuses, chosen.wrenches, period, where)
-    log = wire_log(samples, scenario)
-    t_stop = max(chosen.statuses) / 1e6  # the last status: what the drive applied over the last period
-    metrics = {"scenario": scenario.name, "controller": "over the wire", "status": "completed", "stopped_at": t_stop,
-               "reason": "", "duration": t_stop, "source": str(logfile), "provenance": provenance(scenario, None)}
-    metrics.update(compute_metrics(log, scenario))
-    metrics["link"] = {"mode": "imported", "control_period": period, "samples_published": len(samples),
-                       "commands_logged": chosen.commands, **holes, "runs_in_log": len(runs), "run": run,
-                       "runs_first_event": [r.first_event for r in runs]}
-    metrics["paper_figures_apply"] = False
-    metrics["paper_figures_note"] = "an imported LCM log: measured on the wire's samples (docs/hardware-interface.md)"
-    log.update(run_meta(scenario, None, "over the wire"))
+    status, reason = "completed", ""
+    if chosen.end is not None and chosen.end.status != "completed":  # the arm said how its run ended
+        status, reason = chosen.end.status, f"the arm's end message: {chosen.end.cause}: {chosen.end.reason}"
+    log, metrics = measured_run(chosen, scenario, where, source=str(logfile), status=status, reason=reason)
+    if chosen.end is not None and max(chosen.statuses) < chosen.end.utime:  # the arm went on: the logger did not
+        metrics["link"]["tail_missing_us"] = chosen.end.utime - max(chosen.statuses)
+    metrics["link"].update(runs_in_log=len(runs), run=run, runs_first_event=[r.first_event for r in runs])
     with claimed(out_dir) as out_path:
         write_run_folder(out_path, scenario, log, metrics)
     return metrics
+
+
+def measured_run(record: LoggedRun, scenario, where: str, source: str, status: str = "completed",
+                 reason: str = "") -> tuple[dict, dict]:
+    """(log, metrics) of a run known only by what the wire carried (record: its statuses and
+    wrenches by utime): the measured log (wire/log.py) and its figures, `signals: measured`, as
+    `import-lcm` writes them and `control --out` too."""
+    period = control_period(scenario)
+    samples, holes = wire_samples(record.statuses, record.wrenches, period, where)
+    log = wire_log(samples, scenario)
+    t_stop = max(record.statuses) / 1e6  # the last status: what the drive applied over the last period
+    metrics = {"scenario": scenario.name, "controller": "over the wire", "status": status, "stopped_at": t_stop,
+               "reason": reason, "duration": t_stop, "source": source, "provenance": provenance(scenario, None)}
+    metrics.update(compute_metrics(as_signals(log), scenario))
+    metrics["signals"] = "measured"  # a real arm's truth is not known: its figures are the wire's
+    metrics["link"] = {"mode": "imported", "control_period": period, "samples_published": len(samples),
+                       "commands_logged": record.commands, **holes}
+    metrics["paper_figures_apply"] = False
+    metrics["paper_figures_note"] = "measured on the wire's samples alone (docs/hardware-interface.md)"
+    log.update(run_meta(scenario, None, "over the wire"))
+    return log, metrics
+
+
+def tail_line(link: dict) -> str | None:
+    """One line saying that the log lost the run's last samples (its arm's end message says it
+    ran on), or None."""
+    if not link.get("tail_missing_us"):
+        return None
+    return (f"the log's tail is missing: the arm ran {link['tail_missing_us'] / 1e3:g} ms past its last status in "
+            "the log (the logger stopped before the run did: docs/hardware-interface.md, Recording)")
 
 
 def runs_line(link: dict) -> str | None:
@@ -171,4 +215,5 @@ def runs_line(link: dict) -> str | None:
             f"run {link['run']}, not merged (another: --run N)")
 
 
-__all__ = ["LoggedRun", "holes_line", "import_lcm", "read_wire", "runs_line", "wire_samples"]
+__all__ = ["LoggedRun", "holes_line", "import_lcm", "measured_run", "read_wire", "runs_line", "tail_line",
+           "wire_samples"]

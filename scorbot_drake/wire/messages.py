@@ -94,6 +94,23 @@ class PeerStopped(LinkFailure):
     code = "peer_stopped"
 
 
+class DriverRestart(LinkFailure):
+    """The controller: the arm's driver started again mid-run (utime 0, then on; or a new hello)."""
+
+    code = "driver_restart"
+
+
+class NeverStarted(LinkFailure):
+    """The arm: the run ended before it applied a first command (no controller, a mismatch, a
+    stop); `code` is the cause's. No run folder is written (runs/out_dir.claimed: `before_start`)."""
+
+    before_start = True
+
+    def __init__(self, line: str, code: str):
+        super().__init__(line)
+        self.code = code
+
+
 class Refusal(enum.Enum):
     """Why a command (CommandGate) or a status (status_problem) is not taken: the code, whose
     value is the refusal's first words and its key in `link.commands_refused`."""

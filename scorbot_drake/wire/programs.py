@@ -2,43 +2,41 @@
 run folder) and `run_control` (the controller behind the wire). `scorbot-drake station` and
 `scorbot-drake control` call them; docs/hardware-interface.md says what they exchange.
 
-The station's run folder is a simulated run's, measured on what went over the wire (wire/log.py):
-log.npz holds the wire's samples under the signals' usual names (so the figures and the report
-read it as any run) and the simulated arm's own truth under `sim.*` (`sim.t`, `sim.plant_state`,
-`sim.lambda`, ...: what no real arm reports); metrics.json the figures of merit of the wire's
-samples, the same as `import-lcm` computes from an LCM log of the run, beside `plant` (eps_s and
-eps_lambda of the simulated arm's true state) and `link` (the round trip, the late and missing
-commands, the deadline misses, the refused commands).
+The station's run folder is a simulated run's: log.npz holds the simulated arm's truth under the
+names `simulate` uses (`t`, `plant_state`, `lambda`, `reference.*`, ...), and what went over the
+wire under `measured.*` (wire/log.py: `measured.t`, `measured.q`, `measured.lambda`, ...);
+metrics.json the figures of merit of the truth (in lockstep those of `simulate` to rounding),
+beside `measured` (the same figures of the wire's samples, what `import-lcm` computes from an
+LCM log of the run) and `link` (the round trip, the late and missing commands, the deadline
+misses, the refused commands).
 """
 
 from __future__ import annotations
 
-import json
 import time
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 
 from ..common.checks import ScenarioError
 from ..control.registry import check_controller_spec, effort_limits
-from ..runs.checkpoint import atomic_savez, atomic_write_text
-from ..runs.metrics import compute_metrics
-from ..runs.out_dir import claimed
+from ..runs.metrics import compute_metrics, measured_figures, station_errors
+from ..runs.out_dir import claimed, folders_to_make, remove_if_empty
 from ..runs.provenance import provenance
+from ..runs.run_folder import as_signals
 from ..runs.simulate import run_length, run_meta
 from ..runs.stops import StopRequest, stopped_by
 from ..scenario.schema import (
     Scenario,
     as_scenario,
-    dump_scenario,
 )
 from .arm_loop import ArmStats, arm_loop
 from .controller_loop import controller_loop
 from .handshake import Peer, end_message, hello_message, say_end
-from .link import Link, to_stderr, without_gc_pauses
-from .log import WireSamples, wire_log
-from .messages import LinkFailure, utime_of
+from .import_lcm import LoggedRun, measured_run
+from .link import STARTUP, Link, to_stderr, without_gc_pauses
+from .log import WireSamples, wire_log, write_run_folder
+from .messages import LinkFailure, NeverStarted, utime_of
 from .sides import ArmSide, ControllerSide, period_count
 
 
@@ -48,18 +46,23 @@ def _scenario_and_length(scenario, duration) -> tuple[Scenario, float]:
 
 
 def run_station(scenario, out_dir=None, realtime: bool = False, rate: float = 1.0, duration: float | None = None,
-                lcm_url: str | None = None, say=None) -> dict:
+                lcm_url: str | None = None, say=None, controller_timeout: float = STARTUP) -> dict:
     """The simulated arm behind the wire for the task (or its first `duration` s), in lockstep or
-    in real time at `rate`; returns the metrics, and with out_dir writes the run folder."""
+    in real time at `rate`; returns the metrics, and with out_dir writes the run folder. A run
+    that never started (no controller's first command within controller_timeout s, a mismatch,
+    a stop before it) raises NeverStarted and leaves no folder."""
     scenario, t_end = _scenario_and_length(scenario, duration)
     if not (rate > 0 and np.isfinite(rate)):
         raise ScenarioError(f"rate = {rate!r} is out of range: allowed a number > 0 (1: real time)")
+    if not (controller_timeout > 0 and np.isfinite(controller_timeout)):
+        raise ScenarioError(f"controller_timeout = {controller_timeout!r} is out of range: allowed a number of "
+                            "seconds > 0")
     with claimed(out_dir) as out_path:
         return _station(scenario, ArmSide(scenario), period_count(scenario, t_end), out_path, realtime, rate,
-                        lcm_url or scenario.hardware.lcm_url, say)
+                        lcm_url or scenario.hardware.lcm_url, say, controller_timeout)
 
 
-def _station(scenario, arm: ArmSide, n: int, out_path, realtime, rate, url, say) -> dict:
+def _station(scenario, arm: ArmSide, n: int, out_path, realtime, rate, url, say, startup) -> dict:
     samples, stats = WireSamples(), ArmStats()
     stop = StopRequest()
     wall0 = time.perf_counter()
@@ -72,7 +75,7 @@ def _station(scenario, arm: ArmSide, n: int, out_path, realtime, rate, url, say)
                 hw = scenario.hardware
                 arm_loop(arm, link, n, samples, stats, effort_limits(arm.station.plant),
                          hw.watchdog if realtime else hw.lockstep_watchdog, realtime=realtime, rate=rate, say=say,
-                         stop=stop, peer=peer)
+                         stop=stop, peer=peer, startup=startup)
         except LinkFailure as e:  # the drive's safe stop (zero torque, the brakes on) where its code says
             status, reason, brakes, cause = "failed", str(e), e.brakes, e.code
         except (Exception, KeyboardInterrupt) as e:  # Ctrl-C, a signal, a solver's failure: keep what we have
@@ -83,6 +86,8 @@ def _station(scenario, arm: ArmSide, n: int, out_path, realtime, rate, url, say)
             say_end(link, end_message("arm", status, cause, reason, utime_of(arm.t)))
     wall = time.perf_counter() - wall0
     t_stop = arm.t
+    if not len(samples) and status != "completed":  # no command ever applied: nothing to record
+        raise NeverStarted(f"{reason}; the run never started: nothing recorded", cause)
     if brakes:
         reason += f"; the drive stopped with zero torque and the brakes on at t = {t_stop:.3f} s"
         arm.brake()
@@ -138,58 +143,56 @@ def kept_up_line(link: dict) -> str | None:
 
 
 def _finish(scenario, arm, samples, stats, end, wall, realtime, rate, out_path) -> dict:
-    """The metrics and the folder; end: (status, reason, the time it stopped, the planned duration)."""
+    """The metrics and the folder; end: (status, reason, the time it stopped, the planned duration).
+    The headline figures are the simulated arm's truth (as `simulate` reports them); `measured`
+    the same figures of what went over the wire."""
     status, reason, t_stop, duration = end
-    log = wire_log(samples, scenario)
+    wire = wire_log(samples, scenario)
     metrics = {"scenario": scenario.name, "controller": "over the wire", "status": status, "stopped_at": t_stop,
                "reason": reason, "duration": duration, "wall_time": wall,
                "real_time_factor": t_stop / wall if wall > 0 else float("nan"),
                "provenance": provenance(scenario, None)}
-    if len(samples):
+    # the arm's own log, but for the command port's output: the controller is not in this process
+    # (what the arm took from the wire is measured.command)
+    log = {key: value for key, value in arm.log().items() if not key.startswith(("meta.", "controller."))}
+    if len(log["t"]):
         metrics.update(compute_metrics(log, scenario))
-    truth = arm.log()
-    if len(truth["t"]):
-        plant = compute_metrics(truth, scenario)
-        metrics["plant"] = {key: plant[key] for key in ("eps_s", "eps_lambda") if key in plant}
+    metrics["signals"] = "truth"
+    if len(samples):
+        metrics["measured"] = measured_figures(*station_errors(as_signals(wire), scenario), "the wire's samples")
     metrics["link"] = link_figures(stats, realtime, rate, arm.period)
     metrics["paper_figures_apply"] = False
-    metrics["paper_figures_note"] = "a split run: measured on the wire's samples (docs/hardware-interface.md)"
-    log.update({f"sim.{name}": value for name, value in truth.items() if name in _TRUTH})
+    metrics["paper_figures_note"] = ("a split run: the simulated arm's truth; `measured` holds the wire's figures "
+                                     "(docs/hardware-interface.md)")
+    log.update({key: value for key, value in wire.items() if key.startswith("measured.")})
     log.update(run_meta(scenario, arm.station, "over the wire"))
     if out_path is not None:
         write_run_folder(out_path, scenario, log, metrics)
     return metrics
 
 
-_TRUTH = ("t", "plant_state", "lambda", "F_E", "wrench_D_W", "joint_friction", "friction_energy")
-
-
-def write_run_folder(out_path: Path, scenario, log: dict, metrics: dict) -> None:
-    """log.npz, metrics.json and scenario.yaml of a run measured on the wire."""
-    atomic_write_text(out_path / "scenario.yaml", dump_scenario(scenario))
-    atomic_savez(out_path / "log.npz", **log)
-    atomic_write_text(out_path / "metrics.json", json.dumps(metrics, indent=2) + "\n")
-    metrics["out_dir"] = str(out_path)
-
-
 def run_control(scenario, controller="neural", duration: float | None = None, lcm_url: str | None = None,
-                station_timeout: float = 1.0, say=None, poll: bool = False) -> int:
+                station_timeout: float = 1.0, say=None, poll: bool = False, out_dir=None) -> int:
     """The controller behind the wire for the task (or its first `duration` s); the samples it
     answered; poll: spin on the socket instead of sleeping on it (Link: for a core of its own).
     Says hello before its first answer, and its end of the run (handshake.py) however it ends, so
     that an arm that listens stops at once, naming why (a controller that fails to build too).
-    Raises LinkFailure when the wire cannot be opened, the station goes, stops (naming its cause)
-    or runs another task, or another controller is on the wire; KeyboardInterrupt on Ctrl-C or a
-    stop signal."""
+    With out_dir, writes the run folder of what it received (`measured.*`, as `import-lcm` does
+    of a recording), however the run ends. Raises LinkFailure when the wire cannot be opened,
+    the station goes, stops (naming its cause) or runs another task, or another controller is on
+    the wire; KeyboardInterrupt on Ctrl-C or a stop signal."""
     scenario, t_end = _scenario_and_length(scenario, duration)
     if not (station_timeout > 0 and np.isfinite(station_timeout)):
         raise ScenarioError(f"station_timeout = {station_timeout!r} is out of range: allowed a number of seconds > 0")
-    with Link(lcm_url or scenario.hardware.lcm_url, scenario.hardware.channel_suffix,  # opened first: a wrong
-              reads=("status", "force_torque", "command", "hello", "end"), poll=poll) as link:  # URL says so at once
+    made = folders_to_make(out_dir) if out_dir is not None else []
+    with claimed(out_dir) as out_path, Link(lcm_url or scenario.hardware.lcm_url, scenario.hardware.channel_suffix,
+                                            reads=("status", "force_torque", "command", "hello", "end"),
+                                            poll=poll) as link:  # opened first: a wrong URL says so at once
         say = say or to_stderr
         n = period_count(scenario, t_end)
         peer = Peer(link, hello_message(scenario, "controller", n), say, answers=True)
         stop, counts, end, side = StopRequest(), Counter(), ("failed", "error", ""), None
+        record = LoggedRun(first_event=0) if out_path is not None else None
         try:
             if isinstance(controller, str):
                 check_controller_spec(controller)
@@ -197,7 +200,8 @@ def run_control(scenario, controller="neural", duration: float | None = None, lc
             peer.hello()
             stop.install()
             with without_gc_pauses():
-                answered = controller_loop(side, link, n, station_timeout, say, stop=stop, counts=counts, peer=peer)
+                answered = controller_loop(side, link, n, station_timeout, say, stop=stop, counts=counts, peer=peer,
+                                           record=record)
             end = ("completed", "completed", f"answered {answered} samples")
             return answered
         except KeyboardInterrupt:
@@ -212,10 +216,34 @@ def run_control(scenario, controller="neural", duration: float | None = None, lc
         finally:
             stop.restore()
             say_end(link, end_message("controller", *end, 0 if side is None else utime_of(side.k * side.period)))
-            if counts:  # a summary, on stdout: the lines of each refusal went to say
-                print("  " + ", ".join(f"{what} {count}" for what, count in sorted(counts.items()))
-                      + " (statuses refused, by reason; sent again: commands answering a status that came again)",
-                      flush=True)
+            _control_summary(side, counts)
+            if out_path is not None:
+                _control_folder(out_path, made, scenario, record, end, side, say)
 
 
-__all__ = ["KEPT_UP", "kept_up_line", "link_figures", "run_control", "run_station", "write_run_folder"]
+def _control_summary(side, counts) -> None:
+    """On stdout: how close the run came to each check's bound, and the statuses refused."""
+    if side is not None and side.guard is not None:
+        print("  " + side.guard.closest_line(), flush=True)
+    if counts:  # the lines of each refusal went to say
+        print("  " + ", ".join(f"{what} {count}" for what, count in sorted(counts.items()))
+              + " (statuses refused, by reason; sent again: commands answering a status that came again)", flush=True)
+
+
+def _control_folder(out_path, made, scenario, record, end, side, say) -> None:
+    """`control --out`: the run folder of what the controller received, its figures the wire's."""
+    status, _, reason = end
+    try:
+        log, metrics = measured_run(record, scenario, "control --out", source="control",
+                                    status=status, reason="" if status == "completed" else reason)
+    except ScenarioError as e:  # too few samples came to make a run of
+        remove_if_empty(made)
+        say(f"control: nothing recorded in {out_path}: {str(e).split(': ', 1)[-1]}")
+        return
+    metrics["link"]["mode"] = "control"
+    if side is not None and side.guard is not None:
+        metrics["checks"] = dict(side.guard.worst, held=side.guard.held)
+    write_run_folder(out_path, scenario, log, metrics)
+
+
+__all__ = ["KEPT_UP", "kept_up_line", "link_figures", "run_control", "run_station"]

@@ -36,6 +36,7 @@ from ..station.builder import build_diagram
 from ..station.remote import check_split_task
 from ..station.sampling import TorqueMeasurement, control_period
 from ..task.reference import TaskReference
+from .guard import ArmGuard
 
 
 def period_count(scenario, t_end: float) -> int:
@@ -116,9 +117,10 @@ class ArmSide:
 
 
 class ControllerSide:
-    """The controller with the arm behind the wire, stopped just before sample k's updates."""
+    """The controller with the arm behind the wire, stopped just before sample k's updates; with
+    guard, each sample and each answer checked first (guard.ArmGuard: GuardTripped)."""
 
-    def __init__(self, scenario, controller="neural"):
+    def __init__(self, scenario, controller="neural", guard: bool = True):
         self.scenario, self.period, self.k = scenario, control_period(scenario), 0
         reference = TaskReference(scenario)
         try:
@@ -141,6 +143,7 @@ class ControllerSide:
         self._state_in = state_in.FixValue(self._link_context, q0)
         self._wrench_in = wrench_in.FixValue(self._link_context, np.zeros(6))
         self._actuation = controller.GetOutputPort("actuation")
+        self.guard = ArmGuard(scenario, reference, self.period) if guard else None
         self._warm_up()
         self.simulator.Initialize()
 
@@ -160,6 +163,8 @@ class ControllerSide:
         if k < self.k:
             raise ValueError(f"sample {k} is behind the controller's {self.k}")
         state, wrench_D = np.asarray(state, float), np.asarray(wrench_D, float)
+        if self.guard is not None:
+            self.guard.sample(k, state, wrench_D)
         if k == 0:
             self._link_context.SetDiscreteState(0, state)
             self._link_context.SetDiscreteState(1, wrench_D)
@@ -170,7 +175,10 @@ class ControllerSide:
             self._wrench_in.GetMutableData().set_value(BasicVector(wrench_D))
             self.simulator.AdvanceTo(k * self.period)
         self.k = k
-        return np.asarray(self._actuation.Eval(self._controller_context), float).copy()
+        tau = np.asarray(self._actuation.Eval(self._controller_context), float).copy()
+        if self.guard is not None:
+            self.guard.command(k, tau)
+        return tau
 
 
 __all__ = ["ArmSide", "ControllerSide", "period_count"]
