@@ -99,3 +99,12 @@ def test_cheap_checks_come_first_excite_periods_0_and_a_file_that_is_no_lcm_log(
         assert capsys.readouterr().err == (f"scorbot-drake: error: LOGFILE '{tmp_path / name}': not an LCM log ({why}): "
                                            "give a file lcm-logger wrote\n")
     assert not (tmp_path / "excite").exists() and not (tmp_path / "imported").exists()
+
+
+def test_a_new_surface_over_base_paper_is_refused_naming_the_path_that_put_the_point_there(tmp_path, capsys):
+    (tmp_path / "ball.yaml").write_text("base: paper\nsurface: !Sphere {center: [0.4, 0.0, 0.1], radius: 0.08}\n")
+    assert main(["simulate", "--scenario", str(tmp_path / "ball.yaml"), "--duration", "0.1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "is off the sphere's upper half" in err, err
+    assert "the path is task.path = !Circle {center: [0.35, 0.0], radius: 0.05}, read as (u, v) in the sphere's own " \
+        "coordinates (surface: !Sphere)" in err, err

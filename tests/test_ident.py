@@ -162,7 +162,13 @@ def test_the_command_line_excites_identifies_and_writes_a_report_chromium_shows(
         browser.close()
     assert rows == 1 + 2 * 3  # header, then the fitted and the held-out run, each by 3 models
     assert width > 300 and base_rows == 1 + 42
-    urdf, yaml = tmp_path / "id" / "identified.urdf", tmp_path / "id" / "identified.yaml"
+    before = {p.name: p.read_bytes() for p in (tmp_path / "x0").iterdir() if p.is_file()}
+    assert main(["identify", str(tmp_path / "x1"), "--out", str(tmp_path / "x0")]) == 2  # a run's folder: refused
+    assert {p.name: p.read_bytes() for p in (tmp_path / "x0").iterdir() if p.is_file()} == before
+    shutil.move(tmp_path / "id", tmp_path / "moved")  # identified.yaml names identified.urdf beside it
+    urdf, yaml = tmp_path / "moved" / "identified.urdf", tmp_path / "moved" / "identified.yaml"
+    text = yaml.read_text()
+    assert "name: paper_identified" in text and "urdf: identified.urdf" in text, text[:2000]
     for args in (["--set", f"controller.adaptive.initial_urdf={urdf}", "--controller", "adaptive"],  # the model's start
                  ["--scenario", str(yaml)]):  # the identified arm as the model and the simulated arm
         assert main(["simulate", "--duration", "0.3", "--quiet", "--out", str(tmp_path / f"run{len(args)}"),

@@ -87,3 +87,29 @@ def test_a_phased_task_is_identified_from_the_torque_that_drove_the_plant(scenar
     log = dict(np.load(tmp_path / "run" / "log.npz"))
     assert np.max(np.abs(log["actuation"] - log["controller.actuation"])) > 1.0  # the switch mattered
     assert max(err) < 1.0, err  # % of each joint's RMS torque (the controller's output: 100 to 1300%)
+
+
+def test_identified_yaml_keeps_the_hardware_mode_of_the_runs_scenario_and_its_urdf_beside_it(tmp_path):
+    """An excitation runs in one process (control_period 0) and keeps its scenario's period in
+    metrics.json; identified.yaml takes it back, so that `station` and `control` take the file,
+    and names identified.urdf beside it, wherever the folder goes."""
+    import json
+    import shutil
+
+    from scorbot_drake.common.resources import resolve
+    from scorbot_drake.ident.identify import _control_period, _yaml
+    from scorbot_drake.scenario.schema import load_scenario
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "metrics.json").write_text(json.dumps({"scenario_control_period": 0.001}))
+    scenario = load_scenario("paper")
+    assert _control_period(run, scenario) == 0.001
+    out = tmp_path / "id"
+    out.mkdir()
+    shutil.copy(resolve(scenario.robot.urdf), out / "identified.urdf")
+    (out / "identified.yaml").write_text(_yaml(out / "identified.urdf", np.zeros(65), scenario, 0.001))
+    shutil.move(out, tmp_path / "elsewhere")
+    loaded = load_scenario(str(tmp_path / "elsewhere" / "identified.yaml"))
+    assert loaded.name == "paper_identified" and loaded.hardware.control_period == 0.001
+    assert loaded.robot.urdf == str((tmp_path / "elsewhere" / "identified.urdf").resolve())

@@ -56,6 +56,7 @@ def run_excite(scenario, out_dir, periods: int = 2, excitation: FourierExcitatio
     if duration is not None and not 0 < duration < math.inf:
         raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
     scenario = as_scenario(copy.deepcopy(scenario) if isinstance(scenario, Scenario) else scenario)
+    control_period = scenario.hardware.control_period  # the scenario's own, kept for what is made from the run
     scenario.checks.max_contact_loss = 0.0  # free space: no contact to lose
     scenario.hardware.control_period = 0.0  # the measured signals are made from the log (`measured`)
     excitation = excitation or design_excitation(scenario, seed=seed, tries=tries, refine=refine)
@@ -68,6 +69,7 @@ def run_excite(scenario, out_dir, periods: int = 2, excitation: FourierExcitatio
     log = dict(np.load(out / "log.npz"))
     q_d = excitation.at(log["t"])[0]
     m["excitation_condition"] = excitation.condition
+    m["scenario_control_period"] = control_period
     m["paper_task_condition"] = paper_task_condition(scenario)
     m["tracking_rms_error"] = np.sqrt(np.mean((log["plant_state"][:, :NUM_JOINTS] - q_d) ** 2, axis=0)).tolist()
     m["max_abs_lambda"] = float(np.max(np.abs(log["lambda"]))) if len(log["t"]) else 0.0

@@ -60,6 +60,7 @@ def run_identify(run_dirs, out_dir, scenario=None, validate=(), pull: float = 1e
 
     if not run_dirs:
         raise ScenarioError("identify needs one run folder or more")
+    _check_out(out_dir, list(run_dirs) + list(validate))
     scenario = with_overrides(scenario or _scenario_of(run_dirs[0]), overrides)
     regressor, base = ArmRegressor(scenario), arm_base_parameters(scenario)
     prior = plant_parameters(make_arm_plant(scenario), JointFrictionConfig())
@@ -89,25 +90,46 @@ def run_identify(run_dirs, out_dir, scenario=None, validate=(), pull: float = 1e
     }
     with claimed(out_dir) as out:  # made only once there is something to write
         write_identified(scenario, sdp.theta, out / "identified.urdf")
-        atomic_write_text(out / "identified.yaml", _yaml(out / "identified.urdf", sdp.theta, scenario))
+        atomic_write_text(out / "identified.yaml", _yaml(out / "identified.urdf", sdp.theta, scenario,
+                                                         _control_period(run_dirs[0], scenario)))
         atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
         if held_out:
             _plot(out / "measured_vs_predicted.png", regressor, next(iter(held_out.values())), models)
     return metrics
 
 
-def _yaml(urdf: Path, theta, scenario) -> str:
-    """The scenario identified, its model (and simulated arm) the identified one."""
+def _check_out(out_dir, runs) -> None:
+    """Refuses an output folder that holds a run (its metrics.json and report would be lost)."""
+    out = Path(out_dir)
+    if (out / "log.npz").is_file() or any(out.resolve() == Path(r).resolve() for r in runs):
+        raise ScenarioError(f"identify --out '{out}' holds a run (its log.npz, metrics.json and report would be "
+                            "overwritten): give a folder of its own")
+
+
+def _yaml(urdf: Path, theta, scenario, control_period: float) -> str:
+    """The scenario identified, its model (and simulated arm) the identified one, named for it,
+    the URDF beside it (a path relative to the file), the hardware mode of the runs' scenario."""
     import copy
 
     from ..scenario.schema import dump_scenario
 
     s = copy.deepcopy(scenario)
-    s.robot.urdf, s.robot.plant_urdf = str(urdf.resolve()), ""
+    s.name = f"{scenario.name}_identified"
+    s.robot.urdf, s.robot.plant_urdf = urdf.name, ""
+    s.hardware.control_period = control_period
     s.joint_friction.viscous = [float(f"{x:.6g}") for x in theta[VISCOUS]]
     s.joint_friction.coulomb = [float(f"{x:.6g}") for x in theta[COULOMB]]
     return ("# The identified arm: `--scenario THIS_FILE`, `base: THIS_FILE` in a scenario, or its robot.urdf\n"
             "# and joint_friction keys in one's own.\n" + dump_scenario(s))
+
+
+def _control_period(run_dir, scenario) -> float:
+    """The control period of the scenario a run was made from: an excitation's run folder ran in
+    one process (0) and keeps its scenario's in metrics.json (`scenario_control_period`)."""
+    metrics = Path(run_dir) / "metrics.json"
+    if scenario.hardware.control_period == 0 and metrics.is_file():
+        return float(json.loads(metrics.read_text()).get("scenario_control_period", 0.0))
+    return scenario.hardware.control_period
 
 
 def _plot(path: Path, regressor, data, models) -> None:

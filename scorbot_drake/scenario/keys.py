@@ -98,6 +98,11 @@ def reference_markdown() -> str:
             "default, or the value of the scenario its `base:` names. A tagged section names its kind with a YAML",
             "tag, `surface: !Sphere {center: [0.35, 0.0, 0.08], radius: 0.08}`, and allows only that kind's keys.",
             "`plant` and `simulator` are Drake's own MultibodyPlantConfig and SimulatorConfig.", "",
+            "A surface of one's own over `base: paper` sets its own path too: `task.path`'s centre is (u, v) in the",
+            "surface's own coordinates (a sphere's: horizontal offsets from its centre), not the table's (x, y), so",
+            "`base: paper` with only `surface: !Sphere {...}` keeps the paper's [0.35, 0.0] and is refused, the",
+            "refusal naming `task.path`. scenarios/ball.yaml is a worked example: `surface: !Sphere`, `tip: !Ball`,",
+            "`task.path: !FigureEight {center: [0.0, 0.0], amplitude: [0.03, 0.02]}`, `task.tool: fixed_pitch`.", "",
             "## Top level", "", "| key | type | default | meaning |", "|---|---|---|---|"]
     sections = []
     _rows(Scenario, "", s, head, sections)

@@ -249,6 +249,7 @@ def load_scenario(path_or_name: str | Path = "paper", _chain: tuple = ()) -> Sce
             defaults = load_scenario(data["base"], _chain + (path.resolve(),))
         except ScenarioError as e:
             raise ScenarioError(f"{path}: base '{data['base']}': {e}") from None
+    _files_beside(data, path)
     try:
         scenario = _typed(data, defaults, str(path))
         if "name" not in data:
@@ -256,6 +257,23 @@ def load_scenario(path_or_name: str | Path = "paper", _chain: tuple = ()) -> Sce
         return validate(scenario)
     except ScenarioError as e:
         raise ScenarioError(f"{path}: {e}") from None
+
+
+FILE_KEYS = (("robot", "urdf"), ("robot", "plant_urdf"), ("controller", "adaptive", "initial_urdf"))
+"""The keys that name a file: a relative path there that names a file beside the scenario file
+is that file (an identified.yaml and its identified.urdf move together)."""
+
+
+def _files_beside(data: dict, path: Path) -> None:
+    for keys in FILE_KEYS:
+        node = data
+        for key in keys[:-1]:
+            node = node.get(key) if isinstance(node, dict) else None
+        value = node.get(keys[-1]) if isinstance(node, dict) else None
+        if isinstance(value, str) and value and "://" not in value and not Path(value).expanduser().is_absolute():
+            beside = path.parent / value
+            if beside.is_file():
+                node[keys[-1]] = str(beside.resolve())
 
 
 def as_scenario(scenario) -> Scenario:

@@ -91,8 +91,21 @@ def _surface_motion(ref, t, uv, uv_dot, uv_ddot):
         try:
             motion = tuple(np.reshape(x, (1, 3)) for x in ref.surface.motion(uv[0], uv_dot[0], uv_ddot[0]))
         except ValueError as e:
-            raise ScenarioError(f"reference at t = {t[0]:.3f} s: {e}") from None
+            raise ScenarioError(f"reference at t = {t[0]:.3f} s: {e}{path_keys(ref)}") from None
     return motion
+
+
+def path_keys(ref) -> str:
+    """On a surface other than the table, the keys that put the path where it is ('; ...'), for
+    a refusal: task.path's values are (u, v) in the surface's own coordinates, and a `base:`
+    (the paper's, say) keeps its table's centre. '' on the table."""
+    if ref.surface.kind == "table":
+        return ""
+    path = ref.task.path
+    keys = ", ".join(f"{name}: {value}" for name, value in vars(path).items() if not name.startswith("_"))
+    return (f"; the path is task.path = !{type(path).__name__} {{{keys}}}, read as (u, v) in the {ref.surface.kind}'s "
+            f"own coordinates (surface: !{type(ref.scenario.surface).__name__}): set task.path for this surface, "
+            "a `base:` keeps its own path (docs/scenario.md)")
 
 
 def _task_motion(ref, t, D, pitch, q5, tool_down: bool):
@@ -111,5 +124,5 @@ def _task_motion(ref, t, D, pitch, q5, tool_down: bool):
             else:
                 task.task_motion(*(x[0] for x in D), tuple(x[0] for x in pitch), tuple(x[0] for x in q5))
         except ValueError as e:
-            raise ScenarioError(f"reference at t = {t[0]:.3f} s: {e}") from None
+            raise ScenarioError(f"reference at t = {t[0]:.3f} s: {e}{path_keys(ref)}") from None
     return motion

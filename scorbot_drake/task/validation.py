@@ -22,6 +22,7 @@ from ..common.checks import ScenarioError
 from ..model.kinematics import MIN_DH_DQ2
 from ..model.surfaces.base import solid_centre_z
 from .reference import SAMPLE_KEYS, ReferenceSample, TaskReference
+from .tracking import path_keys
 
 
 def _where(s: ReferenceSample, surface) -> str:
@@ -36,7 +37,7 @@ def _check_sample(s: ReferenceSample, ref: TaskReference, lower, upper, vmax) ->
     scenario, kin = ref.scenario, ref.kinematics
     where = _where(s, ref.surface)
     if ref.surface.off_body_many(np.asarray(s.p_d, float).reshape(1, 2))[0]:
-        raise ScenarioError(f"{where}: {ref.surface.off_body_reason()}")
+        raise ScenarioError(f"{where}: {ref.surface.off_body_reason()}{path_keys(ref)}")
     for name in ("q_d", "qdot_d", "qddot_d"):
         if not np.all(np.isfinite(getattr(s, name))):
             raise ScenarioError(f"{where}: the desired joints are not finite ({name}): the task is singular there")
