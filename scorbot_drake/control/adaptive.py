@@ -53,9 +53,9 @@ from ..common.arm import JOINT_NAMES, NUM_JOINTS, TOOL_BODY
 from ..common.checks import check_finite, config, nonneg
 from ..model.inertial import (
     LINK_BODIES,
+    N_PER_LINK,
     NUM_LINK_PARAMETERS,
     NUM_PARAMETERS,
-    N_PER_LINK,
     link_parameters,
     reflected_inertia,
 )
