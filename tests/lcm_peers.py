@@ -18,6 +18,9 @@
                                                 makes a driver's mistake (MODE flip, offset, nan:
                                                 `fault`); ends after 3 s without a datagram,
                                                 printing its counts
+    python tests/lcm_peers.py bare URL N MODE   publishes N statuses of an arm at rest at 1 kHz with 4
+                                                joints (MODE four) or no force-torque message
+                                                (nowrench), answering nothing
     python tests/lcm_peers.py patchy URL N      answers a station's statuses with zero torque, but
                                                 never those of k = 3 (mod 10), and those of
                                                 k = 7 (mod 10) only once status k + 1 came; ends
@@ -237,7 +240,26 @@ def intruder(bus: lcm.LCM, n: int) -> dict:
     return {"intruded_at": None}
 
 
+def bare(bus: lcm.LCM, n: int, mode: str) -> dict:
+    """A driver's first day: n statuses at 1 kHz of an arm at rest, each with its force-torque
+    message, but with 4 joints (MODE four) or no force-torque message at all (MODE nowrench)."""
+    ch = channels()
+    joints = 4 if mode == "four" else 5
+    q = [0.0, -0.307895, -0.360879, -0.902023, 0.0][:joints]
+    for k in range(n):
+        msg = status_message(k * PERIOD, q, np.zeros(joints), np.zeros(joints), np.zeros(joints))
+        msg.num_joints = joints
+        if mode != "nowrench":
+            bus.publish(ch["force_torque"], force_torque_message(k * PERIOD, np.zeros(6)).encode())
+        bus.publish(ch["status"], msg.encode())
+        time.sleep(PERIOD)
+    return {"published": n}
+
+
 if __name__ == "__main__":
+    if sys.argv[1] == "bare":
+        print(json.dumps(bare(lcm.LCM(sys.argv[2]), int(sys.argv[3]), sys.argv[4])))
+        sys.exit(0)
     if sys.argv[1] == "relay":
         print(json.dumps(relay(sys.argv[2], sys.argv[3], sys.argv[4], int(sys.argv[5]))))
         sys.exit(0)

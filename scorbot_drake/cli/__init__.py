@@ -10,6 +10,8 @@ Commands:
             (docs/hardware-interface.md); DIR/log.npz, metrics.json, report.html.
   control   the controller behind LCM: drives a `station` or a real arm's driver, checking the
             arm it meets.
+  check-driver  a communication test of a driver of one's own: holds the arm still, prints a
+            table of what passes and what to fix.
   import-lcm  an lcm-logger recording of the wire as a run folder.
   excite    an excitation run for identification: DIR/log.npz, metrics.json, excitation.json.
   identify  the arm's dynamics from excitation runs: the base parameters, a consistent estimate,

@@ -15,7 +15,7 @@ _SET_HELP = ("scenario keys over the file's, e.g. hardware.watchdog=0.05; repeat
 
 
 def add_split_commands(sub) -> None:
-    """station, control and import-lcm."""
+    """station, control, check-driver and import-lcm."""
     s = sub.add_parser("station", help="the simulated arm behind LCM: waits for a controller (`control`)")
     s.add_argument("--scenario", default="hardware", help="a name in scenarios/ or a YAML path (hardware.* set)")
     s.add_argument("--out", default=None, help="output folder for the run (log.npz, metrics.json, report.html)")
@@ -46,6 +46,17 @@ def add_split_commands(sub) -> None:
                         "(for a controller with a core of its own, docs/hardware-interface.md)")
     s.add_argument("--set", nargs="+", action="extend", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     s.set_defaults(func=_cmd_control)
+    s = sub.add_parser("check-driver", help="a communication test of a driver of one's own, holding the arm still")
+    s.add_argument("--scenario", default="hardware", help="a name in scenarios/ or a YAML path (hardware.* set)")
+    s.add_argument("--lcm", default=None, metavar="URL", help="the LCM URL (default hardware.lcm_url)")
+    s.add_argument("--duration", type=float, default=2.0, help="how long [s] to hold the arm and listen")
+    s.add_argument("--controller", default=default_controllers("simulate")[0], help="the controller whose step to time")
+    s.add_argument("--press", type=float, default=0.0, metavar="F",
+                   help="press the tool on the surface with F newtons in the second half, to check the wrench's sign")
+    s.add_argument("--press-limit", type=float, default=2.0, help="the largest --press allowed [N] (default 2)")
+    s.add_argument("--timeout", type=float, default=10.0, help="how long [s] to wait for the first status")
+    s.add_argument("--set", nargs="+", action="extend", default=[], metavar="KEY=VALUE", help=_SET_HELP)
+    s.set_defaults(func=_cmd_check_driver)
     s = sub.add_parser("import-lcm", help="an LCM log of the wire (lcm-logger's) as a run folder")
     s.add_argument("logfile", help="the LCM log file")
     s.add_argument("--scenario", default="hardware", help="the task the arm ran (a name in scenarios/ or a YAML path)")
@@ -109,6 +120,22 @@ def _cmd_control(args) -> int:
             write_run_report(args.out)
     print(f"  answered {n} samples" + (f"; the run as received is in {args.out}" if args.out else ""))
     return 0
+
+
+def _cmd_check_driver(args) -> int:
+    from ..wire.check_driver import run_check_driver
+
+    scenario = with_overrides(load_scenario(args.scenario), args.set)
+    url = args.lcm or scenario.hardware.lcm_url
+    print(f"check-driver: scenario {scenario.name}, on {url}; holding the arm for {args.duration:g} s", flush=True)
+    ok, rows = run_check_driver(scenario, url, args.duration, args.controller, args.press, args.press_limit,
+                                args.timeout)
+    width = max(len(row[0]) for row in rows)
+    for check, value, verdict, fix in rows:
+        print(f"  {verdict:4s} {check:{width}s}  {value}" + (f"  ({fix})" if verdict == "FAIL" and fix else ""))
+    print("all checks passed" if ok else "scorbot-drake: check-driver: some checks failed (above)",
+          file=sys.stdout if ok else sys.stderr)
+    return 0 if ok else 1
 
 
 def _cmd_import(args) -> int:
