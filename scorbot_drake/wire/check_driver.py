@@ -150,6 +150,9 @@ def _rows(seen, scenario, period, guard, press, controller) -> list:
     mode_ok = all(m.control_mode == TORQUE_MODE for m in statuses.values())
     rows.append(("control mode", "torque" if mode_ok else "not torque (4) in every status", "ok" if mode_ok else "FAIL",
                  "control_mode = 4 (CONTROL_MODE_TORQUE)"))
+    if seen["undecodable"]:
+        rows.append(("messages", f"{seen['undecodable']} undecodable on the status or force-torque channel", "FAIL",
+                     "lcmt_panda_status and lcmt_force_torque, Drake's types, on their channels"))
     period_us = round(period * 1e6)
     off_grid = [u for u in stamps if u % period_us]
     lost = len(range(stamps[0], stamps[-1] + 1, period_us)) - len(stamps) if not off_grid else 0
