@@ -186,7 +186,7 @@ def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, eff
         samples.add(t, sample[0], sample[1], tau, arm.measured_torque)
         if realtime and clock.now() > start + (k + 1) * period:
             stats.deadline_misses += 1
-    _publish(link, arm.t, arm.status())  # the last sample: what the drive applied over the last period
+    _publish(link, arm.t, arm.status())  # the last sample: it reports the last command as the drive took it
 
 
 def _publish(link, t, sample, peer=None) -> None:

@@ -56,7 +56,7 @@ def controller_loop(side, link: Link, n: int, station_timeout: float = 1.0, say=
             raise KeyboardInterrupt
         _hear_back(link, mine)
         again, over = _gather(link, wrenches, pending, period_us, answered, n, say, counts, record)
-        if over or _ended(peer, answered):  # the arm's last sample (n: the torque applied over the last period), or its end
+        if over or _ended(peer, answered):  # the arm's last sample (n: it reports the last command taken), or its end
             return answered + 1
         if again and last_sent is not None:
             _send_again(link, last_sent, mine, counts)  # the arm asks again: the same bytes
@@ -140,7 +140,7 @@ def _send_again(link: Link, data: bytes, mine: dict, counts: Counter) -> None:
 def _linger(link: Link, last_sent: bytes, mine: dict, n: int, period_us: int, counts: Counter, peer=None,
             record=None) -> None:
     """After the last answer: answers the last sample sent again, until the arm's last sample
-    (n: what the drive applied over the last period, recorded) or its end message comes, or
+    (n: it reports the last command as the drive took it; recorded) or its end message comes, or
     LINGER passes."""
     end = time.perf_counter() + LINGER
     while (left := end - time.perf_counter()) > 0:

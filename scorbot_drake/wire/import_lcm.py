@@ -184,7 +184,7 @@ def measured_run(record: LoggedRun, scenario, where: str, source: str, status: s
     period = control_period(scenario)
     samples, holes = wire_samples(record.statuses, record.wrenches, period, where)
     log = wire_log(samples, scenario)
-    t_stop = max(record.statuses) / 1e6  # the last status: what the drive applied over the last period
+    t_stop = max(record.statuses) / 1e6  # the last status: it reports the last command as the drive took it
     metrics = {"scenario": scenario.name, "controller": "over the wire", "status": status, "stopped_at": t_stop,
                "reason": reason, "duration": t_stop, "source": source, "provenance": provenance(scenario, None)}
     metrics.update(compute_metrics(as_signals(log), scenario))

@@ -65,7 +65,7 @@ class ArmSide:
         self._command = self.port.GetInputPort("command").FixValue(self._port_context, np.zeros(NUM_JOINTS))
         self._measure = TorqueMeasurement(scenario.hardware, int(scenario.sensor.seed) + 1)
         self.measured_torque = self._measure(np.zeros(NUM_JOINTS))
-        """The drive's measurement of the torque it applied over the last period (the status's
+        """The drive's measurement of the torque it holds from now on (the status's
         `joint_torque`)."""
         self.simulator.Initialize()
 
@@ -75,7 +75,8 @@ class ArmSide:
 
     def status(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Sample k: ([q_k; v_k] that the encoders hold, the wrench at D in D that its hold holds,
-        the torque the drive applied over the period that ends at t_k, and its measurement)."""
+        the torque the drive holds over [t_k, t_k+1) (the command latched for sample k-1), and
+        its measurement)."""
         c = self.context
         state = self._encoders.GetMyContextFromRoot(c).get_discrete_state(0).CopyToVector()
         wrench = self._hold_wrench.GetMyContextFromRoot(c).get_discrete_state(0).CopyToVector()
