@@ -234,12 +234,15 @@ def test_a_controller_that_stops_tells_the_arm_which_names_its_cause_not_the_wat
 
 def test_a_station_that_stops_ends_control_naming_its_cause_and_one_that_vanishes_by_its_timeout(tmp_path):
     (tmp_path / "term").mkdir()
-    m, err, r = _pair(tmp_path / "term", 7764, duration=5, control_args="--station-timeout 30",
-                      then=f"{UNDER_WAY} kill -TERM $S;")
+    m, err, r = _pair(tmp_path / "term", 7764, duration=5, then=f"{UNDER_WAY} kill -TERM $S;",
+                      control_args=f"--station-timeout 30 --out {tmp_path}/term/control --no-report")
     assert m["status"] == "interrupted", m
     assert err.strip().startswith("scorbot-drake: control stopped: the station stopped at t = ") and \
         err.strip().endswith("(interrupted): interrupted by SIGTERM"), err
     assert (tmp_path / "term" / "control.rc").read_text().strip() == "1"
+    own = json.loads((tmp_path / "term" / "control" / "metrics.json").read_text())  # control --out kept its record
+    assert own["status"] == "failed" and own["reason"].startswith("the station stopped at t = "), own
+    assert abs(own["stopped_at"] - m["stopped_at"]) <= 0.002 and own["eps_s"] > 0
     (tmp_path / "kill").mkdir()
     m, err, r = _pair(tmp_path / "kill", 7765, duration=5, control_args="--station-timeout 0.5",
                       then=f"{UNDER_WAY} kill -KILL $S;")
