@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from pydrake.systems.framework import DiagramBuilder
 
 from ..common.arm import JOINT_NAMES, NUM_JOINTS
@@ -86,15 +87,17 @@ class ArmGuard:
         q, qdot, t = state[:NUM_JOINTS], state[NUM_JOINTS:], k * self.period
         if k == 0:
             self._start(q)
-        self.worst["speed"] = max(self.worst["speed"], float(np.max(np.abs(qdot) / self.speed)) * self.checks.max_speed)
-        for j in range(NUM_JOINTS):
-            if not self.lower[j] <= q[j] <= self.upper[j]:
-                raise GuardTripped("joint_range", f"{JOINT_NAMES[j]} at {q[j]:.4f} rad at t = {t:.3f} s, outside its "
-                                   f"range [{self.lower[j]:.4f}, {self.upper[j]:.4f}] rad (the URDF's limits)")
-            if abs(qdot[j]) > self.speed[j]:
-                raise GuardTripped("joint_speed", f"{JOINT_NAMES[j]} at {qdot[j]:.3f} rad/s at t = {t:.3f} s, faster "
-                                   f"than {self.speed[j]:.3f} rad/s (checks.max_speed = {self.checks.max_speed:g} x "
-                                   "the URDF's velocity limit)")
+        outside, fastest, ratio, finite = _joints(q, qdot, self.lower, self.upper, self.speed, wrench_D)
+        self.worst["speed"] = max(self.worst["speed"], ratio * self.checks.max_speed)
+        if outside >= 0:
+            j = outside
+            raise GuardTripped("joint_range", f"{JOINT_NAMES[j]} at {q[j]:.4f} rad at t = {t:.3f} s, outside its "
+                               f"range [{self.lower[j]:.4f}, {self.upper[j]:.4f}] rad (the URDF's limits)")
+        if ratio > 1.0:
+            j = fastest
+            raise GuardTripped("joint_speed", f"{JOINT_NAMES[j]} at {qdot[j]:.3f} rad/s at t = {t:.3f} s, faster "
+                               f"than {self.speed[j]:.3f} rad/s (checks.max_speed = {self.checks.max_speed:g} x "
+                               "the URDF's velocity limit)")
         c = self.chain
         R_WD, p_WD = pose(np.ascontiguousarray(q, dtype=float), c.axes, c.points, c.R_M, c.p_M)
         depth = -float(self.surface.phi(p_WD))
@@ -103,7 +106,7 @@ class ArmGuard:
             raise GuardTripped("depth", f"point D {1e3 * depth:.1f} mm below the surface at t = {t:.3f} s (checks."
                                f"max_depth = {1e3 * self.checks.max_depth:g} mm): the arm is not where the encoders "
                                "say, or the surface is not where the scenario puts it")
-        if not np.all(np.isfinite(wrench_D)):
+        if not finite:
             if self.hold:
                 self.held += 1
                 return
@@ -160,6 +163,23 @@ class ArmGuard:
                 f"{w['speed']:.2f} of {c.max_speed:g} x the URDF's limit, depth {1e3 * w['depth']:.2f} of "
                 f"{1e3 * c.max_depth:g} mm, force {w['force']:.1f} of {self.max_force:g} N, pull {w['pull']:.1f} of "
                 f"{self.max_pull:g} N, torque at a limit {w['saturation']:.3f} of {c.max_saturation:g} s{held}")
+
+
+@njit(cache=True)
+def _joints(q, qdot, lower, upper, speed, wrench):
+    """(the first joint outside its range or -1, the fastest joint, its speed over the speed
+    allowed, whether the wrench is finite): the per-sample checks in one compiled call."""
+    outside, fastest, ratio = -1, 0, 0.0
+    for j in range(q.shape[0]):
+        if outside < 0 and not lower[j] <= q[j] <= upper[j]:
+            outside = j
+        r = abs(qdot[j]) / speed[j]
+        if r > ratio:
+            fastest, ratio = j, r
+    finite = True
+    for v in wrench:
+        finite = finite and math.isfinite(v)
+    return outside, fastest, ratio, finite
 
 
 def _first_bad(wrench_D) -> str:

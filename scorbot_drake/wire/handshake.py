@@ -180,6 +180,9 @@ class Peer:
         side's (Mismatch, naming what differs) and, if `answers`, answered; the other's end
         message if one came, else None. This side's own messages (which the network brings
         back) and undecodable ones (one line) are passed over."""
+        inbox = self.link.inbox
+        if not inbox["hello"] and not inbox["end"]:  # almost always: at no cost in the loops' periods
+            return None
         for _, data in _drained(self.link.inbox["hello"]):
             msg = self._decoded(link_hello_t, data, "hello")
             if msg is None or self.mine is None or msg.side == self.mine.side:
