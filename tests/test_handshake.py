@@ -332,3 +332,18 @@ def test_a_driver_that_restarts_mid_run_ends_the_run_naming_it(by_hello):
                                                 r"then 1000 us, after sample 3); this run ends"):
             controller_loop(arm, link, 10, station_timeout=0.5, say=lines.append, peer=peer)
     assert [k for k, _ in arm.asked] == [0, 1, 2, 3]
+
+
+def test_a_real_time_station_runs_with_a_controller_that_does_not_say_hello(tmp_path):
+    """The arm waits 0.25 s for a hello that does not come, says so in one line, and the run
+    completes in real time (the wait is not counted as the controller's silence)."""
+    url = "udpm://239.255.76.67:7766?ttl=0"
+    controller = f"{sys.executable} {TESTS / 'lcm_peers.py'} controller '{url}' 100000"
+    station = " ".join(SCORBOT) + (f" station --realtime --rate 0.5 --duration 0.2 --lcm '{url}' --out {tmp_path}/station "
+                                   "--no-report")
+    r = in_private_network(f"{controller} > /dev/null & C=$!; S=0; {station} 2> {tmp_path}/station.err || S=$?; "
+                           "kill $C; exit $S", timeout=300)
+    m = json.loads((tmp_path / "station" / "metrics.json").read_text())
+    assert r.returncode == 0 and m["status"] == "completed", (m.get("reason"), r.stderr[-2000:])
+    err = (tmp_path / "station.err").read_text()
+    assert "the controller did not say hello on SCORBOT_HELLO" in err, err

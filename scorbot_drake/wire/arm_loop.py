@@ -177,6 +177,7 @@ def arm_loop(arm, link: Link, n: int, samples: WireSamples, stats: ArmStats, eff
             stats.on_time += 1
             if k == 0:
                 wait.hello_heard()
+                t_good = clock.now()  # a wait for a hello that did not come is not the controller's silence
             if start is None and realtime:
                 start = clock.now() - period  # sample 1 goes out now
         else:
