@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import copy
 import json
-import math
 import multiprocessing
 import os
 import sys
@@ -228,9 +227,9 @@ def compare(
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    controllers, workers = _checked_arguments(controllers, seeds, duration, workers)
+    controllers, workers = _checked_arguments(controllers, seeds, workers)
     if duration is not None:
-        run_length(scenario, duration)  # within the task, or refused before any run
+        run_length(scenario, duration)  # > 0 and within the task, or refused before any run
     from ..task.validation import validate_reference
 
     validate_reference(scenario)  # refuse a bad task once, before any process starts
@@ -254,7 +253,7 @@ def compare(
     return result
 
 
-def _checked_arguments(controllers, seeds, duration, workers) -> tuple[list[str], int]:
+def _checked_arguments(controllers, seeds, workers) -> tuple[list[str], int]:
     """The controllers (a FILE.py of one's own made absolute) and workers, each checked."""
     if not controllers:
         raise ScenarioError(f"controllers = []: give one or more of {', '.join(CONTROLLERS)}")
@@ -263,8 +262,6 @@ def _checked_arguments(controllers, seeds, duration, workers) -> tuple[list[str]
     controllers = [_absolute(c) for c in controllers]  # a FILE.py of one's own, found from any process
     if not (isinstance(seeds, int) and seeds >= 1):
         raise ScenarioError(f"seeds = {seeds!r} is out of range: allowed an integer >= 1")
-    if duration is not None and not (math.isfinite(duration) and duration > 0):
-        raise ScenarioError(f"duration = {duration!r} is out of range: allowed a number > 0")
     workers = workers or os.cpu_count() or 1
     if workers < 1:
         raise ScenarioError(f"workers = {workers!r} is out of range: allowed an integer >= 1")

@@ -25,6 +25,7 @@ import numpy as np
 from ..common.arm import NUM_JOINTS, THETA1_INDEX
 from ..model.kinematics import ConstraintKinematics
 from ..scenario.schema import Scenario
+from ..station.sampling import control_period
 from ..task.config import path_angle
 from ..task.reference import TaskReference, task_plan
 from ..task.schedule import Schedule
@@ -65,15 +66,14 @@ def tracking_errors(log: dict, scenario: Scenario) -> tuple[np.ndarray, np.ndarr
     """(||L s||, lambda_err, where they come from): the controller's own when it logs them and
     sees the arm itself (off the hardware mode: the station's to the bit, and a phased task's
     free-space law its own), else the station's (the arm's, as its log has it). In the hardware
-    mode the controller's own are what its encoders and holds gave it: `measured_errors`."""
-    if "controller.L_s_norm" in log and "controller.lambda_err" in log and not samples_the_controller(scenario):
+    mode the controller's own are what its encoders and holds gave it (metrics.json `measured`)."""
+    if _own_errors(log) and not control_period(scenario) > 0:
         return log["controller.L_s_norm"].ravel(), log["controller.lambda_err"].ravel(), "controller"
     return (*station_errors(log, scenario), "station")
 
 
-def samples_the_controller(scenario: Scenario) -> bool:
-    """Whether the controller sees the arm through the hardware mode's encoders and holds."""
-    return scenario.hardware.control_period > 0
+def _own_errors(log: dict) -> bool:
+    return "controller.L_s_norm" in log and "controller.lambda_err" in log
 
 
 def measured_figures(L_s_norm, lam_err, source: str) -> dict:
@@ -234,7 +234,7 @@ def _figures(log: dict, scenario: Scenario) -> dict:
         "samples": int(t.size),
         "errors_from": source,
     }
-    if samples_the_controller(scenario) and "controller.L_s_norm" in log and "controller.lambda_err" in log:
+    if control_period(scenario) > 0 and _own_errors(log):  # the hardware mode: what the controller measured
         m["measured"] = measured_figures(log["controller.L_s_norm"].ravel(), log["controller.lambda_err"].ravel(),
                                          "the controller's samples (encoders, the held sensor)")
     landing = landing_figures(t, lam, L_s_norm, lam_err)

@@ -317,12 +317,17 @@ def former_key(key: str, scenario: Scenario) -> str | None:
     return legacy.new_key(key, scenario)
 
 
+def scenario_data(s: Scenario) -> dict:
+    """The scenario as plain data (every field, every tagged section's kind under `_tag`)."""
+    data = yaml_load_data(yaml_dump_typed(s))
+    tag_as_defaults(data, Scenario, s)  # Drake leaves the first kind of a union untagged
+    return data
+
+
 def dump_scenario(s: Scenario) -> str:
     """The scenario as YAML text (every field, every tagged section with its tag), e.g. to hand
     it to another process."""
-    data = yaml_load_data(yaml_dump_typed(s))
-    tag_as_defaults(data, Scenario, s)  # Drake leaves the first kind of a union untagged
-    return yaml_dump(data)
+    return yaml_dump(scenario_data(s))
 
 
 def scenario_from_text(text: str) -> Scenario:

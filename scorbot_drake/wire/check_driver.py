@@ -22,14 +22,12 @@ from drake import lcmt_force_torque, lcmt_panda_status
 
 from ..common.arm import NUM_JOINTS
 from ..common.checks import ScenarioError
-from ..common.ports import READING
 from ..control.registry import effort_limits
 from ..model.kinematics import ConstraintKinematics
-from ..station.sensors import pack_reading
 from ..task.reference import TaskReference
 from .guard import ArmGuard, GuardTripped
 from .handshake import end_message, say_end
-from .link import Link, to_stderr
+from .link import Link
 from .messages import TORQUE_MODE, command_message, wrench_of
 from .sides import ControllerSide
 
@@ -59,10 +57,9 @@ class _Hold:
 
 
 def run_check_driver(scenario, lcm_url=None, duration: float = 2.0, controller="neural", press: float = 0.0,
-                     press_limit: float = PRESS_LIMIT, timeout: float = 10.0, say=None) -> tuple[bool, list]:
+                     press_limit: float = PRESS_LIMIT, timeout: float = 10.0) -> tuple[bool, list]:
     """The test (the module's docstring): (whether every row passed, the rows as (check, value,
     verdict: "ok" / "FAIL" / "-", what to fix))."""
-    say = say or to_stderr
     period = scenario.hardware.control_period
     if period <= 0:
         raise ScenarioError("hardware.control_period = 0 is out of range: allowed the driver's period, 0.001 to 0.1 s")
@@ -84,8 +81,9 @@ def run_check_driver(scenario, lcm_url=None, duration: float = 2.0, controller="
 def _exchange(link, hold, guard, period, duration, press, timeout) -> dict:
     """Answers the statuses for `duration` s after the first (the press, if any, in its second
     half); what came and what was sent."""
-    seen = {"statuses": {}, "arrivals": {}, "wrenches": {}, "sent": {}, "answer_s": [], "tripped": None,
+    seen = {"statuses": {}, "arrivals": {}, "wrenches": {}, "sent": {}, "lambda": {}, "tripped": None,
             "undecodable": 0, "pressing": set()}
+    waiting = []  # the statuses not answered yet, in the order they came
     start, end = None, time.perf_counter() + timeout
     while time.perf_counter() < (end if start is None else start + duration):
         link.wait(0.01)
@@ -101,20 +99,21 @@ def _exchange(link, hold, guard, period, duration, press, timeout) -> dict:
                 continue
             seen["statuses"][msg.utime], seen["arrivals"][msg.utime] = msg, now
             start = now if start is None else start
-        for utime in sorted(u for u in seen["statuses"] if u not in seen["sent"] and u in seen["wrenches"]):
+            if len(msg.joint_position) == NUM_JOINTS:
+                waiting.append(msg.utime)
+        ready = [u for u in waiting if u in seen["wrenches"]]
+        waiting = [u for u in waiting if u not in seen["wrenches"]]
+        for utime in ready if seen["tripped"] is None else ():
             msg = seen["statuses"][utime]
-            if len(msg.joint_position) != NUM_JOINTS or seen["tripped"] is not None:
-                continue
             q, qdot = np.asarray(msg.joint_position, float), np.asarray(msg.joint_velocity, float)
             force = press if press and now - start > duration / 2 else 0.0
             try:
                 guard.sample(len(seen["sent"]) + 1, np.concatenate([q, qdot]), seen["wrenches"][utime])  # no start check
             except GuardTripped as e:
                 seen["tripped"] = e  # no answer any more: the driver's watchdog stops the arm
-                continue
-            t0 = time.perf_counter()
+                break
+            seen["lambda"][utime] = guard.lam
             tau = hold(q, qdot, force)
-            seen["answer_s"].append(time.perf_counter() - t0)
             link.publish("command", command_message(utime, tau))
             seen["sent"][utime] = tau
             if force:
@@ -181,22 +180,18 @@ def _rows(seen, scenario, period, guard, press, controller) -> list:
         off = float(np.max(np.abs(q0 - guard.q_start)))
         rows.append(("distance to the task's first pose", f"{off:.4f} rad", "ok" if off <= scenario.checks.start_tolerance
                      else "FAIL", "move the arm there before `control` (`scorbot-drake reference --start`)"))
-    rows += _wrench_rows(seen, scenario, press)
+    rows += _wrench_rows(seen, press)
     rows.append(_step_row(seen, scenario, controller, period))
     if seen["tripped"] is not None:
         rows.append(("the controller's checks", str(seen["tripped"]), "FAIL", "see docs/hardware-interface.md"))
     return rows
 
 
-def _wrench_rows(seen, scenario, press) -> list:
-    kin = ConstraintKinematics.from_scenario(scenario)
-    rest, pressed, reading = [], [], np.zeros(READING.size)
-    for u, msg in seen["statuses"].items():
-        if u not in seen["wrenches"] or len(msg.joint_position) != NUM_JOINTS:
-            continue
-        e = kin.evaluate(np.ascontiguousarray(msg.joint_position, float))
-        pack_reading(np.asarray(seen["wrenches"][u], float), e.R_WD, np.asarray(e.g, float), reading)
-        (pressed if u in seen["pressing"] else rest).append(float(reading[0]))
+def _wrench_rows(seen, press) -> list:
+    """The wrench at rest and, with press, its sign: the normal force of each answered sample, as
+    the controller's checks split it at the encoders' pose (guard.py)."""
+    rest = [lam for u, lam in seen["lambda"].items() if u not in seen["pressing"]]
+    pressed = [lam for u, lam in seen["lambda"].items() if u in seen["pressing"]]
     rows = []
     if rest:
         rows.append(("wrench at rest", f"lambda {np.mean(rest):.2f} +- {np.std(rest):.2f} N", "-",

@@ -192,7 +192,7 @@ def _gather(link: Link, wrenches: dict, pending: deque, period_us: int, answered
         if why is None and k == n:
             over = True
             continue
-        if why is None and 0 < k < answered and k == 1 and counts[Refusal.RESTART.value]:
+        if why is None and k == 1 < answered and counts[Refusal.RESTART.value]:  # utime 0 came, then 1
             raise DriverRestart(f"the arm's driver restarted: utime 0, then {msg.utime} us, after sample {answered}; "
                                 "this run ends (start control again for a new one)")
         if why is None and 0 <= k < answered:

@@ -26,14 +26,13 @@ import math
 
 import numpy as np
 from numba import njit
-from pydrake.systems.framework import DiagramBuilder
 
 from ..common.arm import JOINT_NAMES, NUM_JOINTS
 from ..common.ports import READING
 from ..control.registry import effort_limits
 from ..model.screw import ScrewChain, pose
 from ..model.surfaces.base import point_D_surface
-from ..model.world import add_world, tip_frame_name
+from ..model.world import make_arm_plant, tip_frame_name
 from ..runs.checkpoint import RunChecks
 from ..station.sensors import pack_reading
 from ..task.reference import TaskReference, initial_state
@@ -65,8 +64,7 @@ class ArmGuard:
     """The checks of the module's docstring for one run of scenario (task: its reference)."""
 
     def __init__(self, scenario, task: TaskReference, period: float):
-        world = add_world(DiagramBuilder(), scenario)
-        plant = world.plant
+        plant = make_arm_plant(scenario)  # the arm alone, as the controller's kinematics have it
         self.lower, self.upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
         self.speed = scenario.checks.max_speed * plant.GetVelocityUpperLimits()
         self.effort = effort_limits(plant)
@@ -77,7 +75,7 @@ class ArmGuard:
         self.checks, self.period = scenario.checks, period
         self.hold = scenario.controller.sensor_fault == "hold"
         self.held, self.saturated_since = 0, None
-        self._reading = np.zeros(READING.size)
+        self._reading, self.lam = np.zeros(READING.size), 0.0
         self.worst = dict.fromkeys(("start", "speed", "depth", "force", "pull", "saturation"), 0.0)
         """The closest each check came to its bound over the run (`closest_line`)."""
 
@@ -128,6 +126,7 @@ class ArmGuard:
                                "(`scorbot-drake reference --start`)")
 
     def _force(self, lam: float, t: float) -> None:
+        self.lam = lam  # the last sample's normal force, as checked (check_driver reads it)
         self.worst["force"], self.worst["pull"] = max(self.worst["force"], lam), max(self.worst["pull"], -lam)
         if lam > self.max_force:
             raise GuardTripped("force_reflex", f"the normal force reached {lam:.1f} N at t = {t:.3f} s, above "

@@ -20,10 +20,8 @@ import hashlib
 import json
 import time
 
-from pydrake.common.yaml import yaml_dump_typed, yaml_load_data
-
-from ..common.checks import tag_as_defaults
 from ..common.resources import resolve
+from ..scenario.schema import scenario_data
 from .lcmtypes.scorbot import link_end_t, link_hello_t
 from .messages import Mismatch
 
@@ -51,8 +49,7 @@ def shared_keys(scenario) -> dict[str, str]:
     """The scenario's SHARED keys as dotted key -> its value's text (JSON), every leaf of a section
     with its kind's tag as `<section>._tag`, the URDF as the SHA-256 of its content (its path may
     differ between the two machines)."""
-    data = yaml_load_data(yaml_dump_typed(scenario))
-    tag_as_defaults(data, type(scenario), scenario)
+    data = scenario_data(scenario)
     out = {}
     for key in SHARED:
         head, _, rest = key.partition(".")
@@ -183,7 +180,7 @@ class Peer:
         inbox = self.link.inbox
         if not inbox["hello"] and not inbox["end"]:  # almost always: at no cost in the loops' periods
             return None
-        for _, data in _drained(self.link.inbox["hello"]):
+        for _, data in _drained(inbox["hello"]):
             msg = self._decoded(link_hello_t, data, "hello")
             if msg is None or self.mine is None or msg.side == self.mine.side:
                 continue
@@ -195,7 +192,7 @@ class Peer:
             if (why := mismatch(self.mine, msg)) is not None:
                 raise Mismatch(f"the {self.other} and this {self.mine.side} do not share their run: {why}; start both "
                                "sides from the same scenario and --duration (docs/hardware-interface.md)")
-        ends = [m for _, data in _drained(self.link.inbox["end"]) if (m := self._decoded(link_end_t, data, "end message"))
+        ends = [m for _, data in _drained(inbox["end"]) if (m := self._decoded(link_end_t, data, "end message"))
                 and (self.mine is None or m.side != self.mine.side)]
         return ends[0] if ends else None
 

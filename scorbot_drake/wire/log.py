@@ -41,8 +41,9 @@ class WireSamples:
         self.t, self.state, self.wrench, self.command, self.measured = [], [], [], [], []
 
     def add(self, t: float, state, wrench_D, command, measured) -> None:
-        """Sample k: t_k, [q_k; v_k], the wrench at D in D, the torque applied over [t_k, t_k+1)
-        and the drive's measurement of it (status k+1's joint_torque_desired and joint_torque)."""
+        """Sample k: t_k, [q_k; v_k], the wrench at D in D, the command taken for it (held from
+        t_k+1 on) and the drive's measurement of it (status k+1's joint_torque_desired and
+        joint_torque)."""
         self.t.append(float(t))
         self.state.append(np.asarray(state, float).copy())
         self.wrench.append(np.asarray(wrench_D, float).copy())
